@@ -1,0 +1,606 @@
+//! Inverse kinematics: the paper's lowest elbow (Eqs 7-8), the swivel family
+//! around it, the lowest feasible elbow, the hand direction (Eqs 9-11) and the
+//! full seven-joint solution.
+//!
+//! All the geometry is solved for the right arm; a left-arm target is mirrored
+//! into the right arm's frame, solved, and the same joint angles are returned
+//! (the reading notes: the same angles give the mirrored posture).
+
+use core::f64::consts::PI;
+
+use crate::error::{Error, Result, Singularity};
+use crate::math::{atan2, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt};
+use crate::model::{Arm, JointLimits, Side};
+use crate::{Joints, Mat3, Vec3, Vec4};
+
+/// Relative tolerance for "exactly on the workspace boundary": a wrist this
+/// close outside the reachable shell is treated as on it.
+const REACH_TOL: f64 = 1e-12;
+/// Below this relative size a direction is treated as undefined and the
+/// documented convention is used instead.
+const DEGENERATE: f64 = 1e-12;
+/// Tolerance of the rotation-matrix check on `K`.
+pub const ROTATION_TOLERANCE: f64 = 1e-6;
+/// Default grid step of the lowest-feasible-elbow search: one degree.
+pub const DEFAULT_SWIVEL_STEP: f64 = PI / 180.0;
+/// Bisection tolerance of the lowest-feasible-elbow search, radians.
+pub const SWIVEL_TOLERANCE: f64 = 1e-12;
+
+/// How to place the elbow on its circle.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Swivel {
+    /// The paper's lowest elbow (Eqs 7-8): swivel angle 0.
+    #[default]
+    Lowest,
+    /// A given swivel angle `phi`, radians, of the elbow about the
+    /// shoulder-to-wrist line, measured from the lowest elbow (right-hand
+    /// sense about the line for the right arm; mirrored for the left so the
+    /// same `phi` gives the mirror-image posture).
+    Angle(f64),
+    /// The minimum-potential-energy posture that keeps every checked joint
+    /// within its limits (see [`lowest_feasible_swivel`]), searched on a grid
+    /// of the given step (radians; [`DEFAULT_SWIVEL_STEP`] if not positive).
+    LowestFeasible {
+        /// Grid step of the search, radians.
+        step: f64,
+    },
+}
+
+impl Swivel {
+    /// [`Swivel::LowestFeasible`] with the default one-degree grid.
+    pub const LOWEST_FEASIBLE: Swivel = Swivel::LowestFeasible {
+        step: DEFAULT_SWIVEL_STEP,
+    };
+}
+
+/// What an IK position target names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Target {
+    /// The prehension point H (the wrist is then `P_h + l3 k3`).
+    #[default]
+    Hand,
+    /// The wrist point W.
+    Wrist,
+}
+
+/// The circle on which the elbow can lie for a given wrist point.
+///
+/// Its points are `center + radius (cos(phi) lowest + sin(phi) binormal)`;
+/// `phi = 0` is the lowest elbow of Eq 7.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElbowCircle {
+    /// Centre, on the shoulder-to-wrist line, metres.
+    pub center: Vec3,
+    /// Radius, metres (0 at the workspace boundary).
+    pub radius: f64,
+    /// Unit vector from the shoulder towards the wrist.
+    pub axis: Vec3,
+    /// Unit vector from the centre to the lowest elbow: in the vertical plane
+    /// through S and W, perpendicular to `axis`, pointing down.
+    pub lowest: Vec3,
+    /// Unit vector completing the frame: `phi = pi/2` puts the elbow here.
+    pub binormal: Vec3,
+}
+
+impl ElbowCircle {
+    /// The elbow point at swivel angle `phi` (radians).
+    #[inline]
+    pub fn point(&self, phi: f64) -> Vec3 {
+        let (s, c) = sin_cos(phi);
+        self.center + (self.lowest * c + self.binormal * s) * self.radius
+    }
+
+    fn mirrored(&self) -> ElbowCircle {
+        ElbowCircle {
+            center: mirror_vector(&self.center),
+            radius: self.radius,
+            axis: mirror_vector(&self.axis),
+            lowest: mirror_vector(&self.lowest),
+            binormal: mirror_vector(&self.binormal),
+        }
+    }
+}
+
+/// Joints 1-4 for a wrist target, with the elbow point they put the arm at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WristSolution {
+    /// `[t1, t2, t3, t4]`, radians.
+    pub angles: Vec4,
+    /// The elbow point `P_e`, metres.
+    pub elbow: Vec3,
+    /// The swivel angle used, radians (0 for the lowest elbow).
+    pub swivel: f64,
+}
+
+/// All seven joints for a hand (or wrist) target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IkSolution {
+    /// `[t1, ..., t7]`, radians.
+    pub q: Joints,
+    /// The elbow point, metres.
+    pub elbow: Vec3,
+    /// The wrist point, metres.
+    pub wrist: Vec3,
+    /// The swivel angle used, radians.
+    pub swivel: f64,
+}
+
+/// Sines and cosines of t1..t4 with the angles, for one elbow branch.
+#[derive(Debug, Clone, Copy)]
+struct ArmBranch {
+    t: [f64; 4],
+    s: [f64; 4],
+    c: [f64; 4],
+}
+
+impl ArmBranch {
+    /// The other branch reaching the same elbow and wrist: `(t3 + pi, -t4)`.
+    #[inline]
+    fn flipped(&self) -> ArmBranch {
+        let mut b = *self;
+        b.t[2] = crate::math::wrap_angle(self.t[2] + PI);
+        b.s[2] = -self.s[2];
+        b.c[2] = -self.c[2];
+        b.t[3] = -self.t[3];
+        b.s[3] = -self.s[3];
+        b
+    }
+
+    /// `C_w` from the stored sines and cosines (Eqs 1-2), no trigonometry.
+    #[inline]
+    fn wrist_rotation(&self) -> Mat3 {
+        let [s1, s2, s3, s4] = self.s;
+        let [c1, c2, c3, c4] = self.c;
+        let s1s2 = s1 * s2;
+        let c1s2 = c1 * s2;
+        let e0 = Vec3::new(c2 * c3, c1 * s3 + s1s2 * c3, s1 * s3 - c1s2 * c3);
+        let e1 = Vec3::new(-c2 * s3, c1 * c3 - s1s2 * s3, s1 * c3 + c1s2 * s3);
+        let e2 = Vec3::new(s2, -s1 * c2, c1 * c2);
+        Mat3::from_columns(&[e0, e1 * c4 + e2 * s4, e2 * c4 - e1 * s4])
+    }
+}
+
+/// The right arm's elbow circle for wrist point `p` (Eq 7, corrected forms
+/// of the reading notes).
+fn right_circle(lengths: &[f64; 3], p: &Vec3) -> Result<ElbowCircle> {
+    let [l1, l2, _] = *lengths;
+    let r2 = p.x * p.x + p.y * p.y;
+    let big_r2 = r2 + p.z * p.z;
+    let big_r = sqrt(big_r2);
+    let (min, max) = ((l1 - l2).abs(), l1 + l2);
+    if !big_r.is_finite() || big_r > max * (1.0 + REACH_TOL) || big_r < min - max * REACH_TOL {
+        // The squared norm overflows for huge inputs; report the true distance.
+        let distance = if big_r.is_finite() {
+            big_r
+        } else {
+            let m = p.x.abs().max(p.y.abs()).max(p.z.abs());
+            m * (p / m).norm()
+        };
+        return Err(Error::Unreachable {
+            distance,
+            min,
+            max,
+        });
+    }
+    if big_r <= max * DEGENERATE {
+        return Err(Error::Singular {
+            kind: Singularity::WristAtShoulder,
+        });
+    }
+    // delta = (R^2 + l1^2 - l2^2) / 2; D = sqrt(R^2 l1^2 - delta^2), written
+    // as a product of four factors so that it stays accurate at the boundary.
+    let delta = 0.5 * (big_r2 + l1 * l1 - l2 * l2);
+    let d2 = 0.25
+        * (max - big_r).max(0.0)
+        * (big_r + l2 - l1).max(0.0)
+        * (big_r + l1 - l2).max(0.0)
+        * (big_r + max);
+    let d = sqrt(d2);
+    let r = sqrt(r2);
+    // Horizontal direction of the wrist. On the shoulder vertical (r = 0) the
+    // plane of Eq 7 is undefined: take the forward (+j) plane, the limit of
+    // wrists approaching from the front.
+    let (hx, hy) = if r > big_r * DEGENERATE {
+        (p.x / r, p.y / r)
+    } else {
+        (0.0, 1.0)
+    };
+    let axis = p / big_r;
+    let lowest = Vec3::new(p.z * hx / big_r, p.z * hy / big_r, -r / big_r);
+    let binormal = axis.cross(&lowest);
+    Ok(ElbowCircle {
+        center: axis * (delta / big_r),
+        radius: d / big_r,
+        axis,
+        lowest,
+        binormal,
+    })
+}
+
+/// t1..t4 (branch `t4 >= 0`) putting the right arm's elbow at `e` and wrist
+/// at `p` (Eq 8, with atan2 for every quadrant).
+#[inline]
+fn arm_angles(e: &Vec3, p: &Vec3) -> ArmBranch {
+    // P_e = l1 (-s2, s1 c2, -c1 c2).
+    let rho = sqrt(e.y * e.y + e.z * e.z);
+    let n = sqrt(rho * rho + e.x * e.x);
+    let (s2, c2) = (-e.x / n, rho / n);
+    // Upper arm horizontal and sideways (t2 = +/-90 deg): t1 is free; take 0.
+    let (s1, c1) = if rho > n * DEGENERATE {
+        (e.y / rho, -e.z / rho)
+    } else {
+        (0.0, 1.0)
+    };
+    // The forearm direction in the frame Cx(t1) Cy(t2) is Cz(t3) (0, s4, -c4).
+    let u = p - e;
+    let a1 = c1 * u.y + s1 * u.z;
+    let a2 = c1 * u.z - s1 * u.y;
+    let v0 = c2 * u.x - s2 * a2;
+    let v1 = a1;
+    let v2 = s2 * u.x + c2 * a2;
+    let h = sqrt(v0 * v0 + v1 * v1);
+    let m = sqrt(h * h + v2 * v2);
+    let (s4, c4) = (h / m, -v2 / m);
+    // Straight or folded elbow: t3 is free; take 0.
+    let (s3, c3) = if h > m * DEGENERATE {
+        (-v0 / h, v1 / h)
+    } else {
+        (0.0, 1.0)
+    };
+    ArmBranch {
+        t: [atan2(s1, c1), atan2(s2, c2), atan2(s3, c3), atan2(s4, c4)],
+        s: [s1, s2, s3, s4],
+        c: [c1, c2, c3, c4],
+    }
+}
+
+/// t5..t7 from `A = C_w^T K = Cz(t5) Cy(t6) Cx(t7)` (Eqs 10-11 with the
+/// reading notes' `Cx(t7)`).
+///
+/// t6 comes from `atan2` (accurate near +/-90 degrees, unlike `asin`), t7 from
+/// the last row, and t5 from what is left after undoing t6 and t7, so that
+/// rounding in one angle is absorbed by the next and the product reproduces
+/// `K` to rounding even close to the gimbal. At the gimbal itself
+/// (`cos t6 = 0`) t7 is set to 0 and the whole turn goes into t5.
+#[inline]
+fn hand_angles_right(cw: &Mat3, k: &Mat3) -> [f64; 3] {
+    let a = cw.transpose() * k;
+    let c6 = sqrt(a[(2, 1)] * a[(2, 1)] + a[(2, 2)] * a[(2, 2)]);
+    let m = sqrt(c6 * c6 + a[(2, 0)] * a[(2, 0)]);
+    let (s6, c6n) = (-a[(2, 0)] / m, c6 / m);
+    let (s7, c7) = if c6 > DEGENERATE {
+        (a[(2, 1)] / c6, a[(2, 2)] / c6)
+    } else {
+        (0.0, 1.0)
+    };
+    let x = a[(0, 0)] * c6n + (a[(0, 1)] * s7 + a[(0, 2)] * c7) * s6;
+    let y = a[(1, 0)] * c6n + (a[(1, 1)] * s7 + a[(1, 2)] * c7) * s6;
+    [atan2(y, x), atan2(s6, c6n), atan2(s7, c7)]
+}
+
+/// Hand direction, Eqs 9-11: t5, t6, t7 that turn the forearm frame
+/// `wrist_rotation` (`C_w`) into the hand frame `hand_rotation` (`K`, whose
+/// columns are the hand's x, y, z axes), both in the arm's shoulder frame.
+///
+/// `t6 = +/-90 degrees` is a gimbal: t5 and t7 then turn about the same axis
+/// and only their sum (or difference) is fixed; t7 = 0 is chosen.
+///
+/// # Errors
+/// [`Error::NonFinite`] or [`Error::NotARotation`] if either matrix is not a
+/// finite proper rotation (tolerance [`ROTATION_TOLERANCE`]).
+pub fn hand_angles(arm: &Arm, wrist_rotation: &Mat3, hand_rotation: &Mat3) -> Result<[f64; 3]> {
+    check_rotation(wrist_rotation, ROTATION_TOLERANCE)?;
+    check_rotation(hand_rotation, ROTATION_TOLERANCE)?;
+    Ok(match arm.side() {
+        Side::Right => hand_angles_right(wrist_rotation, hand_rotation),
+        Side::Left => hand_angles_right(
+            &mirror_rotation(wrist_rotation),
+            &mirror_rotation(hand_rotation),
+        ),
+    })
+}
+
+/// The elbow circle for a wrist point in the arm's shoulder frame (Eq 7).
+///
+/// # Errors
+/// [`Error::NonFinite`]; [`Error::Unreachable`] outside
+/// `|l1 - l2| <= R <= l1 + l2`; [`Error::Singular`] with
+/// [`Singularity::WristAtShoulder`] for a wrist at the shoulder point.
+pub fn elbow_circle(arm: &Arm, wrist: &Vec3) -> Result<ElbowCircle> {
+    finite3(wrist, "wrist")?;
+    match arm.side() {
+        Side::Right => right_circle(&arm.lengths(), wrist),
+        Side::Left => Ok(right_circle(&arm.lengths(), &mirror_vector(wrist))?.mirrored()),
+    }
+}
+
+/// One swivel angle's candidate solutions: the `t4 >= 0` branch and its flip.
+struct Candidates {
+    elbow: Vec3,
+    branches: [ArmBranch; 2],
+    hand: Option<[[f64; 3]; 2]>,
+}
+
+impl Candidates {
+    #[inline]
+    fn at(circle: &ElbowCircle, wrist: &Vec3, phi: f64, k: Option<&Mat3>) -> Candidates {
+        let elbow = circle.point(phi);
+        let a = arm_angles(&elbow, wrist);
+        let b = a.flipped();
+        let hand = k.map(|k| {
+            let h = hand_angles_right(&a.wrist_rotation(), k);
+            // C_w of the flipped branch is C_w Cz(pi): only t5 moves, by pi.
+            [h, [crate::math::wrap_angle(h[0] + PI), h[1], h[2]]]
+        });
+        Candidates {
+            elbow,
+            branches: [a, b],
+            hand,
+        }
+    }
+
+    fn joints(&self, i: usize) -> ([f64; 7], usize) {
+        let t = self.branches[i].t;
+        match &self.hand {
+            Some(h) => ([t[0], t[1], t[2], t[3], h[i][0], h[i][1], h[i][2]], 7),
+            None => ([t[0], t[1], t[2], t[3], 0.0, 0.0, 0.0], 4),
+        }
+    }
+
+    /// The branch rule of the reading notes: the branch inside the limits;
+    /// if both are, the one with `t4 >= 0`. Without limits, `t4 >= 0`.
+    /// On failure, the violated limit of the branch that misses by less.
+    fn select(&self, limits: Option<&JointLimits>) -> core::result::Result<[f64; 7], (Error, f64)> {
+        let (qa, n) = self.joints(0);
+        let Some(lim) = limits else {
+            return Ok(qa);
+        };
+        let (qb, _) = self.joints(1);
+        match (lim.check(&qa[..n], 0), lim.check(&qb[..n], 0)) {
+            (Ok(()), _) => Ok(qa),
+            (Err(_), Ok(())) => Ok(qb),
+            (Err(ea), Err(eb)) => {
+                let (va, vb) = (lim.violation(&qa[..n], 0), lim.violation(&qb[..n], 0));
+                if va <= vb { Err((ea, va)) } else { Err((eb, vb)) }
+            }
+        }
+    }
+}
+
+/// The search of [`lowest_feasible_swivel`] on right-arm quantities.
+fn search_swivel(
+    circle: &ElbowCircle,
+    wrist: &Vec3,
+    k: Option<&Mat3>,
+    limits: &JointLimits,
+    step: f64,
+) -> Result<(f64, Candidates, [f64; 7])> {
+    let step = if step > 0.0 && step.is_finite() {
+        step.min(PI)
+    } else {
+        DEFAULT_SWIVEL_STEP
+    };
+    let try_at = |phi: f64| {
+        let c = Candidates::at(circle, wrist, phi, k);
+        let r = c.select(Some(limits));
+        (c, r)
+    };
+    let mut best_err: (Error, f64);
+    let (c0, r0) = try_at(0.0);
+    match r0 {
+        Ok(q) => return Ok((0.0, c0, q)),
+        Err(e) => best_err = e,
+    }
+    // Potential energy is U(0) + K (1 - cos phi) with K >= 0 (the lowest
+    // direction is the only one with a vertical component), so the lowest
+    // feasible elbow is the feasible swivel of smallest |phi|: walk outwards
+    // from 0 on both sides and refine the first feasible sample by bisection.
+    let n = libm::ceil(PI / step) as usize;
+    let mut prev = 0.0;
+    for i in 1..=n {
+        let mag = (i as f64 * step).min(PI);
+        let mut found: Option<(f64, Candidates, [f64; 7])> = None;
+        for sign in [1.0, -1.0] {
+            if sign < 0.0 && mag >= PI {
+                break; // +pi and -pi are the same elbow.
+            }
+            let (c, r) = try_at(sign * mag);
+            match r {
+                Ok(q) => {
+                    // Bisect between the infeasible sample at `prev` and this one.
+                    let (mut lo, mut hi) = (prev, mag);
+                    let mut best = (sign * mag, c, q);
+                    while hi - lo > SWIVEL_TOLERANCE {
+                        let mid = 0.5 * (lo + hi);
+                        let (cm, rm) = try_at(sign * mid);
+                        match rm {
+                            Ok(qm) => {
+                                hi = mid;
+                                best = (sign * mid, cm, qm);
+                            }
+                            Err(_) => lo = mid,
+                        }
+                    }
+                    let better = match &found {
+                        None => true,
+                        Some(f) => best.0.abs() < f.0.abs(),
+                    };
+                    if better {
+                        found = Some(best);
+                    }
+                }
+                Err(e) => {
+                    if e.1 < best_err.1 {
+                        best_err = e;
+                    }
+                }
+            }
+        }
+        if let Some(f) = found {
+            return Ok(f);
+        }
+        prev = mag;
+    }
+    Err(best_err.0)
+}
+
+/// The minimum-potential-energy swivel angle within the joint limits.
+///
+/// The lowest elbow (Eq 7) minimises the potential energy over the whole
+/// elbow circle, but Table 1's ranges reject it for about half of the
+/// reachable wrist points. Along the circle the energy is
+/// `U(0) + K (1 - cos phi)` with `K >= 0` (only the lowest direction has a
+/// vertical component), so the answer is the feasible swivel of smallest
+/// `|phi|` (`+phi` on a tie). The search is deterministic and bounded: it
+/// tries `phi = 0`, then `+/-step, +/-2 step, ...` up to `pi`, and refines the
+/// first feasible sample by bisection to [`SWIVEL_TOLERANCE`]. A feasible
+/// interval narrower than `step` can be missed.
+///
+/// With `hand_rotation = None` only joints 1-4 are checked; with a hand
+/// rotation `K`, all seven. An arm without limits returns 0.
+///
+/// # Errors
+/// Those of [`elbow_circle`] and [`hand_angles`]; if no swivel is feasible,
+/// [`Error::JointLimit`] for the limit violated at the sampled swivel that
+/// came closest to feasible (smallest total violation): the binding limit.
+pub fn lowest_feasible_swivel(
+    arm: &Arm,
+    wrist: &Vec3,
+    hand_rotation: Option<&Mat3>,
+    step: f64,
+) -> Result<f64> {
+    let sol = solve(arm, wrist, hand_rotation, Swivel::LowestFeasible { step })?;
+    Ok(sol.2)
+}
+
+/// The shared solver: right-arm frame inside, mirrored at the boundary.
+/// Returns (joints, elbow, swivel).
+fn solve(arm: &Arm, wrist: &Vec3, k: Option<&Mat3>, swivel: Swivel) -> Result<([f64; 7], Vec3, f64)> {
+    finite3(wrist, "wrist")?;
+    let left = arm.side() == Side::Left;
+    let (w, km) = if left {
+        (mirror_vector(wrist), k.map(mirror_rotation))
+    } else {
+        (*wrist, k.copied())
+    };
+    let circle = right_circle(&arm.lengths(), &w)?;
+    let limits = arm.limits();
+    let (phi, cand, q) = match swivel {
+        Swivel::Lowest | Swivel::Angle(_) => {
+            let phi = match swivel {
+                Swivel::Angle(p) => p,
+                _ => 0.0,
+            };
+            if !phi.is_finite() {
+                return Err(Error::NonFinite { what: "swivel" });
+            }
+            let c = Candidates::at(&circle, &w, phi, km.as_ref());
+            let q = c.select(limits).map_err(|e| e.0)?;
+            (phi, c, q)
+        }
+        Swivel::LowestFeasible { step } => match limits {
+            None => {
+                let c = Candidates::at(&circle, &w, 0.0, km.as_ref());
+                let q = c.select(None).map_err(|e| e.0)?;
+                (0.0, c, q)
+            }
+            Some(lim) => search_swivel(&circle, &w, km.as_ref(), lim, step)?,
+        },
+    };
+    let elbow = if left {
+        mirror_vector(&cand.elbow)
+    } else {
+        cand.elbow
+    };
+    Ok((q, elbow, phi))
+}
+
+/// Joints 1-4 for a wrist point (Eqs 7-8 and the swivel family).
+///
+/// `Swivel::Lowest` is the paper's "lowest elbow" (minimum potential energy
+/// posture); `Swivel::Angle(phi)` turns the elbow about the shoulder-wrist
+/// line; `Swivel::LowestFeasible` searches for the lowest elbow that keeps
+/// joints 1-4 within their limits. Of the two branches `(t3, t4)` and
+/// `(t3 + pi, -t4)` that reach the same elbow, the one within the limits is
+/// returned; if both are (or the arm has no limits), the one with `t4 >= 0`.
+///
+/// Conventions where the paper's formulas break down: a wrist on the shoulder
+/// vertical (`r = 0`) takes the forward (+j) plane for the elbow; a straight
+/// or folded elbow (`sin t4 = 0`) takes `t3 = 0`; an upper arm lying along
+/// `+/-i` takes `t1 = 0`. Each keeps the solution exact; only the free angle
+/// is fixed. A wrist within `1e-12` (relative) outside the reachable shell is
+/// treated as on its boundary.
+///
+/// # Errors
+/// [`Error::NonFinite`]; [`Error::Unreachable`]; [`Error::Singular`] for a
+/// wrist at the shoulder; [`Error::JointLimit`] when no branch (or, for
+/// `LowestFeasible`, no swivel) is within the limits.
+///
+/// # Example
+/// ```
+/// use melarm_core::{Arm, Side, Swivel, Vec3, ik_wrist};
+/// let arm = Arm::melarm(Side::Right);
+/// let sol = ik_wrist(&arm, &Vec3::new(0.1, 0.6, -0.9), Swivel::Lowest).unwrap();
+/// assert!((sol.elbow.norm() - 0.630).abs() < 1e-12);
+/// ```
+pub fn ik_wrist(arm: &Arm, wrist: &Vec3, swivel: Swivel) -> Result<WristSolution> {
+    let (q, elbow, swivel) = solve(arm, wrist, None, swivel)?;
+    Ok(WristSolution {
+        angles: Vec4::new(q[0], q[1], q[2], q[3]),
+        elbow,
+        swivel,
+    })
+}
+
+/// The paper's lowest elbow (Eqs 7-8): `ik_wrist(arm, wrist, Swivel::Lowest)`.
+///
+/// # Errors
+/// As [`ik_wrist`].
+pub fn lowest_elbow(arm: &Arm, wrist: &Vec3) -> Result<WristSolution> {
+    ik_wrist(arm, wrist, Swivel::Lowest)
+}
+
+/// Full seven-joint IK: the position of the prehension point (or of the
+/// wrist, with [`Target::Wrist`]) and the hand rotation `K` (columns: the
+/// hand's x, y, z axes) in the arm's shoulder frame.
+///
+/// The wrist is `P_h + l3 k3` (the hand lies along its own `-z`); joints 1-4
+/// follow [`ik_wrist`] and joints 5-7 [`hand_angles`]. Branch and swivel
+/// rules are as for [`ik_wrist`], with all seven joints checked against the
+/// limits (the two branches differ in t5 by pi).
+///
+/// # Errors
+/// As [`ik_wrist`], plus [`Error::NotARotation`] for a `rotation` that is
+/// not a proper rotation within [`ROTATION_TOLERANCE`].
+///
+/// # Example
+/// ```
+/// use melarm_core::{Arm, Mat3, Side, Swivel, Target, Vec3, fk, ik};
+/// let arm = Arm::melarm(Side::Right).without_limits();
+/// let k = Mat3::identity(); // hand hanging straight down
+/// let p = Vec3::new(0.2, 0.5, -1.2);
+/// let sol = ik(&arm, Target::Hand, &p, &k, Swivel::Lowest).unwrap();
+/// let pose = fk(&arm, &sol.q).unwrap();
+/// assert!((pose.hand - p).norm() < 1e-12);
+/// ```
+pub fn ik(
+    arm: &Arm,
+    target: Target,
+    position: &Vec3,
+    rotation: &Mat3,
+    swivel: Swivel,
+) -> Result<IkSolution> {
+    finite3(position, "position")?;
+    check_rotation(rotation, ROTATION_TOLERANCE)?;
+    let wrist = match target {
+        Target::Hand => position + rotation.column(2) * arm.lengths()[2],
+        Target::Wrist => *position,
+    };
+    let (q, elbow, swivel) = solve(arm, &wrist, Some(rotation), swivel)?;
+    Ok(IkSolution {
+        q: Joints::from(q),
+        elbow,
+        wrist,
+        swivel,
+    })
+}

@@ -1,0 +1,326 @@
+//! The arm model: a small `Copy` value with the parameters of Table 1.
+
+use crate::error::{Error, Result};
+
+/// Standard gravity, m/s^2.
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+const DEG: f64 = core::f64::consts::PI / 180.0;
+
+/// Which arm of the pair.
+///
+/// The left arm is the mirror image of the right across the sagittal plane:
+/// in its own shoulder frame S' (parallel to S, same handedness) the same
+/// joint angles give the mirrored posture, `(x, y, z) -> (-x, y, z)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Side {
+    /// The right arm, the master in the cooperative transfer.
+    #[default]
+    Right,
+    /// The left arm, the slave, mirror image of the right.
+    Left,
+}
+
+/// Joint limits, radians, lower and upper for each of the seven joints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits {
+    /// Lower limits, radians.
+    pub lower: [f64; 7],
+    /// Upper limits, radians.
+    pub upper: [f64; 7],
+}
+
+impl JointLimits {
+    /// Table 1's working ranges: t1 -30..60, t2 -60..30, t3 -60..60,
+    /// t4 -60..60, t5 -150..150, t6 -45..90, t7 -45..45 degrees.
+    pub const MELARM: JointLimits = JointLimits {
+        lower: [
+            -30.0 * DEG,
+            -60.0 * DEG,
+            -60.0 * DEG,
+            -60.0 * DEG,
+            -150.0 * DEG,
+            -45.0 * DEG,
+            -45.0 * DEG,
+        ],
+        upper: [
+            60.0 * DEG,
+            30.0 * DEG,
+            60.0 * DEG,
+            60.0 * DEG,
+            150.0 * DEG,
+            90.0 * DEG,
+            45.0 * DEG,
+        ],
+    };
+
+    /// The first joint (0-based index) among `joints` whose value in `q` is
+    /// outside the limits, as a [`Error::JointLimit`].
+    #[inline]
+    pub(crate) fn check(&self, q: &[f64], first: usize) -> Result<()> {
+        for (k, &v) in q.iter().enumerate() {
+            let j = first + k;
+            // `!(a <= v && v <= b)` also rejects NaN.
+            if !(self.lower[j] <= v && v <= self.upper[j]) {
+                return Err(Error::JointLimit {
+                    joint: (j + 1) as u8,
+                    value: v,
+                    min: self.lower[j],
+                    max: self.upper[j],
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Sum of how far each value lies outside its range (0 when inside):
+    /// a measure of "how infeasible" used to name the binding limit.
+    #[inline]
+    pub(crate) fn violation(&self, q: &[f64], first: usize) -> f64 {
+        let mut total = 0.0;
+        for (k, &v) in q.iter().enumerate() {
+            let j = first + k;
+            total += (self.lower[j] - v).max(0.0) + (v - self.upper[j]).max(0.0);
+        }
+        total
+    }
+}
+
+/// Everything needed to build an [`Arm`]; public fields, validated by
+/// [`Arm::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmParams {
+    /// Left or right arm.
+    pub side: Side,
+    /// `[l1, l2, l3]`: upper arm (S to E), forearm (E to W), hand (W to the
+    /// prehension point H), metres.
+    pub lengths: [f64; 3],
+    /// `[m1, m2, m3]`: upper arm, forearm and hand masses, kilograms.
+    pub masses: [f64; 3],
+    /// `[lambda1, lambda2, lambda3]`: where each link's centre of gravity lies
+    /// along it, as a fraction of its length from its proximal joint (S, E, W).
+    pub com_ratios: [f64; 3],
+    /// Joint limits, or `None` for an arm without limits.
+    pub limits: Option<JointLimits>,
+    /// Largest joint rates, rad/s (Table 1's rotation rates).
+    pub rates: [f64; 7],
+    /// Magnitude of gravity along `-k`, m/s^2.
+    pub gravity: f64,
+}
+
+impl ArmParams {
+    /// The parameters of Table 1 for the given side: lengths 0.630, 0.550,
+    /// 0.300 m; masses 81, 18, 3 kg; centre-of-gravity ratios 0.5 (the paper
+    /// gives none); Table 1's ranges and rates; standard gravity.
+    pub const fn melarm(side: Side) -> ArmParams {
+        ArmParams {
+            side,
+            lengths: [0.630, 0.550, 0.300],
+            masses: [81.0, 18.0, 3.0],
+            com_ratios: [0.5, 0.5, 0.5],
+            limits: Some(JointLimits::MELARM),
+            rates: [
+                12.0 * DEG,
+                10.0 * DEG,
+                75.0 * DEG,
+                20.0 * DEG,
+                31.0 * DEG,
+                33.0 * DEG,
+                7.5 * DEG,
+            ],
+            gravity: STANDARD_GRAVITY,
+        }
+    }
+}
+
+impl Default for ArmParams {
+    fn default() -> Self {
+        ArmParams::melarm(Side::Right)
+    }
+}
+
+/// A validated MELARM arm model.
+///
+/// Small and `Copy`: every algorithm of the crate is a free function taking
+/// `&Arm`. Build it with [`Arm::melarm`] (Table 1) or [`Arm::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arm {
+    p: ArmParams,
+}
+
+impl Default for Arm {
+    fn default() -> Self {
+        Arm::melarm(Side::Right)
+    }
+}
+
+fn check_finite(name: &'static str, v: f64) -> Result<()> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            value: v,
+            reason: "must be finite",
+        })
+    }
+}
+
+const LENGTH_NAMES: [&str; 3] = ["lengths[0]", "lengths[1]", "lengths[2]"];
+const MASS_NAMES: [&str; 3] = ["masses[0]", "masses[1]", "masses[2]"];
+const RATIO_NAMES: [&str; 3] = ["com_ratios[0]", "com_ratios[1]", "com_ratios[2]"];
+const RATE_NAMES: [&str; 7] = [
+    "rates[0]", "rates[1]", "rates[2]", "rates[3]", "rates[4]", "rates[5]", "rates[6]",
+];
+const LOWER_NAMES: [&str; 7] = [
+    "limits.lower[0]",
+    "limits.lower[1]",
+    "limits.lower[2]",
+    "limits.lower[3]",
+    "limits.lower[4]",
+    "limits.lower[5]",
+    "limits.lower[6]",
+];
+const UPPER_NAMES: [&str; 7] = [
+    "limits.upper[0]",
+    "limits.upper[1]",
+    "limits.upper[2]",
+    "limits.upper[3]",
+    "limits.upper[4]",
+    "limits.upper[5]",
+    "limits.upper[6]",
+];
+
+impl Arm {
+    /// The Table 1 MELARM arm of the given side (see [`ArmParams::melarm`]).
+    pub const fn melarm(side: Side) -> Arm {
+        Arm {
+            p: ArmParams::melarm(side),
+        }
+    }
+
+    /// Builds an arm from custom parameters after checking them.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming the first parameter that is not
+    /// finite, or not positive (lengths, rates), negative (masses, gravity),
+    /// outside `[0, 1]` (centre-of-gravity ratios), or a limit whose lower
+    /// bound exceeds its upper bound.
+    pub fn new(p: ArmParams) -> Result<Arm> {
+        for (k, &l) in p.lengths.iter().enumerate() {
+            check_finite(LENGTH_NAMES[k], l)?;
+            if l <= 0.0 {
+                return Err(Error::InvalidParameter {
+                    name: LENGTH_NAMES[k],
+                    value: l,
+                    reason: "must be positive",
+                });
+            }
+        }
+        for (k, &m) in p.masses.iter().enumerate() {
+            check_finite(MASS_NAMES[k], m)?;
+            if m < 0.0 {
+                return Err(Error::InvalidParameter {
+                    name: MASS_NAMES[k],
+                    value: m,
+                    reason: "must not be negative",
+                });
+            }
+        }
+        for (k, &r) in p.com_ratios.iter().enumerate() {
+            check_finite(RATIO_NAMES[k], r)?;
+            if !(0.0..=1.0).contains(&r) {
+                return Err(Error::InvalidParameter {
+                    name: RATIO_NAMES[k],
+                    value: r,
+                    reason: "must lie in [0, 1]",
+                });
+            }
+        }
+        for (k, &r) in p.rates.iter().enumerate() {
+            check_finite(RATE_NAMES[k], r)?;
+            if r <= 0.0 {
+                return Err(Error::InvalidParameter {
+                    name: RATE_NAMES[k],
+                    value: r,
+                    reason: "must be positive",
+                });
+            }
+        }
+        check_finite("gravity", p.gravity)?;
+        if p.gravity < 0.0 {
+            return Err(Error::InvalidParameter {
+                name: "gravity",
+                value: p.gravity,
+                reason: "must not be negative (it acts along -k)",
+            });
+        }
+        if let Some(lim) = &p.limits {
+            for j in 0..7 {
+                check_finite(LOWER_NAMES[j], lim.lower[j])?;
+                check_finite(UPPER_NAMES[j], lim.upper[j])?;
+                if lim.lower[j] > lim.upper[j] {
+                    return Err(Error::InvalidParameter {
+                        name: LOWER_NAMES[j],
+                        value: lim.lower[j],
+                        reason: "lower limit exceeds upper limit",
+                    });
+                }
+            }
+        }
+        Ok(Arm { p })
+    }
+
+    /// The same arm with the other [`Side`] (every other parameter kept).
+    pub const fn with_side(self, side: Side) -> Arm {
+        let mut p = self.p;
+        p.side = side;
+        Arm { p }
+    }
+
+    /// The same arm without joint limits.
+    pub const fn without_limits(self) -> Arm {
+        let mut p = self.p;
+        p.limits = None;
+        Arm { p }
+    }
+
+    /// All parameters.
+    pub const fn params(&self) -> &ArmParams {
+        &self.p
+    }
+    /// Left or right.
+    pub const fn side(&self) -> Side {
+        self.p.side
+    }
+    /// `[l1, l2, l3]`, metres.
+    pub const fn lengths(&self) -> [f64; 3] {
+        self.p.lengths
+    }
+    /// `[m1, m2, m3]`, kilograms.
+    pub const fn masses(&self) -> [f64; 3] {
+        self.p.masses
+    }
+    /// `[lambda1, lambda2, lambda3]`.
+    pub const fn com_ratios(&self) -> [f64; 3] {
+        self.p.com_ratios
+    }
+    /// Joint limits, if any.
+    pub const fn limits(&self) -> Option<&JointLimits> {
+        self.p.limits.as_ref()
+    }
+    /// Largest joint rates, rad/s.
+    pub const fn rates(&self) -> [f64; 7] {
+        self.p.rates
+    }
+    /// Gravity magnitude, m/s^2.
+    pub const fn gravity(&self) -> f64 {
+        self.p.gravity
+    }
+    /// Smallest and largest shoulder-to-wrist distance, `|l1 - l2|` and
+    /// `l1 + l2`, metres.
+    pub fn wrist_reach(&self) -> (f64, f64) {
+        let [l1, l2, _] = self.p.lengths;
+        ((l1 - l2).abs(), l1 + l2)
+    }
+}

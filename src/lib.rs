@@ -1,0 +1,8 @@
+//! Umbrella crate of the melarm workspace.
+//!
+//! It re-exports [`melarm_core`] so that the integration tests in `tests/`
+//! and the criterion benchmarks in `benches/` can live at the repository
+//! root, next to each other and to the Python tests.
+#![forbid(unsafe_code)]
+
+pub use melarm_core::*;
