@@ -1,1 +1,135 @@
-fn main() {}
+//! Criterion benchmarks of melarm-core's hot functions (one group per
+//! algorithm; inputs prepared outside the timed closures).
+
+use std::hint::black_box;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use melarm::batch::ik_batch;
+use melarm::{
+    Arm, Error, IkSolution, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3, estimate_force,
+    external_torques, fk, gravity_torques, ik, ik_wrist, jacobian,
+};
+
+const N: usize = 1024;
+
+/// Deterministic postures within Table 1's ranges and their hand poses.
+struct Inputs {
+    q: Vec<Joints>,
+    wrist: Vec<Vec3>,
+    hand: Vec<Vec3>,
+    rot: Vec<Mat3>,
+    force: Vec<Vec3>,
+    tau: Vec<Joints>,
+}
+
+fn inputs(arm: &Arm) -> Inputs {
+    let mut state = 0x1234_5678_u64;
+    let mut unit = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let l = JointLimits::MELARM;
+    let q: Vec<Joints> = (0..N)
+        .map(|_| Joints::from_fn(|i, _| l.lower[i] + (l.upper[i] - l.lower[i]) * unit()))
+        .collect();
+    let poses: Vec<_> = q.iter().map(|q| fk(arm, q).unwrap()).collect();
+    let force: Vec<Vec3> = (0..N)
+        .map(|_| Vec3::new(unit() - 0.5, unit() - 0.5, unit() - 0.5) * 100.0)
+        .collect();
+    let tau = q
+        .iter()
+        .zip(&force)
+        .map(|(q, f)| gravity_torques(arm, q).unwrap() + external_torques(arm, q, f).unwrap())
+        .collect();
+    Inputs {
+        wrist: poses.iter().map(|p| p.wrist).collect(),
+        hand: poses.iter().map(|p| p.hand).collect(),
+        rot: poses.iter().map(|p| p.hand_rotation).collect(),
+        q,
+        force,
+        tau,
+    }
+}
+
+fn benches(c: &mut Criterion) {
+    let arm = Arm::melarm(Side::Right);
+    let free = arm.without_limits();
+    let d = inputs(&arm);
+    let mut i = 0usize;
+    let mut next = || {
+        i = (i + 1) % N;
+        i
+    };
+
+    c.bench_function("fk", |b| b.iter(|| fk(&arm, black_box(&d.q[next()]))));
+    c.bench_function("ik_wrist_lowest_elbow", |b| {
+        b.iter(|| ik_wrist(&free, black_box(&d.wrist[next()]), Swivel::Lowest))
+    });
+    c.bench_function("ik_full_7_joint", |b| {
+        b.iter(|| {
+            let k = next();
+            ik(
+                &free,
+                Target::Hand,
+                black_box(&d.hand[k]),
+                black_box(&d.rot[k]),
+                Swivel::Lowest,
+            )
+        })
+    });
+    c.bench_function("ik_lowest_feasible_elbow", |b| {
+        b.iter(|| {
+            let k = next();
+            ik(
+                &arm,
+                Target::Hand,
+                black_box(&d.hand[k]),
+                black_box(&d.rot[k]),
+                Swivel::LOWEST_FEASIBLE,
+            )
+        })
+    });
+    c.bench_function("gravity_torques", |b| {
+        b.iter(|| gravity_torques(&arm, black_box(&d.q[next()])))
+    });
+    c.bench_function("external_torques", |b| {
+        b.iter(|| {
+            let k = next();
+            external_torques(&arm, black_box(&d.q[k]), black_box(&d.force[k]))
+        })
+    });
+    c.bench_function("jacobian", |b| {
+        b.iter(|| jacobian(&arm, black_box(&d.q[next()])))
+    });
+    c.bench_function("estimate_force", |b| {
+        b.iter(|| {
+            let k = next();
+            estimate_force(&arm, black_box(&d.q[k]), black_box(&d.tau[k]))
+        })
+    });
+
+    let m = 10_000;
+    let pos: Vec<Vec3> = (0..m).map(|k| d.hand[k % N]).collect();
+    let rot: Vec<Mat3> = (0..m).map(|k| d.rot[k % N]).collect();
+    let mut out: Vec<Result<IkSolution, Error>> = vec![Err(Error::NonFinite { what: "" }); m];
+    let mut g = c.benchmark_group("batch");
+    g.throughput(Throughput::Elements(m as u64));
+    g.bench_function("ik_full_10000", |b| {
+        b.iter(|| {
+            ik_batch(
+                &free,
+                Target::Hand,
+                black_box(&pos),
+                black_box(&rot),
+                Swivel::Lowest,
+                &mut out,
+            )
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(core, benches);
+criterion_main!(core);

@@ -9,7 +9,9 @@
 use core::f64::consts::PI;
 
 use crate::error::{Error, Result, Singularity};
-use crate::math::{atan2, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt};
+use crate::math::{
+    atan2_n, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt, wrap_angle,
+};
 use crate::model::{Arm, JointLimits, Side};
 use crate::{Joints, Mat3, Vec3, Vec4};
 
@@ -125,28 +127,17 @@ pub struct IkSolution {
     pub swivel: f64,
 }
 
-/// Sines and cosines of t1..t4 with the angles, for one elbow branch.
+/// Sines and cosines of t1..t4 for the `t4 >= 0` branch. The angles
+/// themselves are only needed at the end, so all seven `atan2` calls of a
+/// solution run together in one vectorised pass.
 #[derive(Debug, Clone, Copy)]
-struct ArmBranch {
-    t: [f64; 4],
+struct ArmSinCos {
     s: [f64; 4],
     c: [f64; 4],
 }
 
-impl ArmBranch {
-    /// The other branch reaching the same elbow and wrist: `(t3 + pi, -t4)`.
-    #[inline]
-    fn flipped(&self) -> ArmBranch {
-        let mut b = *self;
-        b.t[2] = crate::math::wrap_angle(self.t[2] + PI);
-        b.s[2] = -self.s[2];
-        b.c[2] = -self.c[2];
-        b.t[3] = -self.t[3];
-        b.s[3] = -self.s[3];
-        b
-    }
-
-    /// `C_w` from the stored sines and cosines (Eqs 1-2), no trigonometry.
+impl ArmSinCos {
+    /// `C_w` from the sines and cosines (Eqs 1-2), no trigonometry.
     #[inline]
     fn wrist_rotation(&self) -> Mat3 {
         let [s1, s2, s3, s4] = self.s;
@@ -176,11 +167,7 @@ fn right_circle(lengths: &[f64; 3], p: &Vec3) -> Result<ElbowCircle> {
             let m = p.x.abs().max(p.y.abs()).max(p.z.abs());
             m * (p / m).norm()
         };
-        return Err(Error::Unreachable {
-            distance,
-            min,
-            max,
-        });
+        return Err(Error::Unreachable { distance, min, max });
     }
     if big_r <= max * DEGENERATE {
         return Err(Error::Singular {
@@ -217,10 +204,10 @@ fn right_circle(lengths: &[f64; 3], p: &Vec3) -> Result<ElbowCircle> {
     })
 }
 
-/// t1..t4 (branch `t4 >= 0`) putting the right arm's elbow at `e` and wrist
-/// at `p` (Eq 8, with atan2 for every quadrant).
+/// Sines and cosines of t1..t4 (branch `t4 >= 0`) putting the right arm's
+/// elbow at `e` and wrist at `p` (Eq 8, every quadrant kept).
 #[inline]
-fn arm_angles(e: &Vec3, p: &Vec3) -> ArmBranch {
+fn arm_angles(e: &Vec3, p: &Vec3) -> ArmSinCos {
     // P_e = l1 (-s2, s1 c2, -c1 c2).
     let rho = sqrt(e.y * e.y + e.z * e.z);
     let n = sqrt(rho * rho + e.x * e.x);
@@ -247,8 +234,7 @@ fn arm_angles(e: &Vec3, p: &Vec3) -> ArmBranch {
     } else {
         (0.0, 1.0)
     };
-    ArmBranch {
-        t: [atan2(s1, c1), atan2(s2, c2), atan2(s3, c3), atan2(s4, c4)],
+    ArmSinCos {
         s: [s1, s2, s3, s4],
         c: [c1, c2, c3, c4],
     }
@@ -264,6 +250,13 @@ fn arm_angles(e: &Vec3, p: &Vec3) -> ArmBranch {
 /// (`cos t6 = 0`) t7 is set to 0 and the whole turn goes into t5.
 #[inline]
 fn hand_angles_right(cw: &Mat3, k: &Mat3) -> [f64; 3] {
+    let (y, x) = hand_atan2_args(cw, k);
+    atan2_n(&y, &x)
+}
+
+/// The `(y, x)` arguments of the three `atan2` calls of [`hand_angles_right`].
+#[inline]
+fn hand_atan2_args(cw: &Mat3, k: &Mat3) -> ([f64; 3], [f64; 3]) {
     let a = cw.transpose() * k;
     let c6 = sqrt(a[(2, 1)] * a[(2, 1)] + a[(2, 2)] * a[(2, 2)]);
     let m = sqrt(c6 * c6 + a[(2, 0)] * a[(2, 0)]);
@@ -275,7 +268,7 @@ fn hand_angles_right(cw: &Mat3, k: &Mat3) -> [f64; 3] {
     };
     let x = a[(0, 0)] * c6n + (a[(0, 1)] * s7 + a[(0, 2)] * c7) * s6;
     let y = a[(1, 0)] * c6n + (a[(1, 1)] * s7 + a[(1, 2)] * c7) * s6;
-    [atan2(y, x), atan2(s6, c6n), atan2(s7, c7)]
+    ([y, s6, s7], [x, c6n, c7])
 }
 
 /// Hand direction, Eqs 9-11: t5, t6, t7 that turn the forearm frame
@@ -314,11 +307,13 @@ pub fn elbow_circle(arm: &Arm, wrist: &Vec3) -> Result<ElbowCircle> {
     }
 }
 
-/// One swivel angle's candidate solutions: the `t4 >= 0` branch and its flip.
+/// One swivel angle's candidate solutions: the `t4 >= 0` branch and its
+/// flip `(t3 + pi, -t4)`, whose `C_w` is `C_w Cz(pi)` so that only t5 moves
+/// (by pi). `n` is how many joints are solved (4, or 7 with a hand rotation).
 struct Candidates {
     elbow: Vec3,
-    branches: [ArmBranch; 2],
-    hand: Option<[[f64; 3]; 2]>,
+    q: [[f64; 7]; 2],
+    n: usize,
 }
 
 impl Candidates {
@@ -326,24 +321,31 @@ impl Candidates {
     fn at(circle: &ElbowCircle, wrist: &Vec3, phi: f64, k: Option<&Mat3>) -> Candidates {
         let elbow = circle.point(phi);
         let a = arm_angles(&elbow, wrist);
-        let b = a.flipped();
-        let hand = k.map(|k| {
-            let h = hand_angles_right(&a.wrist_rotation(), k);
-            // C_w of the flipped branch is C_w Cz(pi): only t5 moves, by pi.
-            [h, [crate::math::wrap_angle(h[0] + PI), h[1], h[2]]]
-        });
+        let mut y = [0.0; 8];
+        let mut x = [1.0; 8];
+        y[..4].copy_from_slice(&a.s);
+        x[..4].copy_from_slice(&a.c);
+        let n = match k {
+            Some(k) => {
+                let (hy, hx) = hand_atan2_args(&a.wrist_rotation(), k);
+                y[4..7].copy_from_slice(&hy);
+                x[4..7].copy_from_slice(&hx);
+                7
+            }
+            None => 4,
+        };
+        let t = atan2_n(&y, &x);
+        let qa = [t[0], t[1], t[2], t[3], t[4], t[5], t[6]];
+        let mut qb = qa;
+        qb[2] = wrap_angle(qa[2] + PI);
+        qb[3] = -qa[3];
+        if n == 7 {
+            qb[4] = wrap_angle(qa[4] + PI);
+        }
         Candidates {
             elbow,
-            branches: [a, b],
-            hand,
-        }
-    }
-
-    fn joints(&self, i: usize) -> ([f64; 7], usize) {
-        let t = self.branches[i].t;
-        match &self.hand {
-            Some(h) => ([t[0], t[1], t[2], t[3], h[i][0], h[i][1], h[i][2]], 7),
-            None => ([t[0], t[1], t[2], t[3], 0.0, 0.0, 0.0], 4),
+            q: [qa, qb],
+            n,
         }
     }
 
@@ -351,17 +353,21 @@ impl Candidates {
     /// if both are, the one with `t4 >= 0`. Without limits, `t4 >= 0`.
     /// On failure, the violated limit of the branch that misses by less.
     fn select(&self, limits: Option<&JointLimits>) -> core::result::Result<[f64; 7], (Error, f64)> {
-        let (qa, n) = self.joints(0);
+        let [qa, qb] = self.q;
+        let n = self.n;
         let Some(lim) = limits else {
             return Ok(qa);
         };
-        let (qb, _) = self.joints(1);
         match (lim.check(&qa[..n], 0), lim.check(&qb[..n], 0)) {
             (Ok(()), _) => Ok(qa),
             (Err(_), Ok(())) => Ok(qb),
             (Err(ea), Err(eb)) => {
                 let (va, vb) = (lim.violation(&qa[..n], 0), lim.violation(&qb[..n], 0));
-                if va <= vb { Err((ea, va)) } else { Err((eb, vb)) }
+                if va <= vb {
+                    Err((ea, va))
+                } else {
+                    Err((eb, vb))
+                }
             }
         }
     }
@@ -475,7 +481,12 @@ pub fn lowest_feasible_swivel(
 
 /// The shared solver: right-arm frame inside, mirrored at the boundary.
 /// Returns (joints, elbow, swivel).
-fn solve(arm: &Arm, wrist: &Vec3, k: Option<&Mat3>, swivel: Swivel) -> Result<([f64; 7], Vec3, f64)> {
+fn solve(
+    arm: &Arm,
+    wrist: &Vec3,
+    k: Option<&Mat3>,
+    swivel: Swivel,
+) -> Result<([f64; 7], Vec3, f64)> {
     finite3(wrist, "wrist")?;
     let left = arm.side() == Side::Left;
     let (w, km) = if left {

@@ -1,6 +1,6 @@
 //! Forward kinematics, Eqs 1-6, and the joint axes.
 
-use crate::math::{finite_joints, mirror_rotation, mirror_vector, sin_cos};
+use crate::math::{finite_joints, mirror_rotation, mirror_vector, sin_cos_n};
 use crate::model::{Arm, Side};
 use crate::{Joints, Mat3, Result, Vec3};
 
@@ -56,14 +56,15 @@ impl Chain {
     /// entries of `Cx Cy Cz` are single products of sines and cosines.
     #[inline]
     pub(crate) fn new(lengths: &[f64; 3], q: &Joints) -> Chain {
-        let (s1, c1) = sin_cos(q[0]);
-        let (s2, c2) = sin_cos(q[1]);
-        let (s3, c3) = sin_cos(q[2]);
-        let (s4, c4) = sin_cos(q[3]);
-        let (s5, c5) = sin_cos(q[4]);
-        let (s6, c6) = sin_cos(q[5]);
-        let (s7, c7) = sin_cos(q[6]);
-        Chain::from_sin_cos(lengths, [s1, s2, s3, s4, s5, s6, s7], [c1, c2, c3, c4, c5, c6, c7])
+        // Padded to eight lanes so the vectorised kernel has no remainder.
+        let (s, c) = sin_cos_n(&[q[0], q[1], q[2], q[3], q[4], q[5], q[6], 0.0]);
+        let [s1, s2, s3, s4, s5, s6, s7, _] = s;
+        let [c1, c2, c3, c4, c5, c6, c7, _] = c;
+        Chain::from_sin_cos(
+            lengths,
+            [s1, s2, s3, s4, s5, s6, s7],
+            [c1, c2, c3, c4, c5, c6, c7],
+        )
     }
 
     #[inline]

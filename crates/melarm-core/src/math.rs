@@ -3,10 +3,100 @@
 
 use crate::{Mat3, Vec3};
 
+// Fast scalar trigonometry. The chain, IK and statics spend most of their
+// time in sin/cos/atan2; a general-purpose libm call costs 10-20 ns, these
+// kernels a few, with errors of about one ulp (checked against libm in the
+// tests below). Minimax coefficients are the classic fdlibm kernels'.
+
+/// pi/2 split into three parts for Cody-Waite reduction: the first two carry
+/// 33 bits each, so `k * PIO2_1` and `k * PIO2_2` are exact for `|k| < 2^20`.
+const PIO2_1: f64 = 1.570_796_326_734_125_614_17;
+const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
+const PIO2_3: f64 = 2.022_266_248_795_950_631_54e-21;
+const TWO_OVER_PI: f64 = core::f64::consts::FRAC_2_PI;
+/// Beyond this the fast reduction loses bits; libm's exact reduction takes over.
+const FAST_REDUCTION_LIMIT: f64 = 1.0e5;
+
+const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+const C2: f64 = -1.388_888_888_887_410_957_49e-03;
+const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+/// 1.5 * 2^52: adding and subtracting it rounds an `f64` of magnitude below
+/// 2^51 to the nearest integer, and leaves that integer in the low bits.
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+
+/// Sine and cosine of `x` on `|r| <= pi/4` after reduction, unsigned, plus
+/// the quadrant bits. Pure arithmetic so that loops over arrays vectorise.
+#[inline(always)]
+fn sin_cos_reduced(x: f64) -> (f64, f64, u64) {
+    let t = x * TWO_OVER_PI + ROUND_MAGIC;
+    let k = t.to_bits();
+    let kf = t - ROUND_MAGIC;
+    let r = ((x - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
+    let z = r * r;
+    let sp = S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)));
+    let s = r + r * z * (S1 + z * sp);
+    let cp = C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))));
+    let c = (1.0 - 0.5 * z) + z * z * cp;
+    (s, c, k)
+}
+
+/// Applies quadrant `k`: odd swaps sine and cosine; bit 1 of k negates the
+/// sine, bit 1 of k + 1 the cosine. Bit operations, no branches.
+#[inline(always)]
+fn quadrant(s: f64, c: f64, k: u64) -> (f64, f64) {
+    let swap = 0u64.wrapping_sub(k & 1);
+    let (sb, cb) = (s.to_bits(), c.to_bits());
+    let so = (sb & !swap) | (cb & swap);
+    let co = (cb & !swap) | (sb & swap);
+    let s_sign = (k & 2) << 62;
+    let c_sign = (k.wrapping_add(1) & 2) << 62;
+    (f64::from_bits(so ^ s_sign), f64::from_bits(co ^ c_sign))
+}
+
 /// `sin` and `cos` of one angle in one call.
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    libm::sincos(x)
+    if x.abs() < FAST_REDUCTION_LIMIT {
+        let (s, c, k) = sin_cos_reduced(x);
+        quadrant(s, c, k)
+    } else {
+        libm::sincos(x)
+    }
+}
+
+/// Sines and cosines of several angles at once (the seven joints, padded to
+/// eight): two vectorisable passes when every angle is in the fast range.
+#[inline(always)]
+pub(crate) fn sin_cos_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let mut s = [0.0; N];
+    let mut c = [0.0; N];
+    let fast = x
+        .iter()
+        .fold(true, |a, v| a & (v.abs() < FAST_REDUCTION_LIMIT));
+    if fast {
+        let mut k = [0u64; N];
+        for i in 0..N {
+            (s[i], c[i], k[i]) = sin_cos_reduced(x[i]);
+        }
+        for i in 0..N {
+            (s[i], c[i]) = quadrant(s[i], c[i], k[i]);
+        }
+    } else {
+        for i in 0..N {
+            (s[i], c[i]) = libm::sincos(x[i]);
+        }
+    }
+    (s, c)
 }
 
 #[inline(always)]
@@ -14,9 +104,67 @@ pub(crate) fn sqrt(x: f64) -> f64 {
     libm::sqrt(x)
 }
 
+const AT: [f64; 11] = [
+    3.333_333_333_333_293_180_27e-01,
+    -1.999_999_999_987_648_324_76e-01,
+    1.428_571_427_250_346_637_11e-01,
+    -1.111_111_040_546_235_578_80e-01,
+    9.090_887_133_436_506_561_96e-02,
+    -7.691_876_205_044_829_994_95e-02,
+    6.661_073_137_387_531_206_69e-02,
+    -5.833_570_133_790_573_486_45e-02,
+    4.976_877_994_615_932_360_17e-02,
+    -3.653_157_274_421_691_552_70e-02,
+    1.628_582_011_536_578_236_23e-02,
+];
+const PI_4_HI: f64 = 7.853_981_633_974_482_789_99e-01;
+const PI_4_LO: f64 = 3.061_616_997_868_383_017_93e-17;
+const PI_2_HI: f64 = 1.570_796_326_794_896_558_00e+00;
+const PI_2_LO: f64 = 6.123_233_995_736_766_035_87e-17;
+const PI_HI: f64 = 3.141_592_653_589_793_116_00e+00;
+const PI_LO: f64 = 1.224_646_799_147_353_207_17e-16;
+const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
+
+/// `atan2(y, x)` for finite arguments, in `(-pi, pi]` (a negative zero `y`
+/// counts as positive, so the result is never `-pi`); `atan2(0, 0) = 0`.
+///
+/// Branch-free, so that [`atan2_n`] vectorises: the octant reduction
+/// `atan(n/d) = pi/4 + atan((n - d)/(n + d))` for `n > tan(pi/8) d` keeps
+/// the polynomial's argument within `tan(pi/8)` with a single division.
 #[inline(always)]
 pub(crate) fn atan2(y: f64, x: f64) -> f64 {
-    libm::atan2(y, x)
+    let (ay, ax) = (y.abs(), x.abs());
+    let swap = ay > ax;
+    let num = if swap { ax } else { ay };
+    let den = if swap { ay } else { ax };
+    let big = num > TAN_PI_8 * den;
+    let un = if big { num - den } else { num };
+    let ud = if big { num + den } else { den };
+    // den == 0 means x = y = 0: give 0.
+    let u = if den > 0.0 { un / ud } else { 0.0 };
+    let z = u * u;
+    let w = z * z;
+    let s1 = z * (AT[0] + w * (AT[2] + w * (AT[4] + w * (AT[6] + w * (AT[8] + w * AT[10])))));
+    let s2 = w * (AT[1] + w * (AT[3] + w * (AT[5] + w * (AT[7] + w * AT[9]))));
+    let p = u * (s1 + s2);
+    let a = if big {
+        PI_4_HI + ((PI_4_LO - p) + u)
+    } else {
+        u - p
+    };
+    let a = if swap { PI_2_HI - (a - PI_2_LO) } else { a };
+    let a = if x < 0.0 { PI_HI - (a - PI_LO) } else { a };
+    if y < 0.0 { -a } else { a }
+}
+
+/// [`atan2`] over arrays: one vectorisable pass.
+#[inline(always)]
+pub(crate) fn atan2_n<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
+    let mut out = [0.0; N];
+    for i in 0..N {
+        out[i] = atan2(y[i], x[i]);
+    }
+    out
 }
 
 /// Wraps an angle into `(-pi, pi]`.
@@ -72,13 +220,20 @@ pub fn mirror_rotation(r: &Mat3) -> Mat3 {
 /// Checks that `r` is a proper rotation within `tol` (entries of `R^T R - I`
 /// and `det R - 1`).
 pub(crate) fn check_rotation(r: &Mat3, tol: f64) -> crate::Result<()> {
-    if !r.iter().all(|v| v.is_finite()) {
+    if !r.iter().fold(true, |a, v| a & v.is_finite()) {
         return Err(crate::Error::NonFinite { what: "rotation" });
     }
-    let e = r.transpose() * r - Mat3::identity();
-    let orth = e.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let det = r.determinant();
-    if orth > tol || (det - 1.0).abs() > tol {
+    // R^T R - I has six distinct entries: the columns' norms and dot products.
+    let (c0, c1, c2) = (r.column(0), r.column(1), r.column(2));
+    let orth = (c0.norm_squared() - 1.0)
+        .abs()
+        .max((c1.norm_squared() - 1.0).abs())
+        .max((c2.norm_squared() - 1.0).abs())
+        .max(c0.dot(&c1).abs())
+        .max(c0.dot(&c2).abs())
+        .max(c1.dot(&c2).abs());
+    let det = c0.dot(&c1.cross(&c2));
+    if !(orth <= tol && (det - 1.0).abs() <= tol) {
         return Err(crate::Error::NotARotation {
             orthogonality_error: orth,
             determinant: det,
@@ -105,5 +260,67 @@ pub(crate) fn finite_joints(q: &crate::Joints, what: &'static str) -> crate::Res
         Ok(())
     } else {
         Err(crate::Error::NonFinite { what })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ulps(a: f64, b: f64) -> f64 {
+        (a - b).abs() / f64::EPSILON / b.abs().max(f64::MIN_POSITIVE)
+    }
+
+    #[test]
+    fn sin_cos_match_libm() {
+        let mut worst: f64 = 0.0;
+        let mut x = -FAST_REDUCTION_LIMIT * 1.01;
+        // Dense near the joint ranges, sparse out to the fast-reduction limit.
+        while x < FAST_REDUCTION_LIMIT * 1.01 {
+            let (s, c) = sin_cos(x);
+            let (ls, lc) = libm::sincos(x);
+            worst = worst.max((s - ls).abs()).max((c - lc).abs());
+            x += if x.abs() < 10.0 { 1.0e-4 } else { 0.37 };
+        }
+        assert!(worst < 4.0 * f64::EPSILON, "{worst:e}");
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        let xs = [0.1, -2.0, 3.0, 7.5, -100.0, 1e4, 0.0];
+        let (s7, c7) = sin_cos_n(&xs);
+        for i in 0..7 {
+            assert_eq!((s7[i], c7[i]), sin_cos(xs[i]));
+        }
+        let (sb, _) = sin_cos_n(&[1e300, 0.5]);
+        assert_eq!(sb[0], libm::sin(1e300));
+        for x in [1e300, -1e20, f64::NAN, f64::INFINITY] {
+            let (s, c) = sin_cos(x);
+            let (ls, lc) = libm::sincos(x);
+            assert!(s.to_bits() == ls.to_bits() && c.to_bits() == lc.to_bits());
+        }
+    }
+
+    #[test]
+    fn atan2_matches_libm() {
+        let mut worst: f64 = 0.0;
+        let n = 2000;
+        for i in 0..n {
+            for j in 0..n {
+                let y = -1.5 + 3.0 * i as f64 / n as f64;
+                let x = -1.5 + 3.0 * j as f64 / n as f64 + 1e-7;
+                let a = atan2(y, x);
+                let l = libm::atan2(y, x);
+                worst = worst.max(ulps(a, l));
+            }
+        }
+        assert!(worst < 2.0, "{worst} ulp");
+        assert_eq!(atan2(0.0, 0.0), 0.0);
+        assert_eq!(atan2(-0.0, -1.0), core::f64::consts::PI);
+        assert_eq!(atan2(1e-300, 1.0), 1e-300);
+        assert!((atan2(1.0, 0.0) - core::f64::consts::FRAC_PI_2).abs() == 0.0);
+        let ys = [0.3, -0.2, 5.0, -7.0, 0.0];
+        let xs = [1.0, -3.0, 0.1, -0.1, -1.0];
+        let a = atan2_n(&ys, &xs);
+        for i in 0..5 {
+            assert_eq!(a[i], atan2(ys[i], xs[i]));
+        }
     }
 }

@@ -9,7 +9,9 @@
 
 use crate::error::{Error, Result, Singularity};
 use crate::kinematics::Chain;
-use crate::math::{finite_joints, finite3, mirror_vector, sqrt};
+use crate::math::{atan2, finite_joints, finite3, mirror_vector, sin_cos, sqrt};
+
+const SQRT_3: f64 = 1.732_050_807_568_877_2;
 use crate::model::{Arm, Side};
 use crate::{Jacobian, Joints, Vec3};
 
@@ -183,9 +185,11 @@ fn sym3_extreme_eigenvalues(a: &nalgebra::Matrix3<f64>) -> (f64, f64) {
     }
     let b = (a - nalgebra::Matrix3::identity() * q) / p;
     let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
-    let phi = libm::acos(r) / 3.0;
-    let l1 = q + 2.0 * p * libm::cos(phi);
-    let l3 = q + 2.0 * p * libm::cos(phi + 2.0 * core::f64::consts::FRAC_PI_3);
+    // phi = acos(r) / 3; cos(phi + 2 pi / 3) from the same sine and cosine.
+    let phi = atan2(sqrt((1.0 - r * r).max(0.0)), r) / 3.0;
+    let (s, c) = sin_cos(phi);
+    let l1 = q + 2.0 * p * c;
+    let l3 = q + 2.0 * p * (-0.5 * c - 0.5 * SQRT_3 * s);
     let l2 = 3.0 * q - l1 - l3;
     let det = a.determinant();
     let l3 = if l1 * l2 > 0.0 {
@@ -219,7 +223,11 @@ pub fn estimate_force(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceE
     let j = jacobian_right(&ch);
     let a = j * j.transpose();
     let (lmax, lmin) = sym3_extreme_eigenvalues(&a);
-    let condition = if lmin > 0.0 { sqrt(lmax / lmin) } else { f64::INFINITY };
+    let condition = if lmin > 0.0 {
+        sqrt(lmax / lmin)
+    } else {
+        f64::INFINITY
+    };
     let Some(inv) = a.try_inverse().filter(|_| condition <= MAX_FORCE_CONDITION) else {
         return Err(Error::Singular {
             kind: Singularity::RankDeficientJacobian,
@@ -247,5 +255,9 @@ pub fn jacobian_condition(arm: &Arm, q: &Joints) -> Result<f64> {
     finite_joints(q, "q")?;
     let j = jacobian_right(&Chain::new(&arm.lengths(), q));
     let (lmax, lmin) = sym3_extreme_eigenvalues(&(j * j.transpose()));
-    Ok(if lmin > 0.0 { sqrt(lmax / lmin) } else { f64::INFINITY })
+    Ok(if lmin > 0.0 {
+        sqrt(lmax / lmin)
+    } else {
+        f64::INFINITY
+    })
 }

@@ -123,7 +123,11 @@ pub fn box_from_left_hand(
 /// left shoulder frame S', implied by the left hand's pose through the held
 /// box: `P'_h + l0 x_B`, with `x_B` the box's x axis recovered from the left
 /// hand's rotation. (The paper prints `-l0 h1`, measuring x the other way.)
-pub fn right_point_in_left_frame(grasp: &Grasp, left_position: &Vec3, left_rotation: &Mat3) -> Vec3 {
+pub fn right_point_in_left_frame(
+    grasp: &Grasp,
+    left_position: &Vec3,
+    left_rotation: &Mat3,
+) -> Vec3 {
     let rotation = left_rotation * grasp.left_hand_in_box().transpose();
     left_position + rotation.column(0) * grasp.width
 }
