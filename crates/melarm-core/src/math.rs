@@ -1,6 +1,10 @@
 //! Elementary rotations (Eq 4), the mirror map, and the scalar math the core
 //! uses (through `libm`, so the crate needs no `std`).
 
+// The kernel coefficients below are quoted with all the digits of their
+// published minimax fits; the last few round away, which is harmless.
+#![allow(clippy::excessive_precision)]
+
 use crate::{Mat3, Vec3};
 
 // Fast scalar trigonometry. The chain, IK and statics spend most of their
@@ -117,11 +121,11 @@ const AT: [f64; 11] = [
     -3.653_157_274_421_691_552_70e-02,
     1.628_582_011_536_578_236_23e-02,
 ];
-const PI_4_HI: f64 = 7.853_981_633_974_482_789_99e-01;
+const PI_4_HI: f64 = core::f64::consts::FRAC_PI_4;
 const PI_4_LO: f64 = 3.061_616_997_868_383_017_93e-17;
-const PI_2_HI: f64 = 1.570_796_326_794_896_558_00e+00;
+const PI_2_HI: f64 = core::f64::consts::FRAC_PI_2;
 const PI_2_LO: f64 = 6.123_233_995_736_766_035_87e-17;
-const PI_HI: f64 = 3.141_592_653_589_793_116_00e+00;
+const PI_HI: f64 = core::f64::consts::PI;
 const PI_LO: f64 = 1.224_646_799_147_353_207_17e-16;
 const TAN_PI_8: f64 = 0.414_213_562_373_095_03;
 
