@@ -1,1 +1,36 @@
-//! placeholder
+//! `melarm._melarm`: the Python extension module of melarm.
+//!
+//! The public Python API is the `melarm` package (`python/melarm`), which
+//! re-exports this module. Layout:
+//!
+//! - [`arm`]: the `Arm` class (every algorithm of `melarm-core` as a method),
+//!   `Pose` and `ForceEstimate`;
+//! - [`convert`]: numpy conversion and shape checks, the batch driver that
+//!   releases the GIL, the `errors="raise" | "nan"` modes;
+//! - [`errors`]: the exception hierarchy and the one mapping from
+//!   `melarm_core::Error` to Python exceptions.
+
+use pyo3::prelude::*;
+
+mod arm;
+mod convert;
+mod errors;
+
+/// Closed-form kinematics and statics of the 1974 MELARM 7-joint arm.
+///
+/// Use the ``melarm`` package rather than this module directly.
+#[pymodule(gil_used = false)]
+fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<arm::PyArm>()?;
+    m.add_class::<arm::PyPose>()?;
+    m.add_class::<arm::PyForceEstimate>()?;
+    m.add_function(wrap_pyfunction!(arm::_arm_from_state, m)?)?;
+    m.add("MelarmError", py.get_type::<errors::MelarmError>())?;
+    for t in errors::ALL {
+        m.add(t.name, t.get(py)?)?;
+    }
+    m.add("STANDARD_GRAVITY", melarm_core::STANDARD_GRAVITY)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,383 @@
+//! numpy in and out: every conversion and shape check of the bindings.
+//!
+//! An input is "one item" (shape `item`, e.g. `(7,)`) or "a batch" (shape
+//! `(..., *item)`); the leading shape is carried through to the outputs.
+//! float64 numpy arrays are read in place (C-contiguous) or copied once
+//! (strided); anything else goes through `numpy.asarray` and must then have
+//! an integer or floating dtype, which is cast to float64. Complex, boolean,
+//! string and object data are refused with a `ValueError`.
+
+use melarm_core::Error;
+use numpy::ndarray::{Array, IxDyn};
+use numpy::prelude::*;
+use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArray};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::PyModule;
+
+use crate::errors::{self, At};
+
+static NUMPY: PyOnceLock<Py<PyModule>> = PyOnceLock::new();
+
+fn numpy_module(py: Python<'_>) -> PyResult<&Bound<'_, PyModule>> {
+    NUMPY
+        .get_or_try_init(py, || Ok(py.import("numpy")?.unbind()))
+        .map(|m| m.bind(py))
+}
+
+/// `(7,)` or `(N, 7)` style description for messages.
+fn shape_text(item: &[usize]) -> String {
+    let one = item.iter().map(|d| d.to_string()).collect::<Vec<_>>();
+    let single = if one.len() == 1 {
+        format!("({},)", one[0])
+    } else {
+        format!("({})", one.join(", "))
+    };
+    format!("{single} or (N, {})", one.join(", "))
+}
+
+/// A float64 view of one input: its data in C order and its leading shape.
+pub(crate) struct Items<'py> {
+    arr: PyReadonlyArrayDyn<'py, f64>,
+    owned: Option<Vec<f64>>,
+    /// Leading (batch) shape; empty for a single item.
+    pub(crate) lead: Vec<usize>,
+    /// Number of items (1 for a single item).
+    pub(crate) n: usize,
+    /// Values per item.
+    pub(crate) width: usize,
+}
+
+impl Items<'_> {
+    /// All values, C order.
+    pub(crate) fn data(&self) -> &[f64] {
+        match &self.owned {
+            Some(v) => v,
+            // Contiguity was checked when `owned` was left empty.
+            None => self.arr.as_slice().unwrap_or(&[]),
+        }
+    }
+
+    /// A `Send` accessor of items by index; a single item broadcasts.
+    pub(crate) fn rows(&self) -> Rows<'_> {
+        Rows {
+            data: self.data(),
+            width: self.width,
+            step: if self.lead.is_empty() { 0 } else { self.width },
+        }
+    }
+
+    /// Whether this is one item (no leading shape).
+    pub(crate) fn single(&self) -> bool {
+        self.lead.is_empty()
+    }
+}
+
+/// Items of one input by index, without the Python objects (so it can cross
+/// `Python::detach`).
+#[derive(Clone, Copy)]
+pub(crate) struct Rows<'a> {
+    data: &'a [f64],
+    width: usize,
+    step: usize,
+}
+
+impl<'a> Rows<'a> {
+    #[inline(always)]
+    pub(crate) fn get(&self, i: usize) -> &'a [f64] {
+        let s = i * self.step;
+        &self.data[s..s + self.width]
+    }
+}
+
+/// Converts `obj` to float64 items of shape `item`.
+///
+/// # Errors
+/// `ValueError` for a dtype that is not integer or floating after
+/// `numpy.asarray`, or a shape that is not `item` or `(..., *item)`; numpy's
+/// own error for something it cannot make an array of.
+pub(crate) fn items<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    item: &[usize],
+) -> PyResult<Items<'py>> {
+    let arr: Bound<'py, PyArrayDyn<f64>> = match obj.cast::<PyArrayDyn<f64>>() {
+        Ok(a) => a.clone(),
+        Err(_) => to_float_array(obj, name)?,
+    };
+    let shape = arr.shape();
+    let k = item.len();
+    if shape.len() < k || shape[shape.len() - k..] != *item {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape {}, got shape {:?}",
+            shape_text(item),
+            shape
+        )));
+    }
+    let lead = shape[..shape.len() - k].to_vec();
+    let n = lead.iter().product();
+    let width = item.iter().product();
+    let ro = arr
+        .try_readonly()
+        .map_err(|e| PyValueError::new_err(format!("{name}: cannot read the array: {e}")))?;
+    // `as_slice` also accepts Fortran order; the items need C order.
+    let owned = if arr.is_c_contiguous() && ro.as_slice().is_ok() {
+        None
+    } else {
+        Some(ro.as_array().iter().copied().collect())
+    };
+    Ok(Items {
+        arr: ro,
+        owned,
+        lead,
+        n,
+        width,
+    })
+}
+
+#[cold]
+fn to_float_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let py = obj.py();
+    let np = numpy_module(py)?;
+    let a = np.call_method1("asarray", (obj,))?;
+    let ua = a.cast::<PyUntypedArray>()?;
+    let dtype = ua.dtype();
+    match dtype.kind() {
+        b'i' | b'u' | b'f' => {}
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "{name} must hold real numbers (it is converted to float64), \
+                 got an array of dtype {}",
+                dtype.str()?
+            )));
+        }
+    }
+    let f = a.call_method1("astype", (np.getattr("float64")?,))?;
+    Ok(f.cast_into::<PyArrayDyn<f64>>()?)
+}
+
+/// The common leading shape of two inputs: equal, or one of them single.
+pub(crate) fn broadcast(a: &Items<'_>, an: &str, b: &Items<'_>, bn: &str) -> PyResult<Vec<usize>> {
+    if a.lead == b.lead || b.single() {
+        Ok(a.lead.clone())
+    } else if a.single() {
+        Ok(b.lead.clone())
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{an} and {bn} have different batch shapes {:?} and {:?} \
+             (they must be equal, or one of them a single item)",
+            a.lead, b.lead
+        )))
+    }
+}
+
+/// A float64 numpy array of shape `lead + item` owning `data` (no copy).
+pub(crate) fn out_array<'py>(
+    py: Python<'py>,
+    lead: &[usize],
+    item: &[usize],
+    data: Vec<f64>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let shape: Vec<usize> = lead.iter().chain(item).copied().collect();
+    let a = Array::from_shape_vec(IxDyn(&shape), data)
+        .map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// How a batch treats an item whose computation fails.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Mode {
+    /// Raise on the first failing item, naming its index.
+    Raise,
+    /// Fill the failing item's outputs with NaN.
+    Nan,
+}
+
+/// Parses `errors="raise" | "nan"`.
+pub(crate) fn mode(errors: &str) -> PyResult<Mode> {
+    match errors {
+        "raise" => Ok(Mode::Raise),
+        "nan" => Ok(Mode::Nan),
+        other => Err(PyValueError::new_err(format!(
+            "errors must be \"raise\" or \"nan\", got {other:?}"
+        ))),
+    }
+}
+
+/// Fewest items worth a thread of their own (a thread costs some tens of
+/// microseconds to start; the cheapest item about 0.1 us).
+const MIN_ITEMS_PER_THREAD: usize = 16_384;
+
+/// Most threads a batch may use: `MELARM_NUM_THREADS` if set to a positive
+/// integer (1 turns threading off), else the available parallelism. Read
+/// once per process.
+fn max_threads() -> usize {
+    static MAX: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *MAX.get_or_init(|| {
+        std::env::var("MELARM_NUM_THREADS")
+            .ok()
+            .and_then(|v| v.trim().parse::<usize>().ok())
+            .filter(|&t| t > 0)
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |t| t.get()))
+    })
+}
+
+/// How many threads a batch of `n` items uses.
+fn threads_for(n: usize) -> usize {
+    max_threads().min(n / MIN_ITEMS_PER_THREAD).max(1)
+}
+
+/// Runs `item(i)` for the `n` items and hands each result (or `None` for a
+/// failure under [`Mode::Nan`]) to `write(i, ..)` in index order. Batches
+/// run with the GIL released and touch no Python object; large ones are
+/// split over threads (see [`threads_for`]), with the same results and the
+/// same first failure as a serial run. The first failure under
+/// [`Mode::Raise`] becomes the Python exception, with its index.
+pub(crate) fn drive<R, F, W>(
+    py: Python<'_>,
+    lead: &[usize],
+    n: usize,
+    mode: Mode,
+    item: F,
+    mut write: W,
+) -> PyResult<()>
+where
+    R: Copy + Send,
+    F: Fn(usize) -> Result<R, Error> + Send + Sync,
+    W: FnMut(usize, Option<&R>) + Send,
+{
+    let mut emit = move |i: usize, r: Result<R, Error>| -> Result<(), (usize, Error)> {
+        match r {
+            Ok(r) => write(i, Some(&r)),
+            Err(_) if mode == Mode::Nan => write(i, None),
+            Err(e) => return Err((i, e)),
+        }
+        Ok(())
+    };
+    let threads = threads_for(n);
+    let mut run = move || -> Result<(), (usize, Error)> {
+        if threads <= 1 {
+            for i in 0..n {
+                emit(i, item(i))?;
+            }
+            return Ok(());
+        }
+        let results = parallel(n, threads, &item);
+        for (i, r) in results.into_iter().enumerate() {
+            emit(i, r)?;
+        }
+        Ok(())
+    };
+    let batch = !lead.is_empty();
+    let res = if batch { py.detach(run) } else { run() };
+    res.map_err(|(i, e)| {
+        let at = if batch {
+            At {
+                index: Some(i),
+                lead,
+            }
+        } else {
+            At::SINGLE
+        };
+        errors::to_pyerr(py, e, at)
+    })
+}
+
+/// `item(0..n)` over `threads` contiguous chunks, in order. The first chunk
+/// runs on the calling thread; a chunk whose thread cannot be started runs
+/// there too.
+fn parallel<R, F>(n: usize, threads: usize, item: &F) -> Vec<Result<R, Error>>
+where
+    R: Copy + Send,
+    F: Fn(usize) -> Result<R, Error> + Sync,
+{
+    let placeholder: Result<R, Error> = Err(Error::NonFinite { what: "unset" });
+    let mut out = vec![placeholder; n];
+    let chunk = n.div_ceil(threads);
+    let fill = |base: usize, part: &mut [Result<R, Error>]| {
+        for (k, slot) in part.iter_mut().enumerate() {
+            *slot = item(base + k);
+        }
+    };
+    let mut failed = Vec::new();
+    std::thread::scope(|s| {
+        let mut parts = out.chunks_mut(chunk).enumerate();
+        let first = parts.next();
+        for (c, part) in parts {
+            let fill = &fill;
+            let spawned =
+                std::thread::Builder::new().spawn_scoped(s, move || fill(c * chunk, part));
+            if spawned.is_err() {
+                // The chunk went down with the closure: redo it below.
+                failed.push(c);
+            }
+        }
+        if let Some((_, part)) = first {
+            fill(0, part);
+        }
+    });
+    for c in failed {
+        let end = ((c + 1) * chunk).min(n);
+        fill(c * chunk, &mut out[c * chunk..end]);
+    }
+    out
+}
+
+/// Writes a 3-vector (or NaN) into row `i` of `out`.
+#[inline(always)]
+pub(crate) fn put3(out: &mut [f64], i: usize, v: Option<&melarm_core::Vec3>) {
+    let o = &mut out[3 * i..3 * i + 3];
+    match v {
+        Some(v) => o.copy_from_slice(v.as_slice()),
+        None => o.fill(f64::NAN),
+    }
+}
+
+/// Writes a 3x3 matrix (or NaN) into row `i` of `out`, row-major as numpy
+/// expects (nalgebra stores columns).
+#[inline(always)]
+pub(crate) fn put33(out: &mut [f64], i: usize, m: Option<&melarm_core::Mat3>) {
+    let o = &mut out[9 * i..9 * i + 9];
+    match m {
+        Some(m) => {
+            for r in 0..3 {
+                for c in 0..3 {
+                    o[3 * r + c] = m[(r, c)];
+                }
+            }
+        }
+        None => o.fill(f64::NAN),
+    }
+}
+
+/// Writes seven joint values (or NaN) into row `i` of `out`.
+#[inline(always)]
+pub(crate) fn put7(out: &mut [f64], i: usize, v: Option<&melarm_core::Joints>) {
+    let o = &mut out[7 * i..7 * i + 7];
+    match v {
+        Some(v) => o.copy_from_slice(v.as_slice()),
+        None => o.fill(f64::NAN),
+    }
+}
+
+/// A 3-vector from three values.
+#[inline(always)]
+pub(crate) fn vec3(s: &[f64]) -> melarm_core::Vec3 {
+    melarm_core::Vec3::new(s[0], s[1], s[2])
+}
+
+/// A rotation from nine row-major values.
+#[inline(always)]
+pub(crate) fn mat3(s: &[f64]) -> melarm_core::Mat3 {
+    melarm_core::Mat3::from_row_slice(s)
+}
+
+/// Seven joint values.
+#[inline(always)]
+pub(crate) fn joints(s: &[f64]) -> melarm_core::Joints {
+    melarm_core::Joints::from_column_slice(s)
+}

@@ -1,0 +1,63 @@
+"""melarm: closed-form kinematics and statics of the 1974 MELARM 7-joint arm.
+
+MELARM is the anthropomorphous arm of Nakano, Ozaki, Ishida and Kato (4th
+ISIR, 1974). This package is the Python face of the ``melarm-core`` Rust
+crate: forward and inverse kinematics (the paper's lowest elbow, the swivel
+family and the lowest posture within the joint limits), gravity and
+external-force joint torques, the hand Jacobian and the hand force estimated
+from joint torques.
+
+Conventions: SI units (m, kg, N, N m) and radians; float64 arrays. The
+right shoulder frame S has i to the robot's right, j forward, k up; with all
+angles zero the arm hangs straight down. Torques are those applied *on* the
+joints (minus a rigid-body library's generalized gravity).
+
+Every method of :class:`Arm` accepts one item or a batch (leading shapes are
+carried through), runs batches with the GIL released, and raises the
+exceptions below (all subclasses of :class:`MelarmError`, and of
+``ValueError`` where the input is at fault).
+
+Example::
+
+    import numpy as np
+    import melarm
+
+    arm = melarm.Arm("right")             # Table 1; Arm("left") is its mirror
+    pose = arm.fk([0.3, -0.2, 0.1, 0.5, 0.2, 0.1, -0.1])
+    q = arm.ik(pose.hand, pose.hand_rotation, swivel="lowest-feasible")
+    tau = arm.gravity_torques(q)          # (7,) N m, applied on the joints
+    qs = np.random.default_rng(0).uniform(-0.5, 0.5, (100_000, 7))
+    J = arm.jacobian(qs)                  # (100000, 3, 7), GIL released
+"""
+
+from melarm._melarm import (
+    STANDARD_GRAVITY,
+    Arm,
+    ForceEstimate,
+    InvalidParameterError,
+    JointLimitError,
+    MelarmError,
+    NonFiniteError,
+    NotARotationError,
+    Pose,
+    SingularityError,
+    UnreachableError,
+    __version__,
+)
+
+__all__ = [
+    # Model and results.
+    "Arm",
+    "Pose",
+    "ForceEstimate",
+    "STANDARD_GRAVITY",
+    # Exceptions.
+    "MelarmError",
+    "UnreachableError",
+    "JointLimitError",
+    "SingularityError",
+    "NonFiniteError",
+    "NotARotationError",
+    "InvalidParameterError",
+    "__version__",
+]

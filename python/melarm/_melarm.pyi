@@ -1,0 +1,188 @@
+"""Type stubs of the ``melarm._melarm`` extension module (checked by
+``python -m mypy.stubtest melarm._melarm``)."""
+
+from typing import Any, Literal, final, overload
+
+import numpy as np
+import numpy.typing as npt
+
+_F64 = npt.NDArray[np.float64]
+_Errors = Literal["raise", "nan"]
+_Swivel = float | Literal["lowest", "lowest-feasible"]
+
+__all__ = [
+    "Arm",
+    "Pose",
+    "ForceEstimate",
+    "_arm_from_state",
+    "MelarmError",
+    "UnreachableError",
+    "JointLimitError",
+    "SingularityError",
+    "NonFiniteError",
+    "NotARotationError",
+    "InvalidParameterError",
+    "STANDARD_GRAVITY",
+    "__version__",
+]
+
+__version__: str
+STANDARD_GRAVITY: float
+
+class MelarmError(Exception):
+    """Base class of every error raised by melarm's computations."""
+
+    index: int | None
+
+class UnreachableError(MelarmError, ValueError):
+    """The wrist target lies outside the reachable shell."""
+
+    distance: float
+    min: float
+    max: float
+
+class JointLimitError(MelarmError, ValueError):
+    """A joint angle is outside the arm's limits."""
+
+    joint: int
+    value: float
+    min: float
+    max: float
+
+class SingularityError(MelarmError, ValueError):
+    """A singular posture with no answer."""
+
+    kind: Literal["wrist-at-shoulder", "rank-deficient-jacobian"]
+
+class NonFiniteError(MelarmError, ValueError):
+    """An input holds a NaN or an infinity."""
+
+    what: str
+
+class NotARotationError(MelarmError, ValueError):
+    """A rotation argument is not a proper rotation matrix."""
+
+    orthogonality_error: float
+    determinant: float
+    tolerance: float
+
+class InvalidParameterError(MelarmError, ValueError):
+    """A model parameter passed to ``Arm`` is out of its domain."""
+
+    name: str
+    value: float
+    reason: str
+
+@final
+class Pose:
+    """The result of ``Arm.fk``: points (..., 3) and rotations (..., 3, 3)."""
+
+    @property
+    def elbow(self) -> _F64: ...
+    @property
+    def wrist(self) -> _F64: ...
+    @property
+    def hand(self) -> _F64: ...
+    @property
+    def elbow_rotation(self) -> _F64: ...
+    @property
+    def wrist_rotation(self) -> _F64: ...
+    @property
+    def hand_rotation(self) -> _F64: ...
+
+@final
+class ForceEstimate:
+    """The result of ``Arm.estimate_force(..., return_info=True)``."""
+
+    @property
+    def force(self) -> _F64: ...
+    # float for a single item, (...,) float64 array for a batch (a union
+    # return would force every caller to narrow it).
+    @property
+    def condition(self) -> Any: ...
+    @property
+    def residual(self) -> Any: ...
+
+@final
+class Arm:
+    """A MELARM arm: Table 1's model, or a variant of it."""
+
+    def __new__(
+        cls,
+        side: Literal["right", "left"] = "right",
+        *,
+        lengths: npt.ArrayLike | None = None,
+        masses: npt.ArrayLike | None = None,
+        com_ratios: npt.ArrayLike | None = None,
+        limits: npt.ArrayLike | None = ...,
+        rates: npt.ArrayLike | None = None,
+        gravity: float | None = None,
+    ) -> Arm: ...
+    @property
+    def side(self) -> Literal["right", "left"]: ...
+    @property
+    def lengths(self) -> tuple[float, float, float]: ...
+    @property
+    def masses(self) -> tuple[float, float, float]: ...
+    @property
+    def com_ratios(self) -> tuple[float, float, float]: ...
+    @property
+    def limits(self) -> _F64 | None: ...
+    @property
+    def rates(self) -> _F64: ...
+    @property
+    def gravity(self) -> float: ...
+    def with_side(self, side: Literal["right", "left"]) -> Arm: ...
+    def without_limits(self) -> Arm: ...
+    def fk(self, q: npt.ArrayLike, *, errors: _Errors = "raise") -> Pose: ...
+    def ik_wrist(
+        self, wrist: npt.ArrayLike, swivel: _Swivel = 0.0, *, errors: _Errors = "raise"
+    ) -> _F64: ...
+    def ik(
+        self,
+        position: npt.ArrayLike,
+        rotation: npt.ArrayLike,
+        target: Literal["hand", "wrist"] = "hand",
+        swivel: _Swivel = 0.0,
+        *,
+        errors: _Errors = "raise",
+    ) -> _F64: ...
+    def gravity_torques(self, q: npt.ArrayLike, *, errors: _Errors = "raise") -> _F64: ...
+    def potential_energy(self, q: npt.ArrayLike, *, errors: _Errors = "raise") -> Any:
+        """A float for a single posture, a (...,) float64 array for a batch."""
+    def external_torques(
+        self, q: npt.ArrayLike, force: npt.ArrayLike, *, errors: _Errors = "raise"
+    ) -> _F64: ...
+    def jacobian(self, q: npt.ArrayLike, *, errors: _Errors = "raise") -> _F64: ...
+    @overload
+    def estimate_force(
+        self,
+        q: npt.ArrayLike,
+        measured_torques: npt.ArrayLike,
+        *,
+        return_info: Literal[False] = False,
+        errors: _Errors = "raise",
+    ) -> _F64: ...
+    @overload
+    def estimate_force(
+        self,
+        q: npt.ArrayLike,
+        measured_torques: npt.ArrayLike,
+        *,
+        return_info: Literal[True],
+        errors: _Errors = "raise",
+    ) -> ForceEstimate: ...
+    def within_limits(self, q: npt.ArrayLike) -> Any:
+        """A bool for a single posture, a (...,) bool array for a batch."""
+    def __eq__(self, value: object, /) -> bool: ...
+    def __reduce__(self) -> tuple[object, ...]: ...
+
+def _arm_from_state(
+    side: str,
+    lengths: npt.ArrayLike,
+    masses: npt.ArrayLike,
+    com_ratios: npt.ArrayLike,
+    limits: npt.ArrayLike | None,
+    rates: npt.ArrayLike,
+    gravity: float,
+) -> Arm: ...
