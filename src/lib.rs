@@ -5,4 +5,9 @@
 //! root, next to each other and to the Python tests.
 #![forbid(unsafe_code)]
 
+// The README's Rust examples run as doctests of this crate.
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;
+
 pub use melarm_core::*;
