@@ -28,7 +28,20 @@ Example::
     tau = arm.gravity_torques(q)          # (7,) N m, applied on the joints
     qs = np.random.default_rng(0).uniform(-0.5, 0.5, (100_000, 7))
     J = arm.jacobian(qs)                  # (100000, 3, 7), GIL released
+
+Pictures (optional extras; neither is imported by ``import melarm``):
+
+- :mod:`melarm.plot` (``pip install melarm[plot]``, matplotlib): the paper's
+  figures (working space, lowest elbow, theory against the sensor, the
+  correction path) and a transfer's plots, as matplotlib figures, from a
+  transfer result, a ``melarm transfer --out DIR`` folder or arrays.
+- :mod:`melarm.viz` (``pip install melarm[viz]``, meshcat's three.js
+  viewer): ``melarm.viz.save_html(result_or_dir, "run.html")`` writes one
+  self-contained HTML file that plays a transfer in 3D offline;
+  ``python -m melarm.viz OUT_DIR -o run.html`` does the same from the shell.
 """
+
+from typing import Any as _Any
 
 from melarm._melarm import (
     STANDARD_GRAVITY,
@@ -61,3 +74,13 @@ __all__ = [
     "InvalidParameterError",
     "__version__",
 ]
+
+
+def __getattr__(name: str) -> _Any:
+    # ``melarm.plot`` and ``melarm.viz`` load on first use (they import
+    # nothing heavy themselves; matplotlib and meshcat only when drawing).
+    if name in ("plot", "viz"):
+        import importlib
+
+        return importlib.import_module(f"melarm.{name}")
+    raise AttributeError(f"module 'melarm' has no attribute {name!r}")
