@@ -4,7 +4,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use melarm::batch::ik_batch;
+use melarm::batch::{gravity_torques_batch, gravity_torques_into, ik_batch, jacobian_into};
 use melarm::{
     Arm, Error, IkSolution, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3, estimate_force,
     external_torques, fk, gravity_torques, ik, ik_wrist, jacobian,
@@ -127,6 +127,20 @@ fn benches(c: &mut Criterion) {
                 &mut out,
             )
         })
+    });
+    let qs: Vec<Joints> = (0..m).map(|k| d.q[k % N]).collect();
+    let flat: Vec<[f64; 7]> = qs.iter().map(|q| (*q).into()).collect();
+    let mut g7 = vec![[0.0; 7]; m];
+    g.bench_function("gravity_torques_into_10000", |b| {
+        b.iter(|| gravity_torques_into(&arm, black_box(&flat), &mut g7))
+    });
+    let mut gr: Vec<Result<Joints, Error>> = vec![Ok(Joints::zeros()); m];
+    g.bench_function("gravity_torques_batch_10000", |b| {
+        b.iter(|| gravity_torques_batch(&arm, black_box(&qs), &mut gr))
+    });
+    let mut j21 = vec![[0.0; 21]; m];
+    g.bench_function("jacobian_into_10000", |b| {
+        b.iter(|| jacobian_into(&arm, black_box(&flat), &mut j21))
     });
     g.finish();
 }

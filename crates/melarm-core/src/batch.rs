@@ -1,11 +1,220 @@
-//! Batch forms: many inputs to many outputs in caller-provided slices, one
-//! `Result` per item, no allocation. A length mismatch is the only error of
-//! the call itself.
+//! Batch forms: many inputs to many outputs in caller-provided slices, no
+//! allocation.
+//!
+//! Two shapes:
+//! - `*_batch`: one `Result` per item; a length mismatch is the only error
+//!   of the call itself.
+//! - `*_into` (flat): plain `[f64; 7]` rows in and out, as numpy lays them
+//!   out; a failing item's row is filled with NaN and the call returns the
+//!   first failure as a [`BatchError`] after filling every row. This maps
+//!   onto both "raise on the first bad item" and "NaN for bad items"
+//!   without a per-item status array.
+//!
+//! The statics batches run [`LANES`] postures at a time: their 28 angles go
+//! through the vectorised sine/cosine kernel in one pass (no padding lane)
+//! and the rest of the work is laid out structure-of-arrays so that the
+//! compiler can pair postures in SIMD registers. Every item's arithmetic is
+//! the same as its single call's, so the results are bit-for-bit equal.
 
 use crate::ik::{IkSolution, Swivel, Target, WristSolution};
-use crate::kinematics::Pose;
-use crate::statics::ForceEstimate;
-use crate::{Arm, Error, Jacobian, Joints, Mat3, Result, Vec3};
+use crate::kinematics::{Links, Pose, Trig};
+use crate::math::{fast_range, sin_cos_fast_n};
+use crate::statics::{ForceEstimate, gravity_right, jacobian_rows_right};
+use crate::{Arm, Error, Jacobian, Joints, Mat3, Result, Side, Vec3};
+
+/// How many postures the statics batches process together.
+pub const LANES: usize = 4;
+
+/// The first failing item of a flat (`*_into`) batch call.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BatchError {
+    /// Index of the item. For [`Error::LengthMismatch`] it is the first
+    /// index that one of the slices lacks (and nothing was written).
+    pub index: usize,
+    /// What went wrong with it.
+    pub error: Error,
+}
+
+impl core::fmt::Display for BatchError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "item {}: {}", self.index, self.error)
+    }
+}
+
+impl core::error::Error for BatchError {
+    fn source(&self) -> Option<&(dyn core::error::Error + 'static)> {
+        Some(&self.error)
+    }
+}
+
+#[inline]
+fn flat_len(expected: usize, actual: usize) -> core::result::Result<(), BatchError> {
+    same_len("out", expected, actual).map_err(|error| BatchError {
+        index: expected.min(actual),
+        error,
+    })
+}
+
+/// Runs a per-posture function over `n` postures, [`LANES`] at a time.
+///
+/// `lane` computes one posture's `W` outputs from its sines and cosines; it
+/// is the same code as the single call's, inlined into a loop over the
+/// lanes whose inputs and outputs are structure-of-arrays, so the compiler
+/// can vectorise it across postures. A group with any angle outside the
+/// fast kernel's range (including NaN) goes item by item through `single`,
+/// which gives the single call's result or error. `put(i, r)` receives the
+/// items in index order.
+// Index loops on purpose: the lane index addresses the structure-of-arrays
+// buffers, which is the layout the vectoriser needs.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn run_lanes<const W: usize>(
+    n: usize,
+    get: impl Fn(usize) -> [f64; 7],
+    lane: impl Fn(&Trig) -> [f64; W],
+    single: impl Fn(&[f64; 7]) -> Result<[f64; W]>,
+    mut put: impl FnMut(usize, Result<[f64; W]>),
+) {
+    let groups = n / LANES;
+    for g in 0..groups {
+        let base = g * LANES;
+        // x[j * LANES + l]: joint j of posture base + l.
+        let mut x = [0.0; 7 * LANES];
+        for l in 0..LANES {
+            let q = get(base + l);
+            for j in 0..7 {
+                x[j * LANES + l] = q[j];
+            }
+        }
+        if fast_range(&x) {
+            let (s, c) = sin_cos_fast_n(&x);
+            // y[k][l]: output k of posture base + l.
+            let mut y = [[0.0; LANES]; W];
+            for l in 0..LANES {
+                let t = Trig {
+                    s: core::array::from_fn(|j| s[j * LANES + l]),
+                    c: core::array::from_fn(|j| c[j * LANES + l]),
+                };
+                let v = lane(&t);
+                for k in 0..W {
+                    y[k][l] = v[k];
+                }
+            }
+            for l in 0..LANES {
+                put(base + l, Ok(core::array::from_fn(|k| y[k][l])));
+            }
+        } else {
+            for l in 0..LANES {
+                put(base + l, single(&get(base + l)));
+            }
+        }
+    }
+    for i in groups * LANES..n {
+        put(i, single(&get(i)));
+    }
+}
+
+/// Writes `r` into `row`, or NaN and the first error into `first`.
+#[inline(always)]
+fn put_row<const W: usize>(
+    first: &mut Option<BatchError>,
+    i: usize,
+    row: &mut [f64; W],
+    r: Result<[f64; W]>,
+) {
+    match r {
+        Ok(v) => *row = v,
+        Err(error) => {
+            *row = [f64::NAN; W];
+            if first.is_none() {
+                *first = Some(BatchError { index: i, error });
+            }
+        }
+    }
+}
+
+#[inline(always)]
+fn gravity_lane(arm: &Arm) -> impl Fn(&Trig) -> [f64; 7] + '_ {
+    move |t| gravity_right(arm, &Links::new(t)).into()
+}
+
+#[inline(always)]
+fn gravity_single(arm: &Arm) -> impl Fn(&[f64; 7]) -> Result<[f64; 7]> + '_ {
+    move |q| crate::gravity_torques(arm, &Joints::from(*q)).map(Into::into)
+}
+
+/// Row-major `3 x 7` Jacobian of one posture (left arm mirrored), the
+/// numbers of [`crate::jacobian`].
+///
+/// The Jacobian batches go item by item: its 21 outputs per posture make
+/// the structure-of-arrays transposition cost more than the shared
+/// sine/cosine pass saves.
+#[inline(always)]
+fn jacobian_rows(arm: &Arm, q: &Joints) -> Result<[f64; 21]> {
+    let mut j = jacobian_rows_right(&arm.lengths(), &Links::new(&Trig::checked(q)?));
+    if arm.side() == Side::Left {
+        for v in &mut j[..7] {
+            *v = -*v;
+        }
+    }
+    Ok(j)
+}
+
+/// [`crate::gravity_torques`] over flat rows: `out[i]` gets the torques of
+/// posture `q[i]` (N m), bit-for-bit the single call's, or NaN if that call
+/// fails. Runs [`LANES`] postures at a time (see the module docs).
+///
+/// # Errors
+/// The first failing item (only [`Error::NonFinite`] for a NaN or infinite
+/// angle) after every row is written; [`Error::LengthMismatch`] (nothing
+/// written) if `out.len() != q.len()`.
+///
+/// # Example
+/// ```
+/// use melarm_core::{Arm, Side, batch::gravity_torques_into};
+/// let arm = Arm::melarm(Side::Right);
+/// let q = [[0.0; 7], [0.3, -0.2, 0.1, 0.5, 0.2, 0.1, -0.1], [f64::NAN; 7]];
+/// let mut out = [[0.0; 7]; 3];
+/// let err = gravity_torques_into(&arm, &q, &mut out).unwrap_err();
+/// assert_eq!(err.index, 2);
+/// assert!(out[2][0].is_nan() && out[1][1] != 0.0);
+/// ```
+pub fn gravity_torques_into(
+    arm: &Arm,
+    q: &[[f64; 7]],
+    out: &mut [[f64; 7]],
+) -> core::result::Result<(), BatchError> {
+    flat_len(q.len(), out.len())?;
+    let mut first = None;
+    run_lanes(
+        q.len(),
+        |i| q[i],
+        gravity_lane(arm),
+        gravity_single(arm),
+        |i, r| put_row(&mut first, i, &mut out[i], r),
+    );
+    first.map_or(Ok(()), Err)
+}
+
+/// [`crate::jacobian`] over flat rows: `out[i]` gets the `3 x 7` Jacobian
+/// of posture `q[i]` in row-major order (`out[i][7 * r + c]` is row `r`,
+/// column `c`, as numpy lays out a `(3, 7)` array), bit-for-bit the single
+/// call's, or NaN if that call fails.
+///
+/// # Errors
+/// As [`gravity_torques_into`].
+pub fn jacobian_into(
+    arm: &Arm,
+    q: &[[f64; 7]],
+    out: &mut [[f64; 21]],
+) -> core::result::Result<(), BatchError> {
+    flat_len(q.len(), out.len())?;
+    let mut first = None;
+    for (i, (q, row)) in q.iter().zip(out.iter_mut()).enumerate() {
+        put_row(&mut first, i, row, jacobian_rows(arm, &Joints::from(*q)));
+    }
+    first.map_or(Ok(()), Err)
+}
 
 #[inline]
 fn same_len(what: &'static str, expected: usize, actual: usize) -> Result<()> {
@@ -69,15 +278,20 @@ pub fn ik_batch(
     Ok(())
 }
 
-/// [`crate::gravity_torques`] over a slice.
+/// [`crate::gravity_torques`] over a slice, [`LANES`] postures at a time
+/// (bit-for-bit the single calls' results).
 ///
 /// # Errors
 /// [`Error::LengthMismatch`] if `out.len() != q.len()`.
 pub fn gravity_torques_batch(arm: &Arm, q: &[Joints], out: &mut [Result<Joints>]) -> Result<()> {
     same_len("out", q.len(), out.len())?;
-    for (o, q) in out.iter_mut().zip(q) {
-        *o = crate::gravity_torques(arm, q);
-    }
+    run_lanes(
+        q.len(),
+        |i| q[i].into(),
+        gravity_lane(arm),
+        gravity_single(arm),
+        |i, r| out[i] = r.map(Joints::from),
+    );
     Ok(())
 }
 

@@ -137,17 +137,28 @@ struct ArmSinCos {
 }
 
 impl ArmSinCos {
-    /// `C_w` from the sines and cosines (Eqs 1-2), no trigonometry.
-    #[inline]
-    fn wrist_rotation(&self) -> Mat3 {
+    /// The columns of `C_w` from the sines and cosines (Eqs 1-2), no
+    /// trigonometry, as scalar expressions.
+    #[inline(always)]
+    fn wrist_columns(&self) -> [Vec3; 3] {
         let [s1, s2, s3, s4] = self.s;
         let [c1, c2, c3, c4] = self.c;
         let s1s2 = s1 * s2;
         let c1s2 = c1 * s2;
         let e0 = Vec3::new(c2 * c3, c1 * s3 + s1s2 * c3, s1 * s3 - c1s2 * c3);
-        let e1 = Vec3::new(-c2 * s3, c1 * c3 - s1s2 * s3, s1 * c3 + c1s2 * s3);
-        let e2 = Vec3::new(s2, -s1 * c2, c1 * c2);
-        Mat3::from_columns(&[e0, e1 * c4 + e2 * s4, e2 * c4 - e1 * s4])
+        let e1 = [-c2 * s3, c1 * c3 - s1s2 * s3, s1 * c3 + c1s2 * s3];
+        let e2 = [s2, -s1 * c2, c1 * c2];
+        let w1 = Vec3::new(
+            e1[0] * c4 + e2[0] * s4,
+            e1[1] * c4 + e2[1] * s4,
+            e1[2] * c4 + e2[2] * s4,
+        );
+        let w2 = Vec3::new(
+            e2[0] * c4 - e1[0] * s4,
+            e2[1] * c4 - e1[1] * s4,
+            e2[2] * c4 - e1[2] * s4,
+        );
+        [e0, w1, w2]
     }
 }
 
@@ -257,17 +268,27 @@ fn hand_angles_right(cw: &Mat3, k: &Mat3) -> [f64; 3] {
 /// The `(y, x)` arguments of the three `atan2` calls of [`hand_angles_right`].
 #[inline]
 fn hand_atan2_args(cw: &Mat3, k: &Mat3) -> ([f64; 3], [f64; 3]) {
-    let a = cw.transpose() * k;
-    let c6 = sqrt(a[(2, 1)] * a[(2, 1)] + a[(2, 2)] * a[(2, 2)]);
-    let m = sqrt(c6 * c6 + a[(2, 0)] * a[(2, 0)]);
-    let (s6, c6n) = (-a[(2, 0)] / m, c6 / m);
+    let col = |j: usize| Vec3::new(cw[(0, j)], cw[(1, j)], cw[(2, j)]);
+    hand_atan2_args_cols(&[col(0), col(1), col(2)], k)
+}
+
+/// [`hand_atan2_args`] from the columns of `C_w`: `A = C_w^T K` entry by
+/// entry as scalar dot products (a matrix product here is packed and
+/// shuffled as a whole by the vectoriser, for no gain).
+#[inline(always)]
+fn hand_atan2_args_cols(cw: &[Vec3; 3], k: &Mat3) -> ([f64; 3], [f64; 3]) {
+    let a = |i: usize, j: usize| cw[i].x * k[(0, j)] + cw[i].y * k[(1, j)] + cw[i].z * k[(2, j)];
+    let (a20, a21, a22) = (a(2, 0), a(2, 1), a(2, 2));
+    let c6 = sqrt(a21 * a21 + a22 * a22);
+    let m = sqrt(c6 * c6 + a20 * a20);
+    let (s6, c6n) = (-a20 / m, c6 / m);
     let (s7, c7) = if c6 > DEGENERATE {
-        (a[(2, 1)] / c6, a[(2, 2)] / c6)
+        (a21 / c6, a22 / c6)
     } else {
         (0.0, 1.0)
     };
-    let x = a[(0, 0)] * c6n + (a[(0, 1)] * s7 + a[(0, 2)] * c7) * s6;
-    let y = a[(1, 0)] * c6n + (a[(1, 1)] * s7 + a[(1, 2)] * c7) * s6;
+    let x = a(0, 0) * c6n + (a(0, 1) * s7 + a(0, 2) * c7) * s6;
+    let y = a(1, 0) * c6n + (a(1, 1) * s7 + a(1, 2) * c7) * s6;
     ([y, s6, s7], [x, c6n, c7])
 }
 
@@ -319,22 +340,30 @@ struct Candidates {
 impl Candidates {
     #[inline]
     fn at(circle: &ElbowCircle, wrist: &Vec3, phi: f64, k: Option<&Mat3>) -> Candidates {
-        let elbow = circle.point(phi);
-        let a = arm_angles(&elbow, wrist);
-        let mut y = [0.0; 8];
-        let mut x = [1.0; 8];
-        y[..4].copy_from_slice(&a.s);
-        x[..4].copy_from_slice(&a.c);
-        let n = match k {
-            Some(k) => {
-                let (hy, hx) = hand_atan2_args(&a.wrist_rotation(), k);
-                y[4..7].copy_from_slice(&hy);
-                x[4..7].copy_from_slice(&hx);
-                7
-            }
-            None => 4,
+        // The lowest elbow (phi = 0, the common case) needs no sine: the
+        // kernel gives exactly (0, 1) there anyway.
+        let elbow = if phi == 0.0 {
+            circle.center + circle.lowest * circle.radius
+        } else {
+            circle.point(phi)
         };
-        let t = atan2_n(&y, &x);
+        let a = arm_angles(&elbow, wrist);
+        // All the atan2 calls of a candidate in one vectorised pass: eight
+        // lanes (one padding) with a hand rotation, four without.
+        let (t, n) = match k {
+            Some(k) => {
+                let (hy, hx) = hand_atan2_args_cols(&a.wrist_columns(), k);
+                let [s1, s2, s3, s4] = a.s;
+                let [c1, c2, c3, c4] = a.c;
+                let y = [s1, s2, s3, s4, hy[0], hy[1], hy[2], 0.0];
+                let x = [c1, c2, c3, c4, hx[0], hx[1], hx[2], 1.0];
+                (atan2_n(&y, &x), 7)
+            }
+            None => {
+                let t = atan2_n(&a.s, &a.c);
+                ([t[0], t[1], t[2], t[3], 0.0, 0.0, 0.0, 0.0], 4)
+            }
+        };
         let qa = [t[0], t[1], t[2], t[3], t[4], t[5], t[6]];
         let mut qb = qa;
         qb[2] = wrap_angle(qa[2] + PI);

@@ -1,6 +1,8 @@
 //! Forward kinematics, Eqs 1-6, and the joint axes.
 
-use crate::math::{finite_joints, mirror_rotation, mirror_vector, sin_cos_n};
+use crate::math::{
+    fast_range, finite_joints, mirror_rotation, mirror_vector, sin_cos_fast_n, sin_cos_n,
+};
 use crate::model::{Arm, Side};
 use crate::{Joints, Mat3, Result, Vec3};
 
@@ -37,13 +39,213 @@ pub struct JointAxes {
     pub points: [Vec3; 7],
 }
 
-/// The right arm's chain, evaluated once and shared by FK, statics and IK
-/// checks. Left-arm results are mirrored from it at the boundary.
+/// Sines and cosines of the seven joint angles, from one padded
+/// eight-lane pass of the vectorised kernel (no remainder loop).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Trig {
+    pub s: [f64; 7],
+    pub c: [f64; 7],
+}
+
+impl Trig {
+    #[inline(always)]
+    pub(crate) fn new(q: &Joints) -> Trig {
+        Trig::from_lanes(sin_cos_n(&Trig::lanes(q)))
+    }
+
+    /// [`finite_joints`] and [`Trig::new`] in one: the fast kernel's range
+    /// test already rejects NaN and infinities, so the finiteness check only
+    /// runs off the fast path (same error, same result).
+    ///
+    /// # Errors
+    /// [`crate::Error::NonFinite`] (`"q"`) if `q` holds a NaN or an infinity.
+    #[inline(always)]
+    pub(crate) fn checked(q: &Joints) -> Result<Trig> {
+        let x = Trig::lanes(q);
+        if fast_range(&x) {
+            Ok(Trig::from_lanes(sin_cos_fast_n(&x)))
+        } else {
+            finite_joints(q, "q")?;
+            Ok(Trig::from_lanes(sin_cos_n(&x)))
+        }
+    }
+
+    /// The seven angles padded to eight lanes so the vectorised kernel has
+    /// no remainder.
+    #[inline(always)]
+    fn lanes(q: &Joints) -> [f64; 8] {
+        [q[0], q[1], q[2], q[3], q[4], q[5], q[6], 0.0]
+    }
+
+    #[inline(always)]
+    pub(crate) fn from_lanes((s, c): ([f64; 8], [f64; 8])) -> Trig {
+        Trig {
+            s: [s[0], s[1], s[2], s[3], s[4], s[5], s[6]],
+            c: [c[0], c[1], c[2], c[3], c[4], c[5], c[6]],
+        }
+    }
+}
+
+/// The right arm's frame columns and joint axes, written out as scalar
+/// expressions of the sines and cosines (Eqs 1-3).
+///
+/// Everything is built from `Vec3::new` of products, never from matrix
+/// products: after inlining, LLVM keeps each entry a scalar and drops the
+/// ones a caller does not read (gravity reads only x and y), where a
+/// `Mat3` product would be packed and shuffled as a whole.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Links {
+    /// Columns of `C_e`.
+    pub e0: Vec3,
+    pub e1: Vec3,
+    pub e2: Vec3,
+    /// Columns 1 and 2 of `C_w` (column 0 is `e0`).
+    pub w1: Vec3,
+    pub w2: Vec3,
+    /// Columns of `C_h`; `h0` is also the axis of joint 7.
+    pub h0: Vec3,
+    pub h1: Vec3,
+    pub h2: Vec3,
+    /// Axis of joint 6, `C_w Cz(t5) j`.
+    pub j6: Vec3,
+    /// `(c1, s1)`: joint 2's axis is `(0, c1, s1)`.
+    pub c1: f64,
+    pub s1: f64,
+}
+
+impl Links {
+    #[inline(always)]
+    pub(crate) fn new(t: &Trig) -> Links {
+        let [s1, s2, s3, s4, s5, s6, s7] = t.s;
+        let [c1, c2, c3, c4, c5, c6, c7] = t.c;
+        // C_e = Cx(t1) Cy(t2) Cz(t3), Eq 1.
+        let s1s2 = s1 * s2;
+        let c1s2 = c1 * s2;
+        let e0 = Vec3::new(c2 * c3, c1 * s3 + s1s2 * c3, s1 * s3 - c1s2 * c3);
+        let e1 = Vec3::new(-c2 * s3, c1 * c3 - s1s2 * s3, s1 * c3 + c1s2 * s3);
+        let e2 = Vec3::new(s2, -s1 * c2, c1 * c2);
+        // C_w = C_e Cx(t4), Eq 2: only columns 1 and 2 change.
+        let w1 = Vec3::new(
+            e1.x * c4 + e2.x * s4,
+            e1.y * c4 + e2.y * s4,
+            e1.z * c4 + e2.z * s4,
+        );
+        let w2 = Vec3::new(
+            e2.x * c4 - e1.x * s4,
+            e2.y * c4 - e1.y * s4,
+            e2.z * c4 - e1.z * s4,
+        );
+        // A = Cz(t5) Cy(t6) Cx(t7), the wrist's own turn; C_h = C_w A, Eq 3.
+        let s6s7 = s6 * s7;
+        let s6c7 = s6 * c7;
+        let a0 = [c5 * c6, s5 * c6, -s6];
+        let a1 = [c5 * s6s7 - s5 * c7, s5 * s6s7 + c5 * c7, c6 * s7];
+        let a2 = [c5 * s6c7 + s5 * s7, s5 * s6c7 - c5 * s7, c6 * c7];
+        let turn = |a: [f64; 3]| {
+            Vec3::new(
+                e0.x * a[0] + w1.x * a[1] + w2.x * a[2],
+                e0.y * a[0] + w1.y * a[1] + w2.y * a[2],
+                e0.z * a[0] + w1.z * a[1] + w2.z * a[2],
+            )
+        };
+        let j6 = Vec3::new(
+            w1.x * c5 - e0.x * s5,
+            w1.y * c5 - e0.y * s5,
+            w1.z * c5 - e0.z * s5,
+        );
+        Links {
+            e0,
+            e1,
+            e2,
+            w1,
+            w2,
+            h0: turn(a0),
+            h1: turn(a1),
+            h2: turn(a2),
+            j6,
+            c1,
+            s1,
+        }
+    }
+
+    /// Elbow, wrist and prehension points (Eqs 5-6): every link lies along
+    /// `-z` of its own frame.
+    #[inline(always)]
+    pub(crate) fn points(&self, lengths: &[f64; 3]) -> (Vec3, Vec3, Vec3) {
+        let [l1, l2, l3] = *lengths;
+        let pe = Vec3::new(-l1 * self.e2.x, -l1 * self.e2.y, -l1 * self.e2.z);
+        let pw = Vec3::new(
+            pe.x - l2 * self.w2.x,
+            pe.y - l2 * self.w2.y,
+            pe.z - l2 * self.w2.z,
+        );
+        let ph = Vec3::new(
+            pw.x - l3 * self.h2.x,
+            pw.y - l3 * self.h2.y,
+            pw.z - l3 * self.h2.z,
+        );
+        (pe, pw, ph)
+    }
+
+    /// The seven joint axes (right arm).
+    #[inline(always)]
+    pub(crate) fn axes(&self) -> [Vec3; 7] {
+        [
+            Vec3::x(),
+            Vec3::new(0.0, self.c1, self.s1),
+            self.e2,
+            self.e0,
+            self.w2,
+            self.j6,
+            self.h0,
+        ]
+    }
+
+    /// The left arm's columns from the right arm's: `M C M` negates the x
+    /// row of columns 1 and 2 and the y and z rows of column 0, so the pose
+    /// built from them is [`Pose::mirrored`] of the right one, exactly.
+    /// (Mirroring here, before the pose is built, keeps `fk` to one
+    /// construction of its 216-byte result instead of a build and a copy.)
+    #[inline(always)]
+    fn mirrored(&self) -> Links {
+        let col0 = |v: &Vec3| Vec3::new(v.x, -v.y, -v.z);
+        let col12 = |v: &Vec3| Vec3::new(-v.x, v.y, v.z);
+        Links {
+            e0: col0(&self.e0),
+            e1: col12(&self.e1),
+            e2: col12(&self.e2),
+            w1: col12(&self.w1),
+            w2: col12(&self.w2),
+            h0: col0(&self.h0),
+            h1: col12(&self.h1),
+            h2: col12(&self.h2),
+            // Not part of a pose; kept as the right arm's.
+            j6: self.j6,
+            c1: self.c1,
+            s1: self.s1,
+        }
+    }
+
+    /// The pose these columns describe (right arm, or left after
+    /// [`Links::mirrored`]).
+    #[inline(always)]
+    pub(crate) fn pose(&self, lengths: &[f64; 3]) -> Pose {
+        let (elbow, wrist, hand) = self.points(lengths);
+        Pose {
+            elbow_rotation: Mat3::from_columns(&[self.e0, self.e1, self.e2]),
+            wrist_rotation: Mat3::from_columns(&[self.e0, self.w1, self.w2]),
+            hand_rotation: Mat3::from_columns(&[self.h0, self.h1, self.h2]),
+            elbow,
+            wrist,
+            hand,
+        }
+    }
+}
+
+/// The right arm's chain with its points and axes, for the functions that
+/// use most of it (potential energy, joint axes).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Chain {
-    pub ce: Mat3,
-    pub cw: Mat3,
-    pub ch: Mat3,
     pub pe: Vec3,
     pub pw: Vec3,
     pub ph: Vec3,
@@ -52,64 +254,15 @@ pub(crate) struct Chain {
 }
 
 impl Chain {
-    /// Evaluates the right-arm chain. Products are written out because most
-    /// entries of `Cx Cy Cz` are single products of sines and cosines.
     #[inline]
     pub(crate) fn new(lengths: &[f64; 3], q: &Joints) -> Chain {
-        // Padded to eight lanes so the vectorised kernel has no remainder.
-        let (s, c) = sin_cos_n(&[q[0], q[1], q[2], q[3], q[4], q[5], q[6], 0.0]);
-        let [s1, s2, s3, s4, s5, s6, s7, _] = s;
-        let [c1, c2, c3, c4, c5, c6, c7, _] = c;
-        Chain::from_sin_cos(
-            lengths,
-            [s1, s2, s3, s4, s5, s6, s7],
-            [c1, c2, c3, c4, c5, c6, c7],
-        )
-    }
-
-    #[inline]
-    pub(crate) fn from_sin_cos(lengths: &[f64; 3], s: [f64; 7], c: [f64; 7]) -> Chain {
-        let [s1, s2, s3, s4, s5, s6, s7] = s;
-        let [c1, c2, c3, c4, c5, c6, c7] = c;
-        let [l1, l2, l3] = *lengths;
-        // C_e = Cx(t1) Cy(t2) Cz(t3), Eq 1.
-        let s1s2 = s1 * s2;
-        let c1s2 = c1 * s2;
-        let e0 = Vec3::new(c2 * c3, c1 * s3 + s1s2 * c3, s1 * s3 - c1s2 * c3);
-        let e1 = Vec3::new(-c2 * s3, c1 * c3 - s1s2 * s3, s1 * c3 + c1s2 * s3);
-        let e2 = Vec3::new(s2, -s1 * c2, c1 * c2);
-        // C_w = C_e Cx(t4), Eq 2: only columns 1 and 2 change.
-        let w1 = e1 * c4 + e2 * s4;
-        let w2 = e2 * c4 - e1 * s4;
-        // Cz(t5) Cy(t6) Cx(t7), the wrist's own turn.
-        let s6s7 = s6 * s7;
-        let s6c7 = s6 * c7;
-        let a0 = Vec3::new(c5 * c6, s5 * c6, -s6);
-        let a1 = Vec3::new(c5 * s6s7 - s5 * c7, s5 * s6s7 + c5 * c7, c6 * s7);
-        let a2 = Vec3::new(c5 * s6c7 + s5 * s7, s5 * s6c7 - c5 * s7, c6 * c7);
-        let cw = Mat3::from_columns(&[e0, w1, w2]);
-        let ch = cw * Mat3::from_columns(&[a0, a1, a2]);
-        // Eqs 5-6: every link lies along -z of its own frame.
-        let pe = e2 * -l1;
-        let pw = pe - w2 * l2;
-        let ph = pw - ch.column(2) * l3;
-        let axes = [
-            Vec3::x(),
-            Vec3::new(0.0, c1, s1),
-            e2,
-            e0,
-            w2,
-            w1 * c5 - e0 * s5,
-            cw * a0,
-        ];
+        let l = Links::new(&Trig::new(q));
+        let (pe, pw, ph) = l.points(lengths);
         Chain {
-            ce: Mat3::from_columns(&[e0, e1, e2]),
-            cw,
-            ch,
             pe,
             pw,
             ph,
-            axes,
+            axes: l.axes(),
         }
     }
 
@@ -120,17 +273,6 @@ impl Chain {
             0..=2 => Vec3::zeros(),
             3 => self.pe,
             _ => self.pw,
-        }
-    }
-
-    pub(crate) fn pose(&self) -> Pose {
-        Pose {
-            elbow_rotation: self.ce,
-            wrist_rotation: self.cw,
-            hand_rotation: self.ch,
-            elbow: self.pe,
-            wrist: self.pw,
-            hand: self.ph,
         }
     }
 }
@@ -169,12 +311,12 @@ impl Pose {
 /// ```
 #[inline]
 pub fn fk(arm: &Arm, q: &Joints) -> Result<Pose> {
-    finite_joints(q, "q")?;
-    let pose = Chain::new(&arm.lengths(), q).pose();
-    Ok(match arm.side() {
-        Side::Right => pose,
-        Side::Left => pose.mirrored(),
-    })
+    let l = Links::new(&Trig::checked(q)?);
+    let l = match arm.side() {
+        Side::Right => l,
+        Side::Left => l.mirrored(),
+    };
+    Ok(l.pose(&arm.lengths()))
 }
 
 /// The seven joint axes and a point on each (S for joints 1-3, E for 4, W

@@ -32,7 +32,9 @@
 //! function `f(&arm, inputs) -> Result<output>` on fixed-size nalgebra types.
 //! No input panics: NaN, infinities, unreachable targets and singular
 //! postures come back as [`Error`]. [`batch`] runs the same functions over
-//! caller-provided slices.
+//! caller-provided slices, with one `Result` per item or, in the flat
+//! `*_into` forms, plain `[f64; N]` rows, NaN for a failing item and the
+//! first failure as a [`batch::BatchError`].
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 

@@ -38,10 +38,18 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 /// 2^51 to the nearest integer, and leaves that integer in the low bits.
 const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
 
-/// Sine and cosine of `x` on `|r| <= pi/4` after reduction, unsigned, plus
-/// the quadrant bits. Pure arithmetic so that loops over arrays vectorise.
+/// Sine and cosine of `x`, branch-free, for `|x| < FAST_REDUCTION_LIMIT`.
+///
+/// Cody-Waite reduction `x = r + k pi/2`, the fdlibm kernels on
+/// `|r| <= pi/4`, then the quadrant by bit operations on `k` (odd `k` swaps
+/// sine and cosine; bit 1 of `k`, and of `k + 1`, negates them). One
+/// straight-line function with no intermediate arrays, so a loop over it
+/// vectorises as a whole. (Applying the quadrant with float arithmetic,
+/// `s cos(k pi/2) + c sin(k pi/2)`, takes fewer instructions but measured
+/// slower: it adds work to the floating-point ports, which are the
+/// bottleneck, while the bit operations go to the integer ones.)
 #[inline(always)]
-fn sin_cos_reduced(x: f64) -> (f64, f64, u64) {
+fn sin_cos_fast(x: f64) -> (f64, f64) {
     let t = x * TWO_OVER_PI + ROUND_MAGIC;
     let k = t.to_bits();
     let kf = t - ROUND_MAGIC;
@@ -51,13 +59,6 @@ fn sin_cos_reduced(x: f64) -> (f64, f64, u64) {
     let s = r + r * z * (S1 + z * sp);
     let cp = C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))));
     let c = (1.0 - 0.5 * z) + z * z * cp;
-    (s, c, k)
-}
-
-/// Applies quadrant `k`: odd swaps sine and cosine; bit 1 of k negates the
-/// sine, bit 1 of k + 1 the cosine. Bit operations, no branches.
-#[inline(always)]
-fn quadrant(s: f64, c: f64, k: u64) -> (f64, f64) {
     let swap = 0u64.wrapping_sub(k & 1);
     let (sb, cb) = (s.to_bits(), c.to_bits());
     let so = (sb & !swap) | (cb & swap);
@@ -71,36 +72,48 @@ fn quadrant(s: f64, c: f64, k: u64) -> (f64, f64) {
 #[inline(always)]
 pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() < FAST_REDUCTION_LIMIT {
-        let (s, c, k) = sin_cos_reduced(x);
-        quadrant(s, c, k)
+        sin_cos_fast(x)
     } else {
         libm::sincos(x)
     }
 }
 
-/// Sines and cosines of several angles at once (the seven joints, padded to
-/// eight): two vectorisable passes when every angle is in the fast range.
+/// Whether every angle of `x` is in the fast kernel's range (false for a
+/// NaN or an infinity, so this doubles as a finiteness test on the fast
+/// path).
 #[inline(always)]
-pub(crate) fn sin_cos_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+pub(crate) fn fast_range<const N: usize>(x: &[f64; N]) -> bool {
+    x.iter()
+        .fold(true, |a, v| a & (v.abs() < FAST_REDUCTION_LIMIT))
+}
+
+/// [`sin_cos`] of angles already known to satisfy [`fast_range`]: one
+/// vectorisable pass.
+#[inline(always)]
+pub(crate) fn sin_cos_fast_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
     let mut s = [0.0; N];
     let mut c = [0.0; N];
-    let fast = x
-        .iter()
-        .fold(true, |a, v| a & (v.abs() < FAST_REDUCTION_LIMIT));
-    if fast {
-        let mut k = [0u64; N];
-        for i in 0..N {
-            (s[i], c[i], k[i]) = sin_cos_reduced(x[i]);
-        }
-        for i in 0..N {
-            (s[i], c[i]) = quadrant(s[i], c[i], k[i]);
-        }
+    for i in 0..N {
+        (s[i], c[i]) = sin_cos_fast(x[i]);
+    }
+    (s, c)
+}
+
+/// Sines and cosines of several angles at once (the seven joints, padded to
+/// eight): one vectorisable pass when every angle is in the fast range.
+/// Equal, lane by lane, to [`sin_cos`].
+#[inline(always)]
+pub(crate) fn sin_cos_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    if fast_range(x) {
+        sin_cos_fast_n(x)
     } else {
+        let mut s = [0.0; N];
+        let mut c = [0.0; N];
         for i in 0..N {
             (s[i], c[i]) = libm::sincos(x[i]);
         }
+        (s, c)
     }
-    (s, c)
 }
 
 #[inline(always)]
@@ -223,20 +236,31 @@ pub fn mirror_rotation(r: &Mat3) -> Mat3 {
 
 /// Checks that `r` is a proper rotation within `tol` (entries of `R^T R - I`
 /// and `det R - 1`).
+#[inline]
 pub(crate) fn check_rotation(r: &Mat3, tol: f64) -> crate::Result<()> {
-    if !r.iter().fold(true, |a, v| a & v.is_finite()) {
+    // One sum of `v * 0` is zero only if every entry is finite.
+    let nonfinite: f64 = r.iter().map(|v| v * 0.0).sum();
+    if nonfinite != 0.0 {
         return Err(crate::Error::NonFinite { what: "rotation" });
     }
-    // R^T R - I has six distinct entries: the columns' norms and dot products.
-    let (c0, c1, c2) = (r.column(0), r.column(1), r.column(2));
-    let orth = (c0.norm_squared() - 1.0)
+    // R^T R - I has six distinct entries: the columns' norms and dot
+    // products, written out as scalars.
+    let c = |j: usize| [r[(0, j)], r[(1, j)], r[(2, j)]];
+    let (c0, c1, c2) = (c(0), c(1), c(2));
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let orth = (dot(&c0, &c0) - 1.0)
         .abs()
-        .max((c1.norm_squared() - 1.0).abs())
-        .max((c2.norm_squared() - 1.0).abs())
-        .max(c0.dot(&c1).abs())
-        .max(c0.dot(&c2).abs())
-        .max(c1.dot(&c2).abs());
-    let det = c0.dot(&c1.cross(&c2));
+        .max((dot(&c1, &c1) - 1.0).abs())
+        .max((dot(&c2, &c2) - 1.0).abs())
+        .max(dot(&c0, &c1).abs())
+        .max(dot(&c0, &c2).abs())
+        .max(dot(&c1, &c2).abs());
+    let cross = [
+        c1[1] * c2[2] - c1[2] * c2[1],
+        c1[2] * c2[0] - c1[0] * c2[2],
+        c1[0] * c2[1] - c1[1] * c2[0],
+    ];
+    let det = dot(&c0, &cross);
     if !(orth <= tol && (det - 1.0).abs() <= tol) {
         return Err(crate::Error::NotARotation {
             orthogonality_error: orth,

@@ -8,57 +8,104 @@
 //! the "generalized gravity" `g(q)` of rigid-body libraries.
 
 use crate::error::{Error, Result, Singularity};
-use crate::kinematics::Chain;
+use crate::kinematics::{Chain, Links, Trig};
 use crate::math::{atan2, finite_joints, finite3, mirror_vector, sin_cos, sqrt};
 
 const SQRT_3: f64 = 1.732_050_807_568_877_2;
 use crate::model::{Arm, Side};
 use crate::{Jacobian, Joints, Vec3};
 
-/// The torque of the vertical weights about S, E and W, and the centres of
-/// gravity, for the right-arm chain.
-#[inline]
-fn weight_moments(arm: &Arm, ch: &Chain) -> (Vec3, Vec3, Vec3) {
+/// Gravity torques of the right arm from its frame columns.
+///
+/// The weights are vertical, so their moments about S, E and W are
+/// horizontal and only the x and y components of the links and axes enter.
+/// With the links along `-e2`, `-w2`, `-h2` (Eqs 5-6) the weights' moment
+/// about a joint's point p is `(v_y, -v_x, 0)` with
+/// `v = -sum_b W_b (G_b - p)`, which for W, E and S is
+/// `v3 = C h2`, `v2 = B w2 + v3`, `v1 = A e2 + v2`, where
+/// `C = l3 lambda3 W3`, `B = l2 (lambda2 W2 + W3)`,
+/// `A = l1 (lambda1 W1 + W2 + W3)`. Then `T_i = j_i . m = j_x v_y - j_y v_x`.
+#[inline(always)]
+pub(crate) fn gravity_right(arm: &Arm, l: &Links) -> Joints {
     let [m1, m2, m3] = arm.masses();
     let [k1, k2, k3] = arm.com_ratios();
+    let [l1, l2, l3] = arm.lengths();
     let g = arm.gravity();
     let (w1, w2, w3) = (m1 * g, m2 * g, m3 * g);
-    // Centres of gravity G1, G2, G3 (Fig 6; y1 measured from S).
-    let c1 = ch.pe * k1;
-    let c2 = ch.pe + (ch.pw - ch.pe) * k2;
-    let c3 = ch.pw + (ch.ph - ch.pw) * k3;
-    // (c - p) x (0, 0, -W) = W (-(c_y - p_y), c_x - p_x, 0): horizontal.
-    let hw = |c: Vec3, p: Vec3, w: f64| Vec3::new(-(c.y - p.y) * w, (c.x - p.x) * w, 0.0);
-    let o = Vec3::zeros();
-    let m_w = hw(c3, ch.pw, w3);
-    let m_e = hw(c2, ch.pe, w2) + hw(c3, ch.pe, w3);
-    let m_s = hw(c1, o, w1) + hw(c2, o, w2) + hw(c3, o, w3);
-    (m_s, m_e, m_w)
-}
-
-#[inline]
-fn gravity_right(arm: &Arm, ch: &Chain) -> Joints {
-    let (m_s, m_e, m_w) = weight_moments(arm, ch);
-    let a = &ch.axes;
+    let ca = l1 * (k1 * w1 + w2 + w3);
+    let cb = l2 * (k2 * w2 + w3);
+    let cc = l3 * (k3 * w3);
+    let v3 = [cc * l.h2.x, cc * l.h2.y];
+    let v2 = [v3[0] + cb * l.w2.x, v3[1] + cb * l.w2.y];
+    let v1 = [v2[0] + ca * l.e2.x, v2[1] + ca * l.e2.y];
+    // j x v, z component.
+    let t = |j: &Vec3, v: &[f64; 2]| j.x * v[1] - j.y * v[0];
     Joints::from([
-        a[0].dot(&m_s),
-        a[1].dot(&m_s),
-        a[2].dot(&m_s),
-        a[3].dot(&m_e),
-        a[4].dot(&m_w),
-        a[5].dot(&m_w),
-        a[6].dot(&m_w),
+        v1[1],
+        -l.c1 * v1[0],
+        t(&l.e2, &v1),
+        t(&l.e0, &v2),
+        t(&l.w2, &v3),
+        t(&l.j6, &v3),
+        t(&l.h0, &v3),
     ])
 }
 
-#[inline]
-fn jacobian_right(ch: &Chain) -> Jacobian {
-    let mut j = Jacobian::zeros();
-    for i in 0..7 {
-        let col = ch.axes[i].cross(&(ch.ph - ch.point(i)));
-        j.set_column(i, &col);
-    }
-    j
+/// `j x d`, written out.
+#[inline(always)]
+fn cross(j: &Vec3, d: &Vec3) -> Vec3 {
+    Vec3::new(
+        j.y * d.z - j.z * d.y,
+        j.z * d.x - j.x * d.z,
+        j.x * d.y - j.y * d.x,
+    )
+}
+
+/// The lever arms `P_h - p_i` of the Jacobian's columns: from S (joints
+/// 1-3), E (joint 4) and W (joints 5-7), with the links along `-e2`, `-w2`,
+/// `-h2` (Eqs 5-6).
+#[inline(always)]
+fn levers(lengths: &[f64; 3], l: &Links) -> (Vec3, Vec3, Vec3) {
+    let [l1, l2, l3] = *lengths;
+    let dw = Vec3::new(-l3 * l.h2.x, -l3 * l.h2.y, -l3 * l.h2.z);
+    let de = Vec3::new(dw.x - l2 * l.w2.x, dw.y - l2 * l.w2.y, dw.z - l2 * l.w2.z);
+    let ds = Vec3::new(de.x - l1 * l.e2.x, de.y - l1 * l.e2.y, de.z - l1 * l.e2.z);
+    (ds, de, dw)
+}
+
+/// Columns `j_i x (P_h - p_i)` of the right arm's Jacobian.
+#[inline(always)]
+fn jacobian_columns(lengths: &[f64; 3], l: &Links) -> [Vec3; 7] {
+    let (ds, de, dw) = levers(lengths, l);
+    [
+        // j1 = i: i x d = (0, -d_z, d_y).
+        Vec3::new(0.0, -ds.z, ds.y),
+        // j2 = (0, c1, s1).
+        Vec3::new(l.c1 * ds.z - l.s1 * ds.y, l.s1 * ds.x, -l.c1 * ds.x),
+        cross(&l.e2, &ds),
+        cross(&l.e0, &de),
+        cross(&l.w2, &dw),
+        cross(&l.j6, &dw),
+        cross(&l.h0, &dw),
+    ]
+}
+
+#[inline(always)]
+fn jacobian_right(lengths: &[f64; 3], l: &Links) -> Jacobian {
+    let c = jacobian_columns(lengths, l);
+    Jacobian::from_columns(&c)
+}
+
+/// The right arm's Jacobian as row-major `3 x 7` values (the flat batch
+/// layout), the same numbers as [`jacobian_right`].
+#[inline(always)]
+pub(crate) fn jacobian_rows_right(lengths: &[f64; 3], l: &Links) -> [f64; 21] {
+    let [c0, c1, c2, c3, c4, c5, c6] = jacobian_columns(lengths, l);
+    [
+        c0.x, c1.x, c2.x, c3.x, c4.x, c5.x, c6.x, //
+        c0.y, c1.y, c2.y, c3.y, c4.y, c5.y, c6.y, //
+        c0.z, c1.z, c2.z, c3.z, c4.z, c5.z, c6.z,
+    ]
 }
 
 /// Gravity torques on the seven joints, Eqs 12-18 (with `C_w` in Eqs 16-18,
@@ -81,8 +128,7 @@ fn jacobian_right(ch: &Chain) -> Jacobian {
 /// ```
 #[inline]
 pub fn gravity_torques(arm: &Arm, q: &Joints) -> Result<Joints> {
-    finite_joints(q, "q")?;
-    Ok(gravity_right(arm, &Chain::new(&arm.lengths(), q)))
+    Ok(gravity_right(arm, &Links::new(&Trig::checked(q)?)))
 }
 
 /// Potential energy of the three links' weights relative to the shoulder
@@ -110,8 +156,7 @@ pub fn potential_energy(arm: &Arm, q: &Joints) -> Result<f64> {
 /// [`Error::NonFinite`] if `q` holds a NaN or an infinity.
 #[inline]
 pub fn jacobian(arm: &Arm, q: &Joints) -> Result<Jacobian> {
-    finite_joints(q, "q")?;
-    let mut j = jacobian_right(&Chain::new(&arm.lengths(), q));
+    let mut j = jacobian_right(&arm.lengths(), &Links::new(&Trig::checked(q)?));
     if arm.side() == Side::Left {
         j.row_mut(0).neg_mut();
     }
@@ -138,18 +183,25 @@ pub fn jacobian(arm: &Arm, q: &Joints) -> Result<Jacobian> {
 /// ```
 #[inline]
 pub fn external_torques(arm: &Arm, q: &Joints, force: &Vec3) -> Result<Joints> {
-    finite_joints(q, "q")?;
+    let l = Links::new(&Trig::checked(q)?);
     finite3(force, "force")?;
-    let ch = Chain::new(&arm.lengths(), q);
     let f = match arm.side() {
         Side::Right => *force,
         Side::Left => mirror_vector(force),
     };
-    let mut t = Joints::zeros();
-    for i in 0..7 {
-        t[i] = ch.axes[i].dot(&(ch.ph - ch.point(i)).cross(&f));
-    }
-    Ok(t)
+    // T_i = j_i . (d_i x F): one cross product per lever arm, then dots.
+    let (ds, de, dw) = levers(&arm.lengths(), &l);
+    let (gs, ge, gw) = (cross(&ds, &f), cross(&de, &f), cross(&dw, &f));
+    let dot = |a: &Vec3, b: &Vec3| a.x * b.x + a.y * b.y + a.z * b.z;
+    Ok(Joints::from([
+        gs.x,
+        l.c1 * gs.y + l.s1 * gs.z,
+        dot(&l.e2, &gs),
+        dot(&l.e0, &ge),
+        dot(&l.w2, &gw),
+        dot(&l.j6, &gw),
+        dot(&l.h0, &gw),
+    ]))
 }
 
 /// The hand force recovered from joint torques, with figures of how much to
@@ -216,25 +268,62 @@ pub const MAX_FORCE_CONDITION: f64 = 1e12;
 /// [`Singularity::RankDeficientJacobian`] when the condition number of `J`
 /// exceeds [`MAX_FORCE_CONDITION`].
 pub fn estimate_force(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceEstimate> {
-    finite_joints(q, "q")?;
+    let l = Links::new(&Trig::checked(q)?);
     finite_joints(measured, "measured torques")?;
-    let ch = Chain::new(&arm.lengths(), q);
-    let b = measured - gravity_right(arm, &ch);
-    let j = jacobian_right(&ch);
-    let a = j * j.transpose();
+    // One chain serves the gravity torques and the Jacobian; the normal
+    // equations are written out on the columns `c_i` of J (nalgebra's 3x7
+    // products and generic inverse cost more than the arithmetic itself).
+    let g = gravity_right(arm, &l);
+    let c = jacobian_columns(&arm.lengths(), &l);
+    let b: [f64; 7] = core::array::from_fn(|i| measured[i] - g[i]);
+    // A = J J^T = sum c_i c_i^T (symmetric: six entries); r = J b.
+    let (mut a00, mut a01, mut a02, mut a11, mut a12, mut a22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut r = [0.0; 3];
+    for (ci, bi) in c.iter().zip(b) {
+        a00 += ci.x * ci.x;
+        a01 += ci.x * ci.y;
+        a02 += ci.x * ci.z;
+        a11 += ci.y * ci.y;
+        a12 += ci.y * ci.z;
+        a22 += ci.z * ci.z;
+        r[0] += ci.x * bi;
+        r[1] += ci.y * bi;
+        r[2] += ci.z * bi;
+    }
+    let a = nalgebra::Matrix3::new(a00, a01, a02, a01, a11, a12, a02, a12, a22);
     let (lmax, lmin) = sym3_extreme_eigenvalues(&a);
     let condition = if lmin > 0.0 {
         sqrt(lmax / lmin)
     } else {
         f64::INFINITY
     };
-    let Some(inv) = a.try_inverse().filter(|_| condition <= MAX_FORCE_CONDITION) else {
+    // A f = r by the adjugate (A is symmetric, so is its adjugate).
+    let m00 = a11 * a22 - a12 * a12;
+    let m01 = a02 * a12 - a01 * a22;
+    let m02 = a01 * a12 - a02 * a11;
+    let det = a00 * m00 + a01 * m01 + a02 * m02;
+    // Written so that a NaN condition number also refuses.
+    let solvable = condition <= MAX_FORCE_CONDITION && det != 0.0;
+    if !solvable {
         return Err(Error::Singular {
             kind: Singularity::RankDeficientJacobian,
         });
-    };
-    let f = inv * (j * b);
-    let residual = (b - j.transpose() * f).norm();
+    }
+    let m11 = a00 * a22 - a02 * a02;
+    let m12 = a01 * a02 - a00 * a12;
+    let m22 = a00 * a11 - a01 * a01;
+    let inv_det = 1.0 / det;
+    let f = Vec3::new(
+        (m00 * r[0] + m01 * r[1] + m02 * r[2]) * inv_det,
+        (m01 * r[0] + m11 * r[1] + m12 * r[2]) * inv_det,
+        (m02 * r[0] + m12 * r[1] + m22 * r[2]) * inv_det,
+    );
+    let mut rr = 0.0;
+    for (ci, bi) in c.iter().zip(b) {
+        let e = bi - (ci.x * f.x + ci.y * f.y + ci.z * f.z);
+        rr += e * e;
+    }
+    let residual = sqrt(rr);
     let force = match arm.side() {
         Side::Right => f,
         Side::Left => mirror_vector(&f),
@@ -252,8 +341,7 @@ pub fn estimate_force(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceE
 /// # Errors
 /// [`Error::NonFinite`] if `q` holds a NaN or an infinity.
 pub fn jacobian_condition(arm: &Arm, q: &Joints) -> Result<f64> {
-    finite_joints(q, "q")?;
-    let j = jacobian_right(&Chain::new(&arm.lengths(), q));
+    let j = jacobian_right(&arm.lengths(), &Links::new(&Trig::checked(q)?));
     let (lmax, lmin) = sym3_extreme_eigenvalues(&(j * j.transpose()));
     Ok(if lmin > 0.0 {
         sqrt(lmax / lmin)

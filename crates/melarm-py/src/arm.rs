@@ -9,7 +9,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::convert::{
-    Mode, broadcast, drive, items, joints, mat3, mode, out_array, put3, put7, put33, vec3,
+    Mode, broadcast, drive, drive_flat, items, joints, mat3, mode, out_array, put3, put7, put33,
+    vec3,
 };
 use crate::errors::{self, At};
 
@@ -579,19 +580,10 @@ impl PyArm {
         let q = Self::q_items(q)?;
         let n = q.n;
         let mut out = vec![0.0; 7 * n];
-        {
-            let rows = q.rows();
-            let arm = &self.arm;
-            let o = &mut out;
-            drive(
-                py,
-                &q.lead,
-                n,
-                m,
-                |i| core::gravity_torques(arm, &joints(rows.get(i))),
-                |i, t: Option<&core::Joints>| put7(o, i, t),
-            )?;
-        }
+        let arm = &self.arm;
+        drive_flat(py, &q.lead, m, q.data(), &mut out, |q, o| {
+            core::batch::gravity_torques_into(arm, q, o)
+        })?;
         out_array(py, &q.lead, &[7], out)
     }
 
@@ -680,31 +672,10 @@ impl PyArm {
         let q = Self::q_items(q)?;
         let n = q.n;
         let mut out = vec![0.0; 21 * n];
-        {
-            let rows = q.rows();
-            let arm = &self.arm;
-            let o = &mut out;
-            drive(
-                py,
-                &q.lead,
-                n,
-                m,
-                |i| core::jacobian(arm, &joints(rows.get(i))),
-                |i, j: Option<&core::Jacobian>| {
-                    let s = &mut o[21 * i..21 * i + 21];
-                    match j {
-                        Some(j) => {
-                            for r in 0..3 {
-                                for c in 0..7 {
-                                    s[7 * r + c] = j[(r, c)];
-                                }
-                            }
-                        }
-                        None => s.fill(f64::NAN),
-                    }
-                },
-            )?;
-        }
+        let arm = &self.arm;
+        drive_flat(py, &q.lead, m, q.data(), &mut out, |q, o| {
+            core::batch::jacobian_into(arm, q, o)
+        })?;
         out_array(py, &q.lead, &[3, 7], out)
     }
 

@@ -8,6 +8,7 @@
 //! string and object data are refused with a `ValueError`.
 
 use melarm_core::Error;
+use melarm_core::batch::BatchError;
 use numpy::ndarray::{Array, IxDyn};
 use numpy::prelude::*;
 use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArray};
@@ -285,6 +286,97 @@ where
         };
         errors::to_pyerr(py, e, at)
     })
+}
+
+/// Runs a flat core batch (`melarm_core::batch::*_into`: `I` values per
+/// input row, `O` per output row, NaN rows for failing items, the first
+/// failure returned) over `input` into `out`, with the same contract as
+/// [`drive`]: GIL released for a batch, large batches split over threads
+/// (each chunk's first failure shifted to its global index, the smallest
+/// kept, so the error is the one a serial run reports), the first failure
+/// raised under [`Mode::Raise`], NaN rows kept under [`Mode::Nan`].
+///
+/// The core fills rows in place, so the batch needs no per-item `Result`
+/// buffer and vectorises across items.
+pub(crate) fn drive_flat<const I: usize, const O: usize, F>(
+    py: Python<'_>,
+    lead: &[usize],
+    mode: Mode,
+    input: &[f64],
+    out: &mut [f64],
+    f: F,
+) -> PyResult<()>
+where
+    F: Fn(&[[f64; I]], &mut [[f64; O]]) -> Result<(), BatchError> + Send + Sync,
+{
+    let (rows_in, _) = input.as_chunks::<I>();
+    let (rows_out, _) = out.as_chunks_mut::<O>();
+    let n = rows_in.len();
+    let threads = threads_for(n);
+    let mut run = move || -> Result<(), BatchError> {
+        if threads <= 1 {
+            return f(rows_in, rows_out);
+        }
+        let chunk = n.div_ceil(threads);
+        let shifted = |c: usize, r: Result<(), BatchError>| {
+            r.err().map(|e| BatchError {
+                index: e.index + c * chunk,
+                error: e.error,
+            })
+        };
+        let f = &f;
+        let mut firsts: Vec<Option<BatchError>> = Vec::new();
+        let mut failed = Vec::new();
+        std::thread::scope(|s| {
+            let mut parts = rows_in
+                .chunks(chunk)
+                .zip(rows_out.chunks_mut(chunk))
+                .enumerate();
+            let first = parts.next();
+            let mut handles = Vec::new();
+            for (c, (qi, qo)) in parts {
+                match std::thread::Builder::new().spawn_scoped(s, move || shifted(c, f(qi, qo))) {
+                    Ok(h) => handles.push(h),
+                    // The chunk went down with the closure: redo it below.
+                    Err(_) => failed.push(c),
+                }
+            }
+            if let Some((c, (qi, qo))) = first {
+                firsts.push(shifted(c, f(qi, qo)));
+            }
+            for h in handles {
+                // The core does not panic; if it ever did, pass it on as
+                // `drive` does (through the scope) rather than lose it.
+                firsts.push(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            }
+        });
+        for c in failed {
+            let end = ((c + 1) * chunk).min(n);
+            let r = f(&rows_in[c * chunk..end], &mut rows_out[c * chunk..end]);
+            firsts.push(shifted(c, r));
+        }
+        match firsts.into_iter().flatten().min_by_key(|e| e.index) {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    };
+    let batch = !lead.is_empty();
+    let res = if batch { py.detach(run) } else { run() };
+    match res {
+        Ok(()) => Ok(()),
+        Err(_) if mode == Mode::Nan => Ok(()),
+        Err(BatchError { index, error }) => {
+            let at = if batch {
+                At {
+                    index: Some(index),
+                    lead,
+                }
+            } else {
+                At::SINGLE
+            };
+            Err(errors::to_pyerr(py, error, at))
+        }
+    }
 }
 
 /// `item(0..n)` over `threads` contiguous chunks, in order. The first chunk

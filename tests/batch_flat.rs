@@ -1,0 +1,142 @@
+//! The flat batches (`*_into`) and the lane-grouped `*_batch` forms equal the
+//! loop of single calls bit for bit, per-item errors become NaN rows plus the
+//! first failure, and length mismatches write nothing.
+
+mod common;
+
+use common::Rng;
+use melarm::batch::{
+    BatchError, LANES, gravity_torques_batch, gravity_torques_into, jacobian_batch, jacobian_into,
+};
+use melarm::{Arm, Error, Jacobian, JointLimits, Joints, Side};
+
+/// Postures covering every group shape: fast groups, groups with a bad
+/// item (NaN, infinity, an angle beyond the fast kernel's range), and a
+/// remainder shorter than a group.
+fn postures(n: usize) -> Vec<[f64; 7]> {
+    let mut rng = Rng::new(77);
+    let mut q: Vec<[f64; 7]> = (0..n)
+        .map(|k| {
+            if k % 3 == 0 {
+                rng.joints_any().into()
+            } else {
+                rng.joints_in(&JointLimits::MELARM).into()
+            }
+        })
+        .collect();
+    q[5][2] = f64::NAN;
+    q[9][6] = f64::INFINITY;
+    q[13][0] = 3.0e5; // finite, but off the fast sine/cosine path
+    q[14][4] = -1.0e300;
+    q[n - 1][1] = f64::NEG_INFINITY; // in the remainder
+    q
+}
+
+fn rows(j: &Jacobian) -> [f64; 21] {
+    core::array::from_fn(|k| j[(k / 7, k % 7)])
+}
+
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+#[test]
+fn flat_batches_equal_single_calls() {
+    let n = 8 * LANES + 3;
+    let q = postures(n);
+    let bad = [5, 9, n - 1];
+    for arm in [Arm::melarm(Side::Right), Arm::melarm(Side::Left)] {
+        let mut g = vec![[0.0; 7]; n];
+        let mut j = vec![[0.0; 21]; n];
+        let eg = gravity_torques_into(&arm, &q, &mut g).unwrap_err();
+        let ej = jacobian_into(&arm, &q, &mut j).unwrap_err();
+        let first = BatchError {
+            index: 5,
+            error: Error::NonFinite { what: "q" },
+        };
+        assert_eq!(eg, first);
+        assert_eq!(ej, first);
+        for i in 0..n {
+            let qi = Joints::from(q[i]);
+            match melarm::gravity_torques(&arm, &qi) {
+                Ok(t) => assert!(same_bits(&g[i], t.as_slice()), "gravity item {i}"),
+                Err(_) => {
+                    assert!(bad.contains(&i));
+                    assert!(g[i].iter().all(|v| v.is_nan()), "gravity item {i}");
+                }
+            }
+            match melarm::jacobian(&arm, &qi) {
+                Ok(m) => assert!(same_bits(&j[i], &rows(&m)), "jacobian item {i}"),
+                Err(_) => assert!(j[i].iter().all(|v| v.is_nan()), "jacobian item {i}"),
+            }
+        }
+        // The finite but huge angles take the exact slow path, not an error.
+        assert!(g[13].iter().all(|v| v.is_finite()) && g[14].iter().all(|v| v.is_finite()));
+    }
+}
+
+#[test]
+fn flat_batches_succeed_without_bad_items_and_on_empty_input() {
+    let arm = Arm::melarm(Side::Right);
+    let mut rng = Rng::new(3);
+    let q: Vec<[f64; 7]> = (0..2 * LANES + 1)
+        .map(|_| rng.joints_in(&JointLimits::MELARM).into())
+        .collect();
+    let mut g = vec![[f64::NAN; 7]; q.len()];
+    let mut j = vec![[f64::NAN; 21]; q.len()];
+    assert_eq!(gravity_torques_into(&arm, &q, &mut g), Ok(()));
+    assert_eq!(jacobian_into(&arm, &q, &mut j), Ok(()));
+    assert!(
+        g.iter()
+            .flatten()
+            .chain(j.iter().flatten())
+            .all(|v| v.is_finite())
+    );
+    assert_eq!(gravity_torques_into(&arm, &[], &mut []), Ok(()));
+    assert_eq!(jacobian_into(&arm, &[], &mut []), Ok(()));
+}
+
+#[test]
+fn flat_length_mismatch_writes_nothing() {
+    let arm = Arm::melarm(Side::Right);
+    let q = vec![[0.1; 7]; 6];
+    let mut g = vec![[7.0; 7]; 4];
+    assert_eq!(
+        gravity_torques_into(&arm, &q, &mut g),
+        Err(BatchError {
+            index: 4,
+            error: Error::LengthMismatch {
+                what: "out",
+                expected: 6,
+                actual: 4
+            }
+        })
+    );
+    assert!(g.iter().flatten().all(|&v| v == 7.0));
+    let mut j = vec![[7.0; 21]; 8];
+    let e = jacobian_into(&arm, &q, &mut j).unwrap_err();
+    assert_eq!(e.index, 6);
+    assert!(matches!(e.error, Error::LengthMismatch { .. }));
+    assert!(j.iter().flatten().all(|&v| v == 7.0));
+    assert!(e.to_string().starts_with("item 6: length mismatch"));
+}
+
+#[test]
+fn grouped_result_batches_equal_single_calls() {
+    let n = 5 * LANES + 2;
+    let q: Vec<Joints> = postures(n).into_iter().map(Joints::from).collect();
+    for arm in [Arm::melarm(Side::Right), Arm::melarm(Side::Left)] {
+        let mut g = vec![Ok(Joints::zeros()); n];
+        let mut j = vec![Ok(Jacobian::zeros()); n];
+        gravity_torques_batch(&arm, &q, &mut g).unwrap();
+        jacobian_batch(&arm, &q, &mut j).unwrap();
+        for i in 0..n {
+            let single = melarm::gravity_torques(&arm, &q[i]);
+            match (&g[i], &single) {
+                (Ok(a), Ok(b)) => assert!(same_bits(a.as_slice(), b.as_slice()), "item {i}"),
+                (a, b) => assert_eq!(a, b, "item {i}"),
+            }
+            assert_eq!(j[i], melarm::jacobian(&arm, &q[i]), "item {i}");
+        }
+    }
+}
