@@ -1,1 +1,79 @@
-//! placeholder
+//! # melarm-sim
+//!
+//! A rapier3d (f64) physics simulation of the MELARM pair carrying a box,
+//! the cooperative transfer of Section 4 of Nakano, Ozaki, Ishida and Kato
+//! (4th ISIR, 1974), and the `melarm` command line.
+//!
+//! | paper | what | here |
+//! |---|---|---|
+//! | Table 1 | two 7-joint arms, servo rates and ranges | [`World`] ([`world`]) |
+//! | Fig 4 | torsion-bar torque sensors | [`World::read_torques`] |
+//! | Section 4 | tactile search and vise grip | [`Phase::Search`], [`World::grip`] |
+//! | Eq 26 | the other hand's point through the box | the slave's nominal aim ([`transfer`]) |
+//! | Eq 27 | guarded secant path correction | [`SlaveMode::Secant`] |
+//! | Conclusion 2 | hand force from joint torques | [`ForceEstimator`] |
+//!
+//! The right arm is the master: it steps its prehension point toward the
+//! goal by `Delta P` regardless of force. The left arm, the slave, takes the
+//! same nominal step (through Eq 26 and its own, possibly miscalibrated,
+//! model of where the master stands) and corrects it from the force it
+//! estimates with its own joint torque sensors, gravity and its expected
+//! share of the box weight subtracted, with the guarded per-axis secant of
+//! Eq 27 ([`SlaveMode::Secant`], the paper), nothing
+//! ([`SlaveMode::OpenLoop`], the baseline) or an admittance law
+//! ([`SlaveMode::Admittance`], beyond the paper).
+//!
+//! ## Modelling choices worth knowing
+//! - **Servo stiffness** (see [`config`]): hydraulic joints at 1e5 N m/rad,
+//!   electric ones at 2e4, gravity and expected load fed forward. Stiff, not
+//!   rigid: with near-rigid joints a few millimetres of calibration error
+//!   would squeeze the box with unphysical thousands of newtons; with these
+//!   a 5 mm error gives internal forces of the order of the box weight.
+//! - **The weight split is statically indeterminate**: two hands welded to
+//!   one box share its weight in a ratio set by the arms' stiffness, not by
+//!   statics. The slave expects [`SlaveConfig::load_share`] (default half)
+//!   and its correction drives the split there; the summary reports the
+//!   split actually obtained (`slave_load_share_mean`), and the internal
+//!   force `(f_r - f_l) / 2` counts any departure from an even split as
+//!   shear.
+//! - **Torque readings** come from rapier's motor impulses of the last
+//!   sub-step; one sub-step per step (720 Hz) keeps them honest while the
+//!   joints move (see [`world`]).
+//! - **Force estimation**: the default estimator fits force and moment at
+//!   the hand together ([`estimate_wrench`]) because the welded grips also
+//!   exchange moments, which melarm-core's force-only fit
+//!   ([`melarm_core::estimate_force`], selectable) reads as force.
+//!
+//! ## Entry points
+//! [`simulate_transfer`] runs one transfer in memory ([`TransferOutcome`]:
+//! a serialisable [`TransferSummary`] and the [`TransferLog`] as columns);
+//! [`cli_main`] is the command line, used by the `melarm` binary and by the
+//! Python package's console script.
+//!
+//! ```no_run
+//! use melarm_sim::{SlaveMode, TransferConfig, simulate_transfer};
+//! let mut cfg = TransferConfig::default();
+//! cfg.slave.mode = SlaveMode::Secant;
+//! cfg.calibration_error = 0.005;
+//! let out = simulate_transfer(&cfg).unwrap();
+//! assert!(out.summary.success);
+//! ```
+#![forbid(unsafe_code)]
+
+mod cli;
+pub mod config;
+mod error;
+pub mod transfer;
+pub mod world;
+
+pub use cli::{cli_main, write_summary};
+pub use config::{
+    ForceEstimator, Layout, PhysicsConfig, SafetyLimits, SensorConfig, ServoConfig, SlaveConfig,
+    SlaveMode, TaskRates, TransferConfig,
+};
+pub use error::SimError;
+pub use transfer::{
+    FailureReason, Phase, TransferLog, TransferOutcome, TransferSummary, estimate_wrench,
+    log_columns, simulate_transfer, simulate_transfer_with,
+};
+pub use world::{ArmRig, World, sim_arm_model};

@@ -1,0 +1,518 @@
+//! The `melarm` command line, written once here and reached from both the
+//! Rust binary and the Python console script through [`cli_main`].
+//!
+//! Exit codes: 0 success; 1 a transfer that ran and failed (its log and
+//! summary are written); 2 input refused before simulating (unreachable
+//! goal, invalid value, bad usage); 3 anything else (I/O).
+
+use std::fs::File;
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use melarm_core::transfer::Grasp;
+use melarm_core::{
+    Arm, Joints, Side, Swivel, Target, Vec3, external_torques, fk, gravity_torques, ik,
+};
+use serde::Serialize;
+
+use crate::config::{SlaveMode, TransferConfig};
+use crate::error::SimError;
+use crate::transfer::{TransferOutcome, log_columns, simulate_transfer_with};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "melarm",
+    version,
+    about = "MELARM (1974) dual-arm robot: kinematics queries and the simulated box transfer"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Simulate the cooperative box transfer of Section 4 and write
+    /// DIR/log.csv and DIR/summary.json.
+    Transfer(TransferArgs),
+    /// Forward kinematics: elbow, wrist and prehension points for seven
+    /// joint angles.
+    Fk(FkArgs),
+    /// Inverse kinematics: seven joint angles for a prehension point (lowest
+    /// feasible elbow).
+    Ik(IkArgs),
+    /// Gravity torques (and those of a force at the hand) for seven joint
+    /// angles.
+    Torques(TorquesArgs),
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum SlaveArg {
+    Secant,
+    OpenLoop,
+    Admittance,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ArmArg {
+    Right,
+    Left,
+}
+
+impl From<ArmArg> for Side {
+    fn from(a: ArmArg) -> Side {
+        match a {
+            ArmArg::Right => Side::Right,
+            ArmArg::Left => Side::Left,
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+struct TransferArgs {
+    /// Goal of the box centre X,Y,Z in metres, robot frame (origin midway
+    /// between the shoulders, x right, y forward, z up) [default: 0,0.6,-1.25].
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    goal: Option<Vec3>,
+    /// Slave (left arm) law.
+    #[arg(long, value_enum, default_value = "secant")]
+    slave: SlaveArg,
+    /// Error of the slave's model of the shoulder offset, metres (direction
+    /// drawn from the seed).
+    #[arg(long, default_value_t = 0.0)]
+    calibration_error: f64,
+    /// Standard deviation of the torque sensors' noise, N m.
+    #[arg(long, default_value_t = 0.0)]
+    sensor_noise: f64,
+    /// Box mass, kg.
+    #[arg(long, default_value_t = 10.0)]
+    box_mass: f64,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Longest simulated time, seconds.
+    #[arg(long, default_value_t = 60.0)]
+    duration: f64,
+    /// Output directory.
+    #[arg(long, default_value = "melarm-out")]
+    out: PathBuf,
+    /// No progress bar, no summary on stdout (errors still go to stderr).
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+struct FkArgs {
+    /// Seven joint angles t1,...,t7 (radians, or degrees with --deg).
+    #[arg(value_parser = parse_joints, allow_hyphen_values = true)]
+    q: Joints,
+    /// Which arm.
+    #[arg(long, value_enum, default_value = "right")]
+    arm: ArmArg,
+    /// Angles in degrees.
+    #[arg(long)]
+    deg: bool,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+struct IkArgs {
+    /// Prehension point X,Y,Z in the arm's shoulder frame, metres.
+    #[arg(value_parser = parse_vec3, allow_hyphen_values = true)]
+    point: Vec3,
+    /// Which arm.
+    #[arg(long, value_enum, default_value = "right")]
+    arm: ArmArg,
+    /// The hand points forward and this many degrees below the horizontal,
+    /// its x axis along i (the transfer's grasp).
+    #[arg(long, default_value_t = 45.0, allow_hyphen_values = true)]
+    pitch: f64,
+    /// Print angles in degrees.
+    #[arg(long)]
+    deg: bool,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+struct TorquesArgs {
+    /// Seven joint angles t1,...,t7 (radians, or degrees with --deg).
+    #[arg(value_parser = parse_joints, allow_hyphen_values = true)]
+    q: Joints,
+    /// Which arm.
+    #[arg(long, value_enum, default_value = "right")]
+    arm: ArmArg,
+    /// A force FX,FY,FZ (newtons, shoulder frame) applied at the hand.
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    force: Option<Vec3>,
+    /// Angles in degrees.
+    #[arg(long)]
+    deg: bool,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn parse_list(s: &str, n: usize) -> Result<Vec<f64>, String> {
+    let v: Result<Vec<f64>, _> = s.split(',').map(|p| p.trim().parse::<f64>()).collect();
+    let v = v.map_err(|e| format!("{s:?}: {e}"))?;
+    if v.len() != n {
+        return Err(format!(
+            "expected {n} comma-separated numbers, got {}",
+            v.len()
+        ));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err("values must be finite".to_string());
+    }
+    Ok(v)
+}
+
+fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    parse_list(s, 3).map(|v| Vec3::new(v[0], v[1], v[2]))
+}
+
+fn parse_joints(s: &str) -> Result<Joints, String> {
+    parse_list(s, 7).map(|v| Joints::from_column_slice(&v))
+}
+
+/// Runs the `melarm` command line on `args` (the first item is the program
+/// name, as in [`std::env::args`]) and returns the process exit code: 0
+/// success, 1 a transfer that ran and failed, 2 input refused (unreachable
+/// goal, invalid value, bad usage), 3 other errors. `--help` and
+/// `--version` print and return 0.
+///
+/// This is the one entry point of both the `melarm` binary and the Python
+/// package's `melarm` console script.
+pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            // clap prints help/version to stdout and usage errors to stderr.
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    let result = match cli.command {
+        Command::Transfer(a) => run_transfer(&a),
+        Command::Fk(a) => run_fk(&a),
+        Command::Ik(a) => run_ik(&a),
+        Command::Torques(a) => run_torques(&a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("melarm: {e}");
+            e.exit_code()
+        }
+    }
+}
+
+fn transfer_config(a: &TransferArgs) -> TransferConfig {
+    let mut cfg = TransferConfig::default();
+    if let Some(g) = a.goal {
+        cfg.goal = [g.x, g.y, g.z];
+    }
+    cfg.slave.mode = match a.slave {
+        SlaveArg::Secant => SlaveMode::Secant,
+        SlaveArg::OpenLoop => SlaveMode::OpenLoop,
+        SlaveArg::Admittance => SlaveMode::Admittance,
+    };
+    cfg.calibration_error = a.calibration_error;
+    cfg.sensors.torque_noise = a.sensor_noise;
+    cfg.box_mass = a.box_mass;
+    cfg.seed = a.seed;
+    cfg.duration = a.duration;
+    cfg
+}
+
+fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
+    move |source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Writes the summary of an outcome as pretty JSON.
+///
+/// # Errors
+/// [`SimError::Io`] or [`SimError::Json`].
+pub fn write_summary(outcome: &TransferOutcome, path: &Path) -> Result<(), SimError> {
+    let text = serde_json::to_string_pretty(&outcome.summary)?;
+    std::fs::write(path, text + "\n").map_err(io_err(path))
+}
+
+fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
+    let cfg = transfer_config(a);
+    // Refuse bad values before touching the file system.
+    cfg.validate()?;
+    std::fs::create_dir_all(&a.out).map_err(io_err(&a.out))?;
+    let log_path = a.out.join("log.csv");
+    let file = File::create(&log_path).map_err(io_err(&log_path))?;
+    let mut w = BufWriter::new(file);
+    writeln!(w, "{}", log_columns().join(",")).map_err(io_err(&log_path))?;
+    let bar = (!a.quiet && std::io::stderr().is_terminal()).then(|| {
+        let b = indicatif::ProgressBar::new(1000);
+        b.set_style(
+            indicatif::ProgressStyle::with_template("{bar:40} {msg}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        b
+    });
+    let duration = cfg.duration;
+    let mut line = String::new();
+    let mut rows = 0u64;
+    let mut on_row = |row: &[f64]| -> Result<(), SimError> {
+        line.clear();
+        for (k, v) in row.iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            // Rust's shortest round-trip formatting: exact and deterministic.
+            line.push_str(&v.to_string());
+        }
+        line.push('\n');
+        w.write_all(line.as_bytes()).map_err(io_err(&log_path))?;
+        // Flushed every 0.1 s of simulated time (12 rows at the default
+        // sensing rate) and at the end: a run that stops keeps its log.
+        rows += 1;
+        if rows.is_multiple_of(12) {
+            w.flush().map_err(io_err(&log_path))?;
+        }
+        if let Some(b) = &bar {
+            b.set_position(((row[0] / duration).min(1.0) * 1000.0) as u64);
+            b.set_message(format!("t = {:.1} s", row[0]));
+        }
+        Ok(())
+    };
+    let outcome = simulate_transfer_with(&cfg, &mut on_row);
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    // Whatever happened, the rows made so far reach the file.
+    w.flush().map_err(io_err(&log_path))?;
+    let outcome = outcome?;
+    let summary_path = a.out.join("summary.json");
+    write_summary(&outcome, &summary_path)?;
+    let s = &outcome.summary;
+    if !a.quiet {
+        println!(
+            "melarm transfer: {} (phase reached: {})",
+            if s.success { "success" } else { "FAILED" },
+            s.phase_reached.name()
+        );
+        if let Some(r) = &s.failure_reason {
+            println!("  reason: {r}");
+        }
+        println!(
+            "  box: {:.1} mm from the goal, tilt max {:.2} deg",
+            s.box_goal_error_m * 1e3,
+            s.box_tilt_max_deg
+        );
+        println!(
+            "  internal force ({} slave): peak {:.1} N, rms {:.1} N",
+            s.slave.name(),
+            s.internal_force_peak_n,
+            s.internal_force_rms_n
+        );
+        println!(
+            "  simulated {:.1} s in {:.2} s ({:.0}x real time)",
+            s.sim_time_s, s.wall_time_s, s.real_time_factor
+        );
+        println!(
+            "  wrote {} ({} rows) and {}",
+            log_path.display(),
+            s.log_rows,
+            summary_path.display()
+        );
+    }
+    Ok(if s.success { 0 } else { 1 })
+}
+
+fn angles(q: &Joints, deg: bool) -> Joints {
+    if deg { q.map(f64::to_radians) } else { *q }
+}
+
+#[derive(Serialize)]
+struct FkOut {
+    arm: &'static str,
+    q_rad: [f64; 7],
+    elbow: [f64; 3],
+    wrist: [f64; 3],
+    hand: [f64; 3],
+    hand_rotation_columns: [[f64; 3]; 3],
+    within_limits: bool,
+}
+
+fn arm_name(s: Side) -> &'static str {
+    match s {
+        Side::Right => "right",
+        Side::Left => "left",
+    }
+}
+
+fn v3(v: &Vec3) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+fn print_json<T: Serialize>(v: &T) -> Result<(), SimError> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}
+
+fn run_fk(a: &FkArgs) -> Result<i32, SimError> {
+    let side: Side = a.arm.into();
+    let arm = Arm::melarm(side);
+    let q = angles(&a.q, a.deg);
+    let p = fk(&arm, &q)?;
+    let out = FkOut {
+        arm: arm_name(side),
+        q_rad: q.into(),
+        elbow: v3(&p.elbow),
+        wrist: v3(&p.wrist),
+        hand: v3(&p.hand),
+        hand_rotation_columns: [0, 1, 2].map(|c| v3(&p.hand_rotation.column(c).into_owned())),
+        within_limits: melarm_core::within_limits(&arm, &q),
+    };
+    if a.json {
+        print_json(&out)?;
+    } else {
+        println!("{} arm, shoulder frame (m):", out.arm);
+        println!(
+            "  elbow {:>9.4} {:>9.4} {:>9.4}",
+            out.elbow[0], out.elbow[1], out.elbow[2]
+        );
+        println!(
+            "  wrist {:>9.4} {:>9.4} {:>9.4}",
+            out.wrist[0], out.wrist[1], out.wrist[2]
+        );
+        println!(
+            "  hand  {:>9.4} {:>9.4} {:>9.4}",
+            out.hand[0], out.hand[1], out.hand[2]
+        );
+        println!("  within Table 1 limits: {}", out.within_limits);
+    }
+    Ok(0)
+}
+
+#[derive(Serialize)]
+struct IkOut {
+    arm: &'static str,
+    point: [f64; 3],
+    pitch_deg: f64,
+    q_rad: [f64; 7],
+    q_deg: [f64; 7],
+    swivel_rad: f64,
+    elbow: [f64; 3],
+    wrist: [f64; 3],
+}
+
+fn run_ik(a: &IkArgs) -> Result<i32, SimError> {
+    let side: Side = a.arm.into();
+    let arm = Arm::melarm(side);
+    let mut k = Grasp::pointing(0.4, a.pitch.to_radians()).right_hand_in_box;
+    if side == Side::Left {
+        k = melarm_core::mirror_rotation(&k);
+    }
+    let sol = ik(&arm, Target::Hand, &a.point, &k, Swivel::LOWEST_FEASIBLE).map_err(|cause| {
+        SimError::GoalUnreachable {
+            x: a.point.x,
+            y: a.point.y,
+            z: a.point.z,
+            arm: arm_name(side),
+            px: a.point.x,
+            py: a.point.y,
+            pz: a.point.z,
+            cause,
+        }
+    })?;
+    let out = IkOut {
+        arm: arm_name(side),
+        point: v3(&a.point),
+        pitch_deg: a.pitch,
+        q_rad: sol.q.into(),
+        q_deg: sol.q.map(f64::to_degrees).into(),
+        swivel_rad: sol.swivel,
+        elbow: v3(&sol.elbow),
+        wrist: v3(&sol.wrist),
+    };
+    if a.json {
+        print_json(&out)?;
+    } else {
+        let q = if a.deg { out.q_deg } else { out.q_rad };
+        let unit = if a.deg { "deg" } else { "rad" };
+        println!(
+            "{} arm, hand at {:?} m, pitch {} deg:",
+            out.arm, out.point, a.pitch
+        );
+        println!(
+            "  q ({unit}) = {}",
+            q.iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        println!("  swivel {:.4} rad", out.swivel_rad);
+    }
+    Ok(0)
+}
+
+#[derive(Serialize)]
+struct TorquesOut {
+    arm: &'static str,
+    q_rad: [f64; 7],
+    gravity_nm: [f64; 7],
+    force_n: Option<[f64; 3]>,
+    force_nm: Option<[f64; 7]>,
+    total_nm: [f64; 7],
+}
+
+fn run_torques(a: &TorquesArgs) -> Result<i32, SimError> {
+    let side: Side = a.arm.into();
+    let arm = Arm::melarm(side);
+    let q = angles(&a.q, a.deg);
+    let g = gravity_torques(&arm, &q)?;
+    let f = match &a.force {
+        Some(f) => Some(external_torques(&arm, &q, f)?),
+        None => None,
+    };
+    let total = g + f.unwrap_or_default();
+    let out = TorquesOut {
+        arm: arm_name(side),
+        q_rad: q.into(),
+        gravity_nm: g.into(),
+        force_n: a.force.as_ref().map(v3),
+        force_nm: f.map(Into::into),
+        total_nm: total.into(),
+    };
+    if a.json {
+        print_json(&out)?;
+    } else {
+        println!(
+            "{} arm, torques applied on the joints (N m, paper sign; an actuator holding \
+             still supplies minus these):",
+            out.arm
+        );
+        for i in 0..7 {
+            match &out.force_nm {
+                Some(fm) => println!(
+                    "  t{}: gravity {:>9.3}  force {:>9.3}  total {:>9.3}",
+                    i + 1,
+                    out.gravity_nm[i],
+                    fm[i],
+                    out.total_nm[i]
+                ),
+                None => println!("  t{}: {:>9.3}", i + 1, out.gravity_nm[i]),
+            }
+        }
+    }
+    Ok(0)
+}

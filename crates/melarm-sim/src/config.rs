@@ -1,0 +1,537 @@
+//! Configuration of the world and of the transfer, with the documented
+//! defaults.
+//!
+//! # Frames
+//! The *robot frame* R has its origin midway between the two shoulder
+//! points, at shoulder height: `x` to the robot's right, `y` forward, `z` up
+//! (the paper's `i`, `j`, `k`). The right shoulder frame S is R shifted to
+//! `(+s/2, 0, 0)`, the left shoulder frame S' to `(-s/2, 0, 0)`, with `s` the
+//! shoulder separation; all three are parallel. Goals and box positions on
+//! the command line are box-centre points in R.
+//!
+//! # Default layout
+//! Shoulders 0.8 m apart (the reading notes' layout). A table whose top is
+//! 1.40 m below the shoulders, spanning 0.15 m to 1.0 m forward. A 10 kg box,
+//! 0.40 m between the gripped faces (x), 0.30 m deep (y) and 0.30 m high (z),
+//! resting on the table with its centre at `(0, 0.40, -1.25)`. The goal is
+//! `(0, 0.60, -1.25)`, on the table 0.20 m further forward. The hands grip
+//! the box's side faces pointing forward and 45 degrees down
+//! (`Grasp::pointing(0.40, pi/4)`); the master path lifts the box 0.05 m,
+//! carries it, and lowers it. A scan of both arms' lowest-feasible IK over
+//! box centres (1 cm grid) shows this whole path inside the region where the
+//! plain lowest elbow (swivel 0) is already within all seven Table 1
+//! limits, so the joint solutions are continuous along it; for the box
+//! centre at `z = -1.25` that region spans `y = 0.35` to `0.70` m, at
+//! `z = -1.20` from `0.40` to `0.80` m.
+//!
+//! # Servo stiffness
+//! Joints 1-4 (electro-hydraulic) default to 1e5 N m/rad and joints 5-7
+//! (electric) to 2e4 N m/rad: stiff, not rigid. With near-rigid joints a
+//! millimetre of calibration error between the arms would produce internal
+//! forces of thousands of newtons, which no real pair of servos holding a
+//! box produces; with these values a 5 mm error produces internal forces of
+//! the order of the box weight, which is what the slave's correction has to
+//! remove. Gravity (and the expected box load) is fed forward from the core
+//! model, so the stiffness sets how the arms yield to *unexpected* loads
+//! without costing posture accuracy.
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::SimError;
+
+/// How the slave (left) arm follows the master.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum SlaveMode {
+    /// The paper's guarded per-axis secant correction (Eq 27) on the force
+    /// estimated from the slave's joint torques.
+    #[default]
+    Secant,
+    /// No correction: the slave takes the nominal step only (the baseline).
+    OpenLoop,
+    /// Beyond the paper: an admittance law, correction velocity equal to the
+    /// estimated force divided by a damping.
+    Admittance,
+}
+
+impl SlaveMode {
+    /// The command-line spelling (`secant`, `open-loop`, `admittance`).
+    pub fn name(self) -> &'static str {
+        match self {
+            SlaveMode::Secant => "secant",
+            SlaveMode::OpenLoop => "open-loop",
+            SlaveMode::Admittance => "admittance",
+        }
+    }
+}
+
+/// How the slave turns its joint torques into the force it corrects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ForceEstimator {
+    /// melarm-core's [`melarm_core::estimate_force`] (Conclusion 2): a pure
+    /// force at the prehension point. Moments that the grip carries are
+    /// misread as force.
+    Force,
+    /// Force and moment at the prehension point together (six unknowns from
+    /// seven torques, [`crate::estimate_wrench`]); the force part is used.
+    #[default]
+    Wrench,
+}
+
+/// Where things are (see the module docs for the frames and the defaults).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Layout {
+    /// Distance between the shoulder points along x, metres.
+    pub shoulder_separation: f64,
+    /// Height of the table top in R, metres (negative: below the shoulders).
+    pub table_top: f64,
+    /// Box size `[x, y, z]`, metres; `x` is the distance between the gripped
+    /// faces (the `l0` of Eq 26).
+    pub box_size: [f64; 3],
+    /// Box centre at the start, in R, metres (resting on the table: its z is
+    /// `table_top + box_size[2] / 2`).
+    pub box_start: [f64; 2],
+    /// How far the hands point below the horizontal, radians.
+    pub grasp_pitch: f64,
+    /// How far outside the faces the hands wait before the search, metres.
+    pub approach_clearance: f64,
+    /// How high the master lifts the box before carrying it, metres.
+    pub lift_height: f64,
+}
+
+impl Default for Layout {
+    fn default() -> Self {
+        Layout {
+            shoulder_separation: 0.8,
+            table_top: -1.40,
+            box_size: [0.40, 0.30, 0.30],
+            box_start: [0.0, 0.40],
+            grasp_pitch: std::f64::consts::FRAC_PI_4,
+            approach_clearance: 0.03,
+            lift_height: 0.05,
+        }
+    }
+}
+
+impl Layout {
+    /// Height of the box centre when it rests on the table, metres.
+    pub fn resting_z(&self) -> f64 {
+        self.table_top + 0.5 * self.box_size[2]
+    }
+    /// The default goal: on the table at `y = 0.60` m, 0.20 m forward of
+    /// the default start.
+    pub fn default_goal(&self) -> [f64; 3] {
+        [self.box_start[0], 0.60, self.resting_z()]
+    }
+}
+
+/// Servo model of each joint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ServoConfig {
+    /// Position stiffness of each joint's force-based motor, N m/rad.
+    pub stiffness: [f64; 7],
+    /// Damping of each joint, as a time constant: damping = stiffness x
+    /// this, N m s/rad. The motor's target velocity is the slewed command's
+    /// rate, so the damping only resists tracking error, not the commanded
+    /// motion (a damper against a fixed target would add `d * rate` of
+    /// torque to every moving joint, and so to its torque reading).
+    /// Rapier's motor leaves a static angle error proportional to this
+    /// damping and to the sub-step (about 2 mrad at 0.02 s, 0.5 mrad at
+    /// 0.005 s, with 240 Hz and 4 iterations); 0.005 s keeps the postures
+    /// within a millimetre at the hand while still damping the servos.
+    pub damping_time: f64,
+    /// Feed the gravity torques (and, while the box is held, the expected
+    /// box load) forward into the motor targets.
+    pub feed_forward: bool,
+}
+
+impl Default for ServoConfig {
+    fn default() -> Self {
+        ServoConfig {
+            stiffness: [1e5, 1e5, 1e5, 1e5, 2e4, 2e4, 2e4],
+            damping_time: 0.005,
+            feed_forward: true,
+        }
+    }
+}
+
+/// Physics integration settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct PhysicsConfig {
+    /// Physics step, seconds. The default, 1/720 s with one solver
+    /// iteration, keeps the torque readings honest while joints move (see
+    /// [`crate::world`]) and runs the default transfer about 60 times faster
+    /// than real time. Note that with one solver pass per step the impulse
+    /// solver is not converged, so the closed chain of two arms and a box
+    /// is stiffer at smaller steps: with a 5 mm calibration error the
+    /// open-loop RMS internal force is 105 N at 720 Hz, 138 N at 960 Hz and
+    /// 215 N at 1920 Hz. Compare slave laws at the same physics settings.
+    pub dt: f64,
+    /// Solver iterations (rapier sub-steps) per step.
+    pub solver_iterations: usize,
+    /// Continuous collision detection (rapier's `max_ccd_substeps = 1`);
+    /// nothing in this world moves fast enough to need it, so it is off by
+    /// default, which saves its per-step sweep.
+    pub ccd: bool,
+    /// Rapier's unbiased "stabilization" passes per sub-step (its
+    /// `num_internal_stabilization_iterations`, default 1).
+    pub stabilization_iterations: usize,
+    /// Warm-start the joint impulses from the previous step (rapier's
+    /// `warmstart_joints`): better convergence of the stiff chains.
+    pub warmstart_joints: bool,
+    /// Inertia of each of the two intermediate shoulder bodies, kg m^2.
+    pub shoulder_body_inertia: f64,
+    /// Mass of each intermediate shoulder body, kg, at the shoulder point,
+    /// carved out of the upper arm's 81 kg (see [`crate::sim_arm_model`]).
+    /// Bodies much lighter than the load they pass on (an arm of 100 kg
+    /// hanging from 1 kg) leave the impulse solver with millimetres of
+    /// joint separation; 5 kg keeps it below a tenth of a millimetre.
+    pub shoulder_body_mass: f64,
+    /// Inertia of each of the two intermediate wrist bodies, kg m^2.
+    pub wrist_body_inertia: f64,
+    /// Mass of each intermediate wrist body, kg, at the wrist point, carved
+    /// out of the forearm's 18 kg.
+    pub wrist_body_mass: f64,
+}
+
+impl Default for PhysicsConfig {
+    fn default() -> Self {
+        PhysicsConfig {
+            dt: 1.0 / 720.0,
+            solver_iterations: 1,
+            ccd: false,
+            stabilization_iterations: 1,
+            warmstart_joints: true,
+            shoulder_body_inertia: 1.0,
+            shoulder_body_mass: 5.0,
+            wrist_body_inertia: 0.02,
+            wrist_body_mass: 1.0,
+        }
+    }
+}
+
+/// Rates of the fixed-rate tasks (the CRS monitor's tasks), hertz. Each must
+/// divide the physics rate `1 / dt` exactly.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TaskRates {
+    /// Sensing (torque and tactile sensors) and logging: one log row per
+    /// sensing tick.
+    pub sensing: f64,
+    /// Master stepping: one step of `Delta P` per tick.
+    pub master: f64,
+    /// Slave correction: one Eq 27 step per tick, on the mean of the force
+    /// estimates since the previous one.
+    pub slave: f64,
+}
+
+impl Default for TaskRates {
+    fn default() -> Self {
+        TaskRates {
+            sensing: 120.0,
+            master: 20.0,
+            slave: 20.0,
+        }
+    }
+}
+
+/// Sensor models.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SensorConfig {
+    /// Standard deviation of the Gaussian noise on each torque reading, N m.
+    pub torque_noise: f64,
+    /// Quantisation step of the torque readings, N m (0: none).
+    pub torque_quantum: f64,
+    /// Contact force on a pad above which the tactile sensor reports
+    /// contact, newtons.
+    pub tactile_threshold: f64,
+}
+
+impl Default for SensorConfig {
+    fn default() -> Self {
+        SensorConfig {
+            torque_noise: 0.0,
+            torque_quantum: 0.01,
+            tactile_threshold: 5.0,
+        }
+    }
+}
+
+/// Slave correction settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SlaveConfig {
+    /// Which law.
+    pub mode: SlaveMode,
+    /// How the force is estimated from the torques.
+    pub estimator: ForceEstimator,
+    /// The share of the box weight the slave expects to carry (the rest on
+    /// the master). Two hands holding one box are statically indeterminate:
+    /// the real split depends on the arms' stiffness; the correction drives
+    /// the vertical force toward this share, so it also decides the split.
+    pub load_share: f64,
+    /// Eq 27 guard: largest correction per axis and step, metres.
+    pub max_step: f64,
+    /// Eq 27 guard: smallest force change the secant divides by, newtons.
+    pub min_force_change: f64,
+    /// Eq 27 guard: fallback compliance, metres per newton.
+    pub compliance: f64,
+    /// Forces below this (newtons) are not corrected.
+    pub deadband: f64,
+    /// Admittance damping, N s/m (correction velocity = force / damping).
+    /// The default 4e4 is stable over the seeds tried with 5 mm error and
+    /// 0.5 N m noise; 2e4 already rang into a limit cycle along the hand's
+    /// stiff direction for one of six seeds (the secant adapts its gain per
+    /// axis and does not need this tuning).
+    pub admittance_damping: f64,
+}
+
+impl Default for SlaveConfig {
+    fn default() -> Self {
+        SlaveConfig {
+            mode: SlaveMode::Secant,
+            estimator: ForceEstimator::Wrench,
+            load_share: 0.5,
+            max_step: 0.002,
+            min_force_change: 2.0,
+            compliance: 2e-5,
+            deadband: 2.0,
+            admittance_damping: 40000.0,
+        }
+    }
+}
+
+/// Limits that stop a transfer safely (failure, not error).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SafetyLimits {
+    /// Largest internal force magnitude, newtons.
+    pub max_internal_force: f64,
+    /// Largest force one grip can transmit before the box slips, newtons.
+    pub grip_capacity: f64,
+    /// How far a measured joint may pass its Table 1 limit, radians.
+    pub joint_limit_margin: f64,
+    /// Largest box tilt before the transfer is stopped, degrees.
+    pub max_tilt_deg: f64,
+}
+
+impl Default for SafetyLimits {
+    fn default() -> Self {
+        SafetyLimits {
+            max_internal_force: 600.0,
+            grip_capacity: 1500.0,
+            joint_limit_margin: 0.02,
+            max_tilt_deg: 10.0,
+        }
+    }
+}
+
+/// Everything one transfer needs. `TransferConfig::default()` is the default
+/// transfer of the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TransferConfig {
+    /// Goal of the box centre, in the robot frame R, metres.
+    pub goal: [f64; 3],
+    /// Slave law and its tuning.
+    pub slave: SlaveConfig,
+    /// Error of the slave's model of the shoulder-to-shoulder offset,
+    /// metres, in a direction drawn from `seed` (uniform on the sphere).
+    /// The slave approaches the box through this wrong model; the search
+    /// closes along the box's x axis until touch, so the error's y and z
+    /// components end up as a grip offset and only its x component (along
+    /// the line between the hands) squeezes or stretches the box once the
+    /// slave follows Eq 26 through the same model. Seed 0 draws
+    /// `(0.90, -0.19, 0.39)`: 4.5 mm of a 5 mm error along x.
+    pub calibration_error: f64,
+    /// Box mass, kilograms.
+    pub box_mass: f64,
+    /// Seed of every random draw (noise, calibration direction).
+    pub seed: u64,
+    /// Longest simulated time before the transfer is stopped, seconds.
+    pub duration: f64,
+    /// Master speed along its path, m/s (`Delta P` = speed / master rate).
+    pub speed: f64,
+    /// Speed at which the hands close in during the search, m/s.
+    pub search_speed: f64,
+    /// Box-centre error to the goal accepted as success, metres.
+    pub goal_tolerance: f64,
+    /// Box tilt accepted as success, degrees.
+    pub tilt_tolerance_deg: f64,
+    /// World layout.
+    pub layout: Layout,
+    /// Servo model.
+    pub servo: ServoConfig,
+    /// Physics settings.
+    pub physics: PhysicsConfig,
+    /// Task rates.
+    pub rates: TaskRates,
+    /// Sensor models.
+    pub sensors: SensorConfig,
+    /// Safety stops.
+    pub safety: SafetyLimits,
+}
+
+impl Default for TransferConfig {
+    fn default() -> Self {
+        let layout = Layout::default();
+        TransferConfig {
+            goal: layout.default_goal(),
+            slave: SlaveConfig::default(),
+            calibration_error: 0.0,
+            box_mass: 10.0,
+            seed: 0,
+            duration: 60.0,
+            speed: 0.04,
+            search_speed: 0.03,
+            goal_tolerance: 0.01,
+            tilt_tolerance_deg: 3.0,
+            layout,
+            servo: ServoConfig::default(),
+            physics: PhysicsConfig::default(),
+            rates: TaskRates::default(),
+            sensors: SensorConfig::default(),
+            safety: SafetyLimits::default(),
+        }
+    }
+}
+
+fn positive(name: &'static str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::InvalidParameter {
+            name,
+            value: v,
+            reason: "must be finite and positive",
+        })
+    }
+}
+
+fn non_negative(name: &'static str, v: f64) -> Result<(), SimError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(SimError::InvalidParameter {
+            name,
+            value: v,
+            reason: "must be finite and not negative",
+        })
+    }
+}
+
+/// Steps of the physics rate per tick of a task at `rate`.
+pub(crate) fn steps_per_tick(name: &'static str, dt: f64, rate: f64) -> Result<u64, SimError> {
+    positive(name, rate)?;
+    let n = 1.0 / (dt * rate);
+    let k = n.round();
+    if k < 1.0 || (n - k).abs() > 1e-6 {
+        return Err(SimError::InvalidParameter {
+            name,
+            value: rate,
+            reason: "must divide the physics rate 1/dt exactly",
+        });
+    }
+    Ok(k as u64)
+}
+
+impl TransferConfig {
+    /// Checks every parameter's domain (not the goal's reachability, which
+    /// [`crate::simulate_transfer`] checks along the whole path).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidParameter`] naming the first offending value.
+    pub fn validate(&self) -> Result<(), SimError> {
+        for (k, &g) in self.goal.iter().enumerate() {
+            if !g.is_finite() {
+                return Err(SimError::InvalidParameter {
+                    name: ["goal.x", "goal.y", "goal.z"][k],
+                    value: g,
+                    reason: "must be finite",
+                });
+            }
+        }
+        non_negative("calibration_error", self.calibration_error)?;
+        positive("box_mass", self.box_mass)?;
+        positive("duration", self.duration)?;
+        positive("speed", self.speed)?;
+        positive("search_speed", self.search_speed)?;
+        positive("goal_tolerance", self.goal_tolerance)?;
+        positive("tilt_tolerance_deg", self.tilt_tolerance_deg)?;
+        let l = &self.layout;
+        positive("layout.shoulder_separation", l.shoulder_separation)?;
+        for (k, &s) in l.box_size.iter().enumerate() {
+            positive(
+                [
+                    "layout.box_size.x",
+                    "layout.box_size.y",
+                    "layout.box_size.z",
+                ][k],
+                s,
+            )?;
+        }
+        if !l.table_top.is_finite() {
+            return Err(SimError::InvalidParameter {
+                name: "layout.table_top",
+                value: l.table_top,
+                reason: "must be finite",
+            });
+        }
+        for &b in &l.box_start {
+            if !b.is_finite() {
+                return Err(SimError::InvalidParameter {
+                    name: "layout.box_start",
+                    value: b,
+                    reason: "must be finite",
+                });
+            }
+        }
+        if !(l.grasp_pitch.is_finite() && l.grasp_pitch.abs() <= std::f64::consts::FRAC_PI_2) {
+            return Err(SimError::InvalidParameter {
+                name: "layout.grasp_pitch",
+                value: l.grasp_pitch,
+                reason: "must lie in [-pi/2, pi/2]",
+            });
+        }
+        positive("layout.approach_clearance", l.approach_clearance)?;
+        non_negative("layout.lift_height", l.lift_height)?;
+        for &k in &self.servo.stiffness {
+            positive("servo.stiffness", k)?;
+        }
+        non_negative("servo.damping_time", self.servo.damping_time)?;
+        let p = &self.physics;
+        positive("physics.dt", p.dt)?;
+        if p.solver_iterations == 0 {
+            return Err(SimError::InvalidParameter {
+                name: "physics.solver_iterations",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        positive("physics.shoulder_body_inertia", p.shoulder_body_inertia)?;
+        positive("physics.shoulder_body_mass", p.shoulder_body_mass)?;
+        positive("physics.wrist_body_inertia", p.wrist_body_inertia)?;
+        positive("physics.wrist_body_mass", p.wrist_body_mass)?;
+        steps_per_tick("rates.sensing", p.dt, self.rates.sensing)?;
+        steps_per_tick("rates.master", p.dt, self.rates.master)?;
+        steps_per_tick("rates.slave", p.dt, self.rates.slave)?;
+        non_negative("sensors.torque_noise", self.sensors.torque_noise)?;
+        non_negative("sensors.torque_quantum", self.sensors.torque_quantum)?;
+        positive("sensors.tactile_threshold", self.sensors.tactile_threshold)?;
+        let s = &self.slave;
+        if !(0.0..=1.0).contains(&s.load_share) {
+            return Err(SimError::InvalidParameter {
+                name: "slave.load_share",
+                value: s.load_share,
+                reason: "must lie in [0, 1]",
+            });
+        }
+        non_negative("slave.max_step", s.max_step)?;
+        non_negative("slave.min_force_change", s.min_force_change)?;
+        non_negative("slave.compliance", s.compliance)?;
+        non_negative("slave.deadband", s.deadband)?;
+        positive("slave.admittance_damping", s.admittance_damping)?;
+        positive("safety.max_internal_force", self.safety.max_internal_force)?;
+        positive("safety.grip_capacity", self.safety.grip_capacity)?;
+        non_negative("safety.joint_limit_margin", self.safety.joint_limit_margin)?;
+        positive("safety.max_tilt_deg", self.safety.max_tilt_deg)?;
+        Ok(())
+    }
+}

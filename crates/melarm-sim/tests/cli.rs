@@ -1,0 +1,157 @@
+//! The command line: exit codes, refusal before simulating, a failed
+//! transfer that keeps its log, and the quick core queries.
+use std::path::PathBuf;
+
+use melarm_sim::cli_main;
+
+fn args(v: &[&str]) -> Vec<String> {
+    std::iter::once("melarm")
+        .chain(v.iter().copied())
+        .map(String::from)
+        .collect()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("melarm-sim-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn unreachable_goal_is_refused_with_exit_2_before_simulating() {
+    let out = tmp("refuse");
+    let o = out.to_str().unwrap();
+    // Too far forward for the arms.
+    assert_eq!(
+        cli_main(args(&[
+            "transfer",
+            "--goal",
+            "0,1.2,-1.25",
+            "--out",
+            o,
+            "--quiet"
+        ])),
+        2
+    );
+    // Below the table.
+    assert_eq!(
+        cli_main(args(&[
+            "transfer",
+            "--goal",
+            "0,0.6,-1.5",
+            "--out",
+            o,
+            "--quiet"
+        ])),
+        2
+    );
+    // Invalid values and bad usage.
+    assert_eq!(
+        cli_main(args(&[
+            "transfer",
+            "--box-mass",
+            "-1",
+            "--out",
+            o,
+            "--quiet"
+        ])),
+        2
+    );
+    assert_eq!(cli_main(args(&["transfer", "--goal", "1,2", "--quiet"])), 2);
+    assert_eq!(
+        cli_main(args(&["transfer", "--slave", "telepathy", "--quiet"])),
+        2
+    );
+    // Nothing was simulated: no summary was written.
+    assert!(!out.join("summary.json").exists());
+}
+
+#[test]
+fn unreachable_goal_is_an_error_of_the_library_too() {
+    let cfg = melarm_sim::TransferConfig {
+        goal: [0.0, 1.2, -1.25],
+        ..Default::default()
+    };
+    let e = melarm_sim::simulate_transfer(&cfg).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            melarm_sim::SimError::GoalUnreachable { arm: "right", .. }
+        ),
+        "{e}"
+    );
+    assert_eq!(e.exit_code(), 2);
+}
+
+#[test]
+fn failed_transfer_stops_safely_keeps_its_log_and_exits_1() {
+    let out = tmp("fail");
+    let o = out.to_str().unwrap();
+    // A 3 cm calibration error with no correction squeezes the box past the
+    // internal-force limit.
+    let code = cli_main(args(&[
+        "transfer",
+        "--slave",
+        "open-loop",
+        "--calibration-error",
+        "0.03",
+        "--out",
+        o,
+        "--quiet",
+    ]));
+    assert_eq!(code, 1);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["success"], false);
+    assert_eq!(summary["failure"]["kind"], "internal_force_limit");
+    assert!(
+        summary["failure_reason"]
+            .as_str()
+            .unwrap()
+            .contains("internal force")
+    );
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let mut lines = log.lines();
+    let header = lines.next().unwrap();
+    assert!(header.starts_with("t,phase,q_right_1"));
+    let n_cols = header.split(',').count();
+    let mut rows = 0;
+    for l in lines {
+        let vals: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(vals.len(), n_cols);
+        assert!(vals.iter().all(|v| v.is_finite()), "NaN in the log");
+        rows += 1;
+    }
+    assert_eq!(rows as u64, summary["log_rows"].as_u64().unwrap());
+    // It ran into the transfer phase (2) and stopped there.
+    assert_eq!(summary["phase_reached"], "transfer");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn core_queries_answer() {
+    assert_eq!(cli_main(args(&["fk", "0,0,0,0,0,0,0", "--json"])), 0);
+    assert_eq!(
+        cli_main(args(&[
+            "fk",
+            "30,-10,20,30,0,0,0",
+            "--deg",
+            "--arm",
+            "left"
+        ])),
+        0
+    );
+    assert_eq!(cli_main(args(&["ik", "-0.2,0.45,-1.25", "--json"])), 0);
+    assert_eq!(
+        cli_main(args(&[
+            "torques",
+            "0.3,-0.2,0.1,0.5,0,0,0",
+            "--force",
+            "0,0,-49"
+        ])),
+        0
+    );
+    // Out of reach.
+    assert_eq!(cli_main(args(&["ik", "0,0,-3"])), 2);
+    assert_eq!(cli_main(args(&["--help"])), 0);
+}

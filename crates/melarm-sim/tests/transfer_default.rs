@@ -1,0 +1,42 @@
+//! The default transfer succeeds: the box within 1 cm of the goal, tilted
+//! less than 3 degrees; the log is complete and free of NaN.
+use melarm_sim::{Phase, TransferConfig, log_columns, simulate_transfer};
+
+#[test]
+fn default_transfer_succeeds() {
+    let cfg = TransferConfig::default();
+    let out = simulate_transfer(&cfg).expect("default transfer runs");
+    let s = &out.summary;
+    assert!(s.success, "{s:#?}");
+    assert_eq!(s.phase_reached, Phase::Done);
+    assert!(s.failure_reason.is_none());
+    assert!(
+        s.box_goal_error_m < 0.01,
+        "box {} m from the goal",
+        s.box_goal_error_m
+    );
+    assert!(s.box_tilt_max_deg < 3.0, "tilt {} deg", s.box_tilt_max_deg);
+    // Statically indeterminate, but the correction keeps the split near half.
+    assert!(
+        (s.slave_load_share_mean - 0.5).abs() < 0.1,
+        "{}",
+        s.slave_load_share_mean
+    );
+    assert_eq!(out.log.names, log_columns());
+    let rows = out.log.rows();
+    assert_eq!(rows, s.log_rows);
+    assert!(rows > 100);
+    for (name, c) in out.log.names.iter().zip(&out.log.columns) {
+        assert_eq!(c.len(), rows, "column {name}");
+        assert!(
+            c.iter().all(|v| v.is_finite()),
+            "non-finite value in column {name}"
+        );
+    }
+    // Every phase appears in order.
+    let phases = out.log.column("phase").unwrap();
+    assert!(phases.windows(2).all(|w| w[0] <= w[1]));
+    for p in 0..=4 {
+        assert!(phases.contains(&(p as f64)), "phase {p} missing");
+    }
+}
