@@ -29,6 +29,18 @@ Example::
     qs = np.random.default_rng(0).uniform(-0.5, 0.5, (100_000, 7))
     J = arm.jacobian(qs)                  # (100000, 3, 7), GIL released
 
+The simulated box transfer of Section 4 (melarm-sim, rapier3d physics)::
+
+    result = melarm.simulate_transfer(calibration_error=0.005, sensor_noise=0.5)
+    result.summary["internal_force_rms_n"]   # the keys of summary.json
+    result.log["box_z"]                      # the columns of log.csv, numpy
+
+``simulate_transfer`` takes the options of ``melarm transfer`` (the
+console script, the same Rust command line as ``cargo run -p melarm-sim``)
+with the same defaults. A transfer that runs and fails returns with
+``summary["success"] == False``; a goal refused before simulating raises
+:class:`GoalRefusedError`.
+
 Pictures (optional extras; neither is imported by ``import melarm``):
 
 - :mod:`melarm.plot` (``pip install melarm[plot]``, matplotlib): the paper's
@@ -47,15 +59,20 @@ from melarm._melarm import (
     STANDARD_GRAVITY,
     Arm,
     ForceEstimate,
+    GoalRefusedError,
     InvalidParameterError,
     JointLimitError,
     MelarmError,
     NonFiniteError,
     NotARotationError,
     Pose,
+    SimulationError,
     SingularityError,
+    TransferResult,
     UnreachableError,
     __version__,
+    cli_main,
+    simulate_transfer,
 )
 
 __all__ = [
@@ -64,6 +81,10 @@ __all__ = [
     "Pose",
     "ForceEstimate",
     "STANDARD_GRAVITY",
+    # The simulated transfer.
+    "simulate_transfer",
+    "TransferResult",
+    "cli_main",
     # Exceptions.
     "MelarmError",
     "UnreachableError",
@@ -72,6 +93,8 @@ __all__ = [
     "NonFiniteError",
     "NotARotationError",
     "InvalidParameterError",
+    "GoalRefusedError",
+    "SimulationError",
     "__version__",
 ]
 

@@ -22,6 +22,11 @@ __all__ = [
     "NonFiniteError",
     "NotARotationError",
     "InvalidParameterError",
+    "GoalRefusedError",
+    "SimulationError",
+    "TransferResult",
+    "simulate_transfer",
+    "cli_main",
     "STANDARD_GRAVITY",
     "__version__",
 ]
@@ -67,11 +72,31 @@ class NotARotationError(MelarmError, ValueError):
     tolerance: float
 
 class InvalidParameterError(MelarmError, ValueError):
-    """A model parameter passed to ``Arm`` is out of its domain."""
+    """A parameter passed to ``Arm`` or ``simulate_transfer`` is out of its
+    domain."""
 
     name: str
     value: float
     reason: str
+
+class GoalRefusedError(MelarmError, ValueError):
+    """``simulate_transfer`` refused the goal before simulating."""
+
+    goal: tuple[float, float, float]
+    kind: Literal["unreachable", "path-discontinuous", "below-table", "start-unreachable"]
+    arm: Literal["right", "left"] | None
+    point: tuple[float, float, float] | None
+    cause: MelarmError | None
+    joint: int | None
+    jump_rad: float | None
+    min_z: float | None
+    exit_code: int
+
+class SimulationError(MelarmError):
+    """The simulation could not run or produce its result."""
+
+    cause: MelarmError | None
+    exit_code: int
 
 @final
 class Pose:
@@ -186,3 +211,25 @@ def _arm_from_state(
     rates: npt.ArrayLike,
     gravity: float,
 ) -> Arm: ...
+
+@final
+class TransferResult:
+    """The result of ``simulate_transfer``: one transfer's summary and log."""
+
+    @property
+    def summary(self) -> dict[str, Any]: ...
+    @property
+    def log(self) -> dict[str, _F64]: ...
+    @property
+    def success(self) -> bool: ...
+
+def simulate_transfer(
+    goal: npt.ArrayLike | None = None,
+    slave: Literal["secant", "open-loop", "admittance"] = "secant",
+    calibration_error: float = 0.0,
+    sensor_noise: float = 0.0,
+    box_mass: float = 10.0,
+    seed: int = 0,
+    duration: float | None = None,
+) -> TransferResult: ...
+def cli_main(args: list[str]) -> int: ...

@@ -9,7 +9,9 @@
 //!     ├── SingularityError        (also ValueError)
 //!     ├── NonFiniteError          (also ValueError)
 //!     ├── NotARotationError       (also ValueError)
-//!     └── InvalidParameterError   (also ValueError)
+//!     ├── InvalidParameterError   (also ValueError)
+//!     ├── GoalRefusedError        (also ValueError)
+//!     └── SimulationError
 //! ```
 //!
 //! Every subclass is also a `ValueError` because the caller's input is at
@@ -18,8 +20,15 @@
 //! Each raised exception carries the Rust error's fields as attributes, plus
 //! `index`: the flat (C-order) position of the failing item in a batch, or
 //! `None` for a single item.
+//!
+//! [`sim_to_pyerr`] is the one place where a [`melarm_sim::SimError`]
+//! becomes a Python exception: refused goals are `GoalRefusedError`, bad
+//! parameters `InvalidParameterError`, anything else `SimulationError`
+//! (not a `ValueError`: the inputs were accepted). A transfer that runs and
+//! fails is not an error at all (`summary["success"]` is false).
 
 use melarm_core::{Error, Singularity};
+use melarm_sim::SimError;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
@@ -33,6 +42,18 @@ create_exception!(
     "Base class of every error raised by melarm's computations.\n\n\
      Attribute ``index`` is the flat (C-order) position of the failing item in a\n\
      batch, or ``None`` for a single item."
+);
+
+create_exception!(
+    melarm,
+    SimulationError,
+    MelarmError,
+    "The simulation could not run or produce its result (not a refused input:\n\
+     see ``GoalRefusedError`` and ``InvalidParameterError`` for those).\n\n\
+     A transfer that runs and fails is not an exception: ``simulate_transfer``\n\
+     returns it with ``summary[\"success\"] == False``.\n\n\
+     Attributes: ``exit_code`` (that of the ``melarm`` command line, 3), ``cause``\n\
+     (the underlying kinematics exception, or ``None``), ``index`` (``None``)."
 );
 
 /// One lazily created exception subclass of `(MelarmError, ValueError)`.
@@ -108,19 +129,35 @@ pub(crate) static NOT_A_ROTATION: ExcType = ExcType::new(
 );
 pub(crate) static INVALID_PARAMETER: ExcType = ExcType::new(
     "InvalidParameterError",
-    "A model parameter passed to ``Arm`` is out of its domain.\n\n\
-     Attributes: ``name`` (e.g. ``\"lengths[1]\"``), ``value``, ``reason``, ``index``\n\
-     (always ``None``).",
+    "A parameter passed to ``Arm`` or ``simulate_transfer`` is out of its domain.\n\n\
+     Attributes: ``name`` (e.g. ``\"lengths[1]\"``, ``\"box_mass\"``), ``value``,\n\
+     ``reason``, ``index`` (always ``None``).",
+);
+pub(crate) static GOAL_REFUSED: ExcType = ExcType::new(
+    "GoalRefusedError",
+    "``simulate_transfer`` refused the goal before simulating: one arm cannot\n\
+     follow the path to it within Table 1's joint limits, its joint solution\n\
+     would jump along the path, or the goal is below the table (the\n\
+     ``melarm transfer`` command line exits with code 2 for the same goals).\n\n\
+     Attributes: ``goal`` (x, y, z of the requested box centre, robot frame, m),\n\
+     ``kind`` (``\"unreachable\"``, ``\"path-discontinuous\"``, ``\"below-table\"``\n\
+     or ``\"start-unreachable\"``), ``arm`` (``\"right\"``, ``\"left\"`` or ``None``),\n\
+     ``point`` (the box-centre point of the path where the arm fails, or\n\
+     ``None``), ``cause`` (the kinematics exception, e.g. a ``JointLimitError``,\n\
+     or ``None``; also chained as ``__cause__``), ``joint`` and ``jump_rad`` (for\n\
+     ``\"path-discontinuous\"``, else ``None``), ``min_z`` (for ``\"below-table\"``,\n\
+     else ``None``), ``exit_code`` (2), ``index`` (``None``).",
 );
 
 /// Every subclass, for registration in the module.
-pub(crate) static ALL: [&ExcType; 6] = [
+pub(crate) static ALL: [&ExcType; 7] = [
     &UNREACHABLE,
     &JOINT_LIMIT,
     &SINGULARITY,
     &NON_FINITE,
     &NOT_A_ROTATION,
     &INVALID_PARAMETER,
+    &GOAL_REFUSED,
 ];
 
 fn singularity_name(kind: Singularity) -> &'static str {
@@ -260,4 +297,151 @@ fn build(py: Python<'_>, e: Error, at: At<'_>) -> PyResult<PyErr> {
     }
     exc.setattr("index", at.index)?;
     Ok(PyErr::from_value(exc))
+}
+
+/// The Python name of a [`melarm_sim::TransferConfig`] parameter, where
+/// `simulate_transfer`'s keyword differs from the config's path.
+fn python_parameter_name(name: &'static str) -> &'static str {
+    match name {
+        "sensors.torque_noise" => "sensor_noise",
+        other => other,
+    }
+}
+
+/// The one mapping from a simulator error to a Python exception. `goal` is
+/// the requested goal (some refusals do not carry all of it).
+pub(crate) fn sim_to_pyerr(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyErr {
+    match build_sim(py, e, goal) {
+        Ok(err) | Err(err) => err,
+    }
+}
+
+/// A refusal's fields, all optional but the kind.
+struct Refusal {
+    kind: &'static str,
+    arm: Option<&'static str>,
+    point: Option<(f64, f64, f64)>,
+    cause: Option<Error>,
+    joint: Option<u8>,
+    jump_rad: Option<f64>,
+    min_z: Option<f64>,
+}
+
+impl Refusal {
+    fn new(kind: &'static str) -> Refusal {
+        Refusal {
+            kind,
+            arm: None,
+            point: None,
+            cause: None,
+            joint: None,
+            jump_rad: None,
+            min_z: None,
+        }
+    }
+}
+
+fn build_sim(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyResult<PyErr> {
+    let msg = e.to_string();
+    let exit_code = e.exit_code();
+    let refusal = match e {
+        SimError::InvalidParameter {
+            name,
+            value,
+            reason,
+        } => {
+            let name = python_parameter_name(name);
+            let exc = INVALID_PARAMETER
+                .get(py)?
+                .call1((format!("invalid parameter {name} = {value}: {reason}"),))?;
+            exc.setattr("name", name)?;
+            exc.setattr("value", value)?;
+            exc.setattr("reason", reason)?;
+            exc.setattr("index", py.None())?;
+            exc.setattr("exit_code", exit_code)?;
+            return Ok(PyErr::from_value(exc));
+        }
+        SimError::GoalUnreachable {
+            arm,
+            px,
+            py: p_y,
+            pz,
+            cause,
+            ..
+        } => Refusal {
+            arm: Some(arm),
+            point: Some((px, p_y, pz)),
+            cause: Some(cause),
+            ..Refusal::new("unreachable")
+        },
+        SimError::PathDiscontinuous {
+            arm,
+            px,
+            py: p_y,
+            pz,
+            joint,
+            jump_rad,
+            ..
+        } => Refusal {
+            arm: Some(arm),
+            point: Some((px, p_y, pz)),
+            joint: Some(joint),
+            jump_rad: Some(jump_rad),
+            ..Refusal::new("path-discontinuous")
+        },
+        SimError::GoalBelowTable { min_z, .. } => Refusal {
+            min_z: Some(min_z),
+            ..Refusal::new("below-table")
+        },
+        SimError::StartUnreachable { arm, cause } => Refusal {
+            arm: Some(arm),
+            cause: Some(cause),
+            ..Refusal::new("start-unreachable")
+        },
+        SimError::Core(cause) => {
+            return simulation_error(py, msg, exit_code, Some(cause));
+        }
+        _ => return simulation_error(py, msg, exit_code, None),
+    };
+    let exc = GOAL_REFUSED.get(py)?.call1((msg,))?;
+    exc.setattr("goal", (goal[0], goal[1], goal[2]))?;
+    exc.setattr("kind", refusal.kind)?;
+    exc.setattr("arm", refusal.arm)?;
+    exc.setattr("point", refusal.point)?;
+    exc.setattr("joint", refusal.joint)?;
+    exc.setattr("jump_rad", refusal.jump_rad)?;
+    exc.setattr("min_z", refusal.min_z)?;
+    exc.setattr("exit_code", exit_code)?;
+    exc.setattr("index", py.None())?;
+    let err = PyErr::from_value(exc);
+    set_cause(py, &err, refusal.cause)?;
+    Ok(err)
+}
+
+fn simulation_error(
+    py: Python<'_>,
+    msg: String,
+    exit_code: i32,
+    cause: Option<Error>,
+) -> PyResult<PyErr> {
+    let err = SimulationError::new_err(msg);
+    let exc = err.value(py);
+    exc.setattr("exit_code", exit_code)?;
+    exc.setattr("index", py.None())?;
+    set_cause(py, &err, cause)?;
+    Ok(err)
+}
+
+/// Sets `cause` (the kinematics exception, or `None`) and `__cause__`.
+fn set_cause(py: Python<'_>, err: &PyErr, cause: Option<Error>) -> PyResult<()> {
+    let exc = err.value(py);
+    match cause {
+        Some(c) => {
+            let c = to_pyerr(py, c, At::SINGLE);
+            exc.setattr("cause", c.value(py))?;
+            err.set_cause(py, Some(c));
+        }
+        None => exc.setattr("cause", py.None())?,
+    }
+    Ok(())
 }

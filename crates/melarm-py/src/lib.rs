@@ -8,15 +8,19 @@
 //! - [`convert`]: numpy conversion and shape checks, the batch driver that
 //!   releases the GIL, the `errors="raise" | "nan"` modes;
 //! - [`errors`]: the exception hierarchy and the one mapping from
-//!   `melarm_core::Error` to Python exceptions.
+//!   `melarm_core::Error` (and `melarm_sim::SimError`) to Python exceptions;
+//! - [`sim`]: `simulate_transfer`, `TransferResult` and `cli_main` (the
+//!   `melarm` console script) on `melarm-sim`.
 
 use pyo3::prelude::*;
 
 mod arm;
 mod convert;
 mod errors;
+mod sim;
 
-/// Closed-form kinematics and statics of the 1974 MELARM 7-joint arm.
+/// Closed-form kinematics and statics of the 1974 MELARM 7-joint arm, and
+/// the simulated box transfer.
 ///
 /// Use the ``melarm`` package rather than this module directly.
 #[pymodule(gil_used = false)]
@@ -26,7 +30,11 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::PyPose>()?;
     m.add_class::<arm::PyForceEstimate>()?;
     m.add_function(wrap_pyfunction!(arm::_arm_from_state, m)?)?;
+    m.add_class::<sim::PyTransferResult>()?;
+    m.add_function(wrap_pyfunction!(sim::simulate_transfer, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::cli_main, m)?)?;
     m.add("MelarmError", py.get_type::<errors::MelarmError>())?;
+    m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     for t in errors::ALL {
         m.add(t.name, t.get(py)?)?;
     }

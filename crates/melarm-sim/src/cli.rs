@@ -45,6 +45,28 @@ enum Command {
     /// Gravity torques (and those of a force at the hand) for seven joint
     /// angles.
     Torques(TorquesArgs),
+    /// Recompute the paper's figures (Figs 3, 5, 8, 11 and the internal
+    /// force per slave mode) as SVG images with the CSV data behind them.
+    Figures(FiguresArgs),
+}
+
+#[derive(Debug, Args)]
+struct FiguresArgs {
+    /// Output directory.
+    #[arg(long, default_value = "figures")]
+    out: PathBuf,
+    /// Monte Carlo samples per arm for Fig 3's reachable volume.
+    #[arg(long, default_value_t = 20_000)]
+    samples: usize,
+    /// Torque sensor noise for Fig 8 and the transfers, N m.
+    #[arg(long, default_value_t = 0.5)]
+    sensor_noise: f64,
+    /// Calibration error of the slave for Fig 11, metres.
+    #[arg(long, default_value_t = 0.005)]
+    calibration_error: f64,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -206,6 +228,7 @@ pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
         Command::Fk(a) => run_fk(&a),
         Command::Ik(a) => run_ik(&a),
         Command::Torques(a) => run_torques(&a),
+        Command::Figures(a) => run_figures(&a),
     };
     match result {
         Ok(code) => code,
@@ -514,5 +537,33 @@ fn run_torques(a: &TorquesArgs) -> Result<i32, SimError> {
             }
         }
     }
+    Ok(0)
+}
+
+fn run_figures(a: &FiguresArgs) -> Result<i32, SimError> {
+    for (name, v) in [
+        ("sensor_noise", a.sensor_noise),
+        ("calibration_error", a.calibration_error),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(SimError::InvalidParameter {
+                name,
+                value: v,
+                reason: "must be finite and not negative",
+            });
+        }
+    }
+    let cfg = crate::figures::FiguresConfig {
+        out: a.out.clone(),
+        workspace_samples: a.samples.max(1),
+        seed: a.seed,
+        sensor_noise: a.sensor_noise,
+        calibration_error: a.calibration_error,
+        ..crate::figures::FiguresConfig::default()
+    };
+    for r in crate::figures::write_figures(&cfg)? {
+        println!("{}", r.line);
+    }
+    println!("wrote {}", cfg.out.display());
     Ok(0)
 }

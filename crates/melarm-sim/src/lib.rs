@@ -47,7 +47,8 @@
 //! ## Entry points
 //! [`simulate_transfer`] runs one transfer in memory ([`TransferOutcome`]:
 //! a serialisable [`TransferSummary`] and the [`TransferLog`] as columns);
-//! [`cli_main`] is the command line, used by the `melarm` binary and by the
+//! [`figures::write_figures`] recomputes the paper's figures (Figs 3, 5, 8,
+//! 11) as SVG and CSV; [`cli_main`] is the command line, used by the `melarm` binary and by the
 //! Python package's console script.
 //!
 //! ```no_run
@@ -63,6 +64,7 @@
 mod cli;
 pub mod config;
 mod error;
+pub mod figures;
 pub mod transfer;
 pub mod world;
 

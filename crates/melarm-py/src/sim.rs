@@ -1,0 +1,202 @@
+//! The simulator from Python: `simulate_transfer`, `TransferResult` and
+//! `cli_main` (the `melarm` console script's entry point).
+
+use melarm_sim::{SlaveMode, TransferConfig};
+use numpy::PyArray1;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors;
+
+/// Runs the ``melarm`` command line (the same Rust entry point as the
+/// ``melarm`` binary) on ``args`` and returns its exit code.
+///
+/// ``args[0]`` is the program name, as in ``sys.argv``; the rest are the
+/// command and its options, e.g. ``["melarm", "transfer", "--quiet"]``.
+/// Output goes straight to the process's stdout and stderr (not through
+/// ``sys.stdout``). The GIL is released while it runs.
+///
+/// Exit codes: 0 success; 1 a transfer that ran and failed; 2 input refused
+/// (unreachable goal, invalid value, bad usage); 3 other errors (I/O).
+#[pyfunction]
+pub(crate) fn cli_main(py: Python<'_>, args: Vec<String>) -> i32 {
+    py.detach(|| melarm_sim::cli_main(args))
+}
+
+/// The result of ``simulate_transfer``: one transfer's summary and log.
+///
+/// Attributes:
+///     summary: a dict with the keys of the ``summary.json`` that
+///         ``melarm transfer`` writes (``success``, ``phase_reached``,
+///         ``failure_reason``, ``box_goal_error_m``, ``box_tilt_max_deg``,
+///         ``internal_force_peak_n``, ``internal_force_rms_n``,
+///         ``sim_time_s``, ``wall_time_s``, ``real_time_factor``, ``seed``,
+///         the parameters, and ``config``: every parameter used).
+///     log: a dict of column name to 1-D float64 array, one entry per
+///         column of ``log.csv`` in the same order (``t``, ``phase``,
+///         ``q_right_1..7``, ``q_left_1..7``, ``tau_left_1..7``,
+///         ``force_est_x/y/z``, ``correction_x/y/z``, ``box_x/y/z``,
+///         ``box_roll/pitch/yaw``, ``internal_x/y/z``), one row per sensing
+///         tick.
+///     success: ``summary["success"]``.
+#[pyclass(frozen, module = "melarm", name = "TransferResult")]
+pub(crate) struct PyTransferResult {
+    /// The summary, as ``summary.json``.
+    #[pyo3(get)]
+    summary: Py<PyDict>,
+    /// Column name -> (rows,) float64 array, as ``log.csv``.
+    #[pyo3(get)]
+    log: Py<PyDict>,
+    success: bool,
+    phase_reached: &'static str,
+    box_goal_error_m: f64,
+    rows: usize,
+}
+
+#[pymethods]
+impl PyTransferResult {
+    /// Whether the box reached the goal within tolerance, level, without a
+    /// failure (``summary["success"]``).
+    #[getter]
+    fn success(&self) -> bool {
+        self.success
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "TransferResult(success={}, phase_reached={:?}, box_goal_error_m={:.6}, rows={})",
+            if self.success { "True" } else { "False" },
+            self.phase_reached,
+            self.box_goal_error_m,
+            self.rows
+        )
+    }
+}
+
+fn slave_mode(s: &str) -> PyResult<SlaveMode> {
+    match s {
+        "secant" => Ok(SlaveMode::Secant),
+        "open-loop" => Ok(SlaveMode::OpenLoop),
+        "admittance" => Ok(SlaveMode::Admittance),
+        other => Err(PyValueError::new_err(format!(
+            "unknown slave mode {other:?}: expected \"secant\", \"open-loop\" or \"admittance\""
+        ))),
+    }
+}
+
+fn goal_arg(goal: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
+    let v: Vec<f64> = goal.extract().map_err(|_| {
+        PyValueError::new_err(format!(
+            "goal must be three numbers (x, y, z) in metres, got {}",
+            goal.repr()
+                .map_or_else(|_| "?".to_string(), |r| r.to_string())
+        ))
+    })?;
+    <[f64; 3]>::try_from(v.as_slice()).map_err(|_| {
+        PyValueError::new_err(format!(
+            "goal must be three numbers (x, y, z) in metres, got {}",
+            v.len()
+        ))
+    })
+}
+
+fn seed_arg(seed: i128) -> PyResult<u64> {
+    u64::try_from(seed).map_err(|_| {
+        PyValueError::new_err(format!("seed must be an int in [0, 2**64), got {seed}"))
+    })
+}
+
+/// Simulates the cooperative box transfer of Section 4 and returns a
+/// ``TransferResult`` (the same run as ``melarm transfer`` with the same
+/// options, without writing files).
+///
+/// Args:
+///     goal: box-centre goal ``(x, y, z)`` in the robot frame, metres
+///         (origin midway between the shoulders, x right, y forward, z up);
+///         ``None``: the default layout's goal ``(0, 0.6, -1.25)``.
+///     slave: the slave (left arm) law: ``"secant"`` (the paper's Eq 27),
+///         ``"open-loop"`` (no correction) or ``"admittance"``.
+///     calibration_error: error of the slave's model of the shoulder
+///         offset, metres (direction drawn from the seed).
+///     sensor_noise: standard deviation of the torque sensors' noise, N m.
+///     box_mass: box mass, kg.
+///     seed: seed of every random draw; the same inputs and seed give the
+///         same summary (wall-clock fields aside) and the same log.
+///     duration: longest simulated time, seconds; ``None``: 60 s.
+///
+/// A transfer that runs and fails (box slipping, force or joint limit,
+/// timeout) is not an exception: the result has ``success == False`` and
+/// ``summary["failure_reason"]`` says why. The GIL is released while the
+/// simulation runs.
+///
+/// Raises:
+///     GoalRefusedError: the goal cannot be reached along the path within
+///         the joint limits, or lies below the table (refused before
+///         simulating).
+///     InvalidParameterError: a value out of its domain (negative or
+///         non-finite mass, noise, error or duration, a non-finite goal).
+///     ValueError: an unknown slave mode, a goal that is not three
+///         numbers, a seed that is not a non-negative int.
+///     SimulationError: anything else that stopped the simulation.
+#[pyfunction]
+#[pyo3(signature = (
+    goal = None,
+    slave = "secant",
+    calibration_error = 0.0,
+    sensor_noise = 0.0,
+    box_mass = 10.0,
+    seed = 0,
+    duration = None,
+))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate_transfer(
+    py: Python<'_>,
+    goal: Option<&Bound<'_, PyAny>>,
+    slave: &str,
+    calibration_error: f64,
+    sensor_noise: f64,
+    box_mass: f64,
+    seed: i128,
+    duration: Option<f64>,
+) -> PyResult<PyTransferResult> {
+    // Start from the command line's defaults and change what it changes.
+    let mut cfg = TransferConfig::default();
+    if let Some(g) = goal {
+        cfg.goal = goal_arg(g)?;
+    }
+    cfg.slave.mode = slave_mode(slave)?;
+    cfg.calibration_error = calibration_error;
+    cfg.sensors.torque_noise = sensor_noise;
+    cfg.box_mass = box_mass;
+    cfg.seed = seed_arg(seed)?;
+    if let Some(d) = duration {
+        cfg.duration = d;
+    }
+    let goal = cfg.goal;
+    let run = py.detach(move || -> Result<_, melarm_sim::SimError> {
+        cfg.validate()?;
+        let outcome = melarm_sim::simulate_transfer(&cfg)?;
+        let json = serde_json::to_string(&outcome.summary)?;
+        Ok((outcome, json))
+    });
+    let (outcome, json) = run.map_err(|e| errors::sim_to_pyerr(py, e, goal))?;
+    let summary = py
+        .import("json")?
+        .call_method1("loads", (json,))?
+        .cast_into::<PyDict>()?;
+    let log = PyDict::new(py);
+    let rows = outcome.log.rows();
+    for (name, col) in outcome.log.names.into_iter().zip(outcome.log.columns) {
+        log.set_item(name, PyArray1::from_vec(py, col))?;
+    }
+    let s = &outcome.summary;
+    Ok(PyTransferResult {
+        summary: summary.unbind(),
+        log: log.unbind(),
+        success: s.success,
+        phase_reached: s.phase_reached.name(),
+        box_goal_error_m: s.box_goal_error_m,
+        rows,
+    })
+}
