@@ -275,8 +275,8 @@ pub fn write_summary(outcome: &TransferOutcome, path: &Path) -> Result<(), SimEr
 
 fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
     let cfg = transfer_config(a);
-    // Refuse bad values before touching the file system.
-    cfg.validate()?;
+    // Refuse bad values and unreachable goals before touching the file system.
+    crate::transfer::check_goal(&cfg)?;
     std::fs::create_dir_all(&a.out).map_err(io_err(&a.out))?;
     let log_path = a.out.join("log.csv");
     let file = File::create(&log_path).map_err(io_err(&log_path))?;

@@ -75,7 +75,7 @@ pub use config::{
 };
 pub use error::SimError;
 pub use transfer::{
-    FailureReason, Phase, TransferLog, TransferOutcome, TransferSummary, estimate_wrench,
-    log_columns, simulate_transfer, simulate_transfer_with,
+    FailureReason, Phase, TransferLog, TransferOutcome, TransferSummary, check_goal,
+    estimate_wrench, log_columns, simulate_transfer, simulate_transfer_with,
 };
 pub use world::{ArmRig, World, sim_arm_model};

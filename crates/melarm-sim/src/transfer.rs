@@ -46,7 +46,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::{ForceEstimator, SlaveMode, TransferConfig, steps_per_tick};
 use crate::error::SimError;
-use crate::world::World;
+use crate::world::{World, sim_arm_model};
 
 /// The procedure's phases, in order. The log stores them as their number.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
@@ -464,6 +464,19 @@ fn plan(cfg: &TransferConfig, right: &Arm, left: &Arm) -> Result<Plan, SimError>
 /// As [`simulate_transfer_with`].
 pub fn simulate_transfer(cfg: &TransferConfig) -> Result<TransferOutcome, SimError> {
     simulate_transfer_with(cfg, &mut |_| Ok(()))
+}
+
+/// Checks a configuration and the whole master and slave path of its goal
+/// (every 2 mm, within all joint limits, no branch jump) without
+/// simulating: what [`simulate_transfer`] refuses, this refuses too.
+///
+/// # Errors
+/// [`SimError::InvalidParameter`], [`SimError::GoalBelowTable`],
+/// [`SimError::GoalUnreachable`], [`SimError::PathDiscontinuous`],
+/// [`SimError::StartUnreachable`].
+pub fn check_goal(cfg: &TransferConfig) -> Result<(), SimError> {
+    cfg.validate()?;
+    plan(cfg, &sim_arm_model(Side::Right), &sim_arm_model(Side::Left)).map(|_| ())
 }
 
 /// Runs one transfer, calling `on_row` with every log row as it is made

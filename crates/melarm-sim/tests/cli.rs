@@ -62,8 +62,10 @@ fn unreachable_goal_is_refused_with_exit_2_before_simulating() {
         cli_main(args(&["transfer", "--slave", "telepathy", "--quiet"])),
         2
     );
-    // Nothing was simulated: no summary was written.
+    // Nothing was simulated and nothing was written (regression: a refused
+    // goal used to leave a header-only log.csv behind).
     assert!(!out.join("summary.json").exists());
+    assert!(!out.join("log.csv").exists());
 }
 
 #[test]
