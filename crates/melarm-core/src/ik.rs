@@ -9,6 +9,7 @@
 use core::f64::consts::PI;
 
 use crate::error::{Error, Result, Singularity};
+use crate::kinematics::upper_frames;
 use crate::math::{
     atan2_n, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt, wrap_angle,
 };
@@ -141,23 +142,7 @@ impl ArmSinCos {
     /// trigonometry, as scalar expressions.
     #[inline(always)]
     fn wrist_columns(&self) -> [Vec3; 3] {
-        let [s1, s2, s3, s4] = self.s;
-        let [c1, c2, c3, c4] = self.c;
-        let s1s2 = s1 * s2;
-        let c1s2 = c1 * s2;
-        let e0 = Vec3::new(c2 * c3, c1 * s3 + s1s2 * c3, s1 * s3 - c1s2 * c3);
-        let e1 = [-c2 * s3, c1 * c3 - s1s2 * s3, s1 * c3 + c1s2 * s3];
-        let e2 = [s2, -s1 * c2, c1 * c2];
-        let w1 = Vec3::new(
-            e1[0] * c4 + e2[0] * s4,
-            e1[1] * c4 + e2[1] * s4,
-            e1[2] * c4 + e2[2] * s4,
-        );
-        let w2 = Vec3::new(
-            e2[0] * c4 - e1[0] * s4,
-            e2[1] * c4 - e1[1] * s4,
-            e2[2] * c4 - e1[2] * s4,
-        );
+        let [e0, _, _, w1, w2] = upper_frames(self.s, self.c);
         [e0, w1, w2]
     }
 }

@@ -113,27 +113,40 @@ pub(crate) struct Links {
     pub s1: f64,
 }
 
+/// Columns of `C_e = Cx(t1) Cy(t2) Cz(t3)` (Eq 1) and columns 1 and 2 of
+/// `C_w = C_e Cx(t4)` (Eq 2; column 0 is `e0`), `[e0, e1, e2, w1, w2]`, from
+/// the sines and cosines of t1..t4 as scalar expressions. Shared by FK, the
+/// statics and IK (which has the sines and cosines without the angles).
+#[inline(always)]
+pub(crate) fn upper_frames(s: [f64; 4], c: [f64; 4]) -> [Vec3; 5] {
+    let [s1, s2, s3, s4] = s;
+    let [c1, c2, c3, c4] = c;
+    let s1s2 = s1 * s2;
+    let c1s2 = c1 * s2;
+    let e0 = Vec3::new(c2 * c3, c1 * s3 + s1s2 * c3, s1 * s3 - c1s2 * c3);
+    let e1 = Vec3::new(-c2 * s3, c1 * c3 - s1s2 * s3, s1 * c3 + c1s2 * s3);
+    let e2 = Vec3::new(s2, -s1 * c2, c1 * c2);
+    let w1 = Vec3::new(
+        e1.x * c4 + e2.x * s4,
+        e1.y * c4 + e2.y * s4,
+        e1.z * c4 + e2.z * s4,
+    );
+    let w2 = Vec3::new(
+        e2.x * c4 - e1.x * s4,
+        e2.y * c4 - e1.y * s4,
+        e2.z * c4 - e1.z * s4,
+    );
+    [e0, e1, e2, w1, w2]
+}
+
 impl Links {
     #[inline(always)]
     pub(crate) fn new(t: &Trig) -> Links {
-        let [s1, s2, s3, s4, s5, s6, s7] = t.s;
-        let [c1, c2, c3, c4, c5, c6, c7] = t.c;
-        // C_e = Cx(t1) Cy(t2) Cz(t3), Eq 1.
-        let s1s2 = s1 * s2;
-        let c1s2 = c1 * s2;
-        let e0 = Vec3::new(c2 * c3, c1 * s3 + s1s2 * c3, s1 * s3 - c1s2 * c3);
-        let e1 = Vec3::new(-c2 * s3, c1 * c3 - s1s2 * s3, s1 * c3 + c1s2 * s3);
-        let e2 = Vec3::new(s2, -s1 * c2, c1 * c2);
-        // C_w = C_e Cx(t4), Eq 2: only columns 1 and 2 change.
-        let w1 = Vec3::new(
-            e1.x * c4 + e2.x * s4,
-            e1.y * c4 + e2.y * s4,
-            e1.z * c4 + e2.z * s4,
-        );
-        let w2 = Vec3::new(
-            e2.x * c4 - e1.x * s4,
-            e2.y * c4 - e1.y * s4,
-            e2.z * c4 - e1.z * s4,
+        let [s1, _, _, _, s5, s6, s7] = t.s;
+        let [c1, _, _, _, c5, c6, c7] = t.c;
+        let [e0, e1, e2, w1, w2] = upper_frames(
+            [t.s[0], t.s[1], t.s[2], t.s[3]],
+            [t.c[0], t.c[1], t.c[2], t.c[3]],
         );
         // A = Cz(t5) Cy(t6) Cx(t7), the wrist's own turn; C_h = C_w A, Eq 3.
         let s6s7 = s6 * s7;
