@@ -18,7 +18,10 @@ use serde::Serialize;
 
 use crate::config::{SlaveMode, TransferConfig};
 use crate::error::SimError;
-use crate::transfer::{TransferOutcome, log_columns, simulate_transfer_with};
+use crate::log::LogRow;
+use crate::summary::{FailureReason, TransferOutcome};
+use crate::teleop::{TargetReader, TeleopEnd, drive};
+use crate::transfer::Transfer;
 
 #[derive(Debug, Parser)]
 #[command(
@@ -36,6 +39,15 @@ enum Command {
     /// Simulate the cooperative box transfer of Section 4 and write
     /// DIR/log.csv and DIR/summary.json.
     Transfer(TransferArgs),
+    /// Teleoperate the transfer: after the automatic approach, search and
+    /// grip, the master follows box targets streamed as JSON lines
+    /// (`{"t": s, "position": [x, y, z]}`, optional `"rotation"`: 3x3
+    /// rows; t in seconds after the grip closes, robot frame, box centre)
+    /// while the slave corrects by force. Writes DIR/log.csv as it goes and
+    /// DIR/summary.json at the end. A target that cannot be followed is
+    /// refused: the master holds and the event is logged. A malformed line
+    /// stops the run safely (exit 2, the log so far kept).
+    Teleop(TeleopArgs),
     /// Forward kinematics: elbow, wrist and prehension points for seven
     /// joint angles.
     Fk(FkArgs),
@@ -91,13 +103,9 @@ impl From<ArmArg> for Side {
     }
 }
 
+/// Options shared by `transfer` and `teleop`.
 #[derive(Debug, Args)]
-#[command(allow_negative_numbers = true)]
-struct TransferArgs {
-    /// Goal of the box centre X,Y,Z in metres, robot frame (origin midway
-    /// between the shoulders, x right, y forward, z up) [default: 0,0.6,-1.25].
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
-    goal: Option<Vec3>,
+struct RunArgs {
     /// Slave (left arm) law.
     #[arg(long, value_enum, default_value = "secant")]
     slave: SlaveArg,
@@ -114,15 +122,39 @@ struct TransferArgs {
     /// Seed of every random draw.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Longest simulated time, seconds.
-    #[arg(long, default_value_t = 60.0)]
-    duration: f64,
     /// Output directory.
     #[arg(long, default_value = "melarm-out")]
     out: PathBuf,
     /// No progress bar, no summary on stdout (errors still go to stderr).
     #[arg(long)]
     quiet: bool,
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+struct TransferArgs {
+    /// Goal of the box centre X,Y,Z in metres, robot frame (origin midway
+    /// between the shoulders, x right, y forward, z up) [default: 0,0.6,-1.25].
+    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
+    goal: Option<Vec3>,
+    /// Longest simulated time, seconds.
+    #[arg(long, default_value_t = 60.0)]
+    duration: f64,
+    #[command(flatten)]
+    run: RunArgs,
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+struct TeleopArgs {
+    /// The stream of targets: a file of JSON lines, or - for standard input.
+    #[arg(long)]
+    targets: String,
+    /// Longest simulated time, seconds.
+    #[arg(long, default_value_t = 600.0)]
+    duration: f64,
+    #[command(flatten)]
+    run: RunArgs,
 }
 
 #[derive(Debug, Args)]
@@ -225,6 +257,7 @@ pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
     };
     let result = match cli.command {
         Command::Transfer(a) => run_transfer(&a),
+        Command::Teleop(a) => run_teleop(&a),
         Command::Fk(a) => run_fk(&a),
         Command::Ik(a) => run_ik(&a),
         Command::Torques(a) => run_torques(&a),
@@ -239,11 +272,8 @@ pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
     }
 }
 
-fn transfer_config(a: &TransferArgs) -> TransferConfig {
+fn run_config(a: &RunArgs, duration: f64) -> TransferConfig {
     let mut cfg = TransferConfig::default();
-    if let Some(g) = a.goal {
-        cfg.goal = [g.x, g.y, g.z];
-    }
     cfg.slave.mode = match a.slave {
         SlaveArg::Secant => SlaveMode::Secant,
         SlaveArg::OpenLoop => SlaveMode::OpenLoop,
@@ -253,7 +283,7 @@ fn transfer_config(a: &TransferArgs) -> TransferConfig {
     cfg.sensors.torque_noise = a.sensor_noise;
     cfg.box_mass = a.box_mass;
     cfg.seed = a.seed;
-    cfg.duration = a.duration;
+    cfg.duration = duration;
     cfg
 }
 
@@ -273,91 +303,189 @@ pub fn write_summary(outcome: &TransferOutcome, path: &Path) -> Result<(), SimEr
     std::fs::write(path, text + "\n").map_err(io_err(path))
 }
 
-fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
-    let cfg = transfer_config(a);
-    // Refuse bad values and unreachable goals before touching the file system.
-    crate::transfer::check_goal(&cfg)?;
-    std::fs::create_dir_all(&a.out).map_err(io_err(&a.out))?;
-    let log_path = a.out.join("log.csv");
-    let file = File::create(&log_path).map_err(io_err(&log_path))?;
-    let mut w = BufWriter::new(file);
-    writeln!(w, "{}", log_columns().join(",")).map_err(io_err(&log_path))?;
-    let bar = (!a.quiet && std::io::stderr().is_terminal()).then(|| {
-        let b = indicatif::ProgressBar::new(1000);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("{bar:40} {msg}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
-    });
-    let duration = cfg.duration;
-    let mut line = String::new();
-    let mut rows = 0u64;
-    let mut on_row = |row: &[f64]| -> Result<(), SimError> {
-        line.clear();
-        for (k, v) in row.iter().enumerate() {
-            if k > 0 {
-                line.push(',');
+/// `log.csv`, written row by row as a run makes them and flushed often, so
+/// that a run that stops keeps its log; with the progress bar.
+struct LogWriter {
+    w: BufWriter<File>,
+    path: PathBuf,
+    written: usize,
+    line: String,
+    bar: Option<indicatif::ProgressBar>,
+    duration: f64,
+}
+
+impl LogWriter {
+    fn create(out: &Path, quiet: bool, duration: f64) -> Result<LogWriter, SimError> {
+        std::fs::create_dir_all(out).map_err(io_err(out))?;
+        let path = out.join("log.csv");
+        let file = File::create(&path).map_err(io_err(&path))?;
+        let mut w = BufWriter::new(file);
+        writeln!(w, "{}", LogRow::names().join(",")).map_err(io_err(&path))?;
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let b = indicatif::ProgressBar::new(1000);
+            b.set_style(
+                indicatif::ProgressStyle::with_template("{bar:40} {msg}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b
+        });
+        Ok(LogWriter {
+            w,
+            path,
+            written: 0,
+            line: String::new(),
+            bar,
+            duration,
+        })
+    }
+
+    /// Writes the rows the run has made since the last call.
+    fn write_new(&mut self, t: &Transfer) -> Result<(), SimError> {
+        for row in &t.rows()[self.written..] {
+            self.line.clear();
+            row.write_csv(&mut self.line);
+            self.line.push('\n');
+            self.w
+                .write_all(self.line.as_bytes())
+                .map_err(io_err(&self.path))?;
+            self.written += 1;
+            // Flushed every 0.1 s of simulated time at the default sensing
+            // rate (12 rows) and at the end.
+            if self.written.is_multiple_of(12) {
+                self.w.flush().map_err(io_err(&self.path))?;
             }
-            // Rust's shortest round-trip formatting: exact and deterministic.
-            line.push_str(&v.to_string());
         }
-        line.push('\n');
-        w.write_all(line.as_bytes()).map_err(io_err(&log_path))?;
-        // Flushed every 0.1 s of simulated time (12 rows at the default
-        // sensing rate) and at the end: a run that stops keeps its log.
-        rows += 1;
-        if rows.is_multiple_of(12) {
-            w.flush().map_err(io_err(&log_path))?;
-        }
-        if let Some(b) = &bar {
-            b.set_position(((row[0] / duration).min(1.0) * 1000.0) as u64);
-            b.set_message(format!("t = {:.1} s", row[0]));
+        if let Some(b) = &self.bar {
+            b.set_position(((t.time() / self.duration).min(1.0) * 1000.0) as u64);
+            b.set_message(format!("t = {:.1} s, {}", t.time(), t.phase().name()));
         }
         Ok(())
-    };
-    let outcome = simulate_transfer_with(&cfg, &mut on_row);
-    if let Some(b) = &bar {
-        b.finish_and_clear();
     }
-    // Whatever happened, the rows made so far reach the file.
-    w.flush().map_err(io_err(&log_path))?;
-    let outcome = outcome?;
-    let summary_path = a.out.join("summary.json");
-    write_summary(&outcome, &summary_path)?;
-    let s = &outcome.summary;
-    if !a.quiet {
-        println!(
-            "melarm transfer: {} (phase reached: {})",
-            if s.success { "success" } else { "FAILED" },
-            s.phase_reached.name()
-        );
-        if let Some(r) = &s.failure_reason {
-            println!("  reason: {r}");
+
+    fn finish(mut self) -> Result<PathBuf, SimError> {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
         }
-        println!(
-            "  box: {:.1} mm from the goal, tilt max {:.2} deg",
-            s.box_goal_error_m * 1e3,
-            s.box_tilt_max_deg
-        );
-        println!(
-            "  internal force ({} slave): peak {:.1} N, rms {:.1} N",
-            s.slave.name(),
-            s.internal_force_peak_n,
-            s.internal_force_rms_n
-        );
-        println!(
-            "  simulated {:.1} s in {:.2} s ({:.0}x real time)",
-            s.sim_time_s, s.wall_time_s, s.real_time_factor
-        );
-        println!(
-            "  wrote {} ({} rows) and {}",
-            log_path.display(),
-            s.log_rows,
-            summary_path.display()
+        self.w.flush().map_err(io_err(&self.path))?;
+        Ok(self.path)
+    }
+}
+
+fn report(outcome: &TransferOutcome, log_path: &Path, summary_path: &Path, command: &str) {
+    let s = &outcome.summary;
+    println!(
+        "melarm {command}: {} (phase reached: {})",
+        if s.success { "success" } else { "FAILED" },
+        s.phase_reached.name()
+    );
+    if let Some(r) = &s.failure_reason {
+        println!("  reason: {r}");
+    }
+    println!(
+        "  box: {:.1} mm from the goal, tilt max {:.2} deg",
+        s.box_goal_error_m * 1e3,
+        s.box_tilt_max_deg
+    );
+    println!(
+        "  internal force ({} slave): peak {:.1} N, rms {:.1} N",
+        s.slave.name(),
+        s.internal_force_peak_n,
+        s.internal_force_rms_n
+    );
+    if !s.events.is_empty() {
+        println!("  {} streamed target(s) refused (see summary events)", s.events.len());
+    }
+    println!(
+        "  simulated {:.1} s in {:.2} s ({:.0}x real time)",
+        s.sim_time_s, s.wall_time_s, s.real_time_factor
+    );
+    println!(
+        "  wrote {} ({} rows) and {}",
+        log_path.display(),
+        s.log_rows,
+        summary_path.display()
+    );
+}
+
+fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
+    let mut cfg = run_config(&a.run, a.duration);
+    if let Some(g) = a.goal {
+        cfg.goal = [g.x, g.y, g.z];
+    }
+    // Refuse bad values and unreachable goals before touching the file system.
+    let mut transfer = Transfer::new(&cfg)?;
+    let mut log = LogWriter::create(&a.run.out, a.run.quiet, cfg.duration)?;
+    let result = loop {
+        match transfer.step() {
+            Ok(s) => {
+                log.write_new(&transfer)?;
+                if s.is_done() {
+                    break Ok(());
+                }
+            }
+            Err(e) => break Err(e),
+        }
+    };
+    // Whatever happened, the rows made so far reach the file.
+    let log_path = log.finish()?;
+    result?;
+    let outcome = transfer.into_outcome();
+    let summary_path = a.run.out.join("summary.json");
+    write_summary(&outcome, &summary_path)?;
+    if !a.run.quiet {
+        report(&outcome, &log_path, &summary_path, "transfer");
+    }
+    Ok(if outcome.summary.success { 0 } else { 1 })
+}
+
+fn run_teleop(a: &TeleopArgs) -> Result<i32, SimError> {
+    let cfg = run_config(&a.run, a.duration);
+    let input: Box<dyn std::io::BufRead> = if a.targets == "-" {
+        Box::new(std::io::stdin().lock())
+    } else {
+        let p = PathBuf::from(&a.targets);
+        Box::new(std::io::BufReader::new(File::open(&p).map_err(io_err(&p))?))
+    };
+    let mut reader = TargetReader::new(input);
+    // The first line is read before anything is written: a stream that is
+    // bad from its start is refused like any other bad input.
+    let first = reader
+        .next_target()
+        .map_err(|(line, message)| SimError::TeleopInput { line, message })?;
+    let mut transfer = Transfer::new(&cfg)?;
+    let mut log = LogWriter::create(&a.run.out, a.run.quiet, cfg.duration)?;
+    let mut seen = 0;
+    let result = drive(&mut transfer, &mut reader, first, &mut |t| {
+        // Refusals go to stderr as they happen, and to the summary.
+        for e in &t.events()[seen..] {
+            eprintln!(
+                "melarm teleop: t = {:.2} s: target ({:.3}, {:.3}, {:.3}) m refused, holding: {}",
+                e.t, e.target[0], e.target[1], e.target[2], e.reason
+            );
+        }
+        seen = t.events().len();
+        log.write_new(t)
+    });
+    let log_path = log.finish()?;
+    let end = result?;
+    let outcome = transfer.into_outcome();
+    let summary_path = a.run.out.join("summary.json");
+    write_summary(&outcome, &summary_path)?;
+    if let Some(FailureReason::TeleopInput { line, message }) = &outcome.summary.failure {
+        eprintln!(
+            "melarm teleop: stopped at line {line} of {}: {message}; the log so far is in {}",
+            a.targets,
+            log_path.display()
         );
     }
-    Ok(if s.success { 0 } else { 1 })
+    if !a.run.quiet {
+        report(&outcome, &log_path, &summary_path, "teleop");
+    }
+    Ok(match end {
+        TeleopEnd::BadInput => 2,
+        TeleopEnd::Finished(_) if outcome.summary.success => 0,
+        TeleopEnd::Finished(_) => 1,
+    })
 }
 
 fn angles(q: &Joints, deg: bool) -> Joints {

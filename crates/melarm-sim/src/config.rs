@@ -52,6 +52,9 @@ pub enum SlaveMode {
     /// Beyond the paper: an admittance law, correction velocity equal to the
     /// estimated force divided by a damping.
     Admittance,
+    /// A law supplied by the caller ([`crate::Transfer::with_slave_law`],
+    /// or a Python object with a `step` method).
+    User,
 }
 
 impl SlaveMode {
@@ -61,6 +64,7 @@ impl SlaveMode {
             SlaveMode::Secant => "secant",
             SlaveMode::OpenLoop => "open-loop",
             SlaveMode::Admittance => "admittance",
+            SlaveMode::User => "user",
         }
     }
 }
@@ -348,7 +352,11 @@ pub struct TransferConfig {
     /// Longest simulated time before the transfer is stopped, seconds.
     pub duration: f64,
     /// Master speed along its path, m/s (`Delta P` = speed / master rate).
+    /// Streamed (teleoperation) targets are followed at this speed too.
     pub speed: f64,
+    /// Largest rate at which the master turns the box toward a streamed
+    /// target's rotation, rad/s.
+    pub angular_speed: f64,
     /// Speed at which the hands close in during the search, m/s.
     pub search_speed: f64,
     /// Box-centre error to the goal accepted as success, metres.
@@ -380,6 +388,7 @@ impl Default for TransferConfig {
             seed: 0,
             duration: 60.0,
             speed: 0.04,
+            angular_speed: 0.1,
             search_speed: 0.03,
             goal_tolerance: 0.01,
             tilt_tolerance_deg: 3.0,
@@ -452,6 +461,7 @@ impl TransferConfig {
         positive("box_mass", self.box_mass)?;
         positive("duration", self.duration)?;
         positive("speed", self.speed)?;
+        positive("angular_speed", self.angular_speed)?;
         positive("search_speed", self.search_speed)?;
         positive("goal_tolerance", self.goal_tolerance)?;
         positive("tilt_tolerance_deg", self.tilt_tolerance_deg)?;

@@ -92,6 +92,20 @@ pub enum SimError {
         /// Why, from the inverse kinematics.
         cause: melarm_core::Error,
     },
+    /// A teleoperation stream's line is not a valid target.
+    #[error("teleoperation input, line {line}: {message}")]
+    TeleopInput {
+        /// Line number, from 1.
+        line: usize,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// A user slave law failed (a Python law raised, for example).
+    #[error("the slave law failed: {message}")]
+    SlaveLaw {
+        /// What it said.
+        message: String,
+    },
     /// A melarm-core call failed where the procedure does not expect it.
     #[error("kinematics: {0}")]
     Core(#[from] melarm_core::Error),
@@ -118,7 +132,8 @@ impl SimError {
             | SimError::GoalUnreachable { .. }
             | SimError::GoalBelowTable { .. }
             | SimError::PathDiscontinuous { .. }
-            | SimError::StartUnreachable { .. } => 2,
+            | SimError::StartUnreachable { .. }
+            | SimError::TeleopInput { .. } => 2,
             _ => 3,
         }
     }

@@ -28,7 +28,9 @@ use plotters::prelude::*;
 
 use crate::config::{SlaveMode, TransferConfig};
 use crate::error::SimError;
-use crate::transfer::{Phase, TransferOutcome, simulate_transfer};
+use crate::phase::Phase;
+use crate::summary::TransferOutcome;
+use crate::transfer::simulate_transfer;
 use crate::world::{World, sim_arm_model};
 
 /// Colours shared by every figure (the 3D viewer uses the same pair).

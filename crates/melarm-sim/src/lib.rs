@@ -6,12 +6,13 @@
 //!
 //! | paper | what | here |
 //! |---|---|---|
-//! | Table 1 | two 7-joint arms, servo rates and ranges | [`World`] ([`world`]) |
-//! | Fig 4 | torsion-bar torque sensors | [`World::read_torques`] |
-//! | Section 4 | tactile search and vise grip | [`Phase::Search`], [`World::grip`] |
-//! | Eq 26 | the other hand's point through the box | the slave's nominal aim ([`transfer`]) |
-//! | Eq 27 | guarded secant path correction | [`SlaveMode::Secant`] |
-//! | Conclusion 2 | hand force from joint torques | [`ForceEstimator`] |
+//! | Table 1 | two 7-joint arms, servo rates and ranges | `world` (private: physics) |
+//! | Fig 4 | torsion-bar torque sensors | [`Sensors::tau`] |
+//! | Section 4 | tactile search and vise grip | [`Phase::Search`], [`Sensors::tactile`] |
+//! | Section 2 | manual control by a master manipulator | [`Transfer::set_master_target`], `melarm teleop` |
+//! | Eq 26 | the other hand's point through the box | the slave's nominal aim ([`slave`]) |
+//! | Eq 27 | guarded secant path correction | [`Secant`] |
+//! | Conclusion 2 | hand force from joint torques | [`ForceEstimator`], [`estimate_wrench`] |
 //!
 //! The right arm is the master: it steps its prehension point toward the
 //! goal by `Delta P` regardless of force. The left arm, the slave, takes the
@@ -38,26 +39,45 @@
 //!   shear.
 //! - **Torque readings** come from rapier's motor impulses of the last
 //!   sub-step; one sub-step per step (720 Hz) keeps them honest while the
-//!   joints move (see [`world`]).
+//!   joints move.
 //! - **Force estimation**: the default estimator fits force and moment at
 //!   the hand together ([`estimate_wrench`]) because the welded grips also
 //!   exchange moments, which melarm-core's force-only fit
 //!   ([`melarm_core::estimate_force`], selectable) reads as force.
 //!
+//! ## The shape
+//! - `World` (private): the rapier physics, servos and raw sensors.
+//! - [`Sensors`]: a snapshot of what the robot can measure (encoders,
+//!   torque sensors with their noise, tactile pads): the only input a
+//!   controller gets. [`Truth`]: box pose, grip and internal forces, for
+//!   logs, metrics and the safety monitor only.
+//! - Controllers: the master ([`master`]: planned path or streamed
+//!   targets) and the slave ([`slave`]) with its law behind the
+//!   [`SlaveLaw`] trait ([`Secant`], [`OpenLoop`], [`Admittance`], or the
+//!   caller's own).
+//! - [`Transfer`]: the task as a state machine, stepped one sensing tick at
+//!   a time, with [`Metrics`] and a safety monitor; [`LogRow`] is the log
+//!   schema, defined once.
+//!
 //! ## Entry points
-//! [`simulate_transfer`] runs one transfer in memory ([`TransferOutcome`]:
-//! a serialisable [`TransferSummary`] and the [`TransferLog`] as columns);
-//! [`figures::write_figures`] recomputes the paper's figures (Figs 3, 5, 8,
-//! 11) as SVG and CSV; [`cli_main`] is the command line, used by the `melarm` binary and by the
-//! Python package's console script.
+//! [`Transfer::new`] and [`Transfer::step`] run a transfer you can watch
+//! and steer; [`simulate_transfer`] runs one to the end
+//! ([`TransferOutcome`]: a serialisable [`TransferSummary`] and the
+//! [`TransferLog`] as columns); [`figures::write_figures`] recomputes the
+//! paper's figures (Figs 3, 5, 8, 11) as SVG and CSV; [`cli_main`] is the
+//! command line (`transfer`, `teleop`, `fk`, `ik`, `torques`, `figures`),
+//! used by the `melarm` binary and by the Python package's console script.
 //!
 //! ```no_run
-//! use melarm_sim::{SlaveMode, TransferConfig, simulate_transfer};
+//! use melarm_sim::{SlaveMode, Status, Transfer, TransferConfig};
 //! let mut cfg = TransferConfig::default();
 //! cfg.slave.mode = SlaveMode::Secant;
 //! cfg.calibration_error = 0.005;
-//! let out = simulate_transfer(&cfg).unwrap();
-//! assert!(out.summary.success);
+//! let mut run = Transfer::new(&cfg).unwrap();
+//! while run.step().unwrap() == Status::Running {
+//!     let _tau = run.sensors().tau[1]; // what the slave's sensors read
+//! }
+//! assert!(run.summary().success);
 //! ```
 #![forbid(unsafe_code)]
 
@@ -65,8 +85,18 @@ mod cli;
 pub mod config;
 mod error;
 pub mod figures;
-pub mod transfer;
-pub mod world;
+pub mod log;
+pub mod master;
+mod metrics;
+mod phase;
+mod plan;
+mod safety;
+mod sensors;
+pub mod slave;
+mod summary;
+mod teleop;
+mod transfer;
+mod world;
 
 pub use cli::{cli_main, write_summary};
 pub use config::{
@@ -74,8 +104,14 @@ pub use config::{
     SlaveMode, TaskRates, TransferConfig,
 };
 pub use error::SimError;
-pub use transfer::{
-    FailureReason, Phase, TransferLog, TransferOutcome, TransferSummary, check_goal,
-    estimate_wrench, log_columns, simulate_transfer, simulate_transfer_with,
-};
-pub use world::{ArmRig, World, sim_arm_model};
+pub use log::{LogRow, TransferLog, log_columns};
+pub use master::{Event, TargetStatus};
+pub use metrics::Metrics;
+pub use phase::Phase;
+pub use plan::check_goal;
+pub use sensors::{Sensors, Truth};
+pub use slave::{Admittance, OpenLoop, Secant, SlaveInput, SlaveLaw, estimate_wrench};
+pub use summary::{FailureReason, TransferOutcome, TransferSummary};
+pub use teleop::{TargetLine, TargetReader};
+pub use transfer::{Status, Transfer, simulate_transfer};
+pub use world::sim_arm_model;

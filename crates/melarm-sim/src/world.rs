@@ -19,6 +19,10 @@
 //! force estimation lumps them into the forearm (`m2`, `lambda2`), see
 //! [`sim_arm_model`].
 //!
+//! The world is private to the crate: controllers see only the
+//! [`crate::Sensors`] snapshot it produces ([`World::sense`]), and metrics
+//! and the safety monitor read [`crate::Truth`] ([`World::truth`]).
+//!
 //! Only the pads, the box and the table have colliders: pads touch only the
 //! box, the box touches the pads and the table, and the arm links pass
 //! through everything (the arms are never meant to touch the table; giving
@@ -51,6 +55,7 @@ use rapier3d_f64::prelude::*;
 
 use crate::config::TransferConfig;
 use crate::error::SimError;
+use crate::sensors::{Sensors, Truth};
 
 /// Table 1 hand mass and lengths are those of [`ArmParams::melarm`]; this is
 /// the radius used for the links' rod inertia, metres.
@@ -68,16 +73,16 @@ const GROUP_TABLE: Group = Group::GROUP_3;
 
 /// nalgebra to glam.
 #[inline]
-pub fn gv(v: &Vec3) -> Vector {
+pub(crate) fn gv(v: &Vec3) -> Vector {
     Vector::new(v.x, v.y, v.z)
 }
 /// glam to nalgebra.
 #[inline]
-pub fn nv(v: Vector) -> Vec3 {
+pub(crate) fn nv(v: Vector) -> Vec3 {
     Vec3::new(v.x, v.y, v.z)
 }
 /// A rapier rotation as a nalgebra matrix.
-pub fn nm(r: &Rotation) -> Mat3 {
+pub(crate) fn nm(r: &Rotation) -> Mat3 {
     let m = Matrix::from_quat(*r);
     Mat3::from_columns(&[nv(m.x_axis), nv(m.y_axis), nv(m.z_axis)])
 }
@@ -105,11 +110,7 @@ fn carved_ratio(m: f64, ratio: f64, extra: f64, at_end: bool) -> f64 {
 
 /// One arm in the world, with its servo state.
 #[derive(Debug, Clone)]
-pub struct ArmRig {
-    /// Which arm.
-    pub side: Side,
-    /// Shoulder point in the robot frame, metres.
-    pub shoulder: Vec3,
+pub(crate) struct ArmRig {
     /// The core model matching the built arm (see [`sim_arm_model`]).
     pub model: Arm,
     /// Bodies after joints 1..7 (the last is the hand).
@@ -136,7 +137,7 @@ pub struct ArmRig {
 }
 
 /// The simulated world.
-pub struct World {
+pub(crate) struct World {
     /// The rapier state. Gravity is set along -z.
     pub physics: PhysicsWorld,
     /// `[right, left]`.
@@ -153,12 +154,13 @@ pub struct World {
     interpolation: f64,
     noise: Option<Normal<f64>>,
     quantum: f64,
-    rng: ChaCha8Rng,
+    /// Noise streams of the torque sensors, `[right, left]`.
+    rng: [ChaCha8Rng; 2],
 }
 
 /// Index of an arm in `[right, left]`.
 #[inline]
-pub fn arm_index(side: Side) -> usize {
+pub(crate) fn arm_index(side: Side) -> usize {
     match side {
         Side::Right => 0,
         Side::Left => 1,
@@ -270,9 +272,13 @@ impl World {
             interpolation: 1.0 / cfg.rates.master,
             noise,
             quantum: cfg.sensors.torque_quantum,
-            // The sensor noise has its own stream so that other draws (the
-            // calibration direction) do not shift it.
-            rng: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x6d65_6c61_726d_0001),
+            // Each arm's sensor noise has its own stream so that other draws
+            // (the calibration direction, the other arm's readings) do not
+            // shift it.
+            rng: [
+                ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x6d65_6c61_726d_0002),
+                ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x6d65_6c61_726d_0001),
+            ],
         })
     }
 
@@ -327,9 +333,10 @@ impl World {
     /// Gaussian noise, then quantised.
     pub fn read_torques(&mut self, side: Side) -> Joints {
         let mut t = self.transmitted_torques(side);
+        let rng = &mut self.rng[arm_index(side)];
         for v in t.iter_mut() {
             if let Some(n) = &self.noise {
-                *v += n.sample(&mut self.rng);
+                *v += n.sample(rng);
             }
             if self.quantum > 0.0 {
                 *v = (*v / self.quantum).round() * self.quantum;
@@ -415,6 +422,57 @@ impl World {
         }
         self.physics.step();
         self.time += dt;
+    }
+
+    /// Whether an arm's servo has reached its target: the slewed command
+    /// equals the target and every encoder reads within `tol` of it
+    /// (radians). Only what the servo itself knows.
+    pub fn servo_settled(&self, side: Side, tol: f64) -> bool {
+        let a = &self.arms[arm_index(side)];
+        let q = self.joint_angles(side);
+        (a.command - a.target).amax() < 1e-9 && (q - a.target).amax() < tol
+    }
+
+    /// One reading of every sensor the robot has: both arms' encoders and
+    /// torque sensors (with their noise) and both tactile pads. The left
+    /// arm's torque sensors draw their noise first, from their own stream.
+    pub fn sense(&mut self) -> Sensors {
+        let q_right = self.joint_angles(Side::Right);
+        let q_left = self.joint_angles(Side::Left);
+        let tau_left = self.read_torques(Side::Left);
+        let tau_right = self.read_torques(Side::Right);
+        Sensors {
+            t: self.time,
+            q: [q_right, q_left],
+            tau: [tau_right, tau_left],
+            tactile: [self.pad_force(Side::Right), self.pad_force(Side::Left)],
+            gripped: [self.grips[0].is_some(), self.grips[1].is_some()],
+        }
+    }
+
+    /// The snapshot before the first step: the encoders, and nothing yet
+    /// on the torque sensors and pads (no physics step has run, so no
+    /// impulse exists to read). Draws no noise.
+    pub fn initial_sensors(&self) -> Sensors {
+        Sensors {
+            t: self.time,
+            q: [self.joint_angles(Side::Right), self.joint_angles(Side::Left)],
+            ..Sensors::default()
+        }
+    }
+
+    /// What the robot cannot sense: the box pose and the grip forces.
+    pub fn truth(&self) -> Truth {
+        let (box_position, box_rotation) = self.box_pose();
+        let f_r = self.grip_force(Side::Right);
+        let f_l = self.grip_force(Side::Left);
+        Truth {
+            t: self.time,
+            box_position,
+            box_rotation,
+            grip_force: [f_r, f_l],
+            internal: (f_r - f_l) * 0.5,
+        }
     }
 
     /// The box pose: centre in the robot frame and rotation.
@@ -582,8 +640,6 @@ fn build_arm(
     }
     let joints: [ImpulseJointHandle; 7] = joints.try_into().unwrap_or_else(|_| unreachable!());
     Ok(ArmRig {
-        side,
-        shoulder,
         model,
         bodies,
         joints,

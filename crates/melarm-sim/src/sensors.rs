@@ -1,0 +1,106 @@
+//! What the robot can measure ([`Sensors`]) and what only the simulation
+//! knows ([`Truth`]).
+//!
+//! The split is the point: a controller (the master, a [`crate::SlaveLaw`],
+//! a Python law or a learning agent) is handed a [`Sensors`] snapshot and
+//! nothing else, as MELARM's CRS monitor had only its encoders, its
+//! torsion-bar torque sensors (Fig 4) and its tactile pads. [`Truth`] feeds
+//! the log, the metrics and the safety monitor, never a controller.
+
+use melarm_core::{Joints, Mat3, Side, Vec3};
+
+use crate::world::arm_index;
+
+/// One snapshot of every sensor, taken at a sensing tick.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Sensors {
+    /// Simulated time of the reading, seconds.
+    pub t: f64,
+    /// Joint encoders, `[right, left]`, radians (the paper's angles).
+    pub q: [Joints; 2],
+    /// Torque sensors, `[right, left]`, N m, in the paper's sign (applied
+    /// on the joint by the load), with the configured noise and
+    /// quantisation.
+    pub tau: [Joints; 2],
+    /// Tactile pads, `[right, left]`: the normal force on the pad, newtons.
+    pub tactile: [f64; 2],
+    /// Whether each vise is closed, `[right, left]` (the robot's own
+    /// command, so known to it).
+    pub gripped: [bool; 2],
+}
+
+impl Sensors {
+    /// One arm's encoders.
+    pub fn joints(&self, side: Side) -> &Joints {
+        &self.q[arm_index(side)]
+    }
+    /// One arm's torque readings.
+    pub fn torques(&self, side: Side) -> &Joints {
+        &self.tau[arm_index(side)]
+    }
+    /// One arm's tactile pad force, newtons.
+    pub fn pad(&self, side: Side) -> f64 {
+        self.tactile[arm_index(side)]
+    }
+    /// Whether every reading is finite.
+    pub fn is_finite(&self) -> bool {
+        self.q
+            .iter()
+            .chain(self.tau.iter())
+            .all(|v| v.iter().all(|x| x.is_finite()))
+            && self.tactile.iter().all(|x| x.is_finite())
+    }
+}
+
+/// Ground truth at a sensing tick: for the log, the metrics and the safety
+/// monitor only.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Truth {
+    /// Simulated time, seconds.
+    pub t: f64,
+    /// Box centre, robot frame, metres.
+    pub box_position: Vec3,
+    /// Box orientation (columns: the box's axes in the robot frame).
+    pub box_rotation: Mat3,
+    /// Force each hand applies on the box through its grip, `[right,
+    /// left]`, robot frame, newtons (zero when not gripped).
+    pub grip_force: [Vec3; 2],
+    /// The internal force `(f_r - f_l) / 2`, newtons: what squeezes or
+    /// stretches the box beyond carrying it.
+    pub internal: Vec3,
+}
+
+impl Default for Truth {
+    fn default() -> Self {
+        Truth {
+            t: 0.0,
+            box_position: Vec3::zeros(),
+            box_rotation: Mat3::identity(),
+            grip_force: [Vec3::zeros(); 2],
+            internal: Vec3::zeros(),
+        }
+    }
+}
+
+impl Truth {
+    /// Angle between the box's up axis and the vertical, degrees.
+    pub fn tilt_deg(&self) -> f64 {
+        self.box_rotation[(2, 2)].clamp(-1.0, 1.0).acos().to_degrees()
+    }
+    /// Roll, pitch, yaw of the box, radians (`R = Rz(yaw) Ry(pitch) Rx(roll)`).
+    pub fn box_rpy(&self) -> [f64; 3] {
+        let r = &self.box_rotation;
+        [
+            r[(2, 1)].atan2(r[(2, 2)]),
+            (-r[(2, 0)]).clamp(-1.0, 1.0).asin(),
+            r[(1, 0)].atan2(r[(0, 0)]),
+        ]
+    }
+    /// Whether the box pose is finite.
+    pub fn is_finite(&self) -> bool {
+        self.box_position
+            .iter()
+            .chain(self.box_rotation.iter())
+            .all(|v| v.is_finite())
+    }
+}

@@ -1,0 +1,336 @@
+//! The slave (left) arm: its force estimate from its own torque sensors,
+//! the correction laws behind one [`SlaveLaw`] trait, and its aim through
+//! Eq 26 and its own (possibly miscalibrated) model.
+//!
+//! Everything here sees only [`Sensors`] and the slave's own model of
+//! itself and of where the master stands.
+
+use melarm_core::transfer::{DualArm, SecantGuard, secant_correction};
+use melarm_core::{Arm, Joints, Mat3, Vec3, estimate_force, fk, gravity_torques, joint_axes};
+
+use crate::config::{ForceEstimator, SlaveMode, TransferConfig};
+use crate::error::SimError;
+use crate::plan::solve;
+use crate::sensors::Sensors;
+
+/// What a slave law is given at each slave tick.
+#[derive(Debug, Clone, Copy)]
+pub struct SlaveInput<'a> {
+    /// The latest sensor snapshot.
+    pub sensors: &'a Sensors,
+    /// Mean of the slave's force estimates since its previous tick: the
+    /// force on its hand from its own torque sensors, gravity and its
+    /// expected share of the box weight subtracted, in S', newtons.
+    pub force: Vec3,
+    /// The correction accumulated so far (S', metres): the slave aims at
+    /// its nominal point plus this.
+    pub correction: Vec3,
+    /// Time between two slave ticks, seconds.
+    pub period: f64,
+}
+
+/// A slave correction law: called once per slave tick while the box is
+/// held, it returns the step to add to the slave's correction (S',
+/// metres). The built-in laws are [`Secant`] (the paper's Eq 27),
+/// [`OpenLoop`] and [`Admittance`]; a user law implements this trait and is
+/// passed to [`crate::Transfer::with_slave_law`].
+pub trait SlaveLaw: Send {
+    /// A short name, for the summary.
+    fn name(&self) -> &str;
+    /// The correction step for this tick.
+    ///
+    /// # Errors
+    /// Any error stops the run and is returned by [`crate::Transfer::step`]
+    /// (a law that cannot compute a step is a bug, not a failure of the
+    /// transfer). A non-finite step is not an error: the run stops safely
+    /// with [`crate::FailureReason::NonFinite`].
+    fn step(&mut self, input: &SlaveInput<'_>) -> Result<Vec3, SimError>;
+}
+
+/// No correction: the slave takes the nominal step only (the baseline).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OpenLoop;
+
+impl SlaveLaw for OpenLoop {
+    fn name(&self) -> &str {
+        "open-loop"
+    }
+    fn step(&mut self, _: &SlaveInput<'_>) -> Result<Vec3, SimError> {
+        Ok(Vec3::zeros())
+    }
+}
+
+/// The paper's guarded per-axis secant correction (Eq 27, with the sign the
+/// reading notes give, applied once per tick).
+#[derive(Debug, Clone, Copy)]
+pub struct Secant {
+    /// The guards.
+    pub guard: SecantGuard,
+    last_f: Option<Vec3>,
+    last_d: Vec3,
+}
+
+impl Secant {
+    /// A secant law with these guards and no history.
+    pub fn new(guard: SecantGuard) -> Secant {
+        Secant {
+            guard,
+            last_f: None,
+            last_d: Vec3::zeros(),
+        }
+    }
+}
+
+impl SlaveLaw for Secant {
+    fn name(&self) -> &str {
+        "secant"
+    }
+    fn step(&mut self, input: &SlaveInput<'_>) -> Result<Vec3, SimError> {
+        let f = input.force;
+        let prev = self.last_f.unwrap_or(f);
+        let d = secant_correction(&self.guard, &f, &prev, &self.last_d)?;
+        self.last_d = d;
+        self.last_f = Some(f);
+        Ok(d)
+    }
+}
+
+/// Beyond the paper: correction velocity equal to the estimated force over
+/// a damping, each axis's step clamped.
+#[derive(Debug, Clone, Copy)]
+pub struct Admittance {
+    /// Metres per newton per tick (`1 / (slave rate x damping)`).
+    pub gain: f64,
+    /// Largest step per axis and tick, metres.
+    pub max_step: f64,
+}
+
+impl SlaveLaw for Admittance {
+    fn name(&self) -> &str {
+        "admittance"
+    }
+    fn step(&mut self, input: &SlaveInput<'_>) -> Result<Vec3, SimError> {
+        Ok((input.force * self.gain).map(|v| v.clamp(-self.max_step, self.max_step)))
+    }
+}
+
+/// The built-in law of `cfg.slave.mode`.
+///
+/// # Errors
+/// [`SimError::InvalidParameter`] for [`SlaveMode::User`], which has no
+/// built-in law.
+pub fn builtin_law(cfg: &TransferConfig) -> Result<Box<dyn SlaveLaw>, SimError> {
+    let s = &cfg.slave;
+    Ok(match s.mode {
+        SlaveMode::OpenLoop => Box::new(OpenLoop),
+        SlaveMode::Secant => Box::new(Secant::new(SecantGuard {
+            max_step: s.max_step,
+            min_force_change: s.min_force_change,
+            compliance: s.compliance,
+            deadband: s.deadband,
+        })),
+        SlaveMode::Admittance => Box::new(Admittance {
+            gain: 1.0 / (cfg.rates.slave * s.admittance_damping),
+            max_step: s.max_step,
+        }),
+        SlaveMode::User => {
+            return Err(SimError::InvalidParameter {
+                name: "slave.mode",
+                value: f64::NAN,
+                reason: "\"user\" needs a law: use Transfer::with_slave_law",
+            });
+        }
+    })
+}
+
+/// The force and moment on the prehension point from the seven joint
+/// torques: least squares of `[J_v; J_w]^T [F; M] = tau - T_g`, six unknowns
+/// from seven torques. Separating the moment matters for a hand welded to a
+/// box that another hand also holds: the grips exchange moments as well as
+/// forces (how much is statically indeterminate), and a force-only fit reads
+/// those moments as force.
+///
+/// # Errors
+/// [`melarm_core::Error::NonFinite`] for non-finite inputs;
+/// [`melarm_core::Error::Singular`] when the 6x6 normal matrix is singular.
+pub fn estimate_wrench(
+    arm: &Arm,
+    q: &Joints,
+    measured: &Joints,
+) -> Result<(Vec3, Vec3), melarm_core::Error> {
+    let g = gravity_torques(arm, q)?;
+    let pose = fk(arm, q)?;
+    let axes = joint_axes(arm, q)?;
+    let mut j = nalgebra::SMatrix::<f64, 6, 7>::zeros();
+    for i in 0..7 {
+        let lin = axes.axes[i].cross(&(pose.hand - axes.points[i]));
+        for r in 0..3 {
+            j[(r, i)] = lin[r];
+            j[(r + 3, i)] = axes.axes[i][r];
+        }
+    }
+    let b = measured - g;
+    let a = j * j.transpose();
+    let x = a
+        .cholesky()
+        .ok_or(melarm_core::Error::Singular {
+            kind: melarm_core::Singularity::RankDeficientJacobian,
+        })?
+        .solve(&(j * b));
+    Ok((Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5])))
+}
+
+/// The slave controller: estimator, law and aim.
+pub(crate) struct Slave {
+    /// The slave's model of itself.
+    pub arm: Arm,
+    law: Box<dyn SlaveLaw>,
+    estimator: ForceEstimator,
+    /// The expected load on the hand while held (S'), newtons.
+    expected: Vec3,
+    believed: DualArm,
+    width: f64,
+    period: f64,
+    /// Hand rotation at the start (box frame as planned).
+    pub rotation: Mat3,
+    /// Where the hand is sent now (S').
+    pub hand: Vec3,
+    /// Accumulated correction (S').
+    pub correction: Vec3,
+    /// The latest force estimate (S').
+    pub force_est: Vec3,
+    f_sum: Vec3,
+    f_count: u32,
+}
+
+impl Slave {
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        arm: Arm,
+        law: Box<dyn SlaveLaw>,
+        cfg: &TransferConfig,
+        believed: DualArm,
+        width: f64,
+        rotation: Mat3,
+        hand: Vec3,
+    ) -> Slave {
+        let weight = cfg.box_mass * melarm_core::STANDARD_GRAVITY;
+        Slave {
+            arm,
+            law,
+            estimator: cfg.slave.estimator,
+            expected: Vec3::new(0.0, 0.0, -cfg.slave.load_share * weight),
+            believed,
+            width,
+            period: 1.0 / cfg.rates.slave,
+            rotation,
+            hand,
+            correction: Vec3::zeros(),
+            force_est: Vec3::zeros(),
+            f_sum: Vec3::zeros(),
+            f_count: 0,
+        }
+    }
+
+    /// The law's name.
+    pub fn law_name(&self) -> &str {
+        self.law.name()
+    }
+
+    /// The load the slave expects on its hand while the box is held.
+    pub fn expected_load(&self) -> Vec3 {
+        self.expected
+    }
+
+    /// One sensing tick: estimate the force on the hand from the slave's own
+    /// torque sensors (its expected share of the box weight subtracted
+    /// while `held`) and add it to the mean for the next slave tick.
+    pub fn sense(&mut self, s: &Sensors, held: bool) {
+        let q = s.q[1];
+        let tau = s.tau[1];
+        // Held symmetrically by two hands, the weight loads each prehension
+        // point with a pure force (the two lever arms' moments cancel
+        // through the box).
+        let expected = if held { self.expected } else { Vec3::zeros() };
+        let est = match self.estimator {
+            ForceEstimator::Force => estimate_force(&self.arm, &q, &tau).map(|e| e.force),
+            ForceEstimator::Wrench => estimate_wrench(&self.arm, &q, &tau).map(|w| w.0),
+        };
+        if let Ok(f) = est {
+            self.force_est = f - expected;
+            self.f_sum += self.force_est;
+            self.f_count += 1;
+        }
+    }
+
+    /// Forgets the force estimates gathered so far (the grip just closed).
+    pub fn reset_mean(&mut self) {
+        self.f_sum = Vec3::zeros();
+        self.f_count = 0;
+    }
+
+    /// One slave tick: the law's step on the mean force, added to the
+    /// correction. `Ok(false)` when the law returned a non-finite step (the
+    /// correction is left as it was).
+    pub fn tick(&mut self, s: &Sensors) -> Result<bool, SimError> {
+        if self.f_count == 0 {
+            return Ok(true);
+        }
+        let f = self.f_sum / f64::from(self.f_count);
+        self.f_sum = Vec3::zeros();
+        self.f_count = 0;
+        let d = self.law.step(&SlaveInput {
+            sensors: s,
+            force: f,
+            correction: self.correction,
+            period: self.period,
+        })?;
+        if !d.iter().all(|v| v.is_finite()) {
+            return Ok(false);
+        }
+        self.correction += d;
+        Ok(true)
+    }
+
+    /// Eq 26 read backwards through the slave's own model: the left hand
+    /// belongs `l0` along `-x_B` from the master's commanded point (S),
+    /// expressed in S' as the slave believes, plus the correction. Returns
+    /// the joint solution for it.
+    pub fn aim(
+        &mut self,
+        master_hand: &Vec3,
+        x_b: &Vec3,
+        k: &Mat3,
+    ) -> Result<Joints, melarm_core::Error> {
+        let nominal = self
+            .believed
+            .right_to_left(&(master_hand - x_b * self.width));
+        self.hand = nominal + self.correction;
+        solve(&self.arm, &self.hand, k)
+    }
+
+    /// Where the slave would aim for a master hand point (S), with its
+    /// current correction (for checking a streamed target).
+    pub fn aim_point(&self, master_hand: &Vec3, x_b: &Vec3) -> Vec3 {
+        self.believed
+            .right_to_left(&(master_hand - x_b * self.width))
+            + self.correction
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use melarm_core::{Side, external_torques};
+
+    #[test]
+    fn wrench_estimate_recovers_a_force_exactly() {
+        let arm = Arm::melarm(Side::Left);
+        let q = Joints::from([0.3, -0.2, 0.4, 0.8, -0.3, 0.2, 0.1]);
+        let f = Vec3::new(12.0, -30.0, 7.5);
+        let tau = gravity_torques(&arm, &q).unwrap() + external_torques(&arm, &q, &f).unwrap();
+        let (fe, me) = estimate_wrench(&arm, &q, &tau).unwrap();
+        assert!((fe - f).amax() < 1e-8, "{fe:?}");
+        assert!(me.amax() < 1e-8, "{me:?}");
+    }
+}
