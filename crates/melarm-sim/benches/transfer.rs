@@ -6,7 +6,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use melarm_sim::{TransferConfig, simulate_transfer};
+use melarm_sim::{Status, Transfer, TransferConfig, simulate_transfer};
 
 fn default_transfer(c: &mut Criterion) {
     let cfg = TransferConfig::default();
@@ -33,5 +33,34 @@ fn default_transfer(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, default_transfer);
+/// The cost of one `Transfer::step` (one sensing tick: six physics steps
+/// at the default rates), over a whole default run stepped by hand.
+fn stepped(c: &mut Criterion) {
+    let cfg = TransferConfig::default();
+    let mut group = c.benchmark_group("transfer");
+    group.sample_size(10);
+    let mut steps = 0usize;
+    group.bench_function("default_stepped", |b| {
+        b.iter(|| {
+            let mut t = Transfer::new(black_box(&cfg)).expect("default transfer");
+            steps = 0;
+            while t.step().expect("step") == Status::Running {
+                steps += 1;
+            }
+            t
+        })
+    });
+    group.finish();
+    let t0 = Instant::now();
+    let mut t = Transfer::new(&cfg).expect("default transfer");
+    while t.step().expect("step") == Status::Running {}
+    let wall = t0.elapsed().as_secs_f64();
+    println!(
+        "stepped: {steps} steps, {:.1} us per step ({:.0} steps/s)",
+        wall / steps as f64 * 1e6,
+        steps as f64 / wall
+    );
+}
+
+criterion_group!(benches, default_transfer, stepped);
 criterion_main!(benches);

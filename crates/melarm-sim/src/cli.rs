@@ -393,7 +393,10 @@ fn report(outcome: &TransferOutcome, log_path: &Path, summary_path: &Path, comma
         s.internal_force_rms_n
     );
     if !s.events.is_empty() {
-        println!("  {} streamed target(s) refused (see summary events)", s.events.len());
+        println!(
+            "  {} streamed target(s) refused (see summary events)",
+            s.events.len()
+        );
     }
     println!(
         "  simulated {:.1} s in {:.2} s ({:.0}x real time)",

@@ -165,7 +165,7 @@ impl Default for ServoConfig {
 pub struct PhysicsConfig {
     /// Physics step, seconds. The default, 1/720 s with one solver
     /// iteration, keeps the torque readings honest while joints move (see
-    /// [`crate::world`]) and runs the default transfer about 60 times faster
+    /// the crate docs) and runs the default transfer about 60 times faster
     /// than real time. Note that with one solver pass per step the impulse
     /// solver is not converged, so the closed chain of two arms and a box
     /// is stiffer at smaller steps: with a 5 mm calibration error the

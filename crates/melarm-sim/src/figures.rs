@@ -8,7 +8,7 @@
 //! |---|---|---|
 //! | Fig 3 | the wrist's reachable region under Table 1's limits, sagittal and front views, both arms | Monte Carlo over a cube around each shoulder, [`melarm_core::ik_wrist`] with the lowest feasible elbow |
 //! | Fig 5 | elbow circles of a few wrist targets, the lowest elbow (Eq 7) and, where it violates a limit, the lowest feasible elbow | [`melarm_core::elbow_circle`], [`melarm_core::Swivel`] |
-//! | Fig 8 | Eq 15's theoretical torque against the simulated torsion-bar reading while t4 sweeps slowly from the straight-down posture through its range | [`World`] with sensor noise on |
+//! | Fig 8 | Eq 15's theoretical torque against the simulated torsion-bar reading while t4 sweeps slowly from the straight-down posture through its range | the simulated world, sensor noise on |
 //! | Fig 11 | the slave's correction path and measured force for `secant`, `open-loop` and `admittance` under a calibration error | [`simulate_transfer`] |
 //! | internal force | the ground-truth internal force over time for the three slave modes on the same disturbance | [`simulate_transfer`] |
 //!
@@ -255,7 +255,7 @@ impl Joint4Sweep {
 /// configured noise) is compared with Eq 15 at the measured posture.
 ///
 /// # Errors
-/// Those of [`World::new`].
+/// Those of building the world ([`SimError::InvalidParameter`], [`SimError::Core`]).
 pub fn joint4_sweep(cfg: &FiguresConfig) -> Result<Joint4Sweep, SimError> {
     let mut tc = TransferConfig {
         seed: cfg.seed,

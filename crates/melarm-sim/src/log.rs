@@ -194,11 +194,13 @@ mod tests {
         s.dedup();
         assert_eq!(s.len(), names.len());
         // Every value lands under its own name.
-        let mut r = LogRow::default();
-        r.t = Scalar(1.5);
+        let mut r = LogRow {
+            t: Scalar(1.5),
+            hold: Scalar(1.0),
+            ..LogRow::default()
+        };
         r.q_left.0[3] = 4.0;
         r.box_rpy.0[1] = -2.0;
-        r.hold = Scalar(1.0);
         let log = TransferLog::from_rows(&[r]);
         assert_eq!(log.column("t"), Some(&[1.5][..]));
         assert_eq!(log.column("q_left_4"), Some(&[4.0][..]));

@@ -11,10 +11,12 @@ use melarm_core::{Arm, Joints, Mat3, Vec3};
 use nalgebra::{Rotation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
-use crate::plan::{PATH_SAMPLE, Plan, PathFault, check_samples, solve};
+use crate::plan::{PATH_SAMPLE, PathFault, Plan, check_samples, solve};
 use crate::slave::Slave;
 
 /// What the master follows.
+// One value per run: the size difference between the variants costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum MasterMode {
     /// The planned path, by arc length.
@@ -122,7 +124,11 @@ impl Master {
             }
         }
         self.hand = self.hand_for(plan, &self.centre, &self.box_rotation);
-        solve(&self.arm, &self.hand, &self.hand_rotation(&self.box_rotation))
+        solve(
+            &self.arm,
+            &self.hand,
+            &self.hand_rotation(&self.box_rotation),
+        )
     }
 
     /// Whether the master has finished its motion: the end of the path, or
@@ -133,8 +139,7 @@ impl Master {
             MasterMode::Stream {
                 target, finished, ..
             } => {
-                *finished
-                    && target.is_none_or(|(p, r)| p == self.centre && r == self.box_rotation)
+                *finished && target.is_none_or(|(p, r)| p == self.centre && r == self.box_rotation)
             }
         }
     }
@@ -216,7 +221,7 @@ mod tests {
     #[test]
     fn rotation_steps_are_bounded_and_arrive() {
         let a = Mat3::identity();
-        let b = Rotation3::from_euler_angles(0.0, 0.0, 0.5).into_inner();
+        let b = Rotation3::from_euler_angles(0.0, 0.0, 0.45).into_inner();
         let mut r = a;
         let mut n = 0;
         while r != b {

@@ -36,7 +36,10 @@ impl SafetyMonitor {
                     limit_n: s.max_internal_force,
                 });
             }
-            for (side, f) in [(Side::Right, truth.grip_force[0]), (Side::Left, truth.grip_force[1])] {
+            for (side, f) in [
+                (Side::Right, truth.grip_force[0]),
+                (Side::Left, truth.grip_force[1]),
+            ] {
                 if f.norm() > s.grip_capacity {
                     return Some(FailureReason::GripSlip {
                         arm: side_name(side).to_string(),

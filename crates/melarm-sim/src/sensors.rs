@@ -85,7 +85,10 @@ impl Default for Truth {
 impl Truth {
     /// Angle between the box's up axis and the vertical, degrees.
     pub fn tilt_deg(&self) -> f64 {
-        self.box_rotation[(2, 2)].clamp(-1.0, 1.0).acos().to_degrees()
+        self.box_rotation[(2, 2)]
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees()
     }
     /// Roll, pitch, yaw of the box, radians (`R = Rz(yaw) Ry(pitch) Rx(roll)`).
     pub fn box_rpy(&self) -> [f64; 3] {

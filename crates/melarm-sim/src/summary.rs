@@ -197,4 +197,3 @@ pub struct TransferSummary {
     /// Every parameter used.
     pub config: TransferConfig,
 }
-

@@ -39,8 +39,7 @@ impl TargetLine {
     }
     /// The rotation as a matrix.
     pub fn rotation(&self) -> Option<Mat3> {
-        self.rotation
-            .map(|r| Mat3::from_fn(|i, j| r[i][j]))
+        self.rotation.map(|r| Mat3::from_fn(|i, j| r[i][j]))
     }
 }
 
@@ -101,7 +100,10 @@ impl<R: BufRead> TargetReader<R> {
             if tl.t < self.last_t {
                 return Err((
                     self.line,
-                    format!("t = {} s is earlier than the line before ({} s)", tl.t, self.last_t),
+                    format!(
+                        "t = {} s is earlier than the line before ({} s)",
+                        tl.t, self.last_t
+                    ),
                 ));
             }
             self.last_t = tl.t;
@@ -191,10 +193,22 @@ mod tests {
     fn malformed_lines_name_their_number() {
         for (text, line, needle) in [
             ("{\"t\": 0, \"position\": [0, 0.4]}\n", 1, "position"),
-            ("{\"t\": 0, \"position\": [0, 0.4, -1.2]}\nnot json\n", 2, "expected"),
-            ("{\"t\": 2, \"position\": [0, 0.4, -1.2]}\n{\"t\": 1, \"position\": [0, 0.4, -1.2]}\n", 2, "earlier"),
+            (
+                "{\"t\": 0, \"position\": [0, 0.4, -1.2]}\nnot json\n",
+                2,
+                "expected",
+            ),
+            (
+                "{\"t\": 2, \"position\": [0, 0.4, -1.2]}\n{\"t\": 1, \"position\": [0, 0.4, -1.2]}\n",
+                2,
+                "earlier",
+            ),
             ("{\"t\": -1, \"position\": [0, 0.4, -1.2]}\n", 1, ">= 0"),
-            ("{\"t\": 0, \"position\": [0, 0.4, -1.2], \"speed\": 3}\n", 1, "unknown field"),
+            (
+                "{\"t\": 0, \"position\": [0, 0.4, -1.2], \"speed\": 3}\n",
+                1,
+                "unknown field",
+            ),
         ] {
             let (l, m) = read_all(text).unwrap_err();
             assert_eq!(l, line, "{text}: {m}");

@@ -189,11 +189,12 @@ impl Transfer {
         let clearance = x_b * l.approach_clearance;
         let hand_r = nominal.right_position + clearance;
         let hand_l = nominal.left_position - clearance;
-        let qa_r = solve(&right, &hand_r, &nominal.right_rotation)
-            .map_err(|cause| SimError::StartUnreachable {
+        let qa_r = solve(&right, &hand_r, &nominal.right_rotation).map_err(|cause| {
+            SimError::StartUnreachable {
                 arm: "right",
                 cause,
-            })?;
+            }
+        })?;
         // The slave's pre-grasp pose comes through its own (possibly wrong)
         // model; a large calibration error can put it out of reach.
         let qa_l = solve(&left, &hand_l, &nominal.left_rotation)
@@ -702,9 +703,9 @@ impl Transfer {
     pub fn goal(&self) -> [f64; 3] {
         match &self.master.mode {
             MasterMode::Path { .. } => self.cfg.goal,
-            MasterMode::Stream { target, .. } => target
-                .map_or(self.master.centre, |(p, _)| p)
-                .into(),
+            MasterMode::Stream { target, .. } => {
+                target.map_or(self.master.centre, |(p, _)| p).into()
+            }
         }
     }
 
@@ -727,7 +728,9 @@ impl Transfer {
     }
 
     fn goal_error(&self) -> f64 {
-        self.metrics.goal_error_m.unwrap_or_else(|| self.final_error())
+        self.metrics
+            .goal_error_m
+            .unwrap_or_else(|| self.final_error())
     }
 
     /// The summary: final once the run has ended, the figures so far while
@@ -761,7 +764,11 @@ impl Transfer {
             slave_load_share_mean: self.metrics.slave_share_mean(),
             sim_time_s: time,
             wall_time_s: self.wall,
-            real_time_factor: if self.wall > 0.0 { time / self.wall } else { 0.0 },
+            real_time_factor: if self.wall > 0.0 {
+                time / self.wall
+            } else {
+                0.0
+            },
             seed: cfg.seed,
             calibration_offset_m: self.plan.calibration_offset.into(),
             goal: self.goal(),

@@ -157,3 +157,122 @@ fn core_queries_answer() {
     assert_eq!(cli_main(args(&["ik", "0,0,-3"])), 2);
     assert_eq!(cli_main(args(&["--help"])), 0);
 }
+
+const L_STREAM: &str = r#"{"t": 0.0, "position": [0.0, 0.40, -1.20]}
+{"t": 2.0, "position": [0.0, 0.52, -1.20]}
+
+{"t": 5.5, "position": [0.0, 1.50, -1.20]}
+{"t": 6.0, "position": [0.08, 0.52, -1.20]}
+{"t": 8.5, "position": [0.08, 0.52, -1.25]}
+"#;
+
+fn read_summary(out: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+fn log_rows(out: &std::path::Path) -> usize {
+    std::fs::read_to_string(out.join("log.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1
+}
+
+#[test]
+fn teleop_follows_a_stream_file_and_logs_the_refused_target() {
+    let out = tmp("teleop");
+    let file = out.with_extension("jsonl");
+    std::fs::write(&file, L_STREAM).unwrap();
+    let code = cli_main(args(&[
+        "teleop",
+        "--targets",
+        file.to_str().unwrap(),
+        "--calibration-error",
+        "0.005",
+        "--sensor-noise",
+        "0.5",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]));
+    let s = read_summary(&out);
+    assert_eq!(code, 0, "{s:#}");
+    assert_eq!(s["master"], "teleop");
+    assert_eq!(s["goal"], serde_json::json!([0.08, 0.52, -1.25]));
+    let events = s["events"].as_array().unwrap();
+    assert_eq!(events.len(), 1, "{events:?}");
+    assert_eq!(events[0]["target"], serde_json::json!([0.0, 1.5, -1.2]));
+    assert_eq!(log_rows(&out), s["log_rows"].as_u64().unwrap() as usize);
+    let _ = std::fs::remove_dir_all(&out);
+    let _ = std::fs::remove_file(&file);
+}
+
+#[test]
+fn teleop_stops_safely_at_a_malformed_line_and_keeps_its_log() {
+    let out = tmp("teleop-bad");
+    let file = out.with_extension("jsonl");
+    let bad = L_STREAM.replace(
+        r#"{"t": 6.0, "position": [0.08, 0.52, -1.20]}"#,
+        r#"{"t": 6.0, "position": [0.08, 0.52]}"#,
+    );
+    std::fs::write(&file, bad).unwrap();
+    let o = out.to_str().unwrap();
+    let f = file.to_str().unwrap();
+    assert_eq!(
+        cli_main(args(&["teleop", "--targets", f, "--out", o, "--quiet"])),
+        2
+    );
+    let s = read_summary(&out);
+    assert_eq!(s["failure"]["kind"], "teleop_input");
+    assert_eq!(s["failure"]["line"], 5);
+    assert!(s["failure_reason"].as_str().unwrap().contains("line 5"));
+    // It ran into the transfer and kept every row up to the stop.
+    assert_eq!(s["phase_reached"], "transfer");
+    assert!(log_rows(&out) > 100);
+    assert_eq!(log_rows(&out), s["log_rows"].as_u64().unwrap() as usize);
+    // A stream that is bad from its first line is refused before anything
+    // is written.
+    let _ = std::fs::remove_dir_all(&out);
+    std::fs::write(&file, "{\"t\": 0}\n").unwrap();
+    assert_eq!(
+        cli_main(args(&["teleop", "--targets", f, "--out", o, "--quiet"])),
+        2
+    );
+    assert!(!out.exists());
+    // A missing file is an I/O error.
+    assert_eq!(
+        cli_main(args(&[
+            "teleop",
+            "--targets",
+            "/nonexistent/x.jsonl",
+            "--out",
+            o,
+            "--quiet"
+        ])),
+        3
+    );
+    let _ = std::fs::remove_file(&file);
+}
+
+#[test]
+fn teleop_reads_standard_input() {
+    use std::io::Write;
+    let out = tmp("teleop-stdin");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
+        .args(["teleop", "--targets", "-", "--quiet", "--out"])
+        .arg(&out)
+        .stdin(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(b"{\"t\": 0.0, \"position\": [0.0, 0.40, -1.22]}\n{\"t\": 2.0, \"position\": [0.0, 0.40, -1.25]}\n")
+        .unwrap();
+    let status = child.wait().unwrap();
+    let s = read_summary(&out);
+    assert!(status.success(), "{s:#}");
+    assert_eq!(s["goal"], serde_json::json!([0.0, 0.4, -1.25]));
+    let _ = std::fs::remove_dir_all(&out);
+}

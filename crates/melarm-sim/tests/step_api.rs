@@ -1,0 +1,289 @@
+//! The transfer as a task you step: the same run as simulate_transfer bit
+//! for bit, teleoperation along streamed targets, user slave laws, and a
+//! run that ends in every kind of failure.
+use melarm_core::{Mat3, Vec3};
+use melarm_sim::{
+    FailureReason, Phase, SimError, SlaveInput, SlaveLaw, SlaveMode, Status, TargetStatus,
+    Transfer, TransferConfig, TransferSummary, simulate_transfer,
+};
+
+fn strip(s: &TransferSummary) -> serde_json::Value {
+    let mut v = serde_json::to_value(s).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("wall_time_s");
+    o.remove("real_time_factor");
+    v
+}
+
+fn noisy() -> TransferConfig {
+    let mut cfg = TransferConfig {
+        calibration_error: 0.005,
+        seed: 3,
+        ..TransferConfig::default()
+    };
+    cfg.sensors.torque_noise = 0.5;
+    cfg
+}
+
+#[test]
+fn stepping_to_the_end_equals_simulate_transfer_bit_for_bit() {
+    for mode in [SlaveMode::Secant, SlaveMode::Admittance] {
+        let mut cfg = noisy();
+        cfg.slave.mode = mode;
+        let whole = simulate_transfer(&cfg).unwrap();
+        let mut t = Transfer::new(&cfg).unwrap();
+        let mut steps = 0;
+        let mut last_phase = Phase::Approach;
+        while t.step().unwrap() == Status::Running {
+            steps += 1;
+            // One step is one sensing tick: one new row, fresh sensors.
+            assert_eq!(t.rows().len(), steps);
+            assert_eq!(t.sensors().t, t.time());
+            assert!(t.phase() >= last_phase);
+            last_phase = t.phase();
+        }
+        // Stepping a finished run changes nothing.
+        let rows = t.rows().len();
+        assert!(t.step().unwrap().is_done());
+        assert_eq!(t.rows().len(), rows);
+        let stepped = t.into_outcome();
+        assert_eq!(strip(&stepped.summary), strip(&whole.summary));
+        assert_eq!(stepped.log.names, whole.log.names);
+        for (a, b) in stepped.log.columns.iter().zip(&whole.log.columns) {
+            assert_eq!(a.len(), b.len());
+            assert!(a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
+        }
+    }
+}
+
+/// A user law that is a copy of the built-in open loop.
+struct Zero;
+impl SlaveLaw for Zero {
+    fn name(&self) -> &str {
+        "zero"
+    }
+    fn step(&mut self, _: &SlaveInput<'_>) -> Result<Vec3, SimError> {
+        Ok(Vec3::zeros())
+    }
+}
+
+#[test]
+fn a_user_copy_of_open_loop_equals_the_built_in_one() {
+    let mut cfg = noisy();
+    cfg.slave.mode = SlaveMode::OpenLoop;
+    let builtin = simulate_transfer(&cfg).unwrap();
+    let user = Transfer::with_slave_law(&cfg, Box::new(Zero))
+        .unwrap()
+        .run()
+        .unwrap();
+    assert_eq!(user.summary.slave, SlaveMode::User);
+    assert_eq!(user.summary.slave_law, "zero");
+    assert_eq!(user.log, builtin.log);
+    assert_eq!(
+        user.summary.internal_force_rms_n.to_bits(),
+        builtin.summary.internal_force_rms_n.to_bits()
+    );
+    // And the user mode has no built-in law.
+    cfg.slave.mode = SlaveMode::User;
+    assert!(matches!(
+        Transfer::new(&cfg),
+        Err(SimError::InvalidParameter {
+            name: "slave.mode",
+            ..
+        })
+    ));
+}
+
+fn to_transfer_phase(t: &mut Transfer) {
+    while t.phase() < Phase::Transfer {
+        assert_eq!(t.step().unwrap(), Status::Running, "{:?}", t.failure());
+    }
+}
+
+/// Steps until the master's command has reached `target` and then `settle`
+/// seconds more.
+fn hold_at(t: &mut Transfer, target: &Vec3, settle: f64) {
+    while (t.master_command().0 - target).norm() > 0.0 {
+        assert_eq!(t.step().unwrap(), Status::Running, "{:?}", t.failure());
+    }
+    let until = t.time() + settle;
+    while t.time() < until {
+        assert_eq!(t.step().unwrap(), Status::Running, "{:?}", t.failure());
+    }
+}
+
+#[test]
+fn teleop_tracks_an_l_shaped_stream_and_holds_on_an_unreachable_target() {
+    let mut t = Transfer::new(&noisy()).unwrap();
+    t.use_stream();
+    to_transfer_phase(&mut t);
+    // The commanded centre starts at the planned start (resting on the table).
+    let start = t.master_command().0;
+    assert_eq!(start, Vec3::new(0.0, 0.40, -1.25));
+    let up = start + Vec3::new(0.0, 0.0, 0.05);
+    let forward = up + Vec3::new(0.0, 0.12, 0.0);
+    let side = forward + Vec3::new(0.08, 0.0, 0.0);
+    let down = side - Vec3::new(0.0, 0.0, 0.05);
+    for (k, target) in [up, forward, side].iter().enumerate() {
+        assert_eq!(
+            t.set_master_target(*target, None).unwrap(),
+            TargetStatus::Accepted
+        );
+        hold_at(&mut t, target, 1.0);
+        let err = (t.truth().box_position - target).norm();
+        eprintln!("leg {k}: box {:.2} mm from its target", err * 1e3);
+        assert!(err < 0.005, "leg {k}: box {err} m from its target");
+        assert!(!t.master_holding());
+        if k == 1 {
+            // Far out of reach: refused, held and logged; the run goes on.
+            let before = t.master_command().0;
+            let far = Vec3::new(0.0, 1.5, -1.2);
+            let r = t.set_master_target(far, None).unwrap();
+            assert!(matches!(r, TargetStatus::Refused { .. }), "{r:?}");
+            assert!(t.master_holding());
+            assert_eq!(t.events().len(), 1);
+            assert_eq!(t.events()[0].kind, "target_refused");
+            assert!(
+                t.events()[0].reason.contains("cannot hold"),
+                "{:?}",
+                t.events()
+            );
+            for _ in 0..60 {
+                assert_eq!(t.step().unwrap(), Status::Running);
+            }
+            assert_eq!(t.master_command().0, before);
+            assert_eq!(t.rows().last().unwrap().hold.0, 1.0);
+            // Below the table: refused too.
+            let r = t
+                .set_master_target(Vec3::new(0.0, 0.5, -1.4), None)
+                .unwrap();
+            assert!(matches!(r, TargetStatus::Refused { .. }), "{r:?}");
+        }
+    }
+    assert_eq!(
+        t.set_master_target(down, None).unwrap(),
+        TargetStatus::Accepted
+    );
+    t.place();
+    while t.step().unwrap() == Status::Running {}
+    let s = t.summary();
+    assert!(s.success, "{s:#?}");
+    assert_eq!(s.master, "teleop");
+    assert_eq!(s.goal, <[f64; 3]>::from(down));
+    assert!(s.box_goal_error_m < 0.005, "{}", s.box_goal_error_m);
+    assert_eq!(s.events.len(), 2);
+}
+
+#[test]
+fn teleop_turns_the_box_when_asked() {
+    let mut t = Transfer::new(&TransferConfig::default()).unwrap();
+    to_transfer_phase(&mut t);
+    let up = t.master_command().0 + Vec3::new(0.0, 0.0, 0.05);
+    // 5 degrees about the vertical.
+    let a = 5f64.to_radians();
+    let r = Mat3::new(a.cos(), -a.sin(), 0.0, a.sin(), a.cos(), 0.0, 0.0, 0.0, 1.0);
+    assert_eq!(
+        t.set_master_target(up, Some(r)).unwrap(),
+        TargetStatus::Accepted
+    );
+    hold_at(&mut t, &up, 1.0);
+    while t.master_command().1 != r {
+        assert_eq!(t.step().unwrap(), Status::Running, "{:?}", t.failure());
+    }
+    for _ in 0..120 {
+        t.step().unwrap();
+    }
+    let yaw = t.rows().last().unwrap().box_rpy.0[2];
+    assert!((yaw - a).abs() < 0.01, "yaw {yaw}");
+    // Bad targets are errors, not refusals.
+    assert!(
+        t.set_master_target(Vec3::new(f64::NAN, 0.5, -1.2), None)
+            .is_err()
+    );
+    assert!(t.set_master_target(up, Some(r * 1.1)).is_err());
+}
+
+fn failure_of(cfg: &TransferConfig, law: Option<Box<dyn SlaveLaw>>) -> FailureReason {
+    let out = match law {
+        Some(l) => Transfer::with_slave_law(cfg, l).unwrap().run().unwrap(),
+        None => simulate_transfer(cfg).unwrap(),
+    };
+    assert!(!out.summary.success);
+    // The log is kept up to the stop, free of NaN.
+    assert!(out.log.rows() > 0);
+    assert!(out.log.columns.iter().flatten().all(|v| v.is_finite()));
+    out.summary.failure.expect("a failure")
+}
+
+/// A law that returns the same step every tick.
+struct Push(Vec3);
+impl SlaveLaw for Push {
+    fn name(&self) -> &str {
+        "push"
+    }
+    fn step(&mut self, _: &SlaveInput<'_>) -> Result<Vec3, SimError> {
+        Ok(self.0)
+    }
+}
+
+#[test]
+fn every_failure_reason_can_happen() {
+    // Internal force: 3 cm of calibration error, no correction.
+    let mut cfg = TransferConfig::default();
+    cfg.slave.mode = SlaveMode::OpenLoop;
+    cfg.calibration_error = 0.03;
+    assert!(matches!(
+        failure_of(&cfg, None),
+        FailureReason::InternalForceLimit { .. }
+    ));
+    // Slip: a grip that holds less than half the box's weight.
+    let mut cfg = TransferConfig::default();
+    cfg.safety.grip_capacity = 30.0;
+    assert!(matches!(
+        failure_of(&cfg, None),
+        FailureReason::GripSlip { .. }
+    ));
+    // Tilt: a limit below what carrying the box tilts it.
+    let mut cfg = TransferConfig::default();
+    cfg.safety.max_tilt_deg = 0.02;
+    assert!(matches!(
+        failure_of(&cfg, None),
+        FailureReason::BoxTilt { .. }
+    ));
+    // No contact: pads that never report one.
+    let mut cfg = TransferConfig::default();
+    cfg.sensors.tactile_threshold = 1e9;
+    assert!(matches!(
+        failure_of(&cfg, None),
+        FailureReason::NoContact { .. }
+    ));
+    // Timeout.
+    let cfg = TransferConfig {
+        duration: 3.0,
+        ..TransferConfig::default()
+    };
+    assert!(matches!(
+        failure_of(&cfg, None),
+        FailureReason::Timeout { .. }
+    ));
+    // Non-finite: a law that returns NaN.
+    let cfg = TransferConfig::default();
+    match failure_of(&cfg, Some(Box::new(Push(Vec3::new(f64::NAN, 0.0, 0.0))))) {
+        FailureReason::NonFinite { what } => assert_eq!(what, "slave law correction"),
+        f => panic!("{f:?}"),
+    }
+    // Joint limit: a law that walks the slave's hand down, the force and
+    // tilt limits out of the way (the box it drags down takes the master's
+    // wrist past a limit first).
+    let mut cfg = TransferConfig::default();
+    cfg.safety.max_internal_force = 1e9;
+    cfg.safety.grip_capacity = 1e9;
+    cfg.safety.max_tilt_deg = 90.0;
+    match failure_of(&cfg, Some(Box::new(Push(Vec3::new(0.0, 0.0, -0.002))))) {
+        FailureReason::JointLimit { arm, joint, .. } => {
+            eprintln!("joint limit: {arm} arm joint {joint}");
+            assert!((1..=7).contains(&joint));
+        }
+        f => panic!("{f:?}"),
+    }
+}
