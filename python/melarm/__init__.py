@@ -41,6 +41,34 @@ with the same defaults. A transfer that runs and fails returns with
 ``summary["success"] == False``; a goal refused before simulating raises
 :class:`GoalRefusedError`.
 
+:class:`Transfer` takes the same keyword arguments and is the same run,
+stepped from Python one sensing tick (1/120 s) at a time: watch its
+``observation`` (the sensors, never ground truth), steer the master with
+``set_master_target`` (teleoperation), drive the slave with a Python law
+(``slave=`` any object whose ``step(observation)`` returns the correction
+*step* for the tick), and take ``result()`` at any time::
+
+    run = melarm.Transfer(calibration_error=0.005, sensor_noise=0.5)
+    while run.phase != "transfer":              # approach, tactile search
+        run.step()
+    run.set_master_target([0.0, 0.40, -1.20])   # lift the box 5 cm
+    run.step(240)                               # 2 s at 120 Hz
+    run.set_master_target([0.0, 0.50, -1.25])   # forward and back down
+    run.place()                                 # then set it down, release
+    while run.step():
+        obs = run.observation                   # sensors only
+    run.result().summary["success"]
+
+Stepped to the end, a :class:`Transfer` gives exactly the log and summary
+of ``simulate_transfer`` with the same arguments.
+
+Reinforcement learning (optional extra ``pip install melarm[gym]``, not
+imported by ``import melarm``): ``import melarm.gym`` provides
+:class:`melarm.gym.TeleopTransferEnv`, a Gymnasium environment whose
+action moves the master's box target once the box is gripped and whose
+reward is minus the internal force (registered as
+``"melarm/TeleopTransfer-v0"``).
+
 Pictures (optional extras; neither is imported by ``import melarm``):
 
 - :mod:`melarm.plot` (``pip install melarm[plot]``, matplotlib): the paper's
@@ -68,6 +96,8 @@ from melarm._melarm import (
     Pose,
     SimulationError,
     SingularityError,
+    TeleopInputError,
+    Transfer,
     TransferResult,
     UnreachableError,
     __version__,
@@ -83,6 +113,7 @@ __all__ = [
     "STANDARD_GRAVITY",
     # The simulated transfer.
     "simulate_transfer",
+    "Transfer",
     "TransferResult",
     "cli_main",
     # Exceptions.
@@ -94,6 +125,7 @@ __all__ = [
     "NotARotationError",
     "InvalidParameterError",
     "GoalRefusedError",
+    "TeleopInputError",
     "SimulationError",
     "__version__",
 ]

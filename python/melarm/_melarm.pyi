@@ -1,7 +1,7 @@
 """Type stubs of the ``melarm._melarm`` extension module (checked by
 ``python -m mypy.stubtest melarm._melarm``)."""
 
-from typing import Any, Literal, final, overload
+from typing import Any, Literal, Protocol, final, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -9,6 +9,26 @@ import numpy.typing as npt
 _F64 = npt.NDArray[np.float64]
 _Errors = Literal["raise", "nan"]
 _Swivel = float | Literal["lowest", "lowest-feasible"]
+_Phase = Literal["approach", "search", "transfer", "place", "release", "done"]
+
+class _SlaveLaw(Protocol):
+    """A slave correction law written in Python: anything with this method.
+
+    ``step`` is called at every slave tick while the box is held with the
+    sensor arrays of ``Transfer.observation`` plus ``"force_est"`` (3,),
+    ``"correction"`` (3,) and ``"period"`` (float), and returns the
+    correction **step** for this tick: three numbers (metres, left shoulder
+    frame S') *added* to the accumulated correction, not the new total.
+    Zeros are the open-loop law; for example a proportional law::
+
+        class Admittance:
+            def step(self, obs):
+                return np.clip(1.25e-6 * obs["force_est"], -0.002, 0.002)
+    """
+
+    def step(self, observation: dict[str, Any], /) -> npt.ArrayLike: ...
+
+_Slave = Literal["secant", "open-loop", "admittance"] | _SlaveLaw
 
 __all__ = [
     "Arm",
@@ -23,8 +43,10 @@ __all__ = [
     "NotARotationError",
     "InvalidParameterError",
     "GoalRefusedError",
+    "TeleopInputError",
     "SimulationError",
     "TransferResult",
+    "Transfer",
     "simulate_transfer",
     "cli_main",
     "STANDARD_GRAVITY",
@@ -90,6 +112,13 @@ class GoalRefusedError(MelarmError, ValueError):
     joint: int | None
     jump_rad: float | None
     min_z: float | None
+    exit_code: int
+
+class TeleopInputError(MelarmError, ValueError):
+    """A streamed teleoperation target could not be read."""
+
+    line: int
+    message: str
     exit_code: int
 
 class SimulationError(MelarmError):
@@ -214,7 +243,8 @@ def _arm_from_state(
 
 @final
 class TransferResult:
-    """The result of ``simulate_transfer``: one transfer's summary and log."""
+    """The result of ``simulate_transfer`` or ``Transfer.result()``: one
+    transfer's summary and log."""
 
     @property
     def summary(self) -> dict[str, Any]: ...
@@ -223,9 +253,62 @@ class TransferResult:
     @property
     def success(self) -> bool: ...
 
+@final
+class Transfer:
+    """A box transfer stepped from Python, one sensing tick at a time: the
+    run of ``simulate_transfer`` with the same keyword arguments.
+
+    ``observation`` is the sensors only (``"t"`` float; ``"q_right"``,
+    ``"q_left"``, ``"tau_right"``, ``"tau_left"`` (7,); ``"tactile"``,
+    ``"gripped"`` (2,)); ``internal_force`` is ground truth, for rewards and
+    metrics. A Python ``slave`` law's ``step(observation)`` returns the
+    correction *step* (increment, m, S') for the tick, not the new total.
+    """
+
+    def __new__(
+        cls,
+        goal: npt.ArrayLike | None = None,
+        slave: _Slave = "secant",
+        calibration_error: float = 0.0,
+        sensor_noise: float = 0.0,
+        box_mass: float = 10.0,
+        seed: int = 0,
+        duration: float | None = None,
+    ) -> Transfer: ...
+    def step(self, n: int = 1) -> bool:
+        """Advance ``n`` sensing ticks (GIL released); ``True`` while running."""
+    @property
+    def done(self) -> bool: ...
+    @property
+    def phase(self) -> _Phase: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def observation(self) -> dict[str, Any]:
+        """``"t"`` (float) and float64 arrays of the sensors; no ground truth."""
+    @property
+    def internal_force(self) -> _F64:
+        """Ground truth (3,) N, for rewards and metrics: not an observation."""
+    @property
+    def master_command(self) -> tuple[_F64, _F64]: ...
+    @property
+    def master_holding(self) -> bool: ...
+    @property
+    def grip_time(self) -> float | None: ...
+    @property
+    def config(self) -> dict[str, Any]: ...
+    @property
+    def events(self) -> list[dict[str, Any]]: ...
+    def set_master_target(
+        self, position: npt.ArrayLike, rotation: npt.ArrayLike | None = None
+    ) -> Literal["accepted", "pending", "refused"]: ...
+    def use_stream(self) -> None: ...
+    def place(self) -> None: ...
+    def result(self) -> TransferResult: ...
+
 def simulate_transfer(
     goal: npt.ArrayLike | None = None,
-    slave: Literal["secant", "open-loop", "admittance"] = "secant",
+    slave: _Slave = "secant",
     calibration_error: float = 0.0,
     sensor_noise: float = 0.0,
     box_mass: float = 10.0,

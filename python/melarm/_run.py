@@ -127,7 +127,10 @@ class Run:
     ``correction`` (the slave's accumulated correction, m), ``box_pos`` in
     R (m), ``box_rpy`` (radians, ``R = Rz(yaw) Ry(pitch) Rx(roll)``).
     ``internal`` is the ground-truth internal force (N) when the log has it,
-    else ``None``. ``phase`` holds integer codes into ``phase_names``.
+    else ``None``; likewise ``tau_right`` (the master's torque readings,
+    N m), ``target`` (the master's commanded box centre in R, m) and
+    ``hold`` (1 while the master holds on a refused target). ``phase`` holds
+    integer codes into ``phase_names``.
     """
 
     t: _F64
@@ -140,6 +143,9 @@ class Run:
     box_pos: _F64
     box_rpy: _F64
     internal: _F64 | None = None
+    tau_right: _F64 | None = None
+    target: _F64 | None = None
+    hold: _F64 | None = None
     summary: dict[str, Any] = field(default_factory=dict)
     phase_names: tuple[str, ...] = PHASES
     #: Columns the loader did not map, by name.
@@ -204,6 +210,8 @@ _GROUPS: tuple[tuple[str, int, tuple[str, ...], tuple[tuple[str, ...], ...]], ..
     ("box_pos", 3, ("box_pos", "box_position", "box_p", "box"), (_XYZ,)),
     ("box_rpy", 3, ("box_rpy", "box_rot", "box_euler", "box"), (_RPY,)),
     ("internal", 3, ("internal_force", "internal", "f_int"), (_XYZ,)),
+    ("tau_right", 7, ("tau_right", "tauright", "tau_r", "right_tau", "torque_right"), ()),
+    ("target", 3, ("target",), (_XYZ,)),
 )
 _REQUIRED = ("t", "phase", "q_right", "q_left", "tau_left", "force_est", "correction", "box_pos", "box_rpy")
 
@@ -295,10 +303,15 @@ def _run_from_columns(
     used: set[str] = set()
     missing: list[str] = []
 
-    for key, alts in (("t", ("t", "time", "time_s", "t_s")), ("phase", ("phase", "phase_code"))):
+    for key, alts in (
+        ("t", ("t", "time", "time_s", "t_s")),
+        ("phase", ("phase", "phase_code")),
+        ("hold", ("hold",)),
+    ):
         hit = next((lower[a] for a in alts if a in lower), None)
         if hit is None:
-            missing.append(key)
+            if key != "hold":
+                missing.append(key)
         else:
             data[key] = cols[hit]
             used.add(hit)
@@ -343,6 +356,9 @@ def _run_from_columns(
         box_pos=data["box_pos"],
         box_rpy=data["box_rpy"],
         internal=data.get("internal"),
+        tau_right=data.get("tau_right"),
+        target=data.get("target"),
+        hold=None if "hold" not in data else np.asarray(data["hold"], dtype=float).reshape(-1),
         summary=dict(summary or {}),
         phase_names=phase_names,
         extra=extra,

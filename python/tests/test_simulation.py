@@ -241,6 +241,10 @@ def test_load_run_accepts_a_transfer_result(default: melarm.TransferResult) -> N
     assert len(run) == n
     assert run.q_right.shape == (n, 7) and run.tau_left.shape == (n, 7)
     assert run.box_pos.shape == (n, 3) and run.internal is not None
+    assert run.tau_right is not None and run.tau_right.shape == (n, 7)
+    assert run.target is not None and run.target.shape == (n, 3)
+    assert run.hold is not None and run.hold.shape == (n,)
+    np.testing.assert_array_equal(run.target[:, 2], default.log["target_z"])
     np.testing.assert_array_equal(run.box_pos[:, 2], default.log["box_z"])
     assert run.mode == "secant"
     assert run.layout.shoulder_separation == 0.8

@@ -9,8 +9,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::convert::{
-    Mode, broadcast, drive, drive_flat, items, joints, mat3, mode, out_array, put3, put7, put33,
-    vec3,
+    Mode, broadcast, drive, drive_flat, fixed, items, joints, mat3, mode, out_array, put3, put7,
+    put33, vec3,
 };
 use crate::errors::{self, At};
 
@@ -73,20 +73,6 @@ fn parse_target(target: &str) -> PyResult<Target> {
             "target must be \"hand\" or \"wrist\", got {other:?}"
         ))),
     }
-}
-
-/// A fixed-size parameter vector (one item, no batch).
-fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
-    let it = items(obj, name, &[N])?;
-    if !it.single() {
-        return Err(PyValueError::new_err(format!(
-            "{name} must have shape ({N},), got a batch of shape {:?}",
-            it.lead
-        )));
-    }
-    let mut out = [0.0; N];
-    out.copy_from_slice(it.data());
-    Ok(out)
 }
 
 /// The `limits=` argument: absent (Table 1), `None` (no limits) or an array.

@@ -161,6 +161,55 @@ fn to_float_array<'py>(
     Ok(f.cast_into::<PyArrayDyn<f64>>()?)
 }
 
+/// A fixed-size parameter vector (one item, no batch).
+pub(crate) fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+    let it = items(obj, name, &[N])?;
+    if !it.single() {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape ({N},), got a batch of shape {:?}",
+            it.lead
+        )));
+    }
+    let mut out = [0.0; N];
+    out.copy_from_slice(it.data());
+    Ok(out)
+}
+
+/// A shape as Python spells it: `(3,)`, `(3, 3)`, `()`.
+fn tuple_text(shape: &[usize]) -> String {
+    match shape {
+        [d] => format!("({d},)"),
+        _ => {
+            let s: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
+            format!("({})", s.join(", "))
+        }
+    }
+}
+
+/// Exactly one item of shape `item` (no batch), as float64 values in C
+/// order.
+///
+/// # Errors
+/// `ValueError` for any other shape or a dtype that is not integer or
+/// floating; numpy's own error for something it cannot make an array of.
+pub(crate) fn one_item(obj: &Bound<'_, PyAny>, name: &str, item: &[usize]) -> PyResult<Vec<f64>> {
+    let arr: Bound<'_, PyArrayDyn<f64>> = match obj.cast::<PyArrayDyn<f64>>() {
+        Ok(a) => a.clone(),
+        Err(_) => to_float_array(obj, name)?,
+    };
+    if arr.shape() != item {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape {}, got shape {}",
+            tuple_text(item),
+            tuple_text(arr.shape())
+        )));
+    }
+    let ro = arr
+        .try_readonly()
+        .map_err(|e| PyValueError::new_err(format!("{name}: cannot read the array: {e}")))?;
+    Ok(ro.as_array().iter().copied().collect())
+}
+
 /// The common leading shape of two inputs: equal, or one of them single.
 pub(crate) fn broadcast(a: &Items<'_>, an: &str, b: &Items<'_>, bn: &str) -> PyResult<Vec<usize>> {
     if a.lead == b.lead || b.single() {

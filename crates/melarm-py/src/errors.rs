@@ -11,6 +11,7 @@
 //!     ├── NotARotationError       (also ValueError)
 //!     ├── InvalidParameterError   (also ValueError)
 //!     ├── GoalRefusedError        (also ValueError)
+//!     ├── TeleopInputError        (also ValueError)
 //!     └── SimulationError
 //! ```
 //!
@@ -23,9 +24,12 @@
 //!
 //! [`sim_to_pyerr`] is the one place where a [`melarm_sim::SimError`]
 //! becomes a Python exception: refused goals are `GoalRefusedError`, bad
-//! parameters `InvalidParameterError`, anything else `SimulationError`
-//! (not a `ValueError`: the inputs were accepted). A transfer that runs and
-//! fails is not an error at all (`summary["success"]` is false).
+//! parameters `InvalidParameterError`, a bad teleoperation target
+//! `TeleopInputError`, anything else `SimulationError` (not a `ValueError`:
+//! the inputs were accepted). A Python slave law that raised is the one
+//! exception to that: [`step_to_pyerr`] re-raises the law's own exception.
+//! A transfer that runs and fails is not an error at all
+//! (`summary["success"]` is false).
 
 use melarm_core::{Error, Singularity};
 use melarm_sim::SimError;
@@ -34,6 +38,8 @@ use pyo3::exceptions::{PyException, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
+
+use crate::slave_law::LawErrors;
 
 create_exception!(
     melarm,
@@ -129,13 +135,14 @@ pub(crate) static NOT_A_ROTATION: ExcType = ExcType::new(
 );
 pub(crate) static INVALID_PARAMETER: ExcType = ExcType::new(
     "InvalidParameterError",
-    "A parameter passed to ``Arm`` or ``simulate_transfer`` is out of its domain.\n\n\
-     Attributes: ``name`` (e.g. ``\"lengths[1]\"``, ``\"box_mass\"``), ``value``,\n\
-     ``reason``, ``index`` (always ``None``).",
+    "A parameter passed to ``Arm``, ``simulate_transfer`` or ``Transfer`` (including\n\
+     ``Transfer.set_master_target``) is out of its domain.\n\n\
+     Attributes: ``name`` (e.g. ``\"lengths[1]\"``, ``\"box_mass\"``, ``\"position\"``),\n\
+     ``value``, ``reason``, ``index`` (always ``None``).",
 );
 pub(crate) static GOAL_REFUSED: ExcType = ExcType::new(
     "GoalRefusedError",
-    "``simulate_transfer`` refused the goal before simulating: one arm cannot\n\
+    "``simulate_transfer`` (or ``Transfer``) refused the goal before simulating: one arm cannot\n\
      follow the path to it within Table 1's joint limits, its joint solution\n\
      would jump along the path, or the goal is below the table (the\n\
      ``melarm transfer`` command line exits with code 2 for the same goals).\n\n\
@@ -149,8 +156,16 @@ pub(crate) static GOAL_REFUSED: ExcType = ExcType::new(
      else ``None``), ``exit_code`` (2), ``index`` (``None``).",
 );
 
+pub(crate) static TELEOP_INPUT: ExcType = ExcType::new(
+    "TeleopInputError",
+    "A streamed teleoperation target could not be read (bad JSON, an unknown key,\n\
+     a non-finite or decreasing time, a position that is not three numbers).\n\n\
+     Attributes: ``line`` (line number in the stream, from 1), ``message`` (what is\n\
+     wrong with it), ``exit_code`` (2, as ``melarm teleop``), ``index`` (``None``).",
+);
+
 /// Every subclass, for registration in the module.
-pub(crate) static ALL: [&ExcType; 7] = [
+pub(crate) static ALL: [&ExcType; 8] = [
     &UNREACHABLE,
     &JOINT_LIMIT,
     &SINGULARITY,
@@ -158,6 +173,7 @@ pub(crate) static ALL: [&ExcType; 7] = [
     &NOT_A_ROTATION,
     &INVALID_PARAMETER,
     &GOAL_REFUSED,
+    &TELEOP_INPUT,
 ];
 
 fn singularity_name(kind: Singularity) -> &'static str {
@@ -316,6 +332,24 @@ pub(crate) fn sim_to_pyerr(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyErr
     }
 }
 
+/// As [`sim_to_pyerr`] for an error of a step of a run whose slave law may
+/// be Python: a [`SimError::SlaveLaw`] whose law parked its exception in
+/// `law` is that very exception (its type, message and traceback), as if
+/// the law had been called directly.
+pub(crate) fn step_to_pyerr(
+    py: Python<'_>,
+    e: SimError,
+    goal: [f64; 3],
+    law: Option<&LawErrors>,
+) -> PyErr {
+    if let SimError::SlaveLaw { .. } = e
+        && let Some(original) = law.and_then(LawErrors::take)
+    {
+        return original;
+    }
+    sim_to_pyerr(py, e, goal)
+}
+
 /// A refusal's fields, all optional but the kind.
 struct Refusal {
     kind: &'static str,
@@ -398,8 +432,21 @@ fn build_sim(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyResult<PyErr> {
             cause: Some(cause),
             ..Refusal::new("start-unreachable")
         },
+        SimError::TeleopInput { line, message } => {
+            let exc = TELEOP_INPUT.get(py)?.call1((msg,))?;
+            exc.setattr("line", line)?;
+            exc.setattr("message", message)?;
+            exc.setattr("exit_code", exit_code)?;
+            exc.setattr("index", py.None())?;
+            return Ok(PyErr::from_value(exc));
+        }
         SimError::Core(cause) => {
             return simulation_error(py, msg, exit_code, Some(cause));
+        }
+        // A slave law's failure whose original exception is not at hand
+        // (see `step_to_pyerr`), I/O, serialisation.
+        SimError::SlaveLaw { .. } | SimError::Io { .. } | SimError::Json(_) => {
+            return simulation_error(py, msg, exit_code, None);
         }
         _ => return simulation_error(py, msg, exit_code, None),
     };

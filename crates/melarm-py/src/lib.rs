@@ -10,7 +10,11 @@
 //! - [`errors`]: the exception hierarchy and the one mapping from
 //!   `melarm_core::Error` (and `melarm_sim::SimError`) to Python exceptions;
 //! - [`sim`]: `simulate_transfer`, `TransferResult` and `cli_main` (the
-//!   `melarm` console script) on `melarm-sim`.
+//!   `melarm` console script) on `melarm-sim`;
+//! - [`transfer`]: the `Transfer` class, a transfer stepped from Python
+//!   (observation, teleoperation targets, result so far);
+//! - [`slave_law`]: the `slave=` argument and `PySlaveLaw`, a Python object
+//!   as the slave's correction law.
 
 use pyo3::prelude::*;
 
@@ -18,6 +22,8 @@ mod arm;
 mod convert;
 mod errors;
 mod sim;
+mod slave_law;
+mod transfer;
 
 /// Closed-form kinematics and statics of the 1974 MELARM 7-joint arm, and
 /// the simulated box transfer.
@@ -31,6 +37,7 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::PyForceEstimate>()?;
     m.add_function(wrap_pyfunction!(arm::_arm_from_state, m)?)?;
     m.add_class::<sim::PyTransferResult>()?;
+    m.add_class::<transfer::PyTransfer>()?;
     m.add_function(wrap_pyfunction!(sim::simulate_transfer, m)?)?;
     m.add_function(wrap_pyfunction!(sim::cli_main, m)?)?;
     m.add("MelarmError", py.get_type::<errors::MelarmError>())?;

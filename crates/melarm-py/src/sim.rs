@@ -1,13 +1,18 @@
-//! The simulator from Python: `simulate_transfer`, `TransferResult` and
+//! The simulator from Python: `simulate_transfer`, `TransferResult`, the
+//! keyword arguments it shares with `Transfer` ([`transfer_config`]) and
 //! `cli_main` (the `melarm` console script's entry point).
+//!
+//! `simulate_transfer` is a `Transfer` stepped to the end: both build their
+//! `TransferResult` through [`result_from`].
 
-use melarm_sim::{SlaveMode, TransferConfig};
+use melarm_sim::{TransferConfig, TransferLog, TransferSummary};
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::errors;
+use crate::slave_law::SlaveArg;
+use crate::transfer::PyTransfer;
 
 /// Runs the ``melarm`` command line (the same Rust entry point as the
 /// ``melarm`` binary) on ``args`` and returns its exit code.
@@ -24,7 +29,8 @@ pub(crate) fn cli_main(py: Python<'_>, args: Vec<String>) -> i32 {
     py.detach(|| melarm_sim::cli_main(args))
 }
 
-/// The result of ``simulate_transfer``: one transfer's summary and log.
+/// The result of ``simulate_transfer`` or ``Transfer.result()``: one
+/// transfer's summary and log.
 ///
 /// Attributes:
 ///     summary: a dict with the keys of the ``summary.json`` that
@@ -37,8 +43,8 @@ pub(crate) fn cli_main(py: Python<'_>, args: Vec<String>) -> i32 {
 ///         column of ``log.csv`` in the same order (``t``, ``phase``,
 ///         ``q_right_1..7``, ``q_left_1..7``, ``tau_left_1..7``,
 ///         ``force_est_x/y/z``, ``correction_x/y/z``, ``box_x/y/z``,
-///         ``box_roll/pitch/yaw``, ``internal_x/y/z``), one row per sensing
-///         tick.
+///         ``box_roll/pitch/yaw``, ``internal_x/y/z``, ``tau_right_1..7``,
+///         ``target_x/y/z``, ``hold``), one row per sensing tick.
 ///     success: ``summary["success"]``.
 #[pyclass(frozen, module = "melarm", name = "TransferResult")]
 pub(crate) struct PyTransferResult {
@@ -74,17 +80,6 @@ impl PyTransferResult {
     }
 }
 
-fn slave_mode(s: &str) -> PyResult<SlaveMode> {
-    match s {
-        "secant" => Ok(SlaveMode::Secant),
-        "open-loop" => Ok(SlaveMode::OpenLoop),
-        "admittance" => Ok(SlaveMode::Admittance),
-        other => Err(PyValueError::new_err(format!(
-            "unknown slave mode {other:?}: expected \"secant\", \"open-loop\" or \"admittance\""
-        ))),
-    }
-}
-
 fn goal_arg(goal: &Bound<'_, PyAny>) -> PyResult<[f64; 3]> {
     let v: Vec<f64> = goal.extract().map_err(|_| {
         PyValueError::new_err(format!(
@@ -107,16 +102,73 @@ fn seed_arg(seed: i128) -> PyResult<u64> {
     })
 }
 
+/// The `TransferConfig` of `simulate_transfer`'s (and `Transfer`'s)
+/// keyword arguments, the slave mode aside: the command line's defaults,
+/// changed where the arguments say.
+pub(crate) fn transfer_config(
+    goal: Option<&Bound<'_, PyAny>>,
+    calibration_error: f64,
+    sensor_noise: f64,
+    box_mass: f64,
+    seed: i128,
+    duration: Option<f64>,
+) -> PyResult<TransferConfig> {
+    let mut cfg = TransferConfig::default();
+    if let Some(g) = goal {
+        cfg.goal = goal_arg(g)?;
+    }
+    cfg.calibration_error = calibration_error;
+    cfg.sensors.torque_noise = sensor_noise;
+    cfg.box_mass = box_mass;
+    cfg.seed = seed_arg(seed)?;
+    if let Some(d) = duration {
+        cfg.duration = d;
+    }
+    Ok(cfg)
+}
+
+/// The one place where a summary and a log become a `TransferResult`.
+pub(crate) fn result_from(
+    py: Python<'_>,
+    summary: &TransferSummary,
+    log: TransferLog,
+) -> PyResult<PyTransferResult> {
+    let json = serde_json::to_string(summary).map_err(|e| {
+        crate::errors::SimulationError::new_err(format!("cannot serialise the summary: {e}"))
+    })?;
+    let dict = py
+        .import("json")?
+        .call_method1("loads", (json,))?
+        .cast_into::<PyDict>()?;
+    let columns = PyDict::new(py);
+    let rows = log.rows();
+    for (name, col) in log.names.into_iter().zip(log.columns) {
+        columns.set_item(name, PyArray1::from_vec(py, col))?;
+    }
+    Ok(PyTransferResult {
+        summary: dict.unbind(),
+        log: columns.unbind(),
+        success: summary.success,
+        phase_reached: summary.phase_reached.name(),
+        box_goal_error_m: summary.box_goal_error_m,
+        rows,
+    })
+}
+
 /// Simulates the cooperative box transfer of Section 4 and returns a
 /// ``TransferResult`` (the same run as ``melarm transfer`` with the same
-/// options, without writing files).
+/// options, without writing files). It is ``Transfer(...)`` stepped to the
+/// end, then ``.result()``.
 ///
 /// Args:
 ///     goal: box-centre goal ``(x, y, z)`` in the robot frame, metres
 ///         (origin midway between the shoulders, x right, y forward, z up);
 ///         ``None``: the default layout's goal ``(0, 0.6, -1.25)``.
 ///     slave: the slave (left arm) law: ``"secant"`` (the paper's Eq 27),
-///         ``"open-loop"`` (no correction) or ``"admittance"``.
+///         ``"open-loop"`` (no correction), ``"admittance"``, or a Python
+///         object with a ``step(observation)`` method that returns the
+///         correction *step* for the tick (see ``Transfer``; recorded as
+///         ``summary["slave"] == "user"``).
 ///     calibration_error: error of the slave's model of the shoulder
 ///         offset, metres (direction drawn from the seed).
 ///     sensor_noise: standard deviation of the torque sensors' noise, N m.
@@ -126,9 +178,10 @@ fn seed_arg(seed: i128) -> PyResult<u64> {
 ///     duration: longest simulated time, seconds; ``None``: 60 s.
 ///
 /// A transfer that runs and fails (box slipping, force or joint limit,
-/// timeout) is not an exception: the result has ``success == False`` and
+/// timeout, a non-finite correction from a Python law) is not an
+/// exception: the result has ``success == False`` and
 /// ``summary["failure_reason"]`` says why. The GIL is released while the
-/// simulation runs.
+/// simulation runs (a Python slave law takes it back at each slave tick).
 ///
 /// Raises:
 ///     GoalRefusedError: the goal cannot be reached along the path within
@@ -138,65 +191,45 @@ fn seed_arg(seed: i128) -> PyResult<u64> {
 ///         non-finite mass, noise, error or duration, a non-finite goal).
 ///     ValueError: an unknown slave mode, a goal that is not three
 ///         numbers, a seed that is not a non-negative int.
+///     TypeError: a ``slave`` that is neither a mode name nor an object
+///         with a callable ``step``.
 ///     SimulationError: anything else that stopped the simulation.
+///     Exception: whatever a Python slave law's ``step`` raised, as itself
+///         (a correction of the wrong shape is a ``ValueError``).
 #[pyfunction]
-#[pyo3(signature = (
-    goal = None,
-    slave = "secant",
-    calibration_error = 0.0,
-    sensor_noise = 0.0,
-    box_mass = 10.0,
-    seed = 0,
-    duration = None,
-))]
+#[pyo3(
+    signature = (
+        goal = None,
+        slave = SlaveArg::SECANT,
+        calibration_error = 0.0,
+        sensor_noise = 0.0,
+        box_mass = 10.0,
+        seed = 0,
+        duration = None,
+    ),
+    text_signature = "(goal=None, slave=\"secant\", calibration_error=0.0, sensor_noise=0.0, \
+                      box_mass=10.0, seed=0, duration=None)"
+)]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate_transfer(
     py: Python<'_>,
     goal: Option<&Bound<'_, PyAny>>,
-    slave: &str,
+    slave: SlaveArg,
     calibration_error: f64,
     sensor_noise: f64,
     box_mass: f64,
     seed: i128,
     duration: Option<f64>,
 ) -> PyResult<PyTransferResult> {
-    // Start from the command line's defaults and change what it changes.
-    let mut cfg = TransferConfig::default();
-    if let Some(g) = goal {
-        cfg.goal = goal_arg(g)?;
-    }
-    cfg.slave.mode = slave_mode(slave)?;
-    cfg.calibration_error = calibration_error;
-    cfg.sensors.torque_noise = sensor_noise;
-    cfg.box_mass = box_mass;
-    cfg.seed = seed_arg(seed)?;
-    if let Some(d) = duration {
-        cfg.duration = d;
-    }
-    let goal = cfg.goal;
-    let run = py.detach(move || -> Result<_, melarm_sim::SimError> {
-        cfg.validate()?;
-        let outcome = melarm_sim::simulate_transfer(&cfg)?;
-        let json = serde_json::to_string(&outcome.summary)?;
-        Ok((outcome, json))
-    });
-    let (outcome, json) = run.map_err(|e| errors::sim_to_pyerr(py, e, goal))?;
-    let summary = py
-        .import("json")?
-        .call_method1("loads", (json,))?
-        .cast_into::<PyDict>()?;
-    let log = PyDict::new(py);
-    let rows = outcome.log.rows();
-    for (name, col) in outcome.log.names.into_iter().zip(outcome.log.columns) {
-        log.set_item(name, PyArray1::from_vec(py, col))?;
-    }
-    let s = &outcome.summary;
-    Ok(PyTransferResult {
-        summary: summary.unbind(),
-        log: log.unbind(),
-        success: s.success,
-        phase_reached: s.phase_reached.name(),
-        box_goal_error_m: s.box_goal_error_m,
-        rows,
-    })
+    let cfg = transfer_config(
+        goal,
+        calibration_error,
+        sensor_noise,
+        box_mass,
+        seed,
+        duration,
+    )?;
+    let run = PyTransfer::create(py, cfg, slave)?;
+    run.run_to_end(py)?;
+    run.result(py)
 }
