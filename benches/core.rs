@@ -7,7 +7,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use melarm::batch::{gravity_torques_batch, gravity_torques_into, ik_batch, jacobian_into};
 use melarm::{
     Arm, Error, IkSolution, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3, estimate_force,
-    external_torques, fk, gravity_torques, ik, ik_wrist, jacobian,
+    external_torques, feasible_swivels, fk, gravity_torques, ik, ik_all, ik_wrist, jacobian,
 };
 
 const N: usize = 1024;
@@ -88,6 +88,44 @@ fn benches(c: &mut Criterion) {
                 black_box(&d.hand[k]),
                 black_box(&d.rot[k]),
                 Swivel::LOWEST_FEASIBLE,
+            )
+        })
+    });
+    c.bench_function("feasible_swivels", |b| {
+        b.iter(|| {
+            let k = next();
+            feasible_swivels(
+                &arm,
+                Target::Hand,
+                black_box(&d.hand[k]),
+                Some(black_box(&d.rot[k])),
+                0.0,
+            )
+        })
+    });
+    c.bench_function("ik_all", |b| {
+        b.iter(|| {
+            let k = next();
+            ik_all(
+                &arm,
+                Target::Hand,
+                black_box(&d.hand[k]),
+                black_box(&d.rot[k]),
+                0.3,
+            )
+        })
+    });
+    c.bench_function("ik_nearest", |b| {
+        b.iter(|| {
+            let k = next();
+            // Seeded a little off the source posture, as along a path.
+            let seed = d.q[k].map(|v| v + 0.01);
+            ik(
+                &arm,
+                Target::Hand,
+                black_box(&d.hand[k]),
+                black_box(&d.rot[k]),
+                Swivel::nearest(seed),
             )
         })
     });

@@ -265,7 +265,7 @@ fn melarm_wrap(a: f64) -> f64 {
 fn lowest_feasible_elbow_is_feasible_and_lowest() {
     let arm = Arm::melarm(Side::Right);
     let mut rng = Rng::new(18);
-    let (mut solved, mut moved, mut refused) = (0, 0, 0);
+    let (mut solved, mut moved) = (0, 0);
     for _ in 0..400 {
         // Targets from random feasible postures: a feasible swivel exists.
         let q = rng.joints_in(&JointLimits::MELARM);
@@ -291,17 +291,18 @@ fn lowest_feasible_elbow_is_feasible_and_lowest() {
                         );
                     }
                 }
-                let phi = lowest_feasible_swivel(&arm, &w, Some(&k), melarm::DEFAULT_SWIVEL_STEP)
-                    .unwrap();
+                let phi = lowest_feasible_swivel(&arm, &w, Some(&k), 0.0).unwrap();
                 assert_eq!(phi, sol.swivel);
             }
-            Err(Error::JointLimit { .. }) => refused += 1, // only a sub-degree feasible island
-            Err(e) => panic!("{e}"),
+            // The set is exact: a posture drawn inside the limits always
+            // has a feasible swivel (regression: the 1-degree grid search
+            // missed narrow arcs).
+            Err(e) => panic!("{q:?}: {e}"),
         }
     }
     assert!(
-        solved > 300 && moved > 50,
-        "solved {solved}, moved {moved}, refused {refused}"
+        solved == 400 && moved > 50,
+        "solved {solved}, moved {moved}"
     );
 }
 

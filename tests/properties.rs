@@ -41,18 +41,27 @@ proptest! {
         prop_assert!((back.hand_rotation - pose.hand_rotation).amax() < 1e-9);
     }
 
-    /// With the limits on, whatever IK returns is within them.
+    /// With the limits on, whatever IK returns is within them; from a
+    /// posture inside the limits the lowest feasible and the nearest
+    /// elbows always exist (the set is exact), and nearest seeded with the
+    /// posture finds it again.
     #[test]
     fn ik_solutions_respect_the_limits(q in joints_in_limits(), side in side()) {
         let arm = Arm::melarm(side);
         let pose = fk(&arm, &q).unwrap();
-        for swivel in [Swivel::Lowest, Swivel::LOWEST_FEASIBLE] {
-            if let Ok(sol) = ik(&arm, Target::Hand, &pose.hand, &pose.hand_rotation, swivel) {
-                prop_assert!(melarm::within_limits(&arm, &sol.q));
-                let back = fk(&arm, &sol.q).unwrap();
-                prop_assert!((back.hand - pose.hand).norm() < 1e-9);
-            }
+        if let Ok(sol) = ik(&arm, Target::Hand, &pose.hand, &pose.hand_rotation, Swivel::Lowest) {
+            prop_assert!(melarm::within_limits(&arm, &sol.q));
         }
+        for swivel in [Swivel::LOWEST_FEASIBLE, Swivel::nearest(q)] {
+            let sol = ik(&arm, Target::Hand, &pose.hand, &pose.hand_rotation, swivel);
+            prop_assert!(sol.is_ok(), "{:?}", sol);
+            let sol = sol.unwrap();
+            prop_assert!(melarm::within_limits(&arm, &sol.q));
+            let back = fk(&arm, &sol.q).unwrap();
+            prop_assert!((back.hand - pose.hand).norm() < 1e-9);
+        }
+        let near = ik(&arm, Target::Hand, &pose.hand, &pose.hand_rotation, Swivel::nearest(q)).unwrap();
+        prop_assert!((near.q - q).amax() < 1e-6, "{:?} vs {:?}", near.q, q);
     }
 
     /// The torque maps are linear in the masses and the force, and the

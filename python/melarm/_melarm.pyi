@@ -8,7 +8,7 @@ import numpy.typing as npt
 
 _F64 = npt.NDArray[np.float64]
 _Errors = Literal["raise", "nan"]
-_Swivel = float | Literal["lowest", "lowest-feasible"]
+_Swivel = float | Literal["lowest", "lowest-feasible", "nearest"]
 _Phase = Literal["approach", "search", "transfer", "place", "release", "done"]
 
 class _SlaveLaw(Protocol):
@@ -199,8 +199,29 @@ class Arm:
         target: Literal["hand", "wrist"] = "hand",
         swivel: _Swivel = 0.0,
         *,
+        seed: npt.ArrayLike | None = None,
+        margin: float = 0.0,
         errors: _Errors = "raise",
     ) -> _F64: ...
+    def feasible_swivels(
+        self,
+        position: npt.ArrayLike,
+        rotation: npt.ArrayLike | None = None,
+        target: Literal["hand", "wrist"] = "hand",
+        *,
+        margin: float = 0.0,
+    ) -> _F64:
+        """The exact feasible swivel arcs of one target, (k, 2) [start, end] radians."""
+    def ik_all(
+        self,
+        position: npt.ArrayLike,
+        rotation: npt.ArrayLike,
+        target: Literal["hand", "wrist"] = "hand",
+        swivel: float = 0.0,
+        *,
+        within_limits: bool = False,
+    ) -> _F64:
+        """Every IK solution at one swivel, (m, 7) radians (m = 8, or fewer with within_limits)."""
     def gravity_torques(self, q: npt.ArrayLike, *, errors: _Errors = "raise") -> _F64: ...
     def potential_energy(self, q: npt.ArrayLike, *, errors: _Errors = "raise") -> Any:
         """A float for a single posture, a (...,) float64 array for a batch."""

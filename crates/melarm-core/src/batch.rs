@@ -278,6 +278,111 @@ pub fn ik_batch(
     Ok(())
 }
 
+/// One point of [`ik_path`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PathPoint {
+    /// The posture, radians.
+    pub q: Joints,
+    /// Its swivel angle, radians.
+    pub swivel: f64,
+    /// Its elbow branch: 0 for `t4 >= 0` (as the solver computes it at
+    /// swivel 0), 1 for the flip `(t3 + pi, -t4, t5 + pi)`.
+    pub branch: u8,
+    /// A jump could not be avoided here: the feasible set the path was on
+    /// ended or split (or the path passed a singular posture), so the
+    /// posture still changes by more than [`PATH_STEP`] over
+    /// `1 / 2^PATH_DEPTH` of the pose change; or the previous point failed.
+    /// Everywhere else the path is followed continuously.
+    pub split: bool,
+}
+
+/// IK along a sequence of poses, each item solved with
+/// [`Swivel::Nearest`] seeded by the previous item's solution (the first by
+/// `seed`), so the arm follows the path without jumps wherever the feasible
+/// swivel set allows; [`PathPoint::split`] reports where it does not. A
+/// joint step larger than [`PATH_STEP`] is followed through interpolated
+/// poses (halving up to [`PATH_DEPTH`] times), so a coarse path still stays
+/// on its continuous branch. A failing item leaves the seed as it was.
+///
+/// # Errors
+/// [`Error::LengthMismatch`] if the three slices differ in length; each
+/// item's own errors as [`crate::ik`] in `out`.
+pub fn ik_path(
+    arm: &Arm,
+    target: Target,
+    positions: &[Vec3],
+    rotations: &[Mat3],
+    seed: &Joints,
+    out: &mut [Result<PathPoint>],
+) -> Result<()> {
+    same_len("rotations", positions.len(), rotations.len())?;
+    same_len("out", positions.len(), out.len())?;
+    let mut prev: Option<(Joints, Vec3, Mat3)> = None;
+    let mut failed = false;
+    for ((o, p), r) in out.iter_mut().zip(positions).zip(rotations) {
+        let res = match prev {
+            None => crate::ik(arm, target, p, r, Swivel::nearest(*seed)).map(|s| (s, false)),
+            Some((q0, p0, r0)) => follow(arm, target, &q0, (&p0, &r0), (p, r), 0),
+        };
+        *o = res.map(|(sol, jump)| PathPoint {
+            q: sol.q,
+            swivel: sol.swivel,
+            branch: u8::from(sol.q[3] < 0.0),
+            split: jump || failed,
+        });
+        match res {
+            Ok((sol, _)) => {
+                prev = Some((sol.q, *p, *r));
+                failed = false;
+            }
+            Err(_) => failed = true,
+        }
+    }
+    Ok(())
+}
+
+/// Largest joint step (radians) [`ik_path`] takes without subdividing.
+pub const PATH_STEP: f64 = 0.05;
+/// How many times [`ik_path`] halves a pose change before it calls a step
+/// that is still larger than [`PATH_STEP`] a jump.
+pub const PATH_DEPTH: u32 = 10;
+
+/// The nearest posture at `to` continued from `q0` at `from`: a step larger
+/// than [`PATH_STEP`] is split in two at the interpolated pose (straight
+/// line, geodesic rotation) and followed half by half, so the posture
+/// follows the continuous branch; a step still larger after [`PATH_DEPTH`]
+/// halvings is a jump (`true`).
+fn follow(
+    arm: &Arm,
+    target: Target,
+    q0: &Joints,
+    from: (&Vec3, &Mat3),
+    to: (&Vec3, &Mat3),
+    depth: u32,
+) -> Result<(IkSolution, bool)> {
+    let sol = crate::ik(arm, target, to.0, to.1, Swivel::nearest(*q0))?;
+    let step = (0..7).fold(0.0f64, |m, i| {
+        m.max(crate::math::wrap_angle(sol.q[i] - q0[i]).abs())
+    });
+    if step <= PATH_STEP {
+        return Ok((sol, false));
+    }
+    if depth >= PATH_DEPTH {
+        return Ok((sol, true));
+    }
+    let mid_p = (from.0 + to.0) * 0.5;
+    let q_a = nalgebra::UnitQuaternion::from_rotation_matrix(
+        &nalgebra::Rotation3::from_matrix_unchecked(*from.1),
+    );
+    let q_b = nalgebra::UnitQuaternion::from_rotation_matrix(
+        &nalgebra::Rotation3::from_matrix_unchecked(*to.1),
+    );
+    let mid_r = q_a.slerp(&q_b, 0.5).to_rotation_matrix().into_inner();
+    let (half, j1) = follow(arm, target, q0, from, (&mid_p, &mid_r), depth + 1)?;
+    let (end, j2) = follow(arm, target, &half.q, (&mid_p, &mid_r), to, depth + 1)?;
+    Ok((end, j1 || j2))
+}
+
 /// [`crate::gravity_torques`] over a slice, [`LANES`] postures at a time
 /// (bit-for-bit the single calls' results).
 ///

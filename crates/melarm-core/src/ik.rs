@@ -14,6 +14,7 @@ use crate::math::{
     atan2_n, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt, wrap_angle,
 };
 use crate::model::{Arm, JointLimits, Side};
+use crate::swivel::{Prepared, Shrunk, SwivelMap, nearest, prepare_right};
 use crate::{Joints, Mat3, Vec3, Vec4};
 
 /// Relative tolerance for "exactly on the workspace boundary": a wrist this
@@ -24,10 +25,6 @@ const REACH_TOL: f64 = 1e-12;
 const DEGENERATE: f64 = 1e-12;
 /// Tolerance of the rotation-matrix check on `K`.
 pub const ROTATION_TOLERANCE: f64 = 1e-6;
-/// Default grid step of the lowest-feasible-elbow search: one degree.
-pub const DEFAULT_SWIVEL_STEP: f64 = PI / 180.0;
-/// Bisection tolerance of the lowest-feasible-elbow search, radians.
-pub const SWIVEL_TOLERANCE: f64 = 1e-12;
 
 /// How to place the elbow on its circle.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -41,19 +38,37 @@ pub enum Swivel {
     /// same `phi` gives the mirror-image posture).
     Angle(f64),
     /// The minimum-potential-energy posture that keeps every checked joint
-    /// within its limits (see [`lowest_feasible_swivel`]), searched on a grid
-    /// of the given step (radians; [`DEFAULT_SWIVEL_STEP`] if not positive).
+    /// within its limits shrunk by `margin` (see [`lowest_feasible_swivel`]):
+    /// exact, from the closed-form feasible swivel set
+    /// ([`crate::feasible_swivels`]).
     LowestFeasible {
-        /// Grid step of the search, radians.
-        step: f64,
+        /// How far inside every limit the posture must stay, radians (0:
+        /// on the limit is allowed).
+        margin: f64,
+    },
+    /// The solution within the limits nearest to a seed posture in
+    /// weighted joint distance `sum w_i d_i^2` (`d_i` the wrapped
+    /// difference), over every feasible swivel of both elbow branches:
+    /// for following a path without jumps ([`crate::batch::ik_path`]).
+    Nearest {
+        /// The posture to stay near, radians.
+        seed: Joints,
+        /// The weight of each joint (non-negative).
+        weights: Joints,
     },
 }
 
 impl Swivel {
-    /// [`Swivel::LowestFeasible`] with the default one-degree grid.
-    pub const LOWEST_FEASIBLE: Swivel = Swivel::LowestFeasible {
-        step: DEFAULT_SWIVEL_STEP,
-    };
+    /// [`Swivel::LowestFeasible`] with no margin.
+    pub const LOWEST_FEASIBLE: Swivel = Swivel::LowestFeasible { margin: 0.0 };
+
+    /// [`Swivel::Nearest`] with all weights 1.
+    pub fn nearest(seed: Joints) -> Swivel {
+        Swivel::Nearest {
+            seed,
+            weights: Joints::repeat(1.0),
+        }
+    }
 }
 
 /// What an IK position target names.
@@ -149,7 +164,7 @@ impl ArmSinCos {
 
 /// The right arm's elbow circle for wrist point `p` (Eq 7, corrected forms
 /// of the reading notes).
-fn right_circle(lengths: &[f64; 3], p: &Vec3) -> Result<ElbowCircle> {
+pub(crate) fn right_circle(lengths: &[f64; 3], p: &Vec3) -> Result<ElbowCircle> {
     let [l1, l2, _] = *lengths;
     let r2 = p.x * p.x + p.y * p.y;
     let big_r2 = r2 + p.z * p.z;
@@ -316,15 +331,17 @@ pub fn elbow_circle(arm: &Arm, wrist: &Vec3) -> Result<ElbowCircle> {
 /// One swivel angle's candidate solutions: the `t4 >= 0` branch and its
 /// flip `(t3 + pi, -t4)`, whose `C_w` is `C_w Cz(pi)` so that only t5 moves
 /// (by pi). `n` is how many joints are solved (4, or 7 with a hand rotation).
-struct Candidates {
-    elbow: Vec3,
-    q: [[f64; 7]; 2],
-    n: usize,
+pub(crate) struct Candidates {
+    pub elbow: Vec3,
+    pub q: [[f64; 7]; 2],
+    pub n: usize,
+    /// Sines and cosines of t1..t4 of the first branch.
+    pub sin_cos_a: ([f64; 4], [f64; 4]),
 }
 
 impl Candidates {
     #[inline]
-    fn at(circle: &ElbowCircle, wrist: &Vec3, phi: f64, k: Option<&Mat3>) -> Candidates {
+    pub(crate) fn at(circle: &ElbowCircle, wrist: &Vec3, phi: f64, k: Option<&Mat3>) -> Candidates {
         // The lowest elbow (phi = 0, the common case) needs no sine: the
         // kernel gives exactly (0, 1) there anyway.
         let elbow = if phi == 0.0 {
@@ -360,18 +377,24 @@ impl Candidates {
             elbow,
             q: [qa, qb],
             n,
+            sin_cos_a: (a.s, a.c),
         }
     }
 
     /// The branch rule of the reading notes: the branch inside the limits;
     /// if both are, the one with `t4 >= 0`. Without limits, `t4 >= 0`.
     /// On failure, the violated limit of the branch that misses by less.
-    fn select(&self, limits: Option<&JointLimits>) -> core::result::Result<[f64; 7], (Error, f64)> {
-        let [qa, qb] = self.q;
+    pub(crate) fn select(
+        &self,
+        limits: Option<&JointLimits>,
+    ) -> core::result::Result<[f64; 7], (Error, f64)> {
+        let [mut qa, mut qb] = self.q;
         let n = self.n;
         let Some(lim) = limits else {
             return Ok(qa);
         };
+        lim.snap(&mut qa[..n], 0);
+        lim.snap(&mut qb[..n], 0);
         match (lim.check(&qa[..n], 0), lim.check(&qb[..n], 0)) {
             (Ok(()), _) => Ok(qa),
             (Err(_), Ok(())) => Ok(qb),
@@ -387,110 +410,181 @@ impl Candidates {
     }
 }
 
-/// The search of [`lowest_feasible_swivel`] on right-arm quantities.
-fn search_swivel(
+/// The solution at the feasible swivel of smallest `|phi|` (exact), or the
+/// binding limit.
+fn lowest_feasible(
     circle: &ElbowCircle,
     wrist: &Vec3,
     k: Option<&Mat3>,
     limits: &JointLimits,
-    step: f64,
+    margin: f64,
 ) -> Result<(f64, Candidates, [f64; 7])> {
-    let step = if step > 0.0 && step.is_finite() {
-        step.min(PI)
-    } else {
-        DEFAULT_SWIVEL_STEP
-    };
-    let try_at = |phi: f64| {
-        let c = Candidates::at(circle, wrist, phi, k);
-        let r = c.select(Some(limits));
-        (c, r)
-    };
-    let mut best_err: (Error, f64);
-    let (c0, r0) = try_at(0.0);
-    match r0 {
-        Ok(q) => return Ok((0.0, c0, q)),
-        Err(e) => best_err = e,
-    }
     // Potential energy is U(0) + K (1 - cos phi) with K >= 0 (the lowest
     // direction is the only one with a vertical component), so the lowest
-    // feasible elbow is the feasible swivel of smallest |phi|: walk outwards
-    // from 0 on both sides and refine the first feasible sample by bisection.
-    let n = libm::ceil(PI / step) as usize;
-    let mut prev = 0.0;
-    for i in 1..=n {
-        let mag = (i as f64 * step).min(PI);
-        let mut found: Option<(f64, Candidates, [f64; 7])> = None;
-        for sign in [1.0, -1.0] {
-            if sign < 0.0 && mag >= PI {
-                break; // +pi and -pi are the same elbow.
-            }
-            let (c, r) = try_at(sign * mag);
-            match r {
-                Ok(q) => {
-                    // Bisect between the infeasible sample at `prev` and this one.
-                    let (mut lo, mut hi) = (prev, mag);
-                    let mut best = (sign * mag, c, q);
-                    while hi - lo > SWIVEL_TOLERANCE {
-                        let mid = 0.5 * (lo + hi);
-                        let (cm, rm) = try_at(sign * mid);
-                        match rm {
-                            Ok(qm) => {
-                                hi = mid;
-                                best = (sign * mid, cm, qm);
-                            }
-                            Err(_) => lo = mid,
-                        }
-                    }
-                    let better = match &found {
-                        None => true,
-                        Some(f) => best.0.abs() < f.0.abs(),
-                    };
-                    if better {
-                        found = Some(best);
-                    }
-                }
-                Err(e) => {
-                    if e.1 < best_err.1 {
-                        best_err = e;
-                    }
-                }
-            }
-        }
-        if let Some(f) = found {
-            return Ok(f);
-        }
-        prev = mag;
+    // feasible elbow is the feasible swivel of smallest |phi|.
+    let c0 = Candidates::at(circle, wrist, 0.0, k);
+    let shrunk = Shrunk::new(limits, margin);
+    let lim = shrunk.as_limits();
+    if let Ok(q) = c0.select(Some(&lim)) {
+        return Ok((0.0, c0, q));
     }
-    Err(best_err.0)
+    let map = SwivelMap::new(circle, &c0, k);
+    let sets = map.sets(&shrunk);
+    let Some((phi, arc)) = sets.union.nearest_to_zero() else {
+        return Err(binding_limit(&map, circle, wrist, k, &shrunk));
+    };
+    settle(circle, wrist, k, &lim, phi, &arc, None)
+        .ok_or_else(|| binding_limit(&map, circle, wrist, k, &shrunk))
 }
 
-/// The minimum-potential-energy swivel angle within the joint limits.
+/// The solver's answer at `phi` on `arc`, or a hair inside the arc when
+/// rounding puts the boundary itself a hair outside a limit. `branch`
+/// forces one elbow branch.
+fn settle(
+    circle: &ElbowCircle,
+    wrist: &Vec3,
+    k: Option<&Mat3>,
+    lim: &JointLimits,
+    phi: f64,
+    arc: &crate::swivel::Arc,
+    branch: Option<usize>,
+) -> Option<(f64, Candidates, [f64; 7])> {
+    let inward = if phi - arc.start < arc.end - phi {
+        1.0
+    } else {
+        -1.0
+    };
+    let mut step = 0.0;
+    for _ in 0..16 {
+        let p = (phi + inward * step).clamp(arc.start, arc.end);
+        let c = Candidates::at(circle, wrist, p, k);
+        let q = match branch {
+            None => c.select(Some(lim)).ok(),
+            Some(b) => {
+                let mut q = c.q[b];
+                lim.snap(&mut q[..c.n], 0);
+                lim.check(&q[..c.n], 0).is_ok().then_some(q)
+            }
+        };
+        if let Some(q) = q {
+            return Some((p, c, q));
+        }
+        step = if step == 0.0 { 1e-14 } else { step * 4.0 };
+    }
+    None
+}
+
+/// The limit that makes a target infeasible: a joint that is outside its
+/// range at every swivel on both branches by itself, if there is one;
+/// otherwise the limit violated at the swivel that comes closest to
+/// feasible (smallest total violation over 720 samples).
+fn binding_limit(
+    map: &SwivelMap,
+    circle: &ElbowCircle,
+    wrist: &Vec3,
+    k: Option<&Mat3>,
+    shrunk: &Shrunk,
+) -> Error {
+    let c0 = Candidates::at(circle, wrist, 0.0, k);
+    for j in 0..c0.n {
+        let mut alone = Shrunk {
+            lower: [f64::NEG_INFINITY; 7],
+            upper: [f64::INFINITY; 7],
+        };
+        alone.lower[j] = shrunk.lower[j];
+        alone.upper[j] = shrunk.upper[j];
+        if map.sets(&alone).union.is_empty() {
+            // Report the value of the branch that misses by less at phi = 0.
+            let v = [c0.q[0][j], c0.q[1][j]]
+                .into_iter()
+                .min_by(|a, b| {
+                    let miss = |v: f64| (shrunk.lower[j] - v).max(v - shrunk.upper[j]);
+                    miss(*a).total_cmp(&miss(*b))
+                })
+                .unwrap_or(c0.q[0][j]);
+            return Error::JointLimit {
+                joint: (j + 1) as u8,
+                value: v,
+                min: shrunk.lower[j],
+                max: shrunk.upper[j],
+            };
+        }
+    }
+    let lim = shrunk.as_limits();
+    let mut best: Option<(Error, f64)> = None;
+    for i in 0..720 {
+        let phi = -PI + (i as f64 + 0.5) * (PI / 360.0);
+        if let Err(e) = Candidates::at(circle, wrist, phi, k).select(Some(&lim))
+            && best.is_none_or(|b| e.1 < b.1)
+        {
+            best = Some(e);
+        }
+    }
+    best.map_or(
+        Error::JointLimit {
+            joint: 0,
+            value: 0.0,
+            min: 0.0,
+            max: 0.0,
+        },
+        |b| b.0,
+    )
+}
+
+/// The minimum-potential-energy swivel angle within the joint limits
+/// (shrunk by `margin`, radians).
 ///
 /// The lowest elbow (Eq 7) minimises the potential energy over the whole
 /// elbow circle, but Table 1's ranges reject it for about half of the
 /// reachable wrist points. Along the circle the energy is
 /// `U(0) + K (1 - cos phi)` with `K >= 0` (only the lowest direction has a
 /// vertical component), so the answer is the feasible swivel of smallest
-/// `|phi|` (`+phi` on a tie). The search is deterministic and bounded: it
-/// tries `phi = 0`, then `+/-step, +/-2 step, ...` up to `pi`, and refines the
-/// first feasible sample by bisection to [`SWIVEL_TOLERANCE`]. A feasible
-/// interval narrower than `step` can be missed.
+/// `|phi|` (`+phi` on a tie), taken from the exact feasible set
+/// ([`crate::feasible_swivels`]): no grid, an arc of any width is found.
+/// When the lowest elbow is infeasible the answer lies on a limit; a
+/// `margin` keeps it that far inside.
 ///
 /// With `hand_rotation = None` only joints 1-4 are checked; with a hand
 /// rotation `K`, all seven. An arm without limits returns 0.
 ///
 /// # Errors
-/// Those of [`elbow_circle`] and [`hand_angles`]; if no swivel is feasible,
-/// [`Error::JointLimit`] for the limit violated at the sampled swivel that
-/// came closest to feasible (smallest total violation): the binding limit.
+/// Those of [`elbow_circle`] and [`hand_angles`]; [`Error::InvalidParameter`]
+/// for a negative or non-finite margin; if no swivel is feasible,
+/// [`Error::JointLimit`] naming the binding limit: a joint that is out of
+/// range at every swivel by itself, or else the limit violated where the arm
+/// comes closest to feasible.
 pub fn lowest_feasible_swivel(
     arm: &Arm,
     wrist: &Vec3,
     hand_rotation: Option<&Mat3>,
-    step: f64,
+    margin: f64,
 ) -> Result<f64> {
-    let sol = solve(arm, wrist, hand_rotation, Swivel::LowestFeasible { step })?;
+    let sol = solve(arm, wrist, hand_rotation, Swivel::LowestFeasible { margin })?;
     Ok(sol.2)
+}
+
+/// A target in the right arm's frame: the elbow circle, the wrist and `K`,
+/// mirrored for the left arm.
+pub(crate) fn prepare(
+    arm: &Arm,
+    target: Target,
+    position: &Vec3,
+    rotation: Option<&Mat3>,
+) -> Result<Prepared> {
+    finite3(position, "position")?;
+    if let Some(r) = rotation {
+        check_rotation(r, ROTATION_TOLERANCE)?;
+    }
+    let wrist = match (target, rotation) {
+        (Target::Hand, Some(r)) => position + r.column(2) * arm.lengths()[2],
+        _ => *position,
+    };
+    let w = match arm.side() {
+        Side::Left => mirror_vector(&wrist),
+        Side::Right => wrist,
+    };
+    let circle = right_circle(&arm.lengths(), &w)?;
+    Ok(prepare_right(arm, target, position, rotation, &w, circle))
 }
 
 /// The shared solver: right-arm frame inside, mirrored at the boundary.
@@ -523,14 +617,51 @@ fn solve(
             let q = c.select(limits).map_err(|e| e.0)?;
             (phi, c, q)
         }
-        Swivel::LowestFeasible { step } => match limits {
-            None => {
-                let c = Candidates::at(&circle, &w, 0.0, km.as_ref());
-                let q = c.select(None).map_err(|e| e.0)?;
-                (0.0, c, q)
+        Swivel::LowestFeasible { margin } => {
+            if !(margin.is_finite() && margin >= 0.0) {
+                return Err(Error::InvalidParameter {
+                    name: "margin",
+                    value: margin,
+                    reason: "must be finite and not negative",
+                });
             }
-            Some(lim) => search_swivel(&circle, &w, km.as_ref(), lim, step)?,
-        },
+            match limits {
+                None => {
+                    let c = Candidates::at(&circle, &w, 0.0, km.as_ref());
+                    let q = c.select(None).map_err(|e| e.0)?;
+                    (0.0, c, q)
+                }
+                Some(lim) => lowest_feasible(&circle, &w, km.as_ref(), lim, margin)?,
+            }
+        }
+        Swivel::Nearest { seed, weights } => {
+            crate::math::finite_joints(&seed, "seed")?;
+            if !weights.iter().all(|w| w.is_finite() && *w >= 0.0) {
+                return Err(Error::InvalidParameter {
+                    name: "weights",
+                    value: weights
+                        .iter()
+                        .copied()
+                        .find(|w| !(w.is_finite() && *w >= 0.0))
+                        .unwrap_or(0.0),
+                    reason: "must be finite and not negative",
+                });
+            }
+            let p = prepare_right(arm, Target::Wrist, wrist, k, &w, circle);
+            let none = JointLimits {
+                lower: [f64::NEG_INFINITY; 7],
+                upper: [f64::INFINITY; 7],
+            };
+            let lim = limits.copied().unwrap_or(none);
+            let shrunk = Shrunk::new(&lim, 0.0);
+            let map = p.map();
+            let sets = map.sets(&shrunk);
+            let Some((phi, branch, arc)) = nearest(&p, &sets, &seed, &weights) else {
+                return Err(binding_limit(&map, &circle, &w, km.as_ref(), &shrunk));
+            };
+            settle(&circle, &w, km.as_ref(), &lim, phi, &arc, Some(branch))
+                .ok_or_else(|| binding_limit(&map, &circle, &w, km.as_ref(), &shrunk))?
+        }
     };
     let elbow = if left {
         mirror_vector(&cand.elbow)
@@ -544,8 +675,9 @@ fn solve(
 ///
 /// `Swivel::Lowest` is the paper's "lowest elbow" (minimum potential energy
 /// posture); `Swivel::Angle(phi)` turns the elbow about the shoulder-wrist
-/// line; `Swivel::LowestFeasible` searches for the lowest elbow that keeps
-/// joints 1-4 within their limits. Of the two branches `(t3, t4)` and
+/// line; `Swivel::LowestFeasible` takes the lowest elbow that keeps
+/// joints 1-4 within their limits; `Swivel::Nearest` the posture nearest
+/// to a seed. Of the two branches `(t3, t4)` and
 /// `(t3 + pi, -t4)` that reach the same elbow, the one within the limits is
 /// returned; if both are (or the arm has no limits), the one with `t4 >= 0`.
 ///
@@ -559,7 +691,8 @@ fn solve(
 /// # Errors
 /// [`Error::NonFinite`]; [`Error::Unreachable`]; [`Error::Singular`] for a
 /// wrist at the shoulder; [`Error::JointLimit`] when no branch (or, for
-/// `LowestFeasible`, no swivel) is within the limits.
+/// `LowestFeasible` and `Nearest`, no swivel) is within the limits;
+/// [`Error::InvalidParameter`] for a negative margin or weight.
 ///
 /// # Example
 /// ```

@@ -10,6 +10,7 @@
 //! | Eqs 5-6 | elbow, wrist, prehension points | [`fk`] ([`Pose`]) |
 //! | Eqs 7-8 | lowest-elbow IK for t1..t4 (corrected forms) | [`lowest_elbow`], [`ik_wrist`], [`elbow_circle`] |
 //! | beyond | swivel family, lowest feasible elbow | [`Swivel`], [`lowest_feasible_swivel`] |
+//! | beyond | exact feasible swivel set, every solution, path following | [`feasible_swivels`], [`ik_all`], [`Swivel::Nearest`], [`batch::ik_path`] |
 //! | Eqs 9-11 | hand direction t5..t7 (with `Cx(t7)`) | [`hand_angles`], [`ik`] |
 //! | Eqs 12-18 | gravity torques (with `C_w` in 16-18) | [`gravity_torques`], [`potential_energy`] |
 //! | Eqs 19-25 | external-force torques, Jacobian | [`external_torques`], [`jacobian`], [`joint_axes`] |
@@ -45,20 +46,23 @@ mod kinematics;
 mod math;
 mod model;
 mod statics;
+mod swivel;
 pub mod transfer;
 
 pub use error::{Error, Result, Singularity};
 pub use ik::{
-    DEFAULT_SWIVEL_STEP, ElbowCircle, IkSolution, ROTATION_TOLERANCE, SWIVEL_TOLERANCE, Swivel,
-    Target, WristSolution, elbow_circle, hand_angles, ik, ik_wrist, lowest_elbow,
-    lowest_feasible_swivel,
+    ElbowCircle, IkSolution, ROTATION_TOLERANCE, Swivel, Target, WristSolution, elbow_circle,
+    hand_angles, ik, ik_wrist, lowest_elbow, lowest_feasible_swivel,
 };
 pub use kinematics::{JointAxes, Pose, fk, joint_axes};
 pub use math::{mirror_rotation, mirror_vector, rot_x, rot_y, rot_z};
-pub use model::{Arm, ArmParams, JointLimits, STANDARD_GRAVITY, Side};
+pub use model::{Arm, ArmParams, JointLimits, LIMIT_SNAP, STANDARD_GRAVITY, Side};
 pub use statics::{
     ForceEstimate, MAX_FORCE_CONDITION, estimate_force, external_torques, gravity_torques,
     jacobian, jacobian_condition, potential_energy,
+};
+pub use swivel::{
+    Arc, Bound, Choice, FeasibleSwivels, MAX_ARCS, Solutions, SwivelSet, feasible_swivels, ik_all,
 };
 
 /// A 3-vector of `f64` (points, forces).

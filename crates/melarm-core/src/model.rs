@@ -73,6 +73,22 @@ impl JointLimits {
         Ok(())
     }
 
+    /// Moves values that lie outside a limit by no more than
+    /// [`LIMIT_SNAP`] onto it: rounding in the closed-form angles (about
+    /// 1e-15 rad) must not turn a posture that is exactly on a limit, or
+    /// the end of a feasible swivel arc, into an infeasible one.
+    #[inline]
+    pub(crate) fn snap(&self, q: &mut [f64], first: usize) {
+        for (k, v) in q.iter_mut().enumerate() {
+            let j = first + k;
+            if *v < self.lower[j] && *v >= self.lower[j] - LIMIT_SNAP {
+                *v = self.lower[j];
+            } else if *v > self.upper[j] && *v <= self.upper[j] + LIMIT_SNAP {
+                *v = self.upper[j];
+            }
+        }
+    }
+
     /// Sum of how far each value lies outside its range (0 when inside):
     /// a measure of "how infeasible" used to name the binding limit.
     #[inline]
@@ -85,6 +101,10 @@ impl JointLimits {
         total
     }
 }
+
+/// How far outside a limit (radians) a solved angle may come out through
+/// rounding and still be taken as on the limit (and moved onto it).
+pub const LIMIT_SNAP: f64 = 1e-12;
 
 /// Everything needed to build an [`Arm`]; public fields, validated by
 /// [`Arm::new`].

@@ -9,8 +9,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::convert::{
-    Mode, broadcast, drive, drive_flat, fixed, items, joints, mat3, mode, out_array, put3, put7,
-    put33, vec3,
+    Mode, broadcast, drive, drive_flat, fixed, items, joints, mat3, mode, one_item, out_array,
+    put3, put7, put33, vec3,
 };
 use crate::errors::{self, At};
 
@@ -31,18 +31,21 @@ fn side_name(side: Side) -> &'static str {
     }
 }
 
-/// The `swivel=` argument: a float (radians), `"lowest"` or
-/// `"lowest-feasible"`.
+/// The `swivel=` argument: a float (radians), `"lowest"`,
+/// `"lowest-feasible"` or `"nearest"` (which needs a `seed`; the seed is
+/// filled in per item).
 pub(crate) struct SwivelArg(Swivel);
 
 impl<'a, 'py> FromPyObject<'a, 'py> for SwivelArg {
     type Error = PyErr;
     fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
-        const WHAT: &str = "swivel must be a float (radians), \"lowest\" or \"lowest-feasible\"";
+        const WHAT: &str =
+            "swivel must be a float (radians), \"lowest\", \"lowest-feasible\" or \"nearest\"";
         if let Ok(s) = obj.extract::<String>() {
             return match s.as_str() {
                 "lowest-feasible" => Ok(SwivelArg(Swivel::LOWEST_FEASIBLE)),
                 "lowest" => Ok(SwivelArg(Swivel::Lowest)),
+                "nearest" => Ok(SwivelArg(Swivel::nearest(core::Joints::zeros()))),
                 other => Err(PyValueError::new_err(format!("{WHAT}, got {other:?}"))),
             };
         }
@@ -62,6 +65,16 @@ impl<'a, 'py> FromPyObject<'a, 'py> for SwivelArg {
         } else {
             Swivel::Angle(phi)
         }))
+    }
+}
+
+fn check_margin(margin: f64) -> PyResult<()> {
+    if margin.is_finite() && margin >= 0.0 {
+        Ok(())
+    } else {
+        Err(PyValueError::new_err(format!(
+            "margin must be finite and not negative (radians), got {margin}"
+        )))
     }
 }
 
@@ -457,7 +470,9 @@ impl PyArm {
     /// ``swivel=0.0`` is the paper's lowest elbow; a float turns the elbow
     /// about the shoulder-wrist line by that angle (radians);
     /// ``"lowest-feasible"`` is the minimum-potential-energy posture with
-    /// t1..t4 within the limits (searched on a 1 degree grid, then refined).
+    /// t1..t4 within the limits, exact (the closed-form feasible swivel
+    /// set: an arc of any width is found). ``"nearest"`` needs a hand
+    /// rotation and a seed: use ``ik``.
     ///
     /// Raises:
     ///     UnreachableError: the wrist is out of reach.
@@ -477,6 +492,11 @@ impl PyArm {
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let m = mode(errors)?;
         let sw = swivel.0;
+        if matches!(sw, Swivel::Nearest { .. }) {
+            return Err(PyValueError::new_err(
+                "swivel=\"nearest\" needs a hand rotation and a seed: use Arm.ik(..., swivel=\"nearest\", seed=q)",
+            ));
+        }
         let w = items(wrist, "wrist", &[3])?;
         let n = w.n;
         let mut out = vec![0.0; 4 * n];
@@ -506,16 +526,24 @@ impl PyArm {
     /// with ``target="wrist"``, the wrist) at ``position`` ((3,) or (..., 3),
     /// m) and the hand rotation ``rotation`` = K ((3, 3) or (..., 3, 3);
     /// columns: the hand's x, y, z axes). ``swivel`` is as for ``ik_wrist``,
-    /// with all seven joints checked against the limits.
+    /// with all seven joints checked against the limits, and also
+    /// ``"nearest"``: the solution within the limits nearest to ``seed``
+    /// ((7,) or (..., 7) radians, broadcast against the targets) in joint
+    /// distance, over every feasible swivel of both elbow branches (for
+    /// following a path; see ``ik_path`` in Rust). ``margin`` (radians)
+    /// keeps ``"lowest-feasible"`` that far inside every limit.
     ///
     /// Raises:
     ///     UnreachableError, JointLimitError, SingularityError,
     ///     NonFiniteError: as for ``ik_wrist``.
     ///     NotARotationError: ``rotation`` is not a proper rotation (1e-6).
+    ///     ValueError: ``"nearest"`` without a seed, a seed with ``swivel``
+    ///         other than ``"nearest"``, a negative margin.
     #[pyo3(
-        signature = (position, rotation, target = "hand", swivel = SwivelArg(Swivel::Lowest), *, errors = "raise"),
-        text_signature = "($self, position, rotation, target=\"hand\", swivel=0.0, *, errors=\"raise\")"
+        signature = (position, rotation, target = "hand", swivel = SwivelArg(Swivel::Lowest), *, seed = None, margin = 0.0, errors = "raise"),
+        text_signature = "($self, position, rotation, target=\"hand\", swivel=0.0, *, seed=None, margin=0.0, errors=\"raise\")"
     )]
+    #[allow(clippy::too_many_arguments)]
     fn ik<'py>(
         &self,
         py: Python<'py>,
@@ -523,18 +551,57 @@ impl PyArm {
         rotation: &Bound<'py, PyAny>,
         target: &str,
         swivel: SwivelArg,
+        seed: Option<&Bound<'py, PyAny>>,
+        margin: f64,
         errors: &str,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let m = mode(errors)?;
         let t = parse_target(target)?;
-        let sw = swivel.0;
+        let mut sw = swivel.0;
+        check_margin(margin)?;
+        if margin > 0.0 {
+            match sw {
+                Swivel::LowestFeasible { .. } => sw = Swivel::LowestFeasible { margin },
+                _ => {
+                    return Err(PyValueError::new_err(
+                        "margin applies to swivel=\"lowest-feasible\" only",
+                    ));
+                }
+            }
+        }
+        let nearest = matches!(sw, Swivel::Nearest { .. });
         let p = items(position, "position", &[3])?;
         let r = items(rotation, "rotation", &[3, 3])?;
-        let lead = broadcast(&p, "position", &r, "rotation")?;
+        let mut lead = broadcast(&p, "position", &r, "rotation")?;
+        let s = match (nearest, seed) {
+            (true, Some(q)) => {
+                let s = items(q, "seed", &[7])?;
+                if !(s.single() || s.lead == lead || p.single() && r.single()) {
+                    return Err(PyValueError::new_err(format!(
+                        "seed has batch shape {:?}, the targets {:?}: they must match, or one be a single item",
+                        s.lead, lead
+                    )));
+                }
+                if !s.single() && p.single() && r.single() {
+                    lead = s.lead.clone();
+                }
+                Some(s)
+            }
+            (true, None) => {
+                return Err(PyValueError::new_err(
+                    "swivel=\"nearest\" needs seed=q: the posture (7,) or (..., 7) to stay near",
+                ));
+            }
+            (false, Some(_)) => {
+                return Err(PyValueError::new_err("seed= goes with swivel=\"nearest\""));
+            }
+            (false, None) => None,
+        };
         let n = lead.iter().product();
         let mut out = vec![0.0; 7 * n];
         {
             let (pr, rr) = (p.rows(), r.rows());
+            let sr = s.as_ref().map(|s| s.rows());
             let arm = &self.arm;
             let o = &mut out;
             drive(
@@ -542,11 +609,91 @@ impl PyArm {
                 &lead,
                 n,
                 m,
-                |i| core::ik(arm, t, &vec3(pr.get(i)), &mat3(rr.get(i)), sw),
+                |i| {
+                    let sw = match &sr {
+                        Some(rows) => Swivel::nearest(joints(rows.get(i))),
+                        None => sw,
+                    };
+                    core::ik(arm, t, &vec3(pr.get(i)), &mat3(rr.get(i)), sw)
+                },
                 |i, s: Option<&core::IkSolution>| put7(o, i, s.map(|s| &s.q)),
             )?;
         }
         out_array(py, &lead, &[7], out)
+    }
+
+    /// The exact set of swivel angles (radians) at which all seven joints
+    /// are within their limits (shrunk by ``margin``, radians) for one
+    /// target: a float64 array (k, 2) of closed arcs ``[start, end]``
+    /// within ``[-pi, pi]``, sorted (an arc through ``+/-pi`` comes as two
+    /// rows, one ending at ``pi`` and one starting at ``-pi``). Both elbow
+    /// branches count: these are the swivels at which ``ik`` with a float
+    /// ``swivel`` succeeds. The boundaries are closed-form roots of each
+    /// limit, so an arc of any width is found. With ``rotation=None``,
+    /// ``position`` is the wrist and only t1..t4 count.
+    ///
+    /// Raises:
+    ///     UnreachableError, SingularityError, NonFiniteError,
+    ///     NotARotationError: as for ``ik``.
+    ///     ValueError: a batch (one target only), a negative margin.
+    #[pyo3(signature = (position, rotation = None, target = "hand", *, margin = 0.0))]
+    fn feasible_swivels<'py>(
+        &self,
+        py: Python<'py>,
+        position: &Bound<'py, PyAny>,
+        rotation: Option<&Bound<'py, PyAny>>,
+        target: &str,
+        margin: f64,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let t = parse_target(target)?;
+        let p = vec3(&one_item(position, "position", &[3])?);
+        let r = match rotation {
+            Some(r) => Some(mat3(&one_item(r, "rotation", &[3, 3])?)),
+            None => None,
+        };
+        check_margin(margin)?;
+        let sets = core::feasible_swivels(&self.arm, t, &p, r.as_ref(), margin)
+            .map_err(|e| errors::to_pyerr(py, e, At::SINGLE))?;
+        let arcs = sets.union.arcs();
+        let data: Vec<f64> = arcs.iter().flat_map(|a| [a.start, a.end]).collect();
+        out_array(py, &[arcs.len()], &[2], data)
+    }
+
+    /// Every IK solution at one swivel angle ``swivel`` (radians) for one
+    /// target: a float64 array (m, 7). The eight postures that put the hand
+    /// at the same pose: both elbow branches ``(t3, t4)`` and
+    /// ``(t3 + pi, -t4)``, each with the shoulder's second branch
+    /// ``(t1 + pi, pi - t2, t3 + pi)`` and the wrist flip
+    /// ``(t5 + pi, pi - t6, t7 + pi)``, angles in ``(-pi, pi]``, each checked
+    /// by forward kinematics. ``within_limits=True`` keeps only those within
+    /// the arm's limits (m may be 0).
+    ///
+    /// Raises:
+    ///     UnreachableError, SingularityError, NonFiniteError,
+    ///     NotARotationError: as for ``ik``.
+    ///     ValueError: a batch (one target only).
+    #[pyo3(signature = (position, rotation, target = "hand", swivel = 0.0, *, within_limits = false))]
+    fn ik_all<'py>(
+        &self,
+        py: Python<'py>,
+        position: &Bound<'py, PyAny>,
+        rotation: &Bound<'py, PyAny>,
+        target: &str,
+        swivel: f64,
+        within_limits: bool,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let t = parse_target(target)?;
+        let p = vec3(&one_item(position, "position", &[3])?);
+        let r = mat3(&one_item(rotation, "rotation", &[3, 3])?);
+        let all = core::ik_all(&self.arm, t, &p, &r, swivel)
+            .map_err(|e| errors::to_pyerr(py, e, At::SINGLE))?;
+        let keep: Vec<&core::Choice> = all
+            .as_slice()
+            .iter()
+            .filter(|c| !within_limits || c.within_limits)
+            .collect();
+        let data: Vec<f64> = keep.iter().flat_map(|c| c.q.iter().copied()).collect();
+        out_array(py, &[keep.len()], &[7], data)
     }
 
     /// Torques applied on the seven joints by gravity, (..., 7), N m

@@ -193,6 +193,11 @@ struct IkArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
+    /// Also print the exact feasible swivel arcs and every IK solution
+    /// (both elbow branches, the shoulder's second branch, the wrist flip)
+    /// at the chosen swivel, each flagged within the limits or not.
+    #[arg(long)]
+    all: bool,
 }
 
 #[derive(Debug, Args)]
@@ -567,6 +572,18 @@ struct IkOut {
     swivel_rad: f64,
     elbow: [f64; 3],
     wrist: [f64; 3],
+    /// With `--all`: the feasible swivel arcs `[start, end]`, radians.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    feasible_swivels_rad: Option<Vec<[f64; 2]>>,
+    /// With `--all`: every solution at the swivel.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    solutions: Option<Vec<SolutionOut>>,
+}
+
+#[derive(Serialize)]
+struct SolutionOut {
+    q_rad: [f64; 7],
+    within_limits: bool,
 }
 
 fn run_ik(a: &IkArgs) -> Result<i32, SimError> {
@@ -597,7 +614,25 @@ fn run_ik(a: &IkArgs) -> Result<i32, SimError> {
         swivel_rad: sol.swivel,
         elbow: v3(&sol.elbow),
         wrist: v3(&sol.wrist),
+        feasible_swivels_rad: None,
+        solutions: None,
     };
+    let mut out = out;
+    if a.all {
+        let sets = melarm_core::feasible_swivels(&arm, Target::Hand, &a.point, Some(&k), 0.0)?;
+        out.feasible_swivels_rad =
+            Some(sets.union.arcs().iter().map(|x| [x.start, x.end]).collect());
+        let all = melarm_core::ik_all(&arm, Target::Hand, &a.point, &k, sol.swivel)?;
+        out.solutions = Some(
+            all.as_slice()
+                .iter()
+                .map(|c| SolutionOut {
+                    q_rad: c.q.into(),
+                    within_limits: c.within_limits,
+                })
+                .collect(),
+        );
+    }
     if a.json {
         print_json(&out)?;
     } else {
@@ -614,7 +649,35 @@ fn run_ik(a: &IkArgs) -> Result<i32, SimError> {
                 .collect::<Vec<_>>()
                 .join(", ")
         );
-        println!("  swivel {:.4} rad", out.swivel_rad);
+        let ang = |v: f64| if a.deg { v.to_degrees() } else { v };
+        println!("  swivel {:.4} {unit}", ang(out.swivel_rad));
+        if let Some(arcs) = &out.feasible_swivels_rad {
+            println!(
+                "  feasible swivels ({unit}): {}",
+                arcs.iter()
+                    .map(|x| format!("[{:.4}, {:.4}]", ang(x[0]), ang(x[1])))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+        if let Some(sols) = &out.solutions {
+            println!("  every solution at this swivel ({unit}):");
+            for s in sols {
+                println!(
+                    "    {}  {}",
+                    s.q_rad
+                        .iter()
+                        .map(|v| format!("{:>8.4}", ang(*v)))
+                        .collect::<Vec<_>>()
+                        .join(" "),
+                    if s.within_limits {
+                        "within limits"
+                    } else {
+                        "outside the limits"
+                    }
+                );
+            }
+        }
     }
     Ok(0)
 }

@@ -276,3 +276,103 @@ fn teleop_reads_standard_input() {
     assert_eq!(s["goal"], serde_json::json!([0.0, 0.4, -1.25]));
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// Runs the built `melarm` binary and parses its JSON output.
+fn cli_json(args: &[&str]) -> serde_json::Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|x| match x.as_array() {
+            Some(a) => a.iter().map(|y| y.as_f64().unwrap()).collect::<Vec<_>>(),
+            None => vec![x.as_f64().unwrap()],
+        })
+        .collect()
+}
+
+#[test]
+fn cli_fk_ik_and_torques_equal_the_library_for_both_arms_and_units() {
+    use melarm_core::{
+        Arm, Side, Swivel, Target, Vec3, fk, gravity_torques, ik, mirror_rotation, transfer::Grasp,
+    };
+    let q = [0.3, -0.2, 0.1, 0.5, 0.2, 0.1, -0.1];
+    for (side, name) in [(Side::Right, "right"), (Side::Left, "left")] {
+        let arm = Arm::melarm(side);
+        let qj = melarm_core::Joints::from(q);
+        let pose = fk(&arm, &qj).unwrap();
+        for deg in [false, true] {
+            let shown: Vec<String> = q
+                .iter()
+                .map(|v| if deg { v.to_degrees() } else { *v }.to_string())
+                .collect();
+            let mut a = vec!["fk", shown.join(",").leak(), "--arm", name, "--json"];
+            if deg {
+                a.push("--deg");
+            }
+            let j = cli_json(&a);
+            let hand = floats(&j["hand"]);
+            for (h, p) in hand.iter().zip(pose.hand.iter()) {
+                assert!((h - p).abs() < 1e-12, "{name} deg={deg}");
+            }
+            let mut a = vec!["torques", shown.join(",").leak(), "--arm", name, "--json"];
+            if deg {
+                a.push("--deg");
+            }
+            let j = cli_json(&a);
+            let g = gravity_torques(&arm, &qj).unwrap();
+            for (k, v) in floats(&j["gravity_nm"]).iter().enumerate() {
+                assert!(
+                    (v - g[k]).abs() < 1e-9 * g.amax().max(1.0),
+                    "{name} deg={deg}"
+                );
+            }
+        }
+        // ik: the point of the transfer's grasp, pitch 45 degrees.
+        let p = if side == Side::Right {
+            Vec3::new(-0.2, 0.45, -1.25)
+        } else {
+            Vec3::new(0.2, 0.45, -1.25)
+        };
+        let mut k = Grasp::pointing(0.4, 45f64.to_radians()).right_hand_in_box;
+        if side == Side::Left {
+            k = mirror_rotation(&k);
+        }
+        let sol = ik(&arm, Target::Hand, &p, &k, Swivel::LOWEST_FEASIBLE).unwrap();
+        let point = format!("{},{},{}", p.x, p.y, p.z);
+        for deg in [false, true] {
+            let mut a = vec!["ik", point.as_str(), "--arm", name, "--json", "--all"];
+            if deg {
+                a.push("--deg");
+            }
+            let j = cli_json(&a);
+            for (i, v) in floats(&j["q_rad"]).iter().enumerate() {
+                assert!((v - sol.q[i]).abs() < 1e-12, "{name} deg={deg}");
+            }
+            for (i, v) in floats(&j["q_deg"]).iter().enumerate() {
+                assert!((v - sol.q[i].to_degrees()).abs() < 1e-9, "{name} deg={deg}");
+            }
+            let sets =
+                melarm_core::feasible_swivels(&arm, Target::Hand, &p, Some(&k), 0.0).unwrap();
+            let arcs = floats(&j["feasible_swivels_rad"]);
+            assert_eq!(arcs.len(), 2 * sets.union.len());
+            assert_eq!(j["solutions"].as_array().unwrap().len(), 8);
+        }
+    }
+    // The text form of --all answers too.
+    assert_eq!(
+        cli_main(args(&["ik", "-0.2,0.45,-1.25", "--all", "--deg"])),
+        0
+    );
+}

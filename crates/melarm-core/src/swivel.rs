@@ -1,0 +1,1025 @@
+//! The exact feasible swivel set, every IK solution at a swivel, and IK that
+//! follows a seed posture.
+//!
+//! The swivel turns the upper arm and the elbow plane rigidly about the
+//! shoulder-wrist line `u`: `C_e(phi) = Rot(u, phi) C_e(0)` and
+//! `C_w(phi) = Rot(u, phi) C_w(0)`, while t4 stays fixed. With Rodrigues,
+//! `Rot(u, phi) = u u^T + cos(phi) (I - u u^T) + sin(phi) [u]x`, so every
+//! entry of `C_e(phi)` and of `A(phi) = C_w(phi)^T K` is a *trig form*
+//! `a sin(phi) + b cos(phi) + c`. Each joint is then of one of two kinds
+//! (in the solver's own conventions, `cos t2 >= 0` and `cos t6 >= 0`):
+//!
+//! | joint | kind | from |
+//! |---|---|---|
+//! | t1 | tangent | `atan2(-Ce[1,2], Ce[2,2])` |
+//! | t2 | sine | `sin t2 = Ce[0,2]` |
+//! | t3 | tangent | `atan2(-Ce[0,1], Ce[0,0])` |
+//! | t4 | constant | the elbow angle |
+//! | t5 | tangent | `atan2(A[1,0], A[0,0])` |
+//! | t6 | sine | `sin t6 = -A[2,0]` |
+//! | t7 | tangent | `atan2(A[2,1], A[2,2])` |
+//!
+//! and the other elbow branch `(t3 + pi, -t4, t5 + pi)` negates both
+//! arguments of t3's and t5's `atan2`. A limit `t = L` is one equation
+//! `A sin(phi) + B cos(phi) + C = 0` (for a tangent joint `n cos L - d sin L
+//! = 0`), with at most two roots in closed form (Shimizu et al., IEEE T-RO
+//! 2008, analyse the swivel of a 7-DOF arm the same way). The roots of every
+//! limit cut the circle into arcs on which feasibility is constant; one
+//! evaluation inside each arc decides it, and adjacent feasible arcs merge.
+//! No grid: an arc of any width is found.
+
+use core::f64::consts::PI;
+
+use crate::error::{Error, Result};
+use crate::ik::{Candidates, ElbowCircle, Target, prepare};
+use crate::kinematics::upper_frames;
+use crate::math::{atan2, atan2_n, sin_cos, wrap_angle};
+use crate::model::{Arm, JointLimits, LIMIT_SNAP, Side};
+use crate::{Joints, Mat3, Vec3};
+
+/// Most arcs a [`SwivelSet`] can hold. The six swivel-dependent joints
+/// give at most 24 limit roots (34 for limits past `+/-pi`); feasible arcs
+/// alternate with infeasible ones, so a branch has at most half as many
+/// arcs plus the split at `+/-pi`, and the union of two branches at most
+/// twice that.
+pub const MAX_ARCS: usize = 40;
+
+/// Which limit bounds one end of a feasible arc.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Bound {
+    /// Joint number 1-7; 0 where the arc ends at `+/-pi` only because arcs
+    /// are stored within `[-pi, pi]` (it goes on at the other end), or for
+    /// the whole circle.
+    pub joint: u8,
+    /// Whether it is the joint's upper limit (else the lower).
+    pub upper: bool,
+}
+
+/// A closed arc of feasible swivel angles, `start <= end`, within
+/// `[-pi, pi]`. An arc through `+/-pi` is stored as two pieces,
+/// `[a, pi]` and `[-pi, b]`, whose ends at `+/-pi` have `joint == 0`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Arc {
+    /// First angle, radians.
+    pub start: f64,
+    /// Last angle, radians.
+    pub end: f64,
+    /// The limit at `start`.
+    pub start_bound: Bound,
+    /// The limit at `end`.
+    pub end_bound: Bound,
+}
+
+impl Arc {
+    /// Whether `phi` (radians, within `[-pi, pi]`) lies on the arc.
+    pub fn contains(&self, phi: f64) -> bool {
+        self.start <= phi && phi <= self.end
+    }
+    /// Length, radians.
+    pub fn len(&self) -> f64 {
+        self.end - self.start
+    }
+    /// Whether the arc is a single point.
+    pub fn is_empty(&self) -> bool {
+        self.end <= self.start
+    }
+}
+
+/// A set of swivel angles: sorted, disjoint [`Arc`]s within `[-pi, pi]`,
+/// in a fixed-capacity array (no allocation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwivelSet {
+    len: usize,
+    arcs: [Arc; MAX_ARCS],
+}
+
+impl Default for SwivelSet {
+    fn default() -> Self {
+        SwivelSet::EMPTY
+    }
+}
+
+impl SwivelSet {
+    /// No angle.
+    pub const EMPTY: SwivelSet = SwivelSet {
+        len: 0,
+        arcs: [Arc {
+            start: 0.0,
+            end: 0.0,
+            start_bound: Bound {
+                joint: 0,
+                upper: false,
+            },
+            end_bound: Bound {
+                joint: 0,
+                upper: false,
+            },
+        }; MAX_ARCS],
+    };
+
+    /// The whole circle.
+    pub fn full() -> SwivelSet {
+        let mut s = SwivelSet::EMPTY;
+        s.push(Arc {
+            start: -PI,
+            end: PI,
+            ..Arc::default()
+        });
+        s
+    }
+
+    /// The arcs, sorted by `start`.
+    pub fn arcs(&self) -> &[Arc] {
+        &self.arcs[..self.len]
+    }
+    /// Number of arcs.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    /// Whether no angle is feasible.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+    /// Whether `phi` (radians, any value: it is wrapped) is in the set.
+    pub fn contains(&self, phi: f64) -> bool {
+        let p = wrap_angle(phi);
+        self.arcs().iter().any(|a| a.contains(p))
+            || (p == PI && self.arcs().first().is_some_and(|a| a.start <= -PI))
+    }
+    /// Total length, radians.
+    pub fn measure(&self) -> f64 {
+        self.arcs().iter().map(Arc::len).sum()
+    }
+    /// The angle of smallest `|phi|` in the set (`+phi` on a tie), with the
+    /// arc it lies on.
+    pub fn nearest_to_zero(&self) -> Option<(f64, Arc)> {
+        let mut best: Option<(f64, Arc)> = None;
+        for a in self.arcs() {
+            let p = if a.contains(0.0) {
+                0.0
+            } else if a.start > 0.0 {
+                a.start
+            } else {
+                a.end
+            };
+            let better = match best {
+                None => true,
+                Some((b, _)) => p.abs() < b.abs() || (p.abs() == b.abs() && p > b),
+            };
+            if better {
+                best = Some((p, *a));
+            }
+        }
+        best
+    }
+
+    fn push(&mut self, a: Arc) {
+        // Capacity is proven by the root count (see MAX_ARCS); a full set
+        // keeps its arcs rather than panic.
+        if self.len < MAX_ARCS {
+            self.arcs[self.len] = a;
+            self.len += 1;
+        }
+    }
+
+    /// The union of two sets.
+    pub fn union(&self, other: &SwivelSet) -> SwivelSet {
+        // Merge the two sorted lists, then fuse overlapping arcs.
+        let mut out = SwivelSet::EMPTY;
+        let (a, b) = (self.arcs(), other.arcs());
+        let (mut i, mut j) = (0, 0);
+        while i < a.len() || j < b.len() {
+            let next = if j >= b.len() || (i < a.len() && a[i].start <= b[j].start) {
+                i += 1;
+                a[i - 1]
+            } else {
+                j += 1;
+                b[j - 1]
+            };
+            match out.len.checked_sub(1).map(|k| &mut out.arcs[k]) {
+                Some(last) if next.start <= last.end => {
+                    if next.end > last.end {
+                        last.end = next.end;
+                        last.end_bound = next.end_bound;
+                    }
+                }
+                _ => out.push(next),
+            }
+        }
+        out
+    }
+}
+
+/// The feasible swivel sets of a target: one per elbow branch (`t4 >= 0`
+/// as the solver computes it at swivel 0, and its flip `(t3 + pi, -t4,
+/// t5 + pi)`), and their union, the angles at which [`crate::ik`] finds a
+/// solution within the limits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeasibleSwivels {
+    /// `[branch t4 >= 0, flipped branch]`.
+    pub branches: [SwivelSet; 2],
+    /// Their union.
+    pub union: SwivelSet,
+}
+
+/// `a sin(phi) + b cos(phi) + c`.
+#[derive(Debug, Clone, Copy, Default)]
+struct Form {
+    a: f64,
+    b: f64,
+    c: f64,
+}
+
+impl Form {
+    #[inline]
+    fn at(&self, s: f64, c: f64) -> f64 {
+        self.a * s + self.b * c + self.c
+    }
+    fn neg(self) -> Form {
+        Form {
+            a: -self.a,
+            b: -self.b,
+            c: -self.c,
+        }
+    }
+    fn lin(self, x: f64, other: Form, y: f64) -> Form {
+        Form {
+            a: self.a * x + other.a * y,
+            b: self.b * x + other.b * y,
+            c: self.c * x + other.c * y,
+        }
+    }
+    /// The roots as points `(cos phi, sin phi)` on the unit circle: with
+    /// `r^2 = a^2 + b^2`, `(x, y) = (-c (b, a) +/- sqrt(r^2 - c^2) (a, -b)) / r^2`
+    /// satisfy `a y + b x + c = 0` and `x^2 + y^2 = 1` (none, one or two).
+    fn points(&self) -> impl Iterator<Item = (f64, f64)> {
+        let r2 = self.a * self.a + self.b * self.b;
+        let scale = r2.max(self.c * self.c);
+        let disc = r2 - self.c * self.c;
+        let valid = r2 > 1e-28 * scale && scale.is_finite() && disc >= -1e-15 * r2;
+        let q = crate::math::sqrt(disc.max(0.0));
+        let (x0, y0) = (-self.c * self.b / r2, -self.c * self.a / r2);
+        let (dx, dy) = (q * self.a / r2, -q * self.b / r2);
+        let n = if !valid {
+            0
+        } else if q == 0.0 {
+            1
+        } else {
+            2
+        };
+        [(x0 + dx, y0 + dy), (x0 - dx, y0 - dy)].into_iter().take(n)
+    }
+}
+
+/// `Rot(u, phi) v` as three forms.
+fn rotated(u: &Vec3, v: &Vec3) -> [Form; 3] {
+    let uv = u.dot(v);
+    let x = u.cross(v);
+    core::array::from_fn(|i| Form {
+        a: x[i],
+        b: v[i] - uv * u[i],
+        c: uv * u[i],
+    })
+}
+
+/// `(Rot(u, phi) w) . k` as a form.
+fn rotated_dot(u: &Vec3, w: &Vec3, k: &Vec3) -> Form {
+    let uw = u.dot(w);
+    let uk = u.dot(k);
+    Form {
+        a: u.cross(w).dot(k),
+        b: w.dot(k) - uw * uk,
+        c: uw * uk,
+    }
+}
+
+/// Most limit roots: six swivel-dependent joints, two limits, two roots,
+/// and a wrap crossing per tangent joint whose limits reach past `+/-pi`.
+const MAX_ROOTS: usize = 6 * 2 * 2 + 5 * 2;
+
+/// The joint angles of one target as functions of the swivel (right-arm
+/// frame; mirrored inputs for the left arm), both elbow branches.
+///
+/// `f` holds, in order: `n1, d1` (t1 = atan2), `s2` (sin t2), `n3, d3`,
+/// `n5, d5`, `s6`, `n7, d7`; the flipped branch negates `n3, d3, n5, d5`
+/// and t4. The roots of a tangent limit `n cos L - d sin L = 0` are the
+/// swivels where the direction `(d, n)` points at `L` or at `L + pi`, so
+/// one equation serves both branches.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SwivelMap {
+    f: [Form; 10],
+    t4: f64,
+    n: usize,
+}
+
+/// One joint's limit test, precomputed.
+#[derive(Debug, Clone, Copy)]
+struct Test {
+    lo: f64,
+    hi: f64,
+    /// `(cos, sin)` of the limits.
+    lo_cs: (f64, f64),
+    hi_cs: (f64, f64),
+    /// 0: width within pi; 1: wider; 2: limits past +/-pi (use atan2).
+    kind: u8,
+    /// For sine joints: the sines of the clamped limits.
+    s_lo: f64,
+    s_hi: f64,
+}
+
+impl Test {
+    /// The tests of all seven joints: the 14 limits' sines and cosines in
+    /// one vectorised pass.
+    fn all(lim: &Shrunk) -> [Test; 7] {
+        let mut x = [0.0; 16];
+        x[..7].copy_from_slice(&lim.lower);
+        x[8..15].copy_from_slice(&lim.upper);
+        let (s, c) = crate::math::sin_cos_n(&x);
+        core::array::from_fn(|i| {
+            let (lo, hi) = (lim.lower[i], lim.upper[i]);
+            let kind = if lo < -PI || hi > PI {
+                2
+            } else if hi - lo <= PI {
+                0
+            } else {
+                1
+            };
+            // Sine joints live in [-pi/2, pi/2]: clamp the limits there.
+            let s_lo = if lo > PI / 2.0 {
+                2.0
+            } else if lo < -PI / 2.0 {
+                -1.0
+            } else {
+                s[i]
+            };
+            let s_hi = if hi < -PI / 2.0 {
+                -2.0
+            } else if hi > PI / 2.0 {
+                1.0
+            } else {
+                s[8 + i]
+            };
+            Test {
+                lo,
+                hi,
+                lo_cs: (c[i], s[i]),
+                hi_cs: (c[8 + i], s[8 + i]),
+                kind,
+                s_lo,
+                s_hi,
+            }
+        })
+    }
+
+    /// Whether `atan2(n, d)` is within the limits (the solver's snap
+    /// tolerance counts as inside).
+    #[inline]
+    fn tangent(&self, n: f64, d: f64) -> bool {
+        if self.lo > self.hi {
+            return false;
+        }
+        let tol = (n.abs() + d.abs()) * LIMIT_SNAP;
+        // cross(L, v) for v = (d, n): |v| sin(angle from L to v).
+        let from_lo = self.lo_cs.0 * n - self.lo_cs.1 * d;
+        let to_hi = d * self.hi_cs.1 - n * self.hi_cs.0;
+        match self.kind {
+            0 => from_lo >= -tol && to_hi >= -tol,
+            1 => !(to_hi < -tol && from_lo < -tol),
+            _ => {
+                let t = atan2(n, d);
+                self.lo - LIMIT_SNAP <= t && t <= self.hi + LIMIT_SNAP
+            }
+        }
+    }
+
+    #[inline]
+    fn sine(&self, s: f64) -> bool {
+        self.s_lo - LIMIT_SNAP <= s && s <= self.s_hi + LIMIT_SNAP && self.lo <= self.hi
+    }
+
+    #[inline]
+    fn constant(&self, v: f64) -> bool {
+        self.lo - LIMIT_SNAP <= v && v <= self.hi + LIMIT_SNAP
+    }
+}
+
+impl SwivelMap {
+    /// From the circle and the swivel-0 candidate (right-arm frame).
+    pub(crate) fn new(circle: &ElbowCircle, cand0: &Candidates, k: Option<&Mat3>) -> SwivelMap {
+        let u = circle.axis;
+        let (s, c) = cand0.sin_cos_a;
+        let [e0, e1, e2, w1, w2] = upper_frames(s, c);
+        let re0 = rotated(&u, &e0);
+        let re1 = rotated(&u, &e1);
+        let re2 = rotated(&u, &e2);
+        let mut f = [Form::default(); 10];
+        f[0] = re2[1].neg();
+        f[1] = re2[2];
+        f[2] = re2[0];
+        f[3] = re1[0].neg();
+        f[4] = re0[0];
+        let n = match k {
+            Some(k) => {
+                let kc = |j: usize| Vec3::new(k[(0, j)], k[(1, j)], k[(2, j)]);
+                let (k0, k1, k2) = (kc(0), kc(1), kc(2));
+                f[5] = rotated_dot(&u, &w1, &k0);
+                f[6] = rotated_dot(&u, &e0, &k0);
+                f[7] = rotated_dot(&u, &w2, &k0).neg();
+                f[8] = rotated_dot(&u, &w2, &k1);
+                f[9] = rotated_dot(&u, &w2, &k2);
+                7
+            }
+            None => 4,
+        };
+        SwivelMap {
+            f,
+            t4: atan2(s[3], c[3]),
+            n,
+        }
+    }
+
+    /// The joint values of a branch at `phi` (first `n` meaningful), from
+    /// one vectorised `atan2` pass.
+    pub(crate) fn values(&self, branch: usize, phi: f64) -> [f64; 7] {
+        let (s, c) = sin_cos(phi);
+        let v: [f64; 10] = core::array::from_fn(|i| self.f[i].at(s, c));
+        let g = if branch == 0 { 1.0 } else { -1.0 };
+        let cos_of = |x: f64| crate::math::sqrt((1.0 - x * x).max(0.0));
+        let y = [v[0], v[2], g * v[3], 0.0, g * v[5], v[7], v[8], 0.0];
+        let x = [
+            v[1],
+            cos_of(v[2]),
+            g * v[4],
+            1.0,
+            g * v[6],
+            cos_of(v[7]),
+            v[9],
+            1.0,
+        ];
+        let t = atan2_n(&y, &x);
+        [t[0], t[1], t[2], g * self.t4, t[4], t[5], t[6]]
+    }
+
+    /// Both branches' feasibility at each of `m` swivels given by their
+    /// sines and cosines.
+    fn feasible_at(&self, tests: &[Test; 7], s: f64, c: f64) -> [bool; 2] {
+        let v: [f64; 10] = core::array::from_fn(|i| self.f[i].at(s, c));
+        let common = tests[0].tangent(v[0], v[1]) && tests[1].sine(v[2]);
+        let common =
+            common && (self.n < 7 || (tests[5].sine(v[7]) && tests[6].tangent(v[8], v[9])));
+        if !common {
+            return [false; 2];
+        }
+        let branch = |g: f64| {
+            tests[2].tangent(g * v[3], g * v[4])
+                && tests[3].constant(g * self.t4)
+                && (self.n < 7 || tests[4].tangent(g * v[5], g * v[6]))
+        };
+        [branch(1.0), branch(-1.0)]
+    }
+
+    /// Both branches and the union.
+    pub(crate) fn sets(&self, lim: &Shrunk) -> FeasibleSwivels {
+        let tests = Test::all(lim);
+        // Every limit's roots as points (cos, sin) on the unit circle,
+        // tagged with the joint and side; one atan2 pass gives the angles.
+        let mut ys = [0.0; MAX_ROOTS];
+        let mut xs = [1.0; MAX_ROOTS];
+        let mut tags = [Bound::default(); MAX_ROOTS];
+        let mut m = 0;
+        let mut add = |eq: Form, tag: Bound| {
+            for (x, y) in eq.points() {
+                if m < MAX_ROOTS {
+                    xs[m] = x;
+                    ys[m] = y;
+                    tags[m] = tag;
+                    m += 1;
+                }
+            }
+        };
+        // (joint index, form index of n or s, tangent?)
+        let joints: [(usize, usize, bool); 6] = [
+            (0, 0, true),
+            (1, 2, false),
+            (2, 3, true),
+            (4, 5, true),
+            (5, 7, false),
+            (6, 8, true),
+        ];
+        for &(j, fi, tangent) in &joints {
+            if j >= self.n {
+                continue;
+            }
+            let t = &tests[j];
+            for (upper, l, (cl, sl)) in [(false, t.lo, t.lo_cs), (true, t.hi, t.hi_cs)] {
+                let tag = Bound {
+                    joint: (j + 1) as u8,
+                    upper,
+                };
+                if tangent {
+                    add(self.f[fi].lin(cl, self.f[fi + 1], -sl), tag);
+                } else {
+                    let v = if upper { t.s_hi } else { t.s_lo };
+                    let g = self.f[fi];
+                    if v.abs() <= 1.0 {
+                        add(Form { c: g.c - v, ..g }, tag);
+                    }
+                    let _ = l;
+                }
+            }
+            if tangent && t.kind == 2 {
+                // The crossing of +/-pi is a boundary too.
+                add(
+                    self.f[fi],
+                    Bound {
+                        joint: (j + 1) as u8,
+                        upper: t.hi > PI,
+                    },
+                );
+            }
+        }
+        let ang = atan2_n(&ys, &xs);
+        let mut roots = [(0.0f64, Bound::default()); MAX_ROOTS];
+        for i in 0..m {
+            // atan2 gives (-pi, pi]: -0 and pi stay as they are.
+            roots[i] = (ang[i], tags[i]);
+        }
+        let roots = &mut roots[..m];
+        roots.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        if roots.is_empty() {
+            let f = self.feasible_at(&tests, 0.0, 1.0);
+            let pick = |ok: bool| {
+                if ok {
+                    SwivelSet::full()
+                } else {
+                    SwivelSet::EMPTY
+                }
+            };
+            let (a, b) = (pick(f[0]), pick(f[1]));
+            return FeasibleSwivels {
+                branches: [a, b],
+                union: a.union(&b),
+            };
+        }
+        // Feasibility in the middle of each sub-arc: between consecutive
+        // roots, and the one through pi (index m - 1), in one sine/cosine
+        // pass.
+        let mut mids = [0.0; MAX_ROOTS];
+        for i in 0..m {
+            mids[i] = if i + 1 < m {
+                0.5 * (roots[i].0 + roots[i + 1].0)
+            } else {
+                wrap_angle(0.5 * (roots[m - 1].0 + roots[0].0 + 2.0 * PI))
+            };
+        }
+        let (ms, mc) = crate::math::sin_cos_n(&mids);
+        let mut ok = [[false; 2]; MAX_ROOTS];
+        for i in 0..m {
+            // A zero-width sub-arc (a double root) has no inside.
+            let empty = i + 1 < m && roots[i + 1].0 <= roots[i].0;
+            ok[i] = if empty {
+                [false; 2]
+            } else {
+                self.feasible_at(&tests, ms[i], mc[i])
+            };
+        }
+        let a = assemble(roots, &ok, 0);
+        let b = assemble(roots, &ok, 1);
+        FeasibleSwivels {
+            branches: [a, b],
+            union: a.union(&b),
+        }
+    }
+}
+
+/// The arcs of one branch from the sorted roots and the feasibility of the
+/// sub-arcs after each root (the last one wraps through pi).
+fn assemble(roots: &[(f64, Bound)], ok: &[[bool; 2]], branch: usize) -> SwivelSet {
+    let m = roots.len();
+    let wrap = Bound::default();
+    let mut out = SwivelSet::EMPTY;
+    let wrap_ok = ok[m - 1][branch];
+    if wrap_ok {
+        out.push(Arc {
+            start: -PI,
+            end: roots[0].0,
+            start_bound: wrap,
+            end_bound: roots[0].1,
+        });
+    }
+    for i in 0..m - 1 {
+        if !ok[i][branch] {
+            continue;
+        }
+        let (a, b) = (roots[i], roots[i + 1]);
+        match out.len.checked_sub(1).map(|k| &mut out.arcs[k]) {
+            // Touching the previous feasible arc: the root between them is
+            // a tangency, not a boundary.
+            Some(prev) if prev.end == a.0 => {
+                prev.end = b.0;
+                prev.end_bound = b.1;
+            }
+            _ => out.push(Arc {
+                start: a.0,
+                end: b.0,
+                start_bound: a.1,
+                end_bound: b.1,
+            }),
+        }
+    }
+    if wrap_ok {
+        let last = roots[m - 1];
+        match out.len.checked_sub(1).map(|k| &mut out.arcs[k]) {
+            Some(prev) if prev.end == last.0 && prev.start > -PI => {
+                prev.end = PI;
+                prev.end_bound = wrap;
+            }
+            Some(prev) if prev.end == last.0 => {
+                // The wrap arc itself reached the last root: every sub-arc
+                // is feasible, the whole circle.
+                prev.end = PI;
+                prev.end_bound = wrap;
+            }
+            _ => {
+                if last.0 < PI {
+                    out.push(Arc {
+                        start: last.0,
+                        end: PI,
+                        start_bound: last.1,
+                        end_bound: wrap,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Joint limits shrunk by a margin.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Shrunk {
+    pub lower: [f64; 7],
+    pub upper: [f64; 7],
+}
+
+impl Shrunk {
+    pub(crate) fn new(lim: &JointLimits, margin: f64) -> Shrunk {
+        Shrunk {
+            lower: lim.lower.map(|v| v + margin),
+            upper: lim.upper.map(|v| v - margin),
+        }
+    }
+    pub(crate) fn as_limits(&self) -> JointLimits {
+        JointLimits {
+            lower: self.lower,
+            upper: self.upper,
+        }
+    }
+}
+
+fn check_margin(margin: f64) -> Result<()> {
+    if margin.is_finite() && margin >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter {
+            name: "margin",
+            value: margin,
+            reason: "must be finite and not negative",
+        })
+    }
+}
+
+/// The exact set of swivel angles at which all seven joints (or joints 1-4
+/// with `rotation = None`) are within their limits shrunk by `margin`
+/// (radians), for a hand (or wrist) target and hand rotation `K` in the
+/// arm's shoulder frame: per elbow branch and their union. With
+/// `rotation = None`, `position` is the wrist point and only joints 1-4
+/// count. An arm without limits gives the whole circle.
+///
+/// The boundaries are the closed-form roots of each limit (see the module
+/// docs), so an arc of any width is found; each arc end names the joint
+/// and limit that bound it. The angles are those of [`crate::Swivel::Angle`]
+/// (mirrored for the left arm like every swivel).
+///
+/// # Errors
+/// As [`crate::ik`] for the target ([`Error::NonFinite`],
+/// [`Error::NotARotation`], [`Error::Unreachable`], [`Error::Singular`]);
+/// [`Error::InvalidParameter`] for a negative or non-finite `margin`.
+pub fn feasible_swivels(
+    arm: &Arm,
+    target: Target,
+    position: &Vec3,
+    rotation: Option<&Mat3>,
+    margin: f64,
+) -> Result<FeasibleSwivels> {
+    check_margin(margin)?;
+    let p = prepare(arm, target, position, rotation)?;
+    let Some(lim) = arm.limits() else {
+        let full = SwivelSet::full();
+        return Ok(FeasibleSwivels {
+            branches: [full, full],
+            union: full,
+        });
+    };
+    let shrunk = Shrunk::new(lim, margin);
+    Ok(p.map().sets(&shrunk))
+}
+
+/// One IK solution of [`ik_all`].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Choice {
+    /// The seven angles, each in `(-pi, pi]`.
+    pub q: Joints,
+    /// Whether all seven are within the arm's limits.
+    pub within_limits: bool,
+    /// Largest error of its forward kinematics against the target: the
+    /// prehension (or wrist) point's distance, metres, and the largest
+    /// entry of the rotation's difference, whichever is larger.
+    pub fk_error: f64,
+}
+
+/// Every IK solution at one swivel angle, in a fixed-capacity list.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Solutions {
+    len: usize,
+    items: [Choice; 8],
+}
+
+impl Solutions {
+    /// The solutions: elbow branch `(t3, t4)` / `(t3 + pi, -t4)`, each with
+    /// the shoulder's second branch `(t1 + pi, pi - t2, t3 + pi)` and the
+    /// wrist flip `(t5 + pi, pi - t6, t7 + pi)`: eight, in the order
+    /// (elbow, shoulder, wrist) as binary digits, the solver's own answer
+    /// (or its flipped branch) first.
+    pub fn as_slice(&self) -> &[Choice] {
+        &self.items[..self.len]
+    }
+    /// Number of solutions.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+}
+
+/// Every IK solution of a hand (or wrist) pose at swivel `phi`: both elbow
+/// branches, the shoulder's second branch and the wrist flip (eight
+/// postures putting the hand at the same pose), each checked by forward
+/// kinematics and flagged within the limits or not.
+///
+/// # Errors
+/// As [`crate::ik`], and [`Error::NonFinite`] for a non-finite `phi`.
+pub fn ik_all(
+    arm: &Arm,
+    target: Target,
+    position: &Vec3,
+    rotation: &Mat3,
+    phi: f64,
+) -> Result<Solutions> {
+    if !phi.is_finite() {
+        return Err(Error::NonFinite { what: "swivel" });
+    }
+    let p = prepare(arm, target, position, Some(rotation))?;
+    let cand = p.candidates(phi);
+    let mut out = Solutions::default();
+    for elbow in 0..2 {
+        let base = cand.q[elbow];
+        for shoulder in 0..2 {
+            for wrist in 0..2 {
+                let mut q = base;
+                if shoulder == 1 {
+                    q[0] += PI;
+                    q[1] = PI - q[1];
+                    q[2] += PI;
+                }
+                if wrist == 1 {
+                    q[4] += PI;
+                    q[5] = PI - q[5];
+                    q[6] += PI;
+                }
+                let q = Joints::from(q.map(|v| wrap_angle(wrap_angle(v))));
+                let fk_error = p.fk_error(arm, &q)?;
+                out.items[out.len] = Choice {
+                    q,
+                    within_limits: crate::within_limits(arm, &q),
+                    fk_error,
+                };
+                out.len += 1;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The IK solution within the limits nearest to `seed` in weighted joint
+/// distance `sum w_i d_i^2` (`d_i` the wrapped difference of joint i),
+/// over every feasible swivel of both elbow branches, with the branch and
+/// the swivel. Deterministic: each feasible arc is sampled (at least every
+/// 0.1 rad, and at the seed's own swivel) and the best sample refined by
+/// golden-section search (48 steps: to about 1e-10 rad).
+pub(crate) fn nearest(
+    p: &Prepared,
+    sets: &FeasibleSwivels,
+    seed: &Joints,
+    weights: &Joints,
+) -> Option<(f64, usize, Arc)> {
+    let map = p.map();
+    let seed_phi = p.swivel_of(seed);
+    let cost = |branch: usize, phi: f64| -> f64 {
+        let v = map.values(branch, phi);
+        (0..map.n)
+            .map(|i| {
+                let d = wrap_angle(wrap_angle(v[i] - seed[i]));
+                weights[i] * d * d
+            })
+            .sum()
+    };
+    let mut best: Option<(f64, f64, usize, Arc)> = None; // (cost, phi, branch, arc)
+    for (branch, set) in sets.branches.iter().enumerate() {
+        for arc in set.arcs() {
+            let n = libm::ceil(arc.len() / 0.1).clamp(1.0, 64.0) as usize;
+            let mut consider = |phi: f64| {
+                let phi = phi.clamp(arc.start, arc.end);
+                let c = cost(branch, phi);
+                if best.is_none_or(|b| c < b.0) {
+                    best = Some((c, phi, branch, *arc));
+                }
+            };
+            for k in 0..=n {
+                consider(arc.start + arc.len() * (k as f64 / n as f64));
+            }
+            if let Some(sp) = seed_phi
+                && arc.contains(sp)
+            {
+                consider(sp);
+            }
+        }
+    }
+    let (_, phi0, branch, arc) = best?;
+    // Refine on the arc that holds the best sample.
+    let h = (arc.len() / 64.0).max(0.1);
+    let (mut lo, mut hi) = ((phi0 - h).max(arc.start), (phi0 + h).min(arc.end));
+    const G: f64 = 0.618_033_988_749_894_9;
+    let mut x1 = hi - G * (hi - lo);
+    let mut x2 = lo + G * (hi - lo);
+    let (mut f1, mut f2) = (cost(branch, x1), cost(branch, x2));
+    for _ in 0..48 {
+        if f1 <= f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - G * (hi - lo);
+            f1 = cost(branch, x1);
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + G * (hi - lo);
+            f2 = cost(branch, x2);
+        }
+    }
+    let refined = 0.5 * (lo + hi);
+    let phi = if cost(branch, refined) <= cost(branch, phi0) {
+        refined
+    } else {
+        phi0
+    };
+    Some((phi.clamp(arc.start, arc.end), branch, arc))
+}
+
+/// A target prepared in the right arm's frame.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Prepared {
+    pub circle: ElbowCircle,
+    pub wrist: Vec3,
+    pub k: Option<Mat3>,
+    /// The caller's target (in its own arm's frame) for the FK check.
+    pub position: Vec3,
+    pub target: Target,
+    pub rotation: Option<Mat3>,
+}
+
+impl Prepared {
+    pub(crate) fn candidates(&self, phi: f64) -> Candidates {
+        Candidates::at(&self.circle, &self.wrist, phi, self.k.as_ref())
+    }
+
+    pub(crate) fn map(&self) -> SwivelMap {
+        SwivelMap::new(&self.circle, &self.candidates(0.0), self.k.as_ref())
+    }
+
+    /// The swivel of a posture's elbow on this target's circle (right-arm
+    /// frame), if the posture's elbow lies off the circle's axis.
+    fn swivel_of(&self, q: &Joints) -> Option<f64> {
+        let t = crate::kinematics::Trig::new(q);
+        let [_, _, e2, _, _] = upper_frames(
+            [t.s[0], t.s[1], t.s[2], t.s[3]],
+            [t.c[0], t.c[1], t.c[2], t.c[3]],
+        );
+        // Elbow direction -e2 (unit); mirrored posture for the left arm is
+        // the same angles, so the right-arm frame applies directly.
+        let e = -e2;
+        let c = &self.circle;
+        let x = e.dot(&c.lowest);
+        let y = e.dot(&c.binormal);
+        (x.abs() + y.abs() > 1e-12).then(|| atan2(y, x))
+    }
+
+    /// FK error of `q` against the caller's target.
+    fn fk_error(&self, arm: &Arm, q: &Joints) -> Result<f64> {
+        let pose = crate::fk(arm, q)?;
+        let point = match self.target {
+            Target::Hand => pose.hand,
+            Target::Wrist => pose.wrist,
+        };
+        let mut e = (point - self.position).norm();
+        if let Some(r) = &self.rotation {
+            e = e.max((pose.hand_rotation - r).amax());
+        }
+        Ok(e)
+    }
+}
+
+pub(crate) fn prepare_right(
+    arm: &Arm,
+    target: Target,
+    position: &Vec3,
+    rotation: Option<&Mat3>,
+    wrist: &Vec3,
+    circle: ElbowCircle,
+) -> Prepared {
+    let left = arm.side() == Side::Left;
+    Prepared {
+        circle,
+        wrist: *wrist,
+        k: rotation.map(|r| {
+            if left {
+                crate::math::mirror_rotation(r)
+            } else {
+                *r
+            }
+        }),
+        position: *position,
+        target,
+        rotation: rotation.copied(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn form_roots_are_roots() {
+        for (a, b, c) in [
+            (1.0, 0.0, 0.0),
+            (0.3, -0.7, 0.2),
+            (0.0, 1.0, -0.999_999),
+            (2.0, 1.0, 3.0),
+            (1e-3, 2e-3, -1e-3),
+        ] {
+            let f = Form { a, b, c };
+            let mut n = 0;
+            for (x, y) in f.points() {
+                let phi = atan2(y, x);
+                let (s, co) = sin_cos(phi);
+                assert!(f.at(s, co).abs() < 1e-12, "{a} {b} {c}: {phi}");
+                assert!(phi > -PI && phi <= PI);
+                n += 1;
+            }
+            if (a * a + b * b) < c * c {
+                assert_eq!(n, 0);
+            } else {
+                assert!(n >= 1);
+            }
+        }
+    }
+
+    #[test]
+    fn union_merges_overlaps() {
+        let mut a = SwivelSet::EMPTY;
+        a.push(Arc {
+            start: -1.0,
+            end: 0.5,
+            ..Arc::default()
+        });
+        let mut b = SwivelSet::EMPTY;
+        b.push(Arc {
+            start: 0.2,
+            end: 1.0,
+            ..Arc::default()
+        });
+        b.push(Arc {
+            start: 2.0,
+            end: 3.0,
+            ..Arc::default()
+        });
+        let u = a.union(&b);
+        assert_eq!(u.len(), 2);
+        assert_eq!((u.arcs()[0].start, u.arcs()[0].end), (-1.0, 1.0));
+        assert!(u.contains(2.5) && !u.contains(1.5));
+        assert_eq!(u.nearest_to_zero().unwrap().0, 0.0);
+    }
+}

@@ -1,0 +1,589 @@
+//! The exact feasible swivel set: the lowest feasible elbow solves every
+//! posture drawn inside the limits and is never higher than it; membership
+//! agrees with the solver sampled densely; each boundary puts its joint on
+//! its limit; narrow arcs are found; every IK solution; IK that follows a
+//! seed; the binding limit when nothing is feasible.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use common::{DEG, Rng, rot_err};
+use melarm::{
+    Arm, Error, FeasibleSwivels, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3,
+    feasible_swivels, fk, ik, ik_all, potential_energy,
+};
+
+/// How many source postures per arm the coverage test draws; the release
+/// run of `scripts/test` sets `MELARM_COVERAGE=1000000`.
+fn coverage_count() -> usize {
+    std::env::var("MELARM_COVERAGE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20_000)
+}
+
+#[test]
+fn lowest_feasible_solves_every_in_limit_posture_and_is_never_higher() {
+    let n = coverage_count();
+    for side in [Side::Right, Side::Left] {
+        let arm = Arm::melarm(side);
+        let lim = *arm.limits().unwrap();
+        let mut rng = Rng::new(77 + side as u64);
+        let (mut worst_p, mut worst_r, mut worst_u) = (0.0f64, 0.0f64, f64::NEG_INFINITY);
+        for i in 0..n {
+            let q0 = rng.joints_in(&lim);
+            let pose = fk(&arm, &q0).unwrap();
+            let sol = ik(
+                &arm,
+                Target::Hand,
+                &pose.hand,
+                &pose.hand_rotation,
+                Swivel::LOWEST_FEASIBLE,
+            )
+            .unwrap_or_else(|e| panic!("{side:?} item {i}: {q0:?} -> {e}"));
+            assert!(
+                melarm::within_limits(&arm, &sol.q),
+                "{side:?} {i}: {:?}",
+                sol.q
+            );
+            let p = fk(&arm, &sol.q).unwrap();
+            worst_p = worst_p.max((p.hand - pose.hand).norm());
+            worst_r = worst_r.max(rot_err(&p.hand_rotation, &pose.hand_rotation));
+            let du = potential_energy(&arm, &sol.q).unwrap() - potential_energy(&arm, &q0).unwrap();
+            worst_u = worst_u.max(du);
+            assert!(
+                du <= 1e-9,
+                "{side:?} {i}: {du} J higher than the source {q0:?}"
+            );
+        }
+        eprintln!(
+            "{side:?}: {n} postures, all solved; worst position {worst_p:.1e} m, rotation \
+             {worst_r:.1e}, energy above the source {worst_u:.1e} J"
+        );
+        assert!(worst_p < 1e-9 && worst_r < 1e-9);
+    }
+}
+
+/// Whether the solver finds a posture within the limits at `phi`.
+fn solver_ok(arm: &Arm, h: &Vec3, k: &Mat3, phi: f64) -> bool {
+    ik(arm, Target::Hand, h, k, Swivel::Angle(phi)).is_ok()
+}
+
+fn random_target(rng: &mut Rng, arm: &Arm) -> (Vec3, Mat3) {
+    // Half from postures inside the limits (feasible somewhere), half from
+    // anywhere (often infeasible, often narrow).
+    let q = if rng.unit() < 0.5 {
+        rng.joints_in(arm.limits().unwrap())
+    } else {
+        rng.joints_any()
+    };
+    let p = fk(arm, &q).unwrap();
+    (p.hand, p.hand_rotation)
+}
+
+fn distance_to_boundary(sets: &FeasibleSwivels, phi: f64) -> f64 {
+    let mut d = f64::INFINITY;
+    for set in sets.branches.iter().chain([&sets.union]) {
+        for a in set.arcs() {
+            d = d.min((phi - a.start).abs()).min((phi - a.end).abs());
+        }
+    }
+    d
+}
+
+#[test]
+fn membership_agrees_with_the_solver_sampled_densely() {
+    // `scripts/test` runs the full check: 10,000 targets, 100,000 swivels
+    // each (MELARM_BRUTE_TARGETS, MELARM_BRUTE_SAMPLES).
+    let env = |k: &str, d: usize| {
+        std::env::var(k)
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(d)
+    };
+    let targets = env("MELARM_BRUTE_TARGETS", 300);
+    let samples = env("MELARM_BRUTE_SAMPLES", 10_000);
+    let mut rng = Rng::new(5);
+    let cases: Vec<(Side, Vec3, Mat3)> = (0..targets)
+        .map(|t| {
+            let side = if t % 2 == 0 { Side::Right } else { Side::Left };
+            let (h, k) = random_target(&mut rng, &Arm::melarm(side));
+            (side, h, k)
+        })
+        .collect();
+    // Two threads: the machine's two cores.
+    let check = |part: &[(Side, Vec3, Mat3)]| -> (usize, usize) {
+        let (mut checked, mut narrow) = (0usize, 0usize);
+        for (t, (side, h, k)) in part.iter().enumerate() {
+            let arm = Arm::melarm(*side);
+            let Ok(sets) = feasible_swivels(&arm, Target::Hand, h, Some(k), 0.0) else {
+                continue;
+            };
+            narrow += sets.union.arcs().iter().filter(|a| a.len() < DEG).count();
+            for i in 0..samples {
+                let phi = -PI + (i as f64 + 0.5) * (2.0 * PI / samples as f64);
+                if distance_to_boundary(&sets, phi) <= 1e-9 {
+                    continue;
+                }
+                assert_eq!(
+                    sets.union.contains(phi),
+                    solver_ok(&arm, h, k, phi),
+                    "{side:?} target {t} at phi {phi}: {:?}",
+                    sets.union.arcs()
+                );
+                checked += 1;
+            }
+        }
+        (checked, narrow)
+    };
+    let (a, b) = cases.split_at(cases.len() / 2);
+    let (ra, rb) = std::thread::scope(|s| {
+        let ha = s.spawn(|| check(a));
+        let hb = s.spawn(|| check(b));
+        (ha.join().unwrap(), hb.join().unwrap())
+    });
+    eprintln!(
+        "{} targets x {samples} swivels: {} samples agree; {} arcs narrower than a degree",
+        targets,
+        ra.0 + rb.0,
+        ra.1 + rb.1
+    );
+}
+
+#[test]
+fn every_boundary_puts_its_joint_on_its_limit() {
+    let mut rng = Rng::new(6);
+    let mut seen = [0usize; 7];
+    for t in 0..2000 {
+        let side = if t % 2 == 0 { Side::Right } else { Side::Left };
+        let arm = Arm::melarm(side);
+        let lim = *arm.limits().unwrap();
+        let (h, k) = random_target(&mut rng, &arm);
+        let Ok(sets) = feasible_swivels(&arm, Target::Hand, &h, Some(&k), 0.0) else {
+            continue;
+        };
+        for (branch, set) in sets.branches.iter().enumerate() {
+            for a in set.arcs() {
+                for (phi, b) in [(a.start, a.start_bound), (a.end, a.end_bound)] {
+                    if b.joint == 0 {
+                        continue;
+                    }
+                    let j = (b.joint - 1) as usize;
+                    // The solver's posture of that branch at the boundary.
+                    let all = ik_all(&arm, Target::Hand, &h, &k, phi).unwrap();
+                    let q = all.as_slice()[branch * 4].q;
+                    let l = if b.upper { lim.upper[j] } else { lim.lower[j] };
+                    assert!(
+                        (q[j] - l).abs() < 1e-12,
+                        "{side:?} target {t}: joint {} at {} vs limit {l}",
+                        b.joint,
+                        q[j]
+                    );
+                    seen[j] += 1;
+                }
+            }
+        }
+    }
+    eprintln!("boundaries checked per joint: {seen:?}");
+    assert!(seen.iter().filter(|&&n| n > 0).count() >= 5, "{seen:?}");
+}
+
+#[test]
+fn a_feasible_arc_narrower_than_a_hundredth_of_a_degree_is_found() {
+    // Build a target, then set joint 1's limits around its value at one
+    // swivel so that only a sliver of the circle stays feasible.
+    let base = Arm::melarm(Side::Right);
+    let q = Joints::from([0.3, -0.2, 0.4, 0.8, -0.3, 0.2, 0.1]);
+    let pose = fk(&base, &q).unwrap();
+    let open = JointLimits {
+        lower: [-PI; 7],
+        upper: [PI; 7],
+    };
+    // How fast t1 moves with the swivel here.
+    let at = |phi: f64| {
+        ik(
+            &base.without_limits(),
+            Target::Hand,
+            &pose.hand,
+            &pose.hand_rotation,
+            Swivel::Angle(phi),
+        )
+        .unwrap()
+        .q
+    };
+    let phi0 = ik(
+        &base.without_limits(),
+        Target::Hand,
+        &pose.hand,
+        &pose.hand_rotation,
+        Swivel::nearest(q),
+    )
+    .unwrap()
+    .swivel;
+    let rate = (at(phi0 + 1e-6)[0] - at(phi0 - 1e-6)[0]) / 2e-6;
+    let width = 0.005 * DEG; // the arc we want, radians of swivel
+    let mut lim = open;
+    let t1 = at(phi0)[0];
+    let half = 0.5 * width * rate.abs();
+    lim.lower[0] = t1 - half;
+    lim.upper[0] = t1 + half;
+    let params = melarm::ArmParams {
+        limits: Some(lim),
+        ..*base.params()
+    };
+    let arm = Arm::new(params).unwrap();
+    let sets = feasible_swivels(
+        &arm,
+        Target::Hand,
+        &pose.hand,
+        Some(&pose.hand_rotation),
+        0.0,
+    )
+    .unwrap();
+    let arcs = sets.union.arcs();
+    assert!(!arcs.is_empty(), "the narrow arc was missed");
+    let a = arcs.iter().find(|a| a.contains(phi0)).expect("arc at phi0");
+    assert!(a.len() < 0.01 * DEG && a.len() > 0.001 * DEG, "{a:?}");
+    assert_eq!(a.start_bound.joint, 1);
+    // And the lowest feasible elbow lands on it.
+    let sol = ik(
+        &arm,
+        Target::Hand,
+        &pose.hand,
+        &pose.hand_rotation,
+        Swivel::LOWEST_FEASIBLE,
+    )
+    .unwrap();
+    assert!(melarm::within_limits(&arm, &sol.q));
+}
+
+#[test]
+fn a_margin_shrinks_the_set_and_keeps_the_solution_inside() {
+    let arm = Arm::melarm(Side::Right);
+    let lim = *arm.limits().unwrap();
+    let mut rng = Rng::new(8);
+    let margin = 2.0 * DEG;
+    let mut tried = 0;
+    for _ in 0..500 {
+        let q = rng.joints_in(&lim);
+        let p = fk(&arm, &q).unwrap();
+        let full =
+            feasible_swivels(&arm, Target::Hand, &p.hand, Some(&p.hand_rotation), 0.0).unwrap();
+        let inner =
+            feasible_swivels(&arm, Target::Hand, &p.hand, Some(&p.hand_rotation), margin).unwrap();
+        assert!(inner.union.measure() <= full.union.measure() + 1e-12);
+        if let Ok(sol) = ik(
+            &arm,
+            Target::Hand,
+            &p.hand,
+            &p.hand_rotation,
+            Swivel::LowestFeasible { margin },
+        ) {
+            tried += 1;
+            for j in 0..7 {
+                assert!(
+                    sol.q[j] >= lim.lower[j] + margin - 1e-9
+                        && sol.q[j] <= lim.upper[j] - margin + 1e-9,
+                    "joint {} at {} too near its limit",
+                    j + 1,
+                    sol.q[j]
+                );
+            }
+        }
+    }
+    assert!(tried > 100, "{tried}");
+    assert!(matches!(
+        feasible_swivels(&arm, Target::Wrist, &Vec3::new(0.1, 0.5, -0.9), None, -1.0),
+        Err(Error::InvalidParameter { name: "margin", .. })
+    ));
+}
+
+#[test]
+fn ik_all_gives_eight_postures_at_the_same_pose() {
+    let mut rng = Rng::new(9);
+    for side in [Side::Right, Side::Left] {
+        let arm = Arm::melarm(side);
+        for _ in 0..500 {
+            let q = rng.joints_any();
+            let p = fk(&arm, &q).unwrap();
+            let phi = rng.range(-PI, PI);
+            let all = ik_all(&arm, Target::Hand, &p.hand, &p.hand_rotation, phi).unwrap();
+            assert_eq!(all.len(), 8);
+            for (i, c) in all.as_slice().iter().enumerate() {
+                assert!(c.fk_error < 1e-9, "{side:?} solution {i}: {}", c.fk_error);
+                assert_eq!(c.within_limits, melarm::within_limits(&arm, &c.q));
+                assert!(c.q.iter().all(|v| *v > -PI - 1e-12 && *v <= PI + 1e-12));
+            }
+            // The solver's own answer at phi is one of them.
+            if let Ok(sol) = ik(
+                &arm,
+                Target::Hand,
+                &p.hand,
+                &p.hand_rotation,
+                Swivel::Angle(phi),
+            ) {
+                assert!(
+                    all.as_slice().iter().any(|c| (c.q - sol.q).amax() < 1e-12),
+                    "{side:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn nearest_follows_a_path_and_jumps_only_where_the_set_splits() {
+    let (mut jumps, mut fast, mut splits, mut points) = (0, 0, 0, 0);
+    for side in [Side::Right, Side::Left] {
+        let arm = Arm::melarm(side);
+        let mut rng = Rng::new(10 + side as u64);
+        let lim = *arm.limits().unwrap();
+        for _ in 0..20 {
+            // A smooth random path through the workspace: the hand poses of
+            // a quadratic Bezier curve in joint space between three postures
+            // inside the limits (so every pose on it is reachable).
+            let a = rng.joints_in(&lim);
+            let b = rng.joints_in(&lim);
+            let c = rng.joints_in(&lim);
+            let n = 300;
+            let poses: Vec<_> = (0..=n)
+                .map(|i| {
+                    let s = i as f64 / n as f64;
+                    let q = a * (1.0 - s) * (1.0 - s) + b * 2.0 * s * (1.0 - s) + c * s * s;
+                    fk(&arm, &q).unwrap()
+                })
+                .collect();
+            let positions: Vec<Vec3> = poses.iter().map(|p| p.hand).collect();
+            let rotations: Vec<Mat3> = poses.iter().map(|p| p.hand_rotation).collect();
+            let mut out = vec![Ok(melarm::batch::PathPoint::default()); positions.len()];
+            melarm::batch::ik_path(&arm, Target::Hand, &positions, &rotations, &a, &mut out)
+                .unwrap();
+            let pts: Vec<_> = out.iter().map(|r| *r.as_ref().unwrap()).collect();
+            let steps: Vec<f64> = pts.windows(2).map(|w| (w[1].q - w[0].q).amax()).collect();
+            let mut sorted = steps.clone();
+            sorted.sort_by(f64::total_cmp);
+            let median = sorted[sorted.len() / 2];
+            for (i, s) in steps.iter().enumerate() {
+                if *s <= 5.0 * median.max(1e-6) {
+                    continue;
+                }
+                // A big step is a jump only if it stays big however finely
+                // the path is followed: near the wrist gimbal the joints
+                // move fast but continuously. Follow the stretch between
+                // the two poses in 64 sub-steps.
+                let sq = |t: f64| a * (1.0 - t) * (1.0 - t) + b * 2.0 * t * (1.0 - t) + c * t * t;
+                let sub: Vec<_> = (0..=64)
+                    .map(|k| fk(&arm, &sq((i as f64 + k as f64 / 64.0) / n as f64)).unwrap())
+                    .collect();
+                let sp: Vec<Vec3> = sub.iter().map(|p| p.hand).collect();
+                let sr: Vec<Mat3> = sub.iter().map(|p| p.hand_rotation).collect();
+                let mut so = vec![Ok(melarm::batch::PathPoint::default()); sp.len()];
+                melarm::batch::ik_path(&arm, Target::Hand, &sp, &sr, &pts[i].q, &mut so).unwrap();
+                let fine = so
+                    .windows(2)
+                    .map(|w| (w[1].as_ref().unwrap().q - w[0].as_ref().unwrap().q).amax())
+                    .fold(0.0, f64::max);
+                if fine > 0.5 * s {
+                    jumps += 1;
+                    assert!(
+                        pts[i + 1].split,
+                        "{side:?}: jump {s} at {} not reported\n{:?}\n{:?}\n{:?}",
+                        i + 1,
+                        pts[i],
+                        pts[i + 1],
+                        feasible_swivels(
+                            &arm,
+                            Target::Hand,
+                            &positions[i + 1],
+                            Some(&rotations[i + 1]),
+                            0.0
+                        )
+                        .unwrap()
+                        .branches[pts[i + 1].branch as usize]
+                            .arcs()
+                    );
+                } else {
+                    fast += 1;
+                }
+            }
+            splits += pts.iter().filter(|p| p.split).count();
+            points += pts.len();
+            for (p, r) in pts.iter().zip(&poses) {
+                assert!(melarm::within_limits(&arm, &p.q));
+                assert!((fk(&arm, &p.q).unwrap().hand - r.hand).norm() < 1e-9);
+            }
+        }
+        // Seeded with the posture itself, nearest returns it.
+        for _ in 0..200 {
+            let q = rng.joints_in(&lim);
+            let p = fk(&arm, &q).unwrap();
+            let sol = ik(
+                &arm,
+                Target::Hand,
+                &p.hand,
+                &p.hand_rotation,
+                Swivel::nearest(q),
+            )
+            .unwrap();
+            assert!((sol.q - q).amax() < 1e-6, "{side:?}: {:?} vs {q:?}", sol.q);
+        }
+    }
+    eprintln!(
+        "{points} path points: {jumps} jumps, {splits} reported splits, {fast} big but \
+         continuous steps"
+    );
+}
+
+#[test]
+fn when_nothing_is_feasible_the_error_names_the_binding_joint() {
+    let base = Arm::melarm(Side::Right);
+    let mut rng = Rng::new(12);
+    let postures: Vec<Joints> = [
+        Joints::from([0.3, -0.2, 0.4, 0.8, -0.3, 0.2, 0.1]),
+        Joints::from([0.1, -0.5, -0.3, 1.2, 0.9, -0.4, 0.3]),
+    ]
+    .into_iter()
+    .chain((0..60).map(|_| rng.joints_any()))
+    .collect();
+    let mut tested = [0usize; 7];
+    for side in [Side::Right, Side::Left] {
+        let arm0 = base.with_side(side);
+        // Joint by joint, a range that no swivel reaches: inside a gap of
+        // the values the joint takes around the circle (found by sampling
+        // both branches), on the first posture that leaves such a gap.
+        for (j, count) in tested.iter_mut().enumerate() {
+            for q in &postures {
+                let p = fk(&arm0, q).unwrap();
+                if feasible_swivels(&arm0, Target::Hand, &p.hand, Some(&p.hand_rotation), 0.0)
+                    .is_err()
+                {
+                    continue;
+                }
+                let mut vals = Vec::new();
+                for i in 0..3600 {
+                    let phi = -PI + i as f64 * (2.0 * PI / 3600.0);
+                    let all = ik_all(&arm0, Target::Hand, &p.hand, &p.hand_rotation, phi).unwrap();
+                    vals.push(all.as_slice()[0].q[j]);
+                    vals.push(all.as_slice()[4].q[j]);
+                }
+                vals.sort_by(f64::total_cmp);
+                // The middle of a gap of at least 0.3 rad, away from +/-pi.
+                let mid = vals
+                    .windows(2)
+                    .map(|w| (w[0], w[1]))
+                    .chain(std::iter::once((vals[vals.len() - 1], vals[0] + 2.0 * PI)))
+                    .filter(|g| g.1 - g.0 >= 0.3)
+                    .map(|g| {
+                        let m = 0.5 * (g.0 + g.1);
+                        if m > PI { m - 2.0 * PI } else { m }
+                    })
+                    .find(|m| m - 0.1 > -PI && m + 0.1 < PI);
+                let Some(mid) = mid else { continue };
+                let mut lim = JointLimits {
+                    lower: [-PI; 7],
+                    upper: [PI; 7],
+                };
+                lim.lower[j] = mid - 0.1;
+                lim.upper[j] = mid + 0.1;
+                let arm = Arm::new(melarm::ArmParams {
+                    limits: Some(lim),
+                    ..*arm0.params()
+                })
+                .unwrap();
+                let r = ik(
+                    &arm,
+                    Target::Hand,
+                    &p.hand,
+                    &p.hand_rotation,
+                    Swivel::LOWEST_FEASIBLE,
+                );
+                match r {
+                    Err(Error::JointLimit { joint, .. }) => {
+                        assert_eq!(joint as usize, j + 1, "{side:?}");
+                        *count += 1;
+                    }
+                    r => panic!("{side:?} joint {}: {r:?}", j + 1),
+                }
+                break;
+            }
+        }
+    }
+    eprintln!("binding joint named, per joint: {tested:?}");
+    assert!(
+        tested.iter().all(|&n| n == 2),
+        "every joint on both arms: {tested:?}"
+    );
+}
+
+#[test]
+fn edge_cases_behave() {
+    for side in [Side::Right, Side::Left] {
+        let arm = Arm::melarm(side);
+        let lim = *arm.limits().unwrap();
+        // Postures exactly on a limit.
+        for j in 0..7 {
+            for l in [lim.lower[j], lim.upper[j]] {
+                let mut q = Joints::from([0.1, -0.2, 0.3, 0.5, 0.2, 0.1, 0.05]);
+                q[j] = l;
+                let p = fk(&arm, &q).unwrap();
+                let sol = ik(
+                    &arm,
+                    Target::Hand,
+                    &p.hand,
+                    &p.hand_rotation,
+                    Swivel::LOWEST_FEASIBLE,
+                )
+                .unwrap_or_else(|e| panic!("{side:?} joint {} on {l}: {e}", j + 1));
+                assert!(melarm::within_limits(&arm, &sol.q));
+            }
+        }
+        // Wrist on the shoulder vertical, straight elbow, wrist gimbal.
+        let k = Mat3::identity();
+        for (what, w) in [
+            ("vertical", Vec3::new(0.0, 0.0, -0.9)),
+            ("straight", Vec3::new(0.0, 0.0, -1.18)),
+        ] {
+            let r = feasible_swivels(&arm, Target::Wrist, &w, Some(&k), 0.0);
+            let r = r.unwrap_or_else(|e| panic!("{side:?} {what}: {e}"));
+            let ok = ik(&arm, Target::Wrist, &w, &k, Swivel::LOWEST_FEASIBLE);
+            assert_eq!(ok.is_ok(), !r.union.is_empty(), "{side:?} {what}");
+        }
+        let q = Joints::from([0.2, -0.1, 0.3, 0.6, 0.4, 90.0 * DEG, 0.0]);
+        let p = fk(&arm, &q).unwrap();
+        let sol = ik(
+            &arm,
+            Target::Hand,
+            &p.hand,
+            &p.hand_rotation,
+            Swivel::LOWEST_FEASIBLE,
+        )
+        .unwrap();
+        assert!((fk(&arm, &sol.q).unwrap().hand - p.hand).norm() < 1e-9);
+        // Rotations just inside and just outside the tolerance.
+        let h = p.hand;
+        let mut inside = p.hand_rotation;
+        inside[(0, 0)] += 0.4 * melarm::ROTATION_TOLERANCE;
+        assert!(feasible_swivels(&arm, Target::Hand, &h, Some(&inside), 0.0).is_ok());
+        let mut outside = p.hand_rotation;
+        outside[(0, 0)] += 3.0 * melarm::ROTATION_TOLERANCE;
+        assert!(matches!(
+            feasible_swivels(&arm, Target::Hand, &h, Some(&outside), 0.0),
+            Err(Error::NotARotation { .. })
+        ));
+        assert!(matches!(
+            feasible_swivels(
+                &arm,
+                Target::Hand,
+                &Vec3::new(f64::NAN, 0.0, 0.0),
+                Some(&k),
+                0.0
+            ),
+            Err(Error::NonFinite { .. })
+        ));
+        assert!(matches!(
+            ik_all(&arm, Target::Hand, &h, &p.hand_rotation, f64::INFINITY),
+            Err(Error::NonFinite { .. })
+        ));
+    }
+}
