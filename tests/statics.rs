@@ -287,3 +287,92 @@ fn massless_arm_has_no_gravity_torque() {
     let q = Joints::from([0.3, -0.2, 0.1, 0.5, 0.2, 0.1, -0.1]);
     assert_eq!(gravity_torques(&arm, &q).unwrap(), Joints::zeros());
 }
+
+#[test]
+fn parameters_whose_torques_could_overflow_are_refused() {
+    // Regression: lengths and masses of 1e300 built an arm whose gravity
+    // torques came out -inf and NaN without an error.
+    let base = ArmParams::melarm(Side::Right);
+    for (p, name) in [
+        (
+            ArmParams {
+                lengths: [1e300; 3],
+                masses: [1e300; 3],
+                ..base
+            },
+            "lengths[0]",
+        ),
+        (
+            ArmParams {
+                lengths: [0.63, 0.55, 1.000001e6],
+                ..base
+            },
+            "lengths[2]",
+        ),
+        (
+            ArmParams {
+                masses: [81.0, 2e9, 3.0],
+                ..base
+            },
+            "masses[1]",
+        ),
+        (
+            ArmParams {
+                gravity: 1001.0,
+                ..base
+            },
+            "gravity",
+        ),
+    ] {
+        match Arm::new(p) {
+            Err(e @ Error::InvalidParameter { name: n, .. }) => {
+                assert_eq!(n, name);
+                assert!(e.to_string().len() < 120, "{e}");
+            }
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+    // At the bounds every output stays finite, at any posture.
+    let arm = Arm::new(ArmParams {
+        lengths: [melarm::MAX_LENGTH; 3],
+        masses: [melarm::MAX_MASS; 3],
+        gravity: melarm::MAX_GRAVITY,
+        ..base
+    })
+    .unwrap();
+    let mut rng = Rng::new(5);
+    for _ in 0..200 {
+        let q = rng.joints_any();
+        assert!(
+            gravity_torques(&arm, &q)
+                .unwrap()
+                .iter()
+                .all(|t| t.is_finite())
+        );
+        assert!(potential_energy(&arm, &q).unwrap().is_finite());
+        assert!(jacobian(&arm, &q).unwrap().iter().all(|t| t.is_finite()));
+        let f = external_torques(&arm, &q, &Vec3::new(1e3, -2e3, 3e3)).unwrap();
+        assert!(f.iter().all(|t| t.is_finite()));
+    }
+}
+
+#[test]
+fn forces_and_torques_whose_results_overflow_are_refused() {
+    let arm = Arm::melarm(Side::Right);
+    let q = Joints::from([0.3, -0.2, 0.1, 0.5, 0.2, 0.1, -0.1]);
+    let huge = Vec3::new(1.7e308, -1.7e308, 1.7e308);
+    assert!(matches!(
+        external_torques(&arm, &q, &huge),
+        Err(Error::InvalidParameter { name: "force", .. })
+    ));
+    let tau = Joints::repeat(1.7e308);
+    assert!(matches!(
+        estimate_force(&arm, &q, &tau),
+        Err(Error::InvalidParameter {
+            name: "measured torques",
+            ..
+        })
+    ));
+    // Large but representable: answered.
+    assert!(external_torques(&arm, &q, &Vec3::new(1e300, 0.0, 0.0)).is_ok());
+}

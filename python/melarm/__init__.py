@@ -62,6 +62,12 @@ stepped from Python one sensing tick (1/120 s) at a time: watch its
 Stepped to the end, a :class:`Transfer` gives exactly the log and summary
 of ``simulate_transfer`` with the same arguments.
 
+Which goals can be asked for: ``melarm.goal_map(step=0.05)`` checks every
+box-centre goal of a grid (robot frame R) as ``simulate_transfer`` checks
+its goal and returns numpy arrays ``x``, ``y``, ``z``, ``accepted`` and
+the binding ``joint``, ``arm`` and ``reason`` of each refused goal
+(``melarm goals`` on the command line; ``melarm.plot.goal_map`` draws it).
+
 Reinforcement learning (optional extra ``pip install melarm[gym]``, not
 imported by ``import melarm``): ``import melarm.gym`` provides
 :class:`melarm.gym.TeleopTransferEnv`, a Gymnasium environment whose
@@ -102,6 +108,7 @@ from melarm._melarm import (
     UnreachableError,
     __version__,
     cli_main,
+    goal_map,
     simulate_transfer,
 )
 
@@ -116,6 +123,7 @@ __all__ = [
     "Transfer",
     "TransferResult",
     "cli_main",
+    "goal_map",
     # Exceptions.
     "MelarmError",
     "UnreachableError",

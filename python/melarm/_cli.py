@@ -26,9 +26,10 @@ def main(argv: list[str] | None = None) -> None:
             signal.signal(signal.SIGINT, signal.SIG_DFL)
         except ValueError:  # not the main thread
             pass
-    # clap names the program after argv[0]'s file name; "melarm", as the
-    # binary's, whether started as a console script or `python -m melarm`.
-    code = _melarm.cli_main(["melarm", *args])
+    # cli_main takes the arguments without the program name (it names the
+    # program "melarm", as the binary, whether started as a console script
+    # or as `python -m melarm`).
+    code = _melarm.cli_main(args)
     sys.stdout.flush()
     sys.exit(code)
 

@@ -49,6 +49,7 @@ __all__ = [
     "Transfer",
     "simulate_transfer",
     "cli_main",
+    "goal_map",
     "STANDARD_GRAVITY",
     "__version__",
 ]
@@ -105,12 +106,16 @@ class GoalRefusedError(MelarmError, ValueError):
     """``simulate_transfer`` refused the goal before simulating."""
 
     goal: tuple[float, float, float]
-    kind: Literal["unreachable", "path-discontinuous", "below-table", "start-unreachable"]
+    kind: Literal[
+        "out-of-reach", "unreachable", "path-discontinuous", "below-table", "start-unreachable"
+    ]
     arm: Literal["right", "left"] | None
     point: tuple[float, float, float] | None
     cause: MelarmError | None
     joint: int | None
     jump_rad: float | None
+    distance: float | None
+    reach: float | None
     min_z: float | None
     exit_code: int
 
@@ -336,4 +341,16 @@ def simulate_transfer(
     seed: int = 0,
     duration: float | None = None,
 ) -> TransferResult: ...
-def cli_main(args: list[str]) -> int: ...
+def cli_main(args: list[str]) -> int:
+    """Run the ``melarm`` command line on ``args`` (without the program
+    name, as ``sys.argv[1:]``) and return its exit code."""
+def goal_map(
+    step: float = 0.05,
+    *,
+    x_range: tuple[float, float] | None = None,
+    y_range: tuple[float, float] | None = None,
+    z_range: tuple[float, float] | None = None,
+) -> dict[str, npt.NDArray[Any]]:
+    """Map which box goals a transfer accepts: one entry per grid goal
+    (robot frame R), arrays ``x``, ``y``, ``z``, ``accepted``, ``joint``
+    (0: none), ``arm`` and ``reason``."""

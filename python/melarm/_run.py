@@ -129,8 +129,10 @@ class Run:
     ``internal`` is the ground-truth internal force (N) when the log has it,
     else ``None``; likewise ``tau_right`` (the master's torque readings,
     N m), ``target`` (the master's commanded box centre in R, m) and
-    ``hold`` (1 while the master holds on a refused target). ``phase`` holds
-    integer codes into ``phase_names``.
+    ``hold`` (1 while the master holds on a refused target) and
+    ``force_cond`` (the condition number of the slave's force estimate;
+    ``force_est`` is NaN while the hand holds nothing or the estimate is
+    ill-conditioned). ``phase`` holds integer codes into ``phase_names``.
     """
 
     t: _F64
@@ -146,6 +148,7 @@ class Run:
     tau_right: _F64 | None = None
     target: _F64 | None = None
     hold: _F64 | None = None
+    force_cond: _F64 | None = None
     summary: dict[str, Any] = field(default_factory=dict)
     phase_names: tuple[str, ...] = PHASES
     #: Columns the loader did not map, by name.
@@ -307,10 +310,11 @@ def _run_from_columns(
         ("t", ("t", "time", "time_s", "t_s")),
         ("phase", ("phase", "phase_code")),
         ("hold", ("hold",)),
+        ("force_cond", ("force_cond", "force_condition")),
     ):
         hit = next((lower[a] for a in alts if a in lower), None)
         if hit is None:
-            if key != "hold":
+            if key not in ("hold", "force_cond"):
                 missing.append(key)
         else:
             data[key] = cols[hit]
@@ -359,6 +363,11 @@ def _run_from_columns(
         tau_right=data.get("tau_right"),
         target=data.get("target"),
         hold=None if "hold" not in data else np.asarray(data["hold"], dtype=float).reshape(-1),
+        force_cond=(
+            None
+            if "force_cond" not in data
+            else np.asarray(data["force_cond"], dtype=float).reshape(-1)
+        ),
         summary=dict(summary or {}),
         phase_names=phase_names,
         extra=extra,

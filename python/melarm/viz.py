@@ -142,7 +142,9 @@ def scene_data(
         raise ValueError(f"fps must be positive, got {fps}")
     layout = layout or run.layout
     rows, fps = _frames(run.t, float(fps), max_frames)
-    for name in ("q_right", "q_left", "box_pos", "box_rpy", "force_est"):
+    # The force estimate may be NaN (nothing held, or ill-conditioned): no
+    # arrow is drawn there. Everything else must be finite.
+    for name in ("q_right", "q_left", "box_pos", "box_rpy"):
         bad = ~np.isfinite(getattr(run, name)[rows]).all(axis=-1)
         if bad.any():
             raise ValueError(
@@ -157,7 +159,9 @@ def scene_data(
     if force_scale is None:
         held = run.in_phase("transfer") | run.in_phase("place")
         sel = run.force_est[held] if held.any() else run.force_est
-        fmax = float(np.nanpercentile(np.linalg.norm(sel, axis=-1), 95)) if sel.size else 0.0
+        norms = np.linalg.norm(sel, axis=-1)
+        norms = norms[np.isfinite(norms)]
+        fmax = float(np.percentile(norms, 95)) if norms.size else 0.0
         force_scale = 0.25 / fmax if fmax > 0 else 0.0
     goal = run.summary.get("goal")
     summary_keys = (
@@ -181,7 +185,8 @@ def scene_data(
         "left_q": r(_quat(pl.hand_rotation)),
         "box": r(run.box_pos[rows]),
         "box_q": r(_quat(rpy_to_matrix(run.box_rpy[rows]))),
-        "force": r(force, 3),
+        # NaN (no estimate) becomes null in the page: no arrow, no figure.
+        "force": [None if not np.isfinite(x) else x for x in r(force, 3)],
         "force_scale": float(force_scale),
         "max_arrow": 0.6,
         "layout": {
@@ -367,10 +372,11 @@ _JS = r"""
       place("/melarm/" + side + "/grip", h, quat(D[side + "_q"], frame));
     }
     place("/melarm/box", v(D.box, 3 * frame), quat(D.box_q, frame));
-    const f = v(D.force, 3 * frame), fn = f.length();
+    const known = D.force[3 * frame] !== null;
+    const f = known ? v(D.force, 3 * frame) : new THREE.Vector3(), fn = f.length();
     const hand = v(D.left, 9 * frame + 6);
     const len = Math.min(fn * D.force_scale, D.max_arrow);
-    const show_arrow = len > 1e-3;
+    const show_arrow = known && len > 1e-3;
     cmd({type: "set_property", path: "/melarm/force", property: "visible", value: show_arrow});
     if (show_arrow) {
       // Drawn as a force applied at the hand: the arrow's tip touches it.
@@ -384,7 +390,8 @@ _JS = r"""
     slider.value = String(frame);
     const ph = D.phase_names[D.phase[frame]] || ("phase " + D.phase[frame]);
     readout.textContent = "t = " + D.t[frame].toFixed(2) + " s   " + ph +
-      "   |F| = " + fn.toFixed(1) + " N   (frame " + (frame + 1) + "/" + D.frames + ")";
+      (known ? "   |F| = " + fn.toFixed(1) + " N" : "") +
+      "   (frame " + (frame + 1) + "/" + D.frames + ")";
   }
 
   let playing = false, last = null, clock = 0;

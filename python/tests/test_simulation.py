@@ -108,6 +108,8 @@ def test_summary_has_every_key_and_the_parameters(default: melarm.TransferResult
 
 
 def test_log_is_columns_of_float64_without_nan(default: melarm.TransferResult) -> None:
+    # Only the slave's force estimate and its condition number may be NaN:
+    # while the hand holds nothing (or the estimate is ill-conditioned).
     log = default.log
     assert isinstance(log, dict)
     names = list(log)
@@ -118,7 +120,11 @@ def test_log_is_columns_of_float64_without_nan(default: melarm.TransferResult) -
     for name, col in log.items():
         assert isinstance(col, np.ndarray), name
         assert col.dtype == np.float64 and col.shape == (n,), name
-        assert np.all(np.isfinite(col)), name
+        if not name.startswith("force_"):
+            assert np.all(np.isfinite(col)), name
+    held = (log["phase"] >= 2) & (log["phase"] <= 3)
+    assert np.all(np.isfinite(log["force_est_x"][held]))
+    assert np.all(np.isnan(log["force_est_x"][~held]))
     assert np.all(np.diff(log["t"]) > 0)
 
 
@@ -164,11 +170,46 @@ def test_refused_goal_raises_goal_refused_error() -> None:
     e = info.value
     assert isinstance(e, ValueError) and isinstance(e, melarm.MelarmError)
     assert e.goal == UNREACHABLE_GOAL
-    assert e.kind == "unreachable" and e.arm in ("right", "left")
-    assert e.point is not None and len(e.point) == 3
-    assert isinstance(e.cause, melarm.MelarmError) and e.__cause__ is e.cause
+    assert e.kind == "out-of-reach" and e.arm in ("right", "left")
+    assert e.point == UNREACHABLE_GOAL
+    assert isinstance(e.cause, melarm.UnreachableError) and e.__cause__ is e.cause
     assert e.exit_code == 2
     assert "refused" in str(e) and e.arm in str(e)
+
+
+def test_a_goal_beyond_reach_is_refused_for_what_it_is() -> None:
+    # Regression: (5, 5, 5) was blamed on "joint 4 at a point 3 mm from the
+    # start"; the goal is simply out of reach.
+    with pytest.raises(melarm.GoalRefusedError) as info:
+        melarm.simulate_transfer(goal=(5.0, 5.0, 5.0))
+    e = info.value
+    assert e.kind == "out-of-reach" and e.arm == "right" and e.joint is None
+    assert e.reach == pytest.approx(1.18)
+    assert e.distance is not None and 8.5 < e.distance < 8.6
+    assert isinstance(e.cause, melarm.UnreachableError)
+    assert e.cause.distance == e.distance and e.cause.max == e.reach
+    msg = str(e)
+    assert "out of reach" in msg and "8.436 m from the right shoulder" in msg, msg
+    assert "8.897 m from the left" in msg and "1.18 m" in msg, msg
+    assert "joint" not in msg, msg
+    # The same from Transfer.
+    with pytest.raises(melarm.GoalRefusedError) as info:
+        melarm.Transfer(goal=(5.0, 5.0, 5.0))
+    assert info.value.kind == "out-of-reach"
+
+
+def test_a_joint_limit_on_the_path_names_the_joint() -> None:
+    with pytest.raises(melarm.GoalRefusedError) as info:
+        melarm.simulate_transfer(goal=(0.0, 0.3, -1.25))
+    e = info.value
+    assert e.kind == "unreachable" and e.arm == "right"
+    assert isinstance(e.cause, melarm.JointLimitError)
+    assert e.joint == e.cause.joint == 4
+    assert e.distance is None and e.reach is None
+    assert e.point is not None and len(e.point) == 3
+    # Four significant digits in the message, full precision in the fields.
+    assert "[-1.047, 1.047] rad" in str(e) and "1.0471975511965976" not in str(e), str(e)
+    assert e.cause.max == pytest.approx(np.pi / 3, abs=1e-15)
 
 
 def test_goal_below_the_table_is_refused() -> None:
@@ -195,6 +236,24 @@ def test_bad_values_raise_invalid_parameter_error(kwargs: dict[str, Any], name: 
     assert isinstance(info.value, ValueError)
     assert info.value.name == name
     assert name in str(info.value)
+    # Transfer takes the same keywords and names them the same way.
+    with pytest.raises(melarm.InvalidParameterError) as info:
+        melarm.Transfer(**kwargs)
+    assert info.value.name == name and name in str(info.value)
+
+
+@pytest.mark.parametrize("make", [melarm.simulate_transfer, melarm.Transfer])
+def test_bad_values_name_the_keyword_not_the_config_key(make: Any) -> None:
+    # Regression: sensor_noise=-1 was refused as "sensors.torque_noise".
+    with pytest.raises(melarm.InvalidParameterError) as info:
+        make(sensor_noise=-1.0)
+    e = info.value
+    assert e.name == "sensor_noise" and e.value == -1.0
+    assert "sensor_noise" in str(e) and "torque_noise" not in str(e)
+    # A huge value is printed short.
+    with pytest.raises(melarm.InvalidParameterError) as info:
+        make(box_mass=-1e300)
+    assert len(str(info.value)) < 120 and "-1e300" in str(info.value)
 
 
 @pytest.mark.parametrize(
@@ -326,5 +385,9 @@ def test_console_script_kinematics_queries() -> None:
 
 
 def test_cli_main_in_process_returns_the_exit_code() -> None:
-    assert melarm.cli_main(["melarm", "--version"]) == 0
-    assert melarm.cli_main(["melarm", "no-such-command"]) == 2
+    # The same argv as `python -m melarm` (melarm._cli.main): no program name.
+    assert melarm.cli_main(["--version"]) == 0
+    assert melarm.cli_main(["no-such-command"]) == 2
+    assert melarm.cli_main(["fk", "0,0,0,0,0,0,0"]) == 0
+    # A program name in front is now an unknown command.
+    assert melarm.cli_main(["melarm", "--version"]) == 2

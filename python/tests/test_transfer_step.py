@@ -38,7 +38,7 @@ def deterministic(summary: dict[str, Any]) -> dict[str, Any]:
 def assert_same_log(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> None:
     assert list(a) == list(b)
     for k in a:
-        assert np.array_equal(a[k], b[k]), k
+        assert np.array_equal(a[k], b[k], equal_nan=True), k
 
 
 def to_transfer(run: melarm.Transfer) -> None:
@@ -123,7 +123,7 @@ def test_result_so_far_is_a_prefix(reference: melarm.TransferResult) -> None:
     assert r.summary["failure_reason"] is None and r.summary["failure"] is None
     assert r.summary["log_rows"] == 100
     for k, col in r.log.items():
-        assert np.array_equal(col, reference.log[k][:100]), k
+        assert np.array_equal(col, reference.log[k][:100], equal_nan=True), k
     assert run.time == r.log["t"][-1]
 
 
@@ -307,7 +307,7 @@ def test_a_non_finite_correction_stops_the_run_safely() -> None:
     assert r.success is False
     assert r.summary["failure"]["kind"] == "non_finite"
     assert "slave law" in r.summary["failure_reason"]
-    assert all(np.all(np.isfinite(c)) for c in r.log.values())
+    assert all(np.all(np.isfinite(c)) for k, c in r.log.items() if not k.startswith("force_"))
 
 
 @pytest.mark.parametrize(

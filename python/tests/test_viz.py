@@ -75,6 +75,27 @@ def test_scene_data_is_fk_of_the_log(tmp_path: Path) -> None:
     assert viz.scene_data(tmp_path, fps=1000, max_frames=50)["frames"] == 50
 
 
+def test_no_force_arrow_while_nothing_is_held() -> None:
+    """The slave's force estimate is NaN in the log until the grip closes:
+    the page gets null there (no arrow, no |F| figure), numbers after."""
+    import melarm
+
+    res = melarm.simulate_transfer()
+    d = viz.scene_data(res, fps=10)
+    force = np.asarray(d["force"], dtype=object).reshape(-1, 3)
+    phase = np.asarray(d["phase"])
+    held = (phase == 2) | (phase == 3)
+    assert held.any() and (~held).any()
+    assert all(v is None for v in force[~held].ravel())
+    assert all(isinstance(v, float) for v in force[held].ravel())
+    # And the log itself: NaN, not the kN spike of the singular start.
+    f = res.log["force_est_x"]
+    assert np.isnan(f[res.log["phase"] < 2]).all()
+    assert np.isfinite(f[(res.log["phase"] >= 2) & (res.log["phase"] <= 3)]).all()
+    assert np.abs(f[np.isfinite(f)]).max() < 500.0
+    assert "force_cond" in res.log
+
+
 def test_rpy_matches_the_sims_convention() -> None:
     r, p, y = 0.3, -0.2, 0.7
     Rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])

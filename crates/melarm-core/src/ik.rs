@@ -25,6 +25,25 @@ const REACH_TOL: f64 = 1e-12;
 const DEGENERATE: f64 = 1e-12;
 /// Tolerance of the rotation-matrix check on `K`.
 pub const ROTATION_TOLERANCE: f64 = 1e-6;
+/// Largest `|phi|` of a swivel angle, radians ([`Swivel::Angle`],
+/// [`crate::ik_all`]): at 1e6 rad the angle modulo `2 pi` still has about
+/// ten correct digits; far beyond it the remainder means nothing.
+pub const MAX_SWIVEL: f64 = 1e6;
+
+/// Checks a given swivel angle: finite and within [`MAX_SWIVEL`].
+pub(crate) fn check_swivel(phi: f64) -> Result<()> {
+    if !phi.is_finite() {
+        return Err(Error::NonFinite { what: "swivel" });
+    }
+    if phi.abs() > MAX_SWIVEL {
+        return Err(Error::InvalidParameter {
+            name: "swivel",
+            value: phi,
+            reason: "must lie within +/-1e6 rad (the angle is taken modulo 2 pi)",
+        });
+    }
+    Ok(())
+}
 
 /// How to place the elbow on its circle.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -36,6 +55,12 @@ pub enum Swivel {
     /// shoulder-to-wrist line, measured from the lowest elbow (right-hand
     /// sense about the line for the right arm; mirrored for the left so the
     /// same `phi` gives the mirror-image posture).
+    ///
+    /// `|phi|` must not exceed [`MAX_SWIVEL`] (1e6 rad): the angle is taken
+    /// modulo `2 pi`, and beyond that bound its remainder has lost most of
+    /// its digits (at 1e16 rad it is meaningless), so such an angle is
+    /// refused ([`Error::InvalidParameter`] named `"swivel"`) rather than
+    /// silently wrapped. A NaN or infinite angle is [`Error::NonFinite`].
     Angle(f64),
     /// The minimum-potential-energy posture that keeps every checked joint
     /// within its limits shrunk by `margin` (see [`lowest_feasible_swivel`]):
@@ -596,6 +621,9 @@ fn solve(
     swivel: Swivel,
 ) -> Result<([f64; 7], Vec3, f64)> {
     finite3(wrist, "wrist")?;
+    if let Swivel::Angle(phi) = swivel {
+        check_swivel(phi)?;
+    }
     let left = arm.side() == Side::Left;
     let (w, km) = if left {
         (mirror_vector(wrist), k.map(mirror_rotation))
@@ -610,9 +638,6 @@ fn solve(
                 Swivel::Angle(p) => p,
                 _ => 0.0,
             };
-            if !phi.is_finite() {
-                return Err(Error::NonFinite { what: "swivel" });
-            }
             let c = Candidates::at(&circle, &w, phi, km.as_ref());
             let q = c.select(limits).map_err(|e| e.0)?;
             (phi, c, q)

@@ -49,14 +49,17 @@ mod statics;
 mod swivel;
 pub mod transfer;
 
-pub use error::{Error, Result, Singularity};
+pub use error::{Error, Result, Short, Singularity};
 pub use ik::{
-    ElbowCircle, IkSolution, ROTATION_TOLERANCE, Swivel, Target, WristSolution, elbow_circle,
-    hand_angles, ik, ik_wrist, lowest_elbow, lowest_feasible_swivel,
+    ElbowCircle, IkSolution, MAX_SWIVEL, ROTATION_TOLERANCE, Swivel, Target, WristSolution,
+    elbow_circle, hand_angles, ik, ik_wrist, lowest_elbow, lowest_feasible_swivel,
 };
 pub use kinematics::{JointAxes, Pose, fk, joint_axes};
 pub use math::{mirror_rotation, mirror_vector, rot_x, rot_y, rot_z};
-pub use model::{Arm, ArmParams, JointLimits, LIMIT_SNAP, STANDARD_GRAVITY, Side};
+pub use model::{
+    Arm, ArmParams, JointLimits, LIMIT_SNAP, MAX_GRAVITY, MAX_LENGTH, MAX_MASS, STANDARD_GRAVITY,
+    Side,
+};
 pub use statics::{
     ForceEstimate, MAX_FORCE_CONDITION, estimate_force, external_torques, gravity_torques,
     jacobian, jacobian_condition, potential_energy,

@@ -5,6 +5,16 @@ use crate::error::{Error, Result};
 /// Standard gravity, m/s^2.
 pub const STANDARD_GRAVITY: f64 = 9.80665;
 
+/// Largest link length [`Arm::new`] accepts, metres. With the masses and
+/// gravity within [`MAX_MASS`] and [`MAX_GRAVITY`], no product the
+/// algorithms form from the arm's parameters (gravity torques up to about
+/// `3 m g l`, energies, squared distances) can overflow.
+pub const MAX_LENGTH: f64 = 1e6;
+/// Largest link mass [`Arm::new`] accepts, kilograms (see [`MAX_LENGTH`]).
+pub const MAX_MASS: f64 = 1e9;
+/// Largest gravity [`Arm::new`] accepts, m/s^2 (see [`MAX_LENGTH`]).
+pub const MAX_GRAVITY: f64 = 1e3;
+
 const DEG: f64 = core::f64::consts::PI / 180.0;
 
 /// Which arm of the pair.
@@ -108,6 +118,16 @@ pub const LIMIT_SNAP: f64 = 1e-12;
 
 /// Everything needed to build an [`Arm`]; public fields, validated by
 /// [`Arm::new`].
+///
+/// Domains: every value finite; lengths in `(0, 1e6]` m ([`MAX_LENGTH`]),
+/// masses in `[0, 1e9]` kg ([`MAX_MASS`]), gravity in `[0, 1e3]` m/s^2
+/// ([`MAX_GRAVITY`]), centre-of-gravity ratios in `[0, 1]`, rates
+/// positive, each lower limit at most its upper limit. The upper bounds
+/// are far beyond any real arm; they guarantee that for every finite
+/// posture the gravity torques, the potential energy, the Jacobian and the
+/// points are finite (an external force or measured torques so large that
+/// their results would overflow are refused by [`crate::external_torques`]
+/// and [`crate::estimate_force`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ArmParams {
     /// Left or right arm.
@@ -224,8 +244,10 @@ impl Arm {
     /// # Errors
     /// [`Error::InvalidParameter`] naming the first parameter that is not
     /// finite, or not positive (lengths, rates), negative (masses, gravity),
-    /// outside `[0, 1]` (centre-of-gravity ratios), or a limit whose lower
-    /// bound exceeds its upper bound.
+    /// above its bound (lengths 1e6 m, masses 1e9 kg, gravity 1e3 m/s^2:
+    /// [`MAX_LENGTH`], [`MAX_MASS`], [`MAX_GRAVITY`]), outside `[0, 1]`
+    /// (centre-of-gravity ratios), or a limit whose lower bound exceeds its
+    /// upper bound.
     pub fn new(p: ArmParams) -> Result<Arm> {
         for (k, &l) in p.lengths.iter().enumerate() {
             check_finite(LENGTH_NAMES[k], l)?;
@@ -236,6 +258,13 @@ impl Arm {
                     reason: "must be positive",
                 });
             }
+            if l > MAX_LENGTH {
+                return Err(Error::InvalidParameter {
+                    name: LENGTH_NAMES[k],
+                    value: l,
+                    reason: "must be at most 1e6 m (beyond it the torques could overflow)",
+                });
+            }
         }
         for (k, &m) in p.masses.iter().enumerate() {
             check_finite(MASS_NAMES[k], m)?;
@@ -244,6 +273,13 @@ impl Arm {
                     name: MASS_NAMES[k],
                     value: m,
                     reason: "must not be negative",
+                });
+            }
+            if m > MAX_MASS {
+                return Err(Error::InvalidParameter {
+                    name: MASS_NAMES[k],
+                    value: m,
+                    reason: "must be at most 1e9 kg (beyond it the torques could overflow)",
                 });
             }
         }
@@ -273,6 +309,13 @@ impl Arm {
                 name: "gravity",
                 value: p.gravity,
                 reason: "must not be negative (it acts along -k)",
+            });
+        }
+        if p.gravity > MAX_GRAVITY {
+            return Err(Error::InvalidParameter {
+                name: "gravity",
+                value: p.gravity,
+                reason: "must be at most 1e3 m/s^2 (beyond it the torques could overflow)",
             });
         }
         if let Some(lim) = &p.limits {

@@ -169,7 +169,9 @@ pub fn jacobian(arm: &Arm, q: &Joints) -> Result<Jacobian> {
 /// expression is a misprint; the final `P_h` form is used).
 ///
 /// # Errors
-/// [`Error::NonFinite`] if `q` or `force` holds a NaN or an infinity.
+/// [`Error::NonFinite`] if `q` or `force` holds a NaN or an infinity;
+/// [`Error::InvalidParameter`] (`"force"`) for a force so large (about
+/// 1e300 N) that a torque would overflow.
 ///
 /// # Example
 /// ```
@@ -193,7 +195,7 @@ pub fn external_torques(arm: &Arm, q: &Joints, force: &Vec3) -> Result<Joints> {
     let (ds, de, dw) = levers(&arm.lengths(), &l);
     let (gs, ge, gw) = (cross(&ds, &f), cross(&de, &f), cross(&dw, &f));
     let dot = |a: &Vec3, b: &Vec3| a.x * b.x + a.y * b.y + a.z * b.z;
-    Ok(Joints::from([
+    let tau = Joints::from([
         gs.x,
         l.c1 * gs.y + l.s1 * gs.z,
         dot(&l.e2, &gs),
@@ -201,7 +203,15 @@ pub fn external_torques(arm: &Arm, q: &Joints, force: &Vec3) -> Result<Joints> {
         dot(&l.w2, &gw),
         dot(&l.j6, &gw),
         dot(&l.h0, &gw),
-    ]))
+    ]);
+    if !tau.iter().all(|t| t.is_finite()) {
+        return Err(Error::InvalidParameter {
+            name: "force",
+            value: force.amax(),
+            reason: "is so large that its torques overflow",
+        });
+    }
+    Ok(tau)
 }
 
 /// The hand force recovered from joint torques, with figures of how much to
@@ -266,7 +276,9 @@ pub const MAX_FORCE_CONDITION: f64 = 1e12;
 /// # Errors
 /// [`Error::NonFinite`] for non-finite inputs; [`Error::Singular`] with
 /// [`Singularity::RankDeficientJacobian`] when the condition number of `J`
-/// exceeds [`MAX_FORCE_CONDITION`].
+/// exceeds [`MAX_FORCE_CONDITION`]; [`Error::InvalidParameter`]
+/// (`"measured torques"`) for torques so large (about 1e290 N m) that the
+/// estimate would overflow.
 pub fn estimate_force(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceEstimate> {
     let l = Links::new(&Trig::checked(q)?);
     finite_joints(measured, "measured torques")?;
@@ -324,6 +336,13 @@ pub fn estimate_force(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceE
         rr += e * e;
     }
     let residual = sqrt(rr);
+    if !(f.iter().all(|v| v.is_finite()) && residual.is_finite()) {
+        return Err(Error::InvalidParameter {
+            name: "measured torques",
+            value: measured.amax(),
+            reason: "are so large that the estimate overflows",
+        });
+    }
     let force = match arm.side() {
         Side::Right => f,
         Side::Left => mirror_vector(&f),

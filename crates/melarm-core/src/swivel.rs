@@ -770,7 +770,8 @@ impl Solutions {
 /// kinematics and flagged within the limits or not.
 ///
 /// # Errors
-/// As [`crate::ik`], and [`Error::NonFinite`] for a non-finite `phi`.
+/// As [`crate::ik`], [`Error::NonFinite`] for a non-finite `phi` and
+/// [`Error::InvalidParameter`] for `|phi|` beyond [`crate::MAX_SWIVEL`].
 pub fn ik_all(
     arm: &Arm,
     target: Target,
@@ -778,9 +779,7 @@ pub fn ik_all(
     rotation: &Mat3,
     phi: f64,
 ) -> Result<Solutions> {
-    if !phi.is_finite() {
-        return Err(Error::NonFinite { what: "swivel" });
-    }
+    crate::ik::check_swivel(phi)?;
     let p = prepare(arm, target, position, Some(rotation))?;
     let cand = p.candidates(phi);
     let mut out = Solutions::default();

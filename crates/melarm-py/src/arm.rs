@@ -9,8 +9,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::convert::{
-    Mode, broadcast, drive, drive_flat, fixed, items, joints, mat3, mode, one_item, out_array,
-    put3, put7, put33, vec3,
+    Mode, broadcast, drive, drive_flat, drive_rows, fixed, items, joints, mat3, mode, one_item,
+    out_array, put3, put7, put33, vec3,
 };
 use crate::errors::{self, At};
 
@@ -55,10 +55,19 @@ impl<'a, 'py> FromPyObject<'a, 'py> for SwivelArg {
                 obj.repr().map(|r| r.to_string()).unwrap_or_default()
             ))
         })?;
-        if !phi.is_finite() {
-            return Err(PyValueError::new_err(format!(
-                "swivel must be finite, got {phi}"
-            )));
+        // The core's own checks, raised as its errors: NonFiniteError for a
+        // NaN or an infinity, InvalidParameterError beyond +/-1e6 rad.
+        if !phi.is_finite() || phi.abs() > core::MAX_SWIVEL {
+            let e = if phi.is_finite() {
+                core::Error::InvalidParameter {
+                    name: "swivel",
+                    value: phi,
+                    reason: "must lie within +/-1e6 rad (the angle is taken modulo 2 pi)",
+                }
+            } else {
+                core::Error::NonFinite { what: "swivel" }
+            };
+            return Err(errors::to_pyerr(obj.py(), e, At::SINGLE));
         }
         Ok(SwivelArg(if phi == 0.0 {
             Swivel::Lowest
@@ -73,7 +82,8 @@ fn check_margin(margin: f64) -> PyResult<()> {
         Ok(())
     } else {
         Err(PyValueError::new_err(format!(
-            "margin must be finite and not negative (radians), got {margin}"
+            "margin must be finite and not negative (radians), got {}",
+            core::Short(margin)
         )))
     }
 }
@@ -120,7 +130,10 @@ impl<'a, 'py> FromPyObject<'a, 'py> for LimitsArg {
 /// (kg), ``com_ratios=(lam1, lam2, lam3)`` (centre of gravity as a fraction
 /// of each link from its proximal joint), ``limits=`` a (7, 2) array of
 /// ``[lower, upper]`` radians, or ``None`` for no limits, ``rates=`` (7,)
-/// rad/s, ``gravity=`` m/s^2 along -k.
+/// rad/s, ``gravity=`` m/s^2 along -k. Lengths must lie in (0, 1e6] m,
+/// masses in [0, 1e9] kg and gravity in [0, 1e3] m/s^2 (bounds far beyond
+/// any real arm, so that no torque or energy of the model can overflow);
+/// anything else raises ``InvalidParameterError`` naming the parameter.
 ///
 /// Frames: the shoulder frame has i to the robot's right, j forward, k up;
 /// with all angles zero the arm hangs straight down. Units are SI and
@@ -431,25 +444,27 @@ impl PyArm {
         let m = mode(errors)?;
         let q = Self::q_items(q)?;
         let n = q.n;
+        // Each output is written once, in place, into the buffer that
+        // becomes its numpy array.
         let (mut e, mut w, mut h) = (vec![0.0; 3 * n], vec![0.0; 3 * n], vec![0.0; 3 * n]);
         let (mut ce, mut cw, mut ch) = (vec![0.0; 9 * n], vec![0.0; 9 * n], vec![0.0; 9 * n]);
         {
             let rows = q.rows();
             let arm = &self.arm;
-            let (e, w, h, ce, cw, ch) = (&mut e, &mut w, &mut h, &mut ce, &mut cw, &mut ch);
-            drive(
+            drive_rows(
                 py,
                 &q.lead,
-                n,
                 m,
+                [&mut e, &mut w, &mut h, &mut ce, &mut cw, &mut ch],
+                [3, 3, 3, 9, 9, 9],
                 |i| core::fk(arm, &joints(rows.get(i))),
-                |i, r: Option<&core::Pose>| {
-                    put3(e, i, r.map(|p| &p.elbow));
-                    put3(w, i, r.map(|p| &p.wrist));
-                    put3(h, i, r.map(|p| &p.hand));
-                    put33(ce, i, r.map(|p| &p.elbow_rotation));
-                    put33(cw, i, r.map(|p| &p.wrist_rotation));
-                    put33(ch, i, r.map(|p| &p.hand_rotation));
+                |r: Option<&core::Pose>, o| {
+                    put3(o[0], 0, r.map(|p| &p.elbow));
+                    put3(o[1], 0, r.map(|p| &p.wrist));
+                    put3(o[2], 0, r.map(|p| &p.hand));
+                    put33(o[3], 0, r.map(|p| &p.elbow_rotation));
+                    put33(o[4], 0, r.map(|p| &p.wrist_rotation));
+                    put33(o[5], 0, r.map(|p| &p.hand_rotation));
                 },
             )?;
         }
@@ -468,7 +483,9 @@ impl PyArm {
     /// as (..., 4) radians (Eqs 7-8 and the swivel family).
     ///
     /// ``swivel=0.0`` is the paper's lowest elbow; a float turns the elbow
-    /// about the shoulder-wrist line by that angle (radians);
+    /// about the shoulder-wrist line by that angle (radians, at most 1e6
+    /// in magnitude: the angle is taken modulo 2 pi, and beyond that its
+    /// remainder means little);
     /// ``"lowest-feasible"`` is the minimum-potential-energy posture with
     /// t1..t4 within the limits, exact (the closed-form feasible swivel
     /// set: an arc of any width is found). ``"nearest"`` needs a hand
@@ -478,7 +495,8 @@ impl PyArm {
     ///     UnreachableError: the wrist is out of reach.
     ///     JointLimitError: no solution within the limits.
     ///     SingularityError: the wrist is at the shoulder.
-    ///     NonFiniteError: ``wrist`` holds NaN or infinity.
+    ///     NonFiniteError: ``wrist`` or ``swivel`` holds NaN or infinity.
+    ///     InvalidParameterError: ``abs(swivel) > 1e6``.
     #[pyo3(
         signature = (wrist, swivel = SwivelArg(Swivel::Lowest), *, errors = "raise"),
         text_signature = "($self, wrist, swivel=0.0, *, errors=\"raise\")"
@@ -503,19 +521,16 @@ impl PyArm {
         {
             let rows = w.rows();
             let arm = &self.arm;
-            let o = &mut out;
-            drive(
+            drive_rows(
                 py,
                 &w.lead,
-                n,
                 m,
+                [&mut out],
+                [4],
                 |i| core::ik_wrist(arm, &vec3(rows.get(i)), sw),
-                |i, r: Option<&core::WristSolution>| {
-                    let s = &mut o[4 * i..4 * i + 4];
-                    match r {
-                        Some(r) => s.copy_from_slice(r.angles.as_slice()),
-                        None => s.fill(f64::NAN),
-                    }
+                |r: Option<&core::WristSolution>, o| match r {
+                    Some(r) => o[0].copy_from_slice(r.angles.as_slice()),
+                    None => o[0].fill(f64::NAN),
                 },
             )?;
         }
@@ -597,18 +612,18 @@ impl PyArm {
             }
             (false, None) => None,
         };
-        let n = lead.iter().product();
+        let n: usize = lead.iter().product();
         let mut out = vec![0.0; 7 * n];
         {
             let (pr, rr) = (p.rows(), r.rows());
             let sr = s.as_ref().map(|s| s.rows());
             let arm = &self.arm;
-            let o = &mut out;
-            drive(
+            drive_rows(
                 py,
                 &lead,
-                n,
                 m,
+                [&mut out],
+                [7],
                 |i| {
                     let sw = match &sr {
                         Some(rows) => Swivel::nearest(joints(rows.get(i))),
@@ -616,7 +631,7 @@ impl PyArm {
                     };
                     core::ik(arm, t, &vec3(pr.get(i)), &mat3(rr.get(i)), sw)
                 },
-                |i, s: Option<&core::IkSolution>| put7(o, i, s.map(|s| &s.q)),
+                |s: Option<&core::IkSolution>, o| put7(o[0], 0, s.map(|s| &s.q)),
             )?;
         }
         out_array(py, &lead, &[7], out)
@@ -671,6 +686,7 @@ impl PyArm {
     /// Raises:
     ///     UnreachableError, SingularityError, NonFiniteError,
     ///     NotARotationError: as for ``ik``.
+    ///     InvalidParameterError: ``abs(swivel) > 1e6``.
     ///     ValueError: a batch (one target only).
     #[pyo3(signature = (position, rotation, target = "hand", swivel = 0.0, *, within_limits = false))]
     fn ik_all<'py>(
@@ -740,14 +756,14 @@ impl PyArm {
         {
             let rows = q.rows();
             let arm = &self.arm;
-            let o = &mut out;
-            drive(
+            drive_rows(
                 py,
                 &q.lead,
-                n,
                 m,
+                [&mut out],
+                [1],
                 |i| core::potential_energy(arm, &joints(rows.get(i))),
-                |i, v: Option<&f64>| o[i] = v.copied().unwrap_or(f64::NAN),
+                |v: Option<&f64>, o| o[0][0] = v.copied().unwrap_or(f64::NAN),
             )?;
         }
         out_scalars(py, &q.lead, out)
@@ -771,19 +787,19 @@ impl PyArm {
         let q = Self::q_items(q)?;
         let f = items(force, "force", &[3])?;
         let lead = broadcast(&q, "q", &f, "force")?;
-        let n = lead.iter().product();
+        let n: usize = lead.iter().product();
         let mut out = vec![0.0; 7 * n];
         {
             let (qr, fr) = (q.rows(), f.rows());
             let arm = &self.arm;
-            let o = &mut out;
-            drive(
+            drive_rows(
                 py,
                 &lead,
-                n,
                 m,
+                [&mut out],
+                [7],
                 |i| core::external_torques(arm, &joints(qr.get(i)), &vec3(fr.get(i))),
-                |i, t: Option<&core::Joints>| put7(o, i, t),
+                |t: Option<&core::Joints>, o| put7(o[0], 0, t),
             )?;
         }
         out_array(py, &lead, &[7], out)
@@ -837,25 +853,28 @@ impl PyArm {
         let q = Self::q_items(q)?;
         let t = items(measured_torques, "measured_torques", &[7])?;
         let lead = broadcast(&q, "q", &t, "measured_torques")?;
-        let n = lead.iter().product();
+        let n: usize = lead.iter().product();
         let mut force = vec![0.0; 3 * n];
         let mut cond = vec![0.0; if return_info { n } else { 0 }];
         let mut res = vec![0.0; if return_info { n } else { 0 }];
         {
             let (qr, tr) = (q.rows(), t.rows());
             let arm = &self.arm;
-            let (fo, co, ro) = (&mut force, &mut cond, &mut res);
-            drive(
+            // Without return_info the condition and residual are not
+            // kept: their buffers are empty and get no rows.
+            let w = usize::from(return_info);
+            drive_rows(
                 py,
                 &lead,
-                n,
                 m,
+                [&mut force, &mut cond, &mut res],
+                [3, w, w],
                 |i| core::estimate_force(arm, &joints(qr.get(i)), &joints(tr.get(i))),
-                |i, r: Option<&core::ForceEstimate>| {
-                    put3(fo, i, r.map(|r| &r.force));
+                |r: Option<&core::ForceEstimate>, o| {
+                    put3(o[0], 0, r.map(|r| &r.force));
                     if return_info {
-                        co[i] = r.map_or(f64::NAN, |r| r.condition);
-                        ro[i] = r.map_or(f64::NAN, |r| r.residual);
+                        o[1][0] = r.map_or(f64::NAN, |r| r.condition);
+                        o[2][0] = r.map_or(f64::NAN, |r| r.residual);
                     }
                 },
             )?;

@@ -258,6 +258,20 @@ pub(crate) fn mode(errors: &str) -> PyResult<Mode> {
     }
 }
 
+/// The Python exception for item `i` of a batch of shape `lead` (a single
+/// item, `lead` empty, names no index).
+fn item_error(py: Python<'_>, lead: &[usize], i: usize, e: Error) -> PyErr {
+    let at = if lead.is_empty() {
+        At::SINGLE
+    } else {
+        At {
+            index: Some(i),
+            lead,
+        }
+    };
+    errors::to_pyerr(py, e, at)
+}
+
 /// Fewest items worth a thread of their own (a thread costs some tens of
 /// microseconds to start; the cheapest item about 0.1 us).
 const MIN_ITEMS_PER_THREAD: usize = 16_384;
@@ -324,17 +338,113 @@ where
     };
     let batch = !lead.is_empty();
     let res = if batch { py.detach(run) } else { run() };
-    res.map_err(|(i, e)| {
-        let at = if batch {
-            At {
-                index: Some(i),
-                lead,
-            }
+    res.map_err(|(i, e)| item_error(py, lead, i, e))
+}
+
+/// Runs `item(i)` for the `n` items and writes each result (or NaN rows for
+/// a failure under [`Mode::Nan`]) straight into `K` output buffers of
+/// `widths[k]` values per item: `write(r, rows)` gets the item's row of
+/// each buffer. Large batches split the buffers into contiguous chunks, one
+/// per thread, so nothing is buffered in between (a 5,000,000-posture `fk`
+/// needs its 1.44 GB of output and no more). GIL released for a batch; the
+/// first failure under [`Mode::Raise`] (smallest index, as a serial run
+/// finds it) becomes the Python exception.
+pub(crate) fn drive_rows<R, F, W, const K: usize>(
+    py: Python<'_>,
+    lead: &[usize],
+    mode: Mode,
+    outs: [&mut [f64]; K],
+    widths: [usize; K],
+    item: F,
+    write: W,
+) -> PyResult<()>
+where
+    F: Fn(usize) -> Result<R, Error> + Sync,
+    W: Fn(Option<&R>, &mut [&mut [f64]; K]) + Sync,
+{
+    // The item count is the first buffer's rows (every buffer has as many).
+    let n = if K == 0 {
+        0
+    } else {
+        outs[0].len() / widths[0].max(1)
+    };
+    let threads = threads_for(n);
+    // One chunk: items base..base + len into the chunk's buffers.
+    let run_chunk = |base: usize, mut bufs: [&mut [f64]; K]| -> Option<(usize, Error)> {
+        let len = if K == 0 {
+            0
         } else {
-            At::SINGLE
+            bufs[0].len() / widths[0].max(1)
         };
-        errors::to_pyerr(py, e, at)
-    })
+        let mut rest = bufs.each_mut().map(std::mem::take);
+        for k in 0..len {
+            let mut rows: [&mut [f64]; K] = core::array::from_fn(|j| {
+                let (row, tail) = std::mem::take(&mut rest[j]).split_at_mut(widths[j]);
+                rest[j] = tail;
+                row
+            });
+            match item(base + k) {
+                Ok(r) => write(Some(&r), &mut rows),
+                Err(_) if mode == Mode::Nan => write(None, &mut rows),
+                Err(e) => return Some((base + k, e)),
+            }
+        }
+        let _ = &mut bufs;
+        None
+    };
+    let run = || -> Option<(usize, Error)> {
+        if threads <= 1 {
+            return run_chunk(0, outs);
+        }
+        let chunk = n.div_ceil(threads);
+        let mut rest = outs;
+        let mut parts: Vec<(usize, [&mut [f64]; K])> = Vec::with_capacity(threads);
+        let mut base = 0;
+        while base < n {
+            let len = chunk.min(n - base);
+            let part: [&mut [f64]; K] = core::array::from_fn(|j| {
+                let (a, b) = std::mem::take(&mut rest[j]).split_at_mut(len * widths[j]);
+                rest[j] = b;
+                a
+            });
+            parts.push((base, part));
+            base += len;
+        }
+        // A queue of chunks that every thread (the caller's too) takes from
+        // until it is empty: a thread that cannot be started leaves its
+        // chunks to the others.
+        let queue = std::sync::Mutex::new(parts);
+        let worker = || -> Option<(usize, Error)> {
+            let mut first: Option<(usize, Error)> = None;
+            loop {
+                let job = queue.lock().unwrap_or_else(|p| p.into_inner()).pop();
+                let Some((b, p)) = job else { break };
+                if let Some(e) = run_chunk(b, p)
+                    && first.as_ref().is_none_or(|f| e.0 < f.0)
+                {
+                    first = Some(e);
+                }
+            }
+            first
+        };
+        let mut firsts: Vec<Option<(usize, Error)>> = Vec::new();
+        std::thread::scope(|s| {
+            let handles: Vec<_> = (1..threads)
+                .filter_map(|_| std::thread::Builder::new().spawn_scoped(s, worker).ok())
+                .collect();
+            firsts.push(worker());
+            for h in handles {
+                firsts.push(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+            }
+        });
+        firsts.into_iter().flatten().min_by_key(|(i, _)| *i)
+    };
+    let batch = !lead.is_empty();
+    let res = if batch { py.detach(run) } else { run() };
+    match res {
+        None => Ok(()),
+        Some((i, e)) => Err(item_error(py, lead, i, e)),
+    }
 }
 
 /// Runs a flat core batch (`melarm_core::batch::*_into`: `I` values per
@@ -414,17 +524,7 @@ where
     match res {
         Ok(()) => Ok(()),
         Err(_) if mode == Mode::Nan => Ok(()),
-        Err(BatchError { index, error }) => {
-            let at = if batch {
-                At {
-                    index: Some(index),
-                    lead,
-                }
-            } else {
-                At::SINGLE
-            };
-            Err(errors::to_pyerr(py, error, at))
-        }
+        Err(BatchError { index, error }) => Err(item_error(py, lead, index, error)),
     }
 }
 

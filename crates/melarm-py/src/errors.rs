@@ -31,7 +31,7 @@
 //! A transfer that runs and fails is not an error at all
 //! (`summary["success"]` is false).
 
-use melarm_core::{Error, Singularity};
+use melarm_core::{Error, Short, Singularity};
 use melarm_sim::SimError;
 use pyo3::create_exception;
 use pyo3::exceptions::{PyException, PyValueError};
@@ -147,13 +147,19 @@ pub(crate) static GOAL_REFUSED: ExcType = ExcType::new(
      would jump along the path, or the goal is below the table (the\n\
      ``melarm transfer`` command line exits with code 2 for the same goals).\n\n\
      Attributes: ``goal`` (x, y, z of the requested box centre, robot frame, m),\n\
-     ``kind`` (``\"unreachable\"``, ``\"path-discontinuous\"``, ``\"below-table\"``\n\
-     or ``\"start-unreachable\"``), ``arm`` (``\"right\"``, ``\"left\"`` or ``None``),\n\
-     ``point`` (the box-centre point of the path where the arm fails, or\n\
-     ``None``), ``cause`` (the kinematics exception, e.g. a ``JointLimitError``,\n\
-     or ``None``; also chained as ``__cause__``), ``joint`` and ``jump_rad`` (for\n\
-     ``\"path-discontinuous\"``, else ``None``), ``min_z`` (for ``\"below-table\"``,\n\
-     else ``None``), ``exit_code`` (2), ``index`` (``None``).",
+     ``kind`` (``\"out-of-reach\"``: the goal is beyond an arm's reach, checked\n\
+     first; ``\"unreachable\"``: a point of the path cannot be held within the\n\
+     joint limits; ``\"path-discontinuous\"``, ``\"below-table\"`` or\n\
+     ``\"start-unreachable\"``), ``arm`` (``\"right\"``, ``\"left\"`` or ``None``),\n\
+     ``point`` (the box-centre point where the arm fails: the goal itself for\n\
+     ``\"out-of-reach\"``; or ``None``), ``cause`` (the kinematics exception, e.g.\n\
+     a ``JointLimitError`` or an ``UnreachableError``, or ``None``; also chained\n\
+     as ``__cause__``), ``joint`` (the joint, 1 to 7, whose limit refuses the\n\
+     path, or whose solution jumps; else ``None``), ``jump_rad`` (for\n\
+     ``\"path-discontinuous\"``, else ``None``), ``distance`` and ``reach``\n\
+     (shoulder to wrist target and the arm's reach l1 + l2, m, when the cause\n\
+     is out of reach, else ``None``), ``min_z`` (for ``\"below-table\"``, else\n\
+     ``None``), ``exit_code`` (2), ``index`` (``None``).",
 );
 
 pub(crate) static TELEOP_INPUT: ExcType = ExcType::new(
@@ -229,8 +235,11 @@ fn build(py: Python<'_>, e: Error, at: At<'_>) -> PyResult<PyErr> {
         Error::Unreachable { distance, min, max } => (
             &UNREACHABLE,
             format!(
-                "{p}the wrist target is {distance:.6} m from the shoulder, \
-                 but the arm reaches only from {min:.6} m to {max:.6} m"
+                "{p}the wrist target is {} m from the shoulder, \
+                 but the arm reaches only from {} m to {} m",
+                Short(distance),
+                Short(min),
+                Short(max)
             ),
             vec![
                 ("distance", distance.into_pyobject(py)?.into_any()),
@@ -246,11 +255,14 @@ fn build(py: Python<'_>, e: Error, at: At<'_>) -> PyResult<PyErr> {
         } => (
             &JOINT_LIMIT,
             format!(
-                "{p}joint {joint} (t{joint}) would be at {value:.6} rad ({:.3} deg), \
-                 outside its range [{min:.6}, {max:.6}] rad ([{:.3}, {:.3}] deg)",
-                value.to_degrees(),
-                min.to_degrees(),
-                max.to_degrees()
+                "{p}joint {joint} (t{joint}) would be at {} rad ({} deg), \
+                 outside its range [{}, {}] rad ([{}, {}] deg)",
+                Short(value),
+                Short(value.to_degrees()),
+                Short(min),
+                Short(max),
+                Short(min.to_degrees()),
+                Short(max.to_degrees())
             ),
             vec![
                 ("joint", joint.into_pyobject(py)?.into_any()),
@@ -277,8 +289,10 @@ fn build(py: Python<'_>, e: Error, at: At<'_>) -> PyResult<PyErr> {
             &NOT_A_ROTATION,
             format!(
                 "{p}rotation is not a proper rotation matrix: \
-                 max |R^T R - I| = {orthogonality_error:.3e}, det R = {determinant:.6} \
-                 (tolerance {tolerance:.1e})"
+                 max |R^T R - I| = {}, det R = {} (tolerance {})",
+                Short(orthogonality_error),
+                Short(determinant),
+                Short(tolerance)
             ),
             vec![
                 (
@@ -295,7 +309,7 @@ fn build(py: Python<'_>, e: Error, at: At<'_>) -> PyResult<PyErr> {
             reason,
         } => (
             &INVALID_PARAMETER,
-            format!("{p}invalid parameter {name} = {value}: {reason}"),
+            format!("{p}invalid parameter {name} = {}: {reason}", Short(value)),
             vec![
                 ("name", name.into_pyobject(py)?.into_any()),
                 ("value", value.into_pyobject(py)?.into_any()),
@@ -359,6 +373,8 @@ struct Refusal {
     joint: Option<u8>,
     jump_rad: Option<f64>,
     min_z: Option<f64>,
+    distance: Option<f64>,
+    reach: Option<f64>,
 }
 
 impl Refusal {
@@ -371,6 +387,26 @@ impl Refusal {
             joint: None,
             jump_rad: None,
             min_z: None,
+            distance: None,
+            reach: None,
+        }
+    }
+
+    /// A refusal whose kinematics cause names a joint (a joint limit) or
+    /// a distance and the reach (out of reach): those become attributes of
+    /// the refusal itself.
+    fn with_cause(self, cause: Error) -> Refusal {
+        let (joint, distance, reach) = match cause {
+            Error::JointLimit { joint, .. } => (Some(joint), None, None),
+            Error::Unreachable { distance, max, .. } => (None, Some(distance), Some(max)),
+            _ => (None, None, None),
+        };
+        Refusal {
+            cause: Some(cause),
+            joint: self.joint.or(joint),
+            distance: self.distance.or(distance),
+            reach: self.reach.or(reach),
+            ..self
         }
     }
 }
@@ -385,9 +421,10 @@ fn build_sim(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyResult<PyErr> {
             reason,
         } => {
             let name = python_parameter_name(name);
-            let exc = INVALID_PARAMETER
-                .get(py)?
-                .call1((format!("invalid parameter {name} = {value}: {reason}"),))?;
+            let exc = INVALID_PARAMETER.get(py)?.call1((format!(
+                "invalid parameter {name} = {}: {reason}",
+                Short(value)
+            ),))?;
             exc.setattr("name", name)?;
             exc.setattr("value", value)?;
             exc.setattr("reason", reason)?;
@@ -405,9 +442,28 @@ fn build_sim(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyResult<PyErr> {
         } => Refusal {
             arm: Some(arm),
             point: Some((px, p_y, pz)),
-            cause: Some(cause),
             ..Refusal::new("unreachable")
-        },
+        }
+        .with_cause(cause),
+        SimError::GoalOutOfReach {
+            x,
+            y,
+            z,
+            arm,
+            distance_m,
+            reach_m,
+            min_reach_m,
+            ..
+        } => Refusal {
+            arm: Some(arm),
+            point: Some((x, y, z)),
+            ..Refusal::new("out-of-reach")
+        }
+        .with_cause(Error::Unreachable {
+            distance: distance_m,
+            min: min_reach_m,
+            max: reach_m,
+        }),
         SimError::PathDiscontinuous {
             arm,
             px,
@@ -429,9 +485,9 @@ fn build_sim(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyResult<PyErr> {
         },
         SimError::StartUnreachable { arm, cause } => Refusal {
             arm: Some(arm),
-            cause: Some(cause),
             ..Refusal::new("start-unreachable")
-        },
+        }
+        .with_cause(cause),
         SimError::TeleopInput { line, message } => {
             let exc = TELEOP_INPUT.get(py)?.call1((msg,))?;
             exc.setattr("line", line)?;
@@ -458,6 +514,8 @@ fn build_sim(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyResult<PyErr> {
     exc.setattr("joint", refusal.joint)?;
     exc.setattr("jump_rad", refusal.jump_rad)?;
     exc.setattr("min_z", refusal.min_z)?;
+    exc.setattr("distance", refusal.distance)?;
+    exc.setattr("reach", refusal.reach)?;
     exc.setattr("exit_code", exit_code)?;
     exc.setattr("index", py.None())?;
     let err = PyErr::from_value(exc);

@@ -9,8 +9,8 @@
 //!   releases the GIL, the `errors="raise" | "nan"` modes;
 //! - [`errors`]: the exception hierarchy and the one mapping from
 //!   `melarm_core::Error` (and `melarm_sim::SimError`) to Python exceptions;
-//! - [`sim`]: `simulate_transfer`, `TransferResult` and `cli_main` (the
-//!   `melarm` console script) on `melarm-sim`;
+//! - [`sim`]: `simulate_transfer`, `TransferResult`, `goal_map` and
+//!   `cli_main` (the `melarm` console script) on `melarm-sim`;
 //! - [`transfer`]: the `Transfer` class, a transfer stepped from Python
 //!   (observation, teleoperation targets, result so far);
 //! - [`slave_law`]: the `slave=` argument and `PySlaveLaw`, a Python object
@@ -40,6 +40,7 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<transfer::PyTransfer>()?;
     m.add_function(wrap_pyfunction!(sim::simulate_transfer, m)?)?;
     m.add_function(wrap_pyfunction!(sim::cli_main, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::goal_map, m)?)?;
     m.add("MelarmError", py.get_type::<errors::MelarmError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     for t in errors::ALL {

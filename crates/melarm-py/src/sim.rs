@@ -1,6 +1,7 @@
 //! The simulator from Python: `simulate_transfer`, `TransferResult`, the
-//! keyword arguments it shares with `Transfer` ([`transfer_config`]) and
-//! `cli_main` (the `melarm` console script's entry point).
+//! keyword arguments it shares with `Transfer` ([`transfer_config`]),
+//! `goal_map` (the accepted box goals) and `cli_main` (the `melarm`
+//! console script's entry point).
 //!
 //! `simulate_transfer` is a `Transfer` stepped to the end: both build their
 //! `TransferResult` through [`result_from`].
@@ -17,16 +18,19 @@ use crate::transfer::PyTransfer;
 /// Runs the ``melarm`` command line (the same Rust entry point as the
 /// ``melarm`` binary) on ``args`` and returns its exit code.
 ///
-/// ``args[0]`` is the program name, as in ``sys.argv``; the rest are the
-/// command and its options, e.g. ``["melarm", "transfer", "--quiet"]``.
-/// Output goes straight to the process's stdout and stderr (not through
-/// ``sys.stdout``). The GIL is released while it runs.
+/// ``args`` are the command and its options, without the program name,
+/// as ``sys.argv[1:]`` and as ``python -m melarm`` takes them, e.g.
+/// ``["transfer", "--quiet"]`` or ``["--version"]``. Output goes straight
+/// to the process's stdout and stderr (not through ``sys.stdout``). The
+/// GIL is released while it runs.
 ///
 /// Exit codes: 0 success; 1 a transfer that ran and failed; 2 input refused
 /// (unreachable goal, invalid value, bad usage); 3 other errors (I/O).
 #[pyfunction]
 pub(crate) fn cli_main(py: Python<'_>, args: Vec<String>) -> i32 {
-    py.detach(|| melarm_sim::cli_main(args))
+    // clap names the program after the first item: "melarm", as the
+    // binary's, however the Python side was started.
+    py.detach(|| melarm_sim::cli_main(std::iter::once("melarm".to_string()).chain(args)))
 }
 
 /// The result of ``simulate_transfer`` or ``Transfer.result()``: one
@@ -232,4 +236,80 @@ pub(crate) fn simulate_transfer(
     let run = PyTransfer::create(py, cfg, slave)?;
     run.run_to_end(py)?;
     run.result(py)
+}
+
+/// Maps which box goals a transfer accepts (``melarm goals``).
+///
+/// Every point of a grid of box-centre goals (robot frame R, metres) is
+/// checked as ``simulate_transfer(goal=...)`` checks its goal before
+/// simulating: both arms must follow the whole path (lift 5 cm, carry, set
+/// down) within Table 1's joint limits, every 2 mm, without an elbow branch
+/// jump. The GIL is released while it runs (about 0.1 s for the default
+/// grid).
+///
+/// Args:
+///     step: grid spacing on every axis, metres.
+///     x_range: ``(low, high)`` along x; ``None``: ``(-0.4, 0.4)``.
+///     y_range: along y; ``None``: ``(0.15, 1.0)``, the table's extent.
+///     z_range: along z; ``None``: from the box's resting height on the
+///         table (-1.25) to -0.90.
+///
+/// Returns:
+///     A dict of 1-D arrays, one entry per goal (x fastest, then y, then
+///     z): ``x``, ``y``, ``z`` (float64, metres), ``accepted`` (bool),
+///     ``joint`` (int64: the binding joint 1-7 of a refused goal, 0 where
+///     none is named or the goal is accepted), ``arm`` (str: ``"right"``,
+///     ``"left"`` or ``""``) and ``reason`` (str: ``"accepted"``,
+///     ``"joint_limit"``, ``"out_of_reach"``, ``"branch_jump"``,
+///     ``"below_table"``, ``"start_unreachable"``, ``"kinematics"``).
+///
+/// Raises:
+///     InvalidParameterError: a step that is not finite and positive, a
+///         range that is not finite or has low > high, a grid of more than
+///         200,000 goals.
+#[pyfunction]
+#[pyo3(
+    signature = (step = 0.05, *, x_range = None, y_range = None, z_range = None),
+    text_signature = "(step=0.05, *, x_range=None, y_range=None, z_range=None)"
+)]
+pub(crate) fn goal_map<'py>(
+    py: Python<'py>,
+    step: f64,
+    x_range: Option<(f64, f64)>,
+    y_range: Option<(f64, f64)>,
+    z_range: Option<(f64, f64)>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = melarm_sim::GoalMapConfig::default();
+    let cfg = melarm_sim::GoalMapConfig {
+        step,
+        x: x_range.map_or(d.x, |(a, b)| [a, b]),
+        y: y_range.map_or(d.y, |(a, b)| [a, b]),
+        z: z_range.map(|(a, b)| [a, b]),
+        ..d
+    };
+    let map = py
+        .detach(|| melarm_sim::goal_map(&cfg))
+        .map_err(|e| crate::errors::sim_to_pyerr(py, e, cfg.transfer.goal))?;
+    let cells = &map.cells;
+    let out = PyDict::new(py);
+    for (k, name) in ["x", "y", "z"].into_iter().enumerate() {
+        let v: Vec<f64> = cells.iter().map(|c| c.goal[k]).collect();
+        out.set_item(name, PyArray1::from_vec(py, v))?;
+    }
+    let accepted: Vec<bool> = cells.iter().map(|c| c.verdict.is_accepted()).collect();
+    out.set_item("accepted", PyArray1::from_vec(py, accepted))?;
+    let joint: Vec<i64> = cells
+        .iter()
+        .map(|c| c.verdict.joint().map_or(0, i64::from))
+        .collect();
+    out.set_item("joint", PyArray1::from_vec(py, joint))?;
+    let np = py.import("numpy")?;
+    let arm: Vec<&str> = cells
+        .iter()
+        .map(|c| c.verdict.arm().unwrap_or(""))
+        .collect();
+    out.set_item("arm", np.call_method1("array", (arm, "U5"))?)?;
+    let reason: Vec<&str> = cells.iter().map(|c| c.verdict.reason()).collect();
+    out.set_item("reason", np.call_method1("array", (reason,))?)?;
+    Ok(out)
 }

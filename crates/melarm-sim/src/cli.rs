@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use melarm_core::transfer::Grasp;
 use melarm_core::{
-    Arm, Joints, Side, Swivel, Target, Vec3, external_torques, fk, gravity_torques, ik,
+    Arm, Joints, Short, Side, Swivel, Target, Vec3, external_torques, fk, gravity_torques, ik,
 };
 use serde::Serialize;
 
@@ -60,6 +60,22 @@ enum Command {
     /// Recompute the paper's figures (Figs 3, 5, 8, 11 and the internal
     /// force per slave mode) as SVG images with the CSV data behind them.
     Figures(FiguresArgs),
+    /// Map which box goals a transfer accepts: every goal of a grid (box
+    /// centre, robot frame R) checked like `melarm transfer --goal` checks
+    /// it, with the arm and joint that refuse each refused goal. Writes
+    /// DIR/goals.csv and DIR/goals.svg.
+    Goals(GoalsArgs),
+}
+
+#[derive(Debug, Args)]
+struct GoalsArgs {
+    /// Output directory.
+    #[arg(long, default_value = "goals")]
+    out: PathBuf,
+    /// Grid spacing, metres (x from -0.40 to 0.40, y from 0.15 to 1.00, z
+    /// from the resting height -1.25 to -0.90).
+    #[arg(long, default_value_t = 0.05)]
+    step: f64,
 }
 
 #[derive(Debug, Args)]
@@ -187,7 +203,9 @@ struct IkArgs {
     /// its x axis along i (the transfer's grasp).
     #[arg(long, default_value_t = 45.0, allow_hyphen_values = true)]
     pitch: f64,
-    /// Print angles in degrees.
+    /// Print the angles (joints, swivel, feasible arcs) in degrees instead
+    /// of radians; the point stays in metres and --pitch is always in
+    /// degrees (the JSON output has both units either way).
     #[arg(long)]
     deg: bool,
     /// Print JSON.
@@ -267,13 +285,40 @@ pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
         Command::Ik(a) => run_ik(&a),
         Command::Torques(a) => run_torques(&a),
         Command::Figures(a) => run_figures(&a),
+        Command::Goals(a) => run_goals(&a),
     };
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("melarm: {e}");
+            match &e {
+                SimError::InvalidParameter {
+                    name,
+                    value,
+                    reason,
+                } => eprintln!(
+                    "melarm: invalid value {} for {}: {reason}",
+                    Short(*value),
+                    cli_parameter_name(name)
+                ),
+                _ => eprintln!("melarm: {e}"),
+            }
             e.exit_code()
         }
+    }
+}
+
+/// The option a person typed for a [`TransferConfig`] parameter that the
+/// command line sets (the configuration's own key for the others).
+fn cli_parameter_name(name: &str) -> &str {
+    match name {
+        "sensors.torque_noise" | "sensor_noise" => "--sensor-noise",
+        "calibration_error" => "--calibration-error",
+        "box_mass" => "--box-mass",
+        "duration" => "--duration",
+        "goal.x" => "--goal (its x)",
+        "goal.y" => "--goal (its y)",
+        "goal.z" => "--goal (its z)",
+        other => other,
     }
 }
 
@@ -467,8 +512,12 @@ fn run_teleop(a: &TeleopArgs) -> Result<i32, SimError> {
         // Refusals go to stderr as they happen, and to the summary.
         for e in &t.events()[seen..] {
             eprintln!(
-                "melarm teleop: t = {:.2} s: target ({:.3}, {:.3}, {:.3}) m refused, holding: {}",
-                e.t, e.target[0], e.target[1], e.target[2], e.reason
+                "melarm teleop: t = {:.2} s: target ({}, {}, {}) m refused, holding: {}",
+                e.t,
+                Short(e.target[0]),
+                Short(e.target[1]),
+                Short(e.target[2]),
+                e.reason
             );
         }
         seen = t.events().len();
@@ -557,6 +606,10 @@ fn run_fk(a: &FkArgs) -> Result<i32, SimError> {
             "  hand  {:>9.4} {:>9.4} {:>9.4}",
             out.hand[0], out.hand[1], out.hand[2]
         );
+        println!("  hand rotation K (rows; its columns are the hand's x, y, z axes):");
+        for r in p.hand_rotation.row_iter() {
+            println!("        {:>9.4} {:>9.4} {:>9.4}", r[0], r[1], r[2]);
+        }
         println!("  within Table 1 limits: {}", out.within_limits);
     }
     Ok(0)
@@ -589,20 +642,25 @@ struct SolutionOut {
 fn run_ik(a: &IkArgs) -> Result<i32, SimError> {
     let side: Side = a.arm.into();
     let arm = Arm::melarm(side);
+    if !(a.pitch.is_finite() && a.pitch.abs() <= 90.0) {
+        return Err(SimError::InvalidParameter {
+            name: "--pitch",
+            value: a.pitch,
+            reason: "must be finite and within [-90, 90] degrees",
+        });
+    }
     let mut k = Grasp::pointing(0.4, a.pitch.to_radians()).right_hand_in_box;
     if side == Side::Left {
         k = melarm_core::mirror_rotation(&k);
     }
     let sol = ik(&arm, Target::Hand, &a.point, &k, Swivel::LOWEST_FEASIBLE).map_err(|cause| {
-        SimError::GoalUnreachable {
+        SimError::Ik {
+            arm: arm_name(side),
             x: a.point.x,
             y: a.point.y,
             z: a.point.z,
-            arm: arm_name(side),
-            px: a.point.x,
-            py: a.point.y,
-            pz: a.point.z,
             cause,
+            swivel: binding_swivel(&arm, &a.point, &k, &cause),
         }
     })?;
     let out = IkOut {
@@ -682,6 +740,45 @@ fn run_ik(a: &IkArgs) -> Result<i32, SimError> {
     Ok(0)
 }
 
+/// Where the lowest feasible elbow's binding limit was taken, for the
+/// message of a failed `ik`: `None` when the joint is out of its range at
+/// every swivel by itself (or the cause is not a joint limit), else the
+/// swivel at which the arm comes closest to feasible. It repeats the
+/// solver's own search (the joint alone, then the 720-point scan of the
+/// circle) through the public API, and takes the scan point whose error is
+/// exactly the solver's.
+fn binding_swivel(
+    arm: &Arm,
+    p: &Vec3,
+    k: &melarm_core::Mat3,
+    cause: &melarm_core::Error,
+) -> Option<f64> {
+    let melarm_core::Error::JointLimit { joint, .. } = *cause else {
+        return None;
+    };
+    let lim = arm.limits()?;
+    let j = usize::from(joint).checked_sub(1)?;
+    // The joint alone: its limits kept, the others' wide open.
+    let mut alone = melarm_core::JointLimits {
+        lower: [-1e3; 7],
+        upper: [1e3; 7],
+    };
+    alone.lower[j] = lim.lower[j];
+    alone.upper[j] = lim.upper[j];
+    let mut params = *arm.params();
+    params.limits = Some(alone);
+    let alone_arm = Arm::new(params).ok()?;
+    let sets = melarm_core::feasible_swivels(&alone_arm, Target::Hand, p, Some(k), 0.0).ok()?;
+    if sets.union.is_empty() {
+        return None;
+    }
+    (0..720)
+        .map(|i| -std::f64::consts::PI + (i as f64 + 0.5) * (std::f64::consts::PI / 360.0))
+        .find(
+            |&phi| matches!(ik(arm, Target::Hand, p, k, Swivel::Angle(phi)), Err(e) if e == *cause),
+        )
+}
+
 #[derive(Serialize)]
 struct TorquesOut {
     arm: &'static str,
@@ -759,5 +856,24 @@ fn run_figures(a: &FiguresArgs) -> Result<i32, SimError> {
         println!("{}", r.line);
     }
     println!("wrote {}", cfg.out.display());
+    Ok(0)
+}
+
+fn run_goals(a: &GoalsArgs) -> Result<i32, SimError> {
+    let cfg = crate::goals::GoalMapConfig {
+        step: a.step,
+        ..crate::goals::GoalMapConfig::default()
+    };
+    let map = crate::goals::goal_map(&cfg)?;
+    let files = crate::goals::write_goal_map(&map, &a.out)?;
+    println!("{}", map.summary_line());
+    println!(
+        "wrote {}",
+        files
+            .iter()
+            .map(|f| f.display().to_string())
+            .collect::<Vec<_>>()
+            .join(" and ")
+    );
     Ok(0)
 }

@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+use melarm_core::Short;
+
 /// Everything that can stop the simulation before or outside a transfer.
 ///
 /// A transfer that *runs* and fails (box slipping, force limit, joint limit,
@@ -13,7 +15,7 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum SimError {
     /// A configuration value is outside its domain.
-    #[error("invalid parameter {name} = {value}: {reason}")]
+    #[error("invalid parameter {name} = {}: {reason}", Short(*.value))]
     InvalidParameter {
         /// Parameter name, as in [`crate::TransferConfig`].
         name: &'static str,
@@ -25,8 +27,9 @@ pub enum SimError {
     /// The goal (or a point on the way to it) cannot be reached by one of
     /// the arms within Table 1's joint limits. Refused before simulating.
     #[error(
-        "goal ({x:.3}, {y:.3}, {z:.3}) m refused: the {arm} arm cannot follow the path \
-         at ({px:.3}, {py:.3}, {pz:.3}) m: {cause}"
+        "goal ({}, {}, {}) m refused: the {arm} arm cannot follow the path \
+         at ({}, {}, {}) m: {cause}",
+        Short(*.x), Short(*.y), Short(*.z), Short(*.px), Short(*.py), Short(*.pz)
     )]
     GoalUnreachable {
         /// Goal x (robot frame), metres.
@@ -46,12 +49,63 @@ pub enum SimError {
         /// Why, from the inverse kinematics.
         cause: melarm_core::Error,
     },
+    /// The goal is beyond the reach of one of the arms: holding the box
+    /// there, its wrist would be farther from its shoulder than the upper
+    /// arm and forearm reach (or closer than they can fold). Checked before
+    /// the path, so that a goal far away is refused for what it is.
+    #[error("{}", out_of_reach_message(self))]
+    GoalOutOfReach {
+        /// Goal x (robot frame), metres.
+        x: f64,
+        /// Goal y, metres.
+        y: f64,
+        /// Goal z, metres.
+        z: f64,
+        /// `"right"` or `"left"`: the first arm that cannot reach.
+        arm: &'static str,
+        /// Distance from that arm's shoulder to its wrist target when the
+        /// box is held at the goal, metres.
+        distance_m: f64,
+        /// The arm's reach, `l1 + l2`: the largest shoulder-wrist distance,
+        /// metres.
+        reach_m: f64,
+        /// The arm's shortest shoulder-wrist distance, `|l1 - l2|`, metres.
+        min_reach_m: f64,
+        /// Distance of the goal (box centre) from the right shoulder, metres.
+        right_shoulder_m: f64,
+        /// Distance of the goal from the left shoulder, metres.
+        left_shoulder_m: f64,
+    },
+    /// An inverse-kinematics query (`melarm ik`) has no answer: the point
+    /// is out of reach, or no swivel keeps the joints within their limits.
+    #[error("{}", ik_message(self))]
+    Ik {
+        /// `"right"` or `"left"`.
+        arm: &'static str,
+        /// The prehension point asked for, x (the arm's shoulder frame),
+        /// metres.
+        x: f64,
+        /// Same, y.
+        y: f64,
+        /// Same, z.
+        z: f64,
+        /// Why, from the inverse kinematics (for the lowest feasible elbow,
+        /// a [`melarm_core::Error::JointLimit`] names the binding limit).
+        cause: melarm_core::Error,
+        /// For a joint limit: the swivel (radians) at which the arm comes
+        /// closest to feasible, where the cause's joint value is taken, or
+        /// `None` when that joint is out of its range at every swivel (the
+        /// value is then the lowest elbow's).
+        swivel: Option<f64>,
+    },
     /// Along the path to the goal one arm's joint solution jumps (the
     /// lowest feasible elbow switches branch), so the arm could not follow
     /// the straight path. Refused before simulating.
     #[error(
-        "goal ({x:.3}, {y:.3}, {z:.3}) m refused: the {arm} arm's joint {joint} would jump \
-         {jump_rad:.3} rad near ({px:.3}, {py:.3}, {pz:.3}) m (the elbow changes branch)"
+        "goal ({}, {}, {}) m refused: the {arm} arm's joint {joint} would jump \
+         {} rad near ({}, {}, {}) m (the elbow changes branch)",
+        Short(*.x), Short(*.y), Short(*.z), Short(*.jump_rad), Short(*.px), Short(*.py),
+        Short(*.pz)
     )]
     PathDiscontinuous {
         /// Goal x, metres.
@@ -75,8 +129,10 @@ pub enum SimError {
     },
     /// The goal would put the box below the table surface.
     #[error(
-        "goal z = {z:.3} m refused: the box centre cannot go below {min_z:.3} m \
-         (box resting on the table)"
+        "goal z = {} m refused: the box centre cannot go below {} m \
+         (box resting on the table)",
+        Short(*.z),
+        Short(*.min_z)
     )]
     GoalBelowTable {
         /// Requested goal z, metres.
@@ -124,12 +180,15 @@ pub enum SimError {
 
 impl SimError {
     /// The command-line exit code for this error: 2 for inputs the caller
-    /// must change (refused goals, invalid parameters), 3 for the rest
+    /// must change (refused goals, IK queries without an answer, invalid
+    /// parameters), 3 for the rest
     /// (I/O, internal errors).
     pub fn exit_code(&self) -> i32 {
         match self {
             SimError::InvalidParameter { .. }
             | SimError::GoalUnreachable { .. }
+            | SimError::GoalOutOfReach { .. }
+            | SimError::Ik { .. }
             | SimError::GoalBelowTable { .. }
             | SimError::PathDiscontinuous { .. }
             | SimError::StartUnreachable { .. }
@@ -137,4 +196,96 @@ impl SimError {
             _ => 3,
         }
     }
+}
+
+/// The text of [`SimError::GoalOutOfReach`].
+fn out_of_reach_message(e: &SimError) -> String {
+    let SimError::GoalOutOfReach {
+        x,
+        y,
+        z,
+        arm,
+        distance_m,
+        reach_m,
+        min_reach_m,
+        right_shoulder_m,
+        left_shoulder_m,
+    } = *e
+    else {
+        return String::new();
+    };
+    let limit = if distance_m > reach_m {
+        format!("but the arm reaches only {} m", Short(reach_m))
+    } else {
+        format!("closer than the arm can fold ({} m)", Short(min_reach_m))
+    };
+    format!(
+        "goal ({}, {}, {}) m refused: out of reach of the {arm} arm: the box centre would be \
+         {} m from the right shoulder and {} m from the left; holding the box there, the \
+         {arm} wrist would be {} m from its shoulder, {limit}",
+        Short(x),
+        Short(y),
+        Short(z),
+        Short(right_shoulder_m),
+        Short(left_shoulder_m),
+        Short(distance_m),
+    )
+}
+
+/// The text of [`SimError::Ik`].
+fn ik_message(e: &SimError) -> String {
+    let SimError::Ik {
+        arm,
+        x,
+        y,
+        z,
+        cause,
+        swivel,
+    } = *e
+    else {
+        return String::new();
+    };
+    let deg = |v: f64| Short(v.to_degrees());
+    let why = match (cause, swivel) {
+        (melarm_core::Error::Unreachable { distance, max, .. }, _) if distance > max => format!(
+            "out of reach: with this hand direction the wrist would be {} m from the \
+             shoulder, but the arm reaches only {} m",
+            Short(distance),
+            Short(max)
+        ),
+        (melarm_core::Error::Unreachable { distance, min, .. }, _) => format!(
+            "too close: with this hand direction the wrist would be {} m from the \
+             shoulder, closer than the arm can fold ({} m)",
+            Short(distance),
+            Short(min)
+        ),
+        (
+            melarm_core::Error::JointLimit {
+                joint,
+                value,
+                min,
+                max,
+            },
+            None,
+        ) => format!(
+            "joint {joint} is outside its range [{}, {}] deg at every swivel of the elbow \
+             (at the lowest elbow it would be at {} deg)",
+            deg(min),
+            deg(max),
+            deg(value)
+        ),
+        (melarm_core::Error::JointLimit { .. }, Some(phi)) => format!(
+            "no swivel keeps all seven joints within their limits; the closest, at swivel \
+             {} rad ({} deg): {cause}",
+            Short(phi),
+            deg(phi)
+        ),
+        _ => cause.to_string(),
+    };
+    format!(
+        "no inverse kinematics for the {arm} arm's hand at ({}, {}, {}) m: {why}",
+        Short(x),
+        Short(y),
+        Short(z)
+    )
 }

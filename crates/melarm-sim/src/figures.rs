@@ -1,19 +1,21 @@
 //! `melarm figures`: the paper's figures recomputed by this code.
 //!
 //! Each figure is written as an SVG (text as SVG text, so no system fonts are
-//! needed) beside the CSV data behind it, and summed up in one line of key
-//! numbers:
+//! needed) beside the CSV data behind it (`<name>.csv`; Fig 3 also
+//! `fig3_workspace_grid.csv`), and summed up in one line of key numbers.
+//! Each view names its frame: the robot frame R (origin midway between the
+//! shoulders, x right, y forward, z up) or the right shoulder frame S.
 //!
 //! | figure | what | data |
 //! |---|---|---|
-//! | Fig 3 | the wrist's reachable region under Table 1's limits, sagittal and front views, both arms | Monte Carlo over a cube around each shoulder, [`melarm_core::ik_wrist`] with the lowest feasible elbow |
-//! | Fig 5 | elbow circles of a few wrist targets, the lowest elbow (Eq 7) and, where it violates a limit, the lowest feasible elbow | [`melarm_core::elbow_circle`], [`melarm_core::Swivel`] |
+//! | Fig 3 | the wrist's reachable region under Table 1's limits, drawn filled and outlined in the sagittal plane through the right shoulder and the front plane through both shoulders (R), and the reachable volume | a grid in each plane classified by [`melarm_core::ik_wrist`] with the lowest feasible elbow ([`workspace_slices`]); the volume by Monte Carlo over a cube around the shoulder ([`workspace`]) |
+//! | Fig 5 | elbow circles of a few wrist targets (S), the lowest elbow (Eq 7), a cross where it violates a limit, and there the lowest feasible elbow; shoulder and wrist marked, one legend entry per target | [`melarm_core::elbow_circle`], [`melarm_core::Swivel`] |
 //! | Fig 8 | Eq 15's theoretical torque against the simulated torsion-bar reading while t4 sweeps slowly from the straight-down posture through its range | the simulated world, sensor noise on |
 //! | Fig 11 | the slave's correction path and measured force for `secant`, `open-loop` and `admittance` under a calibration error | [`simulate_transfer`] |
-//! | internal force | the ground-truth internal force over time for the three slave modes on the same disturbance | [`simulate_transfer`] |
+//! | internal force | the ground-truth internal force over time for the three slave modes on the same disturbance (`internal_force.csv`: `mode,t,internal_force_n`) | [`simulate_transfer`] |
 //!
-//! The data functions ([`workspace`], [`lowest_elbow_cases`], [`joint4_sweep`],
-//! [`mode_runs`]) are public so that tests check the numbers, not only that
+//! The data functions ([`workspace`], [`workspace_slices`],
+//! [`lowest_elbow_cases`], [`joint4_sweep`], [`mode_runs`]) are public so that tests check the numbers, not only that
 //! files exist.
 
 use std::fs;
@@ -47,8 +49,11 @@ const MODE_COLOURS: [RGBColor; 3] = [
 pub struct FiguresConfig {
     /// Output folder.
     pub out: PathBuf,
-    /// Monte Carlo samples per arm for Fig 3.
+    /// Monte Carlo samples per arm for Fig 3's volume.
     pub workspace_samples: usize,
+    /// Grid spacing of Fig 3's regions in the sagittal and front planes,
+    /// metres (from 0.002 to 0.2).
+    pub workspace_grid: f64,
     /// Seed of every random choice (Fig 3 samples, sensor noise, the
     /// calibration error's direction).
     pub seed: u64,
@@ -63,12 +68,13 @@ pub struct FiguresConfig {
 }
 
 impl Default for FiguresConfig {
-    /// `figures/`, 20,000 samples, seed 0, 0.5 N m noise, 5 mm calibration
-    /// error, 5 deg/s sweep.
+    /// `figures/`, 20,000 samples, a 0.02 m grid, seed 0, 0.5 N m noise,
+    /// 5 mm calibration error, 5 deg/s sweep.
     fn default() -> Self {
         FiguresConfig {
             out: PathBuf::from("figures"),
             workspace_samples: 20_000,
+            workspace_grid: 0.02,
             seed: 0,
             sensor_noise: 0.5,
             calibration_error: 0.005,
@@ -151,6 +157,192 @@ pub fn workspace(samples: usize, seed: u64) -> Workspace {
         samples,
     }
 }
+
+/// Fig 3's region in one plane: a grid of wrist points (robot frame R),
+/// each classified as reachable within Table 1's limits or not.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WorkspaceSlice {
+    /// `"sagittal"`: the plane `x = ` the shoulder's x, grid over `u = y`,
+    /// `v = z`; `"front"`: the plane `y = 0` through both shoulders, grid
+    /// over `u = x`, `v = z`.
+    pub view: &'static str,
+    /// Which arm.
+    pub side: Side,
+    /// The arm's shoulder point in R, metres.
+    pub shoulder: Vec3,
+    /// Grid values along the plane's horizontal axis (R), metres.
+    pub u: Vec<f64>,
+    /// Grid values along z (R), metres.
+    pub v: Vec<f64>,
+    /// Grid spacing, metres.
+    pub step: f64,
+    /// `reachable[j * u.len() + i]`: whether [`melarm_core::ik_wrist`]
+    /// with the lowest feasible elbow reaches the wrist point `(u[i],
+    /// v[j])` within the limits of joints 1-4.
+    pub reachable: Vec<bool>,
+}
+
+impl WorkspaceSlice {
+    /// Grid point `(u[i], v[j])` as a point of R, metres.
+    pub fn point(&self, i: usize, j: usize) -> Vec3 {
+        if self.view == "front" {
+            Vec3::new(self.u[i], self.shoulder.y, self.v[j])
+        } else {
+            Vec3::new(self.shoulder.x, self.u[i], self.v[j])
+        }
+    }
+
+    /// Whether grid point `(i, j)` is reachable (`false` outside the grid).
+    pub fn is_reachable(&self, i: usize, j: usize) -> bool {
+        i < self.u.len() && j < self.v.len() && self.reachable[j * self.u.len() + i]
+    }
+
+    /// Area of the reachable cells, m^2.
+    pub fn area(&self) -> f64 {
+        self.reachable.iter().filter(|r| **r).count() as f64 * self.step * self.step
+    }
+
+    /// The reachable cells as filled rectangles, one per run of reachable
+    /// cells in a row: `[(u0, v0), (u1, v1)]`, opposite corners (cells
+    /// extend half a step around their grid points).
+    pub fn fill_rects(&self) -> Vec<[(f64, f64); 2]> {
+        let h = 0.5 * self.step;
+        let mut out = Vec::new();
+        for j in 0..self.v.len() {
+            let mut i = 0;
+            while i < self.u.len() {
+                if self.is_reachable(i, j) {
+                    let i0 = i;
+                    while self.is_reachable(i + 1, j) {
+                        i += 1;
+                    }
+                    out.push([
+                        (self.u[i0] - h, self.v[j] - h),
+                        (self.u[i] + h, self.v[j] + h),
+                    ]);
+                }
+                i += 1;
+            }
+        }
+        out
+    }
+
+    /// The region's outline: the cell edges between a reachable and an
+    /// unreachable cell (or the grid's edge), merged into straight runs,
+    /// as segments `[(u0, v0), (u1, v1)]`.
+    pub fn outline(&self) -> Vec<[(f64, f64); 2]> {
+        let h = 0.5 * self.step;
+        let (nu, nv) = (self.u.len(), self.v.len());
+        // `r(i, j)` with i, j shifted by one so that -1 is outside.
+        let r = |i: usize, j: usize| i >= 1 && j >= 1 && self.is_reachable(i - 1, j - 1);
+        let mut out = Vec::new();
+        // Horizontal edges below row k (between rows k - 1 and k).
+        for k in 0..=nv {
+            let v = self.v.first().copied().unwrap_or(0.0) + (k as f64 - 0.5) * self.step;
+            let edge = |i: usize| r(i + 1, k) != r(i + 1, k + 1);
+            let mut i = 0;
+            while i < nu {
+                if edge(i) {
+                    let i0 = i;
+                    while i + 1 < nu && edge(i + 1) {
+                        i += 1;
+                    }
+                    out.push([(self.u[i0] - h, v), (self.u[i] + h, v)]);
+                }
+                i += 1;
+            }
+        }
+        // Vertical edges left of column k.
+        for k in 0..=nu {
+            let u = self.u.first().copied().unwrap_or(0.0) + (k as f64 - 0.5) * self.step;
+            let edge = |j: usize| r(k, j + 1) != r(k + 1, j + 1);
+            let mut j = 0;
+            while j < nv {
+                if edge(j) {
+                    let j0 = j;
+                    while j + 1 < nv && edge(j + 1) {
+                        j += 1;
+                    }
+                    out.push([(u, self.v[j0] - h), (u, self.v[j] + h)]);
+                }
+                j += 1;
+            }
+        }
+        out
+    }
+}
+
+/// Fig 3's regions on a grid of spacing `step`: the right arm's sagittal
+/// plane through its shoulder (the left arm's is its mirror image, the same
+/// picture) and the front plane `y = 0` for both arms, shoulders
+/// `separation` apart. Each grid point is a wrist point solved by
+/// [`melarm_core::ik_wrist`] with [`Swivel::LOWEST_FEASIBLE`].
+///
+/// # Errors
+/// [`SimError::InvalidParameter`] for a step outside [0.002, 0.2] m or a
+/// separation that is not finite.
+pub fn workspace_slices(step: f64, separation: f64) -> Result<Vec<WorkspaceSlice>, SimError> {
+    if !(step.is_finite() && (0.002..=0.2).contains(&step)) {
+        return Err(SimError::InvalidParameter {
+            name: "workspace_grid",
+            value: step,
+            reason: "must lie in [0.002, 0.2] m",
+        });
+    }
+    if !separation.is_finite() {
+        return Err(SimError::InvalidParameter {
+            name: "shoulder_separation",
+            value: separation,
+            reason: "must be finite",
+        });
+    }
+    let mut out = Vec::new();
+    for (view, side) in [
+        ("sagittal", Side::Right),
+        ("front", Side::Right),
+        ("front", Side::Left),
+    ] {
+        let arm = sim_arm_model(side);
+        let (_, reach) = arm.wrist_reach();
+        let shoulder = in_robot_frame(&Vec3::zeros(), side, separation);
+        let n = (reach / step).ceil() as i64 + 1;
+        let axis = |c: f64| -> Vec<f64> { (-n..=n).map(|k| c + k as f64 * step).collect() };
+        let u = axis(if view == "front" {
+            shoulder.x
+        } else {
+            shoulder.y
+        });
+        let v = axis(shoulder.z);
+        let mut s = WorkspaceSlice {
+            view,
+            side,
+            shoulder,
+            u,
+            v,
+            step,
+            reachable: Vec::new(),
+        };
+        let mut reachable = Vec::with_capacity(s.u.len() * s.v.len());
+        for j in 0..s.v.len() {
+            for i in 0..s.u.len() {
+                let p = s.point(i, j) - shoulder;
+                reachable.push(ik_wrist(&arm, &p, Swivel::LOWEST_FEASIBLE).is_ok());
+            }
+        }
+        s.reachable = reachable;
+        out.push(s);
+    }
+    Ok(out)
+}
+
+/// The colours of Fig 5's targets.
+const FIG5_COLOURS: [RGBColor; 5] = [
+    RIGHT_COLOUR,
+    LEFT_COLOUR,
+    RGBColor(0x3c, 0xb0, 0x43),
+    RGBColor(0x8e, 0x44, 0xad),
+    RGBColor(0xf3, 0x9c, 0x12),
+];
 
 /// One wrist target of Fig 5.
 #[derive(Debug, Clone, PartialEq)]
@@ -376,7 +568,7 @@ pub fn transfer_rows(out: &TransferOutcome) -> Vec<TransferRow> {
         .collect()
 }
 
-fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
+pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
     move |source| SimError::Io {
         path: path.to_path_buf(),
         source,
@@ -390,7 +582,7 @@ fn plot_err(path: &Path, e: impl std::fmt::Display) -> SimError {
     }
 }
 
-fn write_csv(
+pub(crate) fn write_csv(
     path: &Path,
     header: &str,
     rows: impl Iterator<Item = String>,
@@ -414,14 +606,102 @@ fn bounds(vals: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
-type Panel<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+pub(crate) type Panel<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 
-/// One plotted series: label, colour, points, and whether it is drawn as a
-/// line (otherwise as dots).
-type Series<'a> = (&'a str, RGBColor, Vec<(f64, f64)>, bool);
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mark {
+    /// A polyline through the points.
+    Line,
+    /// A small dot at each point.
+    Dot,
+    /// Each consecutive pair of points is a separate segment.
+    Segments,
+    /// Each consecutive pair of points is the opposite corners of a pale
+    /// filled rectangle.
+    Fill,
+    /// A cross at each point.
+    Cross,
+    /// A square at each point.
+    Square,
+    /// A triangle at each point.
+    Triangle,
+    /// A ring at each point.
+    Ring,
+}
 
-/// One scatter/line panel with labelled axes: `series` are (label, colour,
-/// points, as line?).
+/// One plotted series: label (empty: not in the legend), colour, points,
+/// and how they are drawn.
+type Series<'a> = (&'a str, RGBColor, Vec<(f64, f64)>, Mark);
+
+/// The pale fill of [`Mark::Fill`].
+const FILL_ALPHA: f64 = 0.3;
+
+/// Draws one legend swatch of `mark` centred at pixel `(x, y)` of `area`.
+fn draw_swatch(
+    area: &Panel<'_>,
+    mark: Mark,
+    c: RGBColor,
+    (x, y): (i32, i32),
+) -> Result<(), Box<dyn std::error::Error>> {
+    match mark {
+        Mark::Line | Mark::Segments => {
+            area.draw(&PathElement::new(
+                vec![(x - 8, y), (x + 8, y)],
+                c.stroke_width(2),
+            ))?;
+        }
+        Mark::Dot => area.draw(&Circle::new((x, y), 3, c.filled()))?,
+        Mark::Fill => {
+            area.draw(&Rectangle::new(
+                [(x - 8, y - 6), (x + 8, y + 6)],
+                c.mix(FILL_ALPHA).filled(),
+            ))?;
+            area.draw(&Rectangle::new(
+                [(x - 8, y - 6), (x + 8, y + 6)],
+                c.stroke_width(1),
+            ))?;
+        }
+        Mark::Cross => area.draw(&Cross::new((x, y), 5, c.stroke_width(2)))?,
+        Mark::Square => area.draw(&Rectangle::new(
+            [(x - 4, y - 4), (x + 4, y + 4)],
+            c.filled(),
+        ))?,
+        Mark::Triangle => area.draw(&TriangleMarker::new((x, y), 6, c.filled()))?,
+        Mark::Ring => area.draw(&Circle::new((x, y), 6, c.stroke_width(2)))?,
+    }
+    Ok(())
+}
+
+/// A legend drawn by hand in `area`: one swatch and one line of text per
+/// entry, from pixel `(x, y)` down.
+fn draw_legend(
+    area: &Panel<'_>,
+    (x, y): (i32, i32),
+    entries: &[(Mark, RGBColor, String)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let font = ("sans-serif", 12)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    for (k, (mark, c, text)) in entries.iter().enumerate() {
+        let yk = y + 20 * k as i32;
+        draw_swatch(area, *mark, *c, (x + 8, yk))?;
+        area.draw(&Text::new(text.as_str(), (x + 24, yk), font.clone()))?;
+    }
+    Ok(())
+}
+
+/// An axis label: the value to six decimals at most, never `-0`.
+pub(crate) fn tick(v: &f64) -> String {
+    // `+ 0.0` turns -0.0 into 0.0.
+    format!("{}", (v * 1e6).round() / 1e6 + 0.0)
+}
+
+/// One panel with labelled axes: `series` are (label, colour, points,
+/// mark); `equal` gives both axes the same scale; the legend of the
+/// labelled series goes to `legend_at`.
 fn panel(
     area: &Panel<'_>,
     title: &str,
@@ -429,6 +709,7 @@ fn panel(
     ylabel: &str,
     series: &[Series<'_>],
     equal: bool,
+    legend_at: SeriesLabelPosition,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let mut xr = bounds(series.iter().flat_map(|s| s.2.iter().map(|p| p.0)));
     let mut yr = bounds(series.iter().flat_map(|s| s.2.iter().map(|p| p.1)));
@@ -443,7 +724,7 @@ fn panel(
         yr = (cy - 0.5 * s * f64::from(h))..(cy + 0.5 * s * f64::from(h));
     }
     let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 16))
+        .caption(title, ("sans-serif", 15))
         .margin(8)
         .x_label_area_size(36)
         .y_label_area_size(48)
@@ -452,25 +733,63 @@ fn panel(
         .configure_mesh()
         .x_desc(xlabel)
         .y_desc(ylabel)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
-    for (label, colour, pts, line) in series {
-        let c = *colour;
-        if *line {
-            chart
-                .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?
-                .label(*label)
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], c));
-        } else {
-            chart
-                .draw_series(pts.iter().map(|p| Circle::new(*p, 2, c.mix(0.6).filled())))?
-                .label(*label)
-                .legend(move |(x, y)| Circle::new((x + 8, y), 3, c.filled()));
+    for (label, colour, pts, mark) in series {
+        let (c, mark) = (*colour, *mark);
+        let pairs = || pts.chunks_exact(2).map(|p| (p[0], p[1]));
+        let anno =
+            match mark {
+                Mark::Line => {
+                    chart.draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))?
+                }
+                Mark::Dot => chart
+                    .draw_series(pts.iter().map(|p| Circle::new(*p, 2, c.mix(0.6).filled())))?,
+                Mark::Segments => chart.draw_series(
+                    pairs().map(|(a, b)| PathElement::new(vec![a, b], c.stroke_width(1))),
+                )?,
+                Mark::Fill => chart.draw_series(
+                    pairs().map(|(a, b)| Rectangle::new([a, b], c.mix(FILL_ALPHA).filled())),
+                )?,
+                Mark::Cross => {
+                    chart.draw_series(pts.iter().map(|p| Cross::new(*p, 5, c.stroke_width(2))))?
+                }
+                Mark::Square => chart.draw_series(pts.iter().map(|p| {
+                    EmptyElement::at(*p) + Rectangle::new([(-4, -4), (4, 4)], c.filled())
+                }))?,
+                Mark::Triangle => {
+                    chart.draw_series(pts.iter().map(|p| TriangleMarker::new(*p, 6, c.filled())))?
+                }
+                Mark::Ring => {
+                    chart.draw_series(pts.iter().map(|p| Circle::new(*p, 6, c.stroke_width(2))))?
+                }
+            };
+        if !label.is_empty() {
+            anno.label(*label).legend(move |(x, y)| match mark {
+                Mark::Line | Mark::Segments => {
+                    PathElement::new(vec![(x, y), (x + 16, y)], c.stroke_width(2)).into_dyn()
+                }
+                Mark::Fill => Rectangle::new(
+                    [(x, y - 5), (x + 16, y + 5)],
+                    c.mix(FILL_ALPHA + 0.2).filled(),
+                )
+                .into_dyn(),
+                Mark::Cross => Cross::new((x + 8, y), 5, c.stroke_width(2)).into_dyn(),
+                Mark::Square => {
+                    Rectangle::new([(x + 4, y - 4), (x + 12, y + 4)], c.filled()).into_dyn()
+                }
+                Mark::Triangle => TriangleMarker::new((x + 8, y), 6, c.filled()).into_dyn(),
+                Mark::Dot => Circle::new((x + 8, y), 3, c.filled()).into_dyn(),
+                Mark::Ring => Circle::new((x + 8, y), 5, c.stroke_width(2)).into_dyn(),
+            });
         }
     }
     if series.iter().any(|s| !s.0.is_empty()) {
         chart
             .configure_series_labels()
+            .position(legend_at)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.3))
             .label_font(("sans-serif", 12))
@@ -479,7 +798,7 @@ fn panel(
     Ok(())
 }
 
-fn svg(
+pub(crate) fn svg(
     path: &Path,
     size: (u32, u32),
     draw: impl FnOnce(&Panel<'_>) -> Result<(), Box<dyn std::error::Error>>,
@@ -520,66 +839,135 @@ fn fig3(cfg: &FiguresConfig, sep: f64) -> Result<FigureReport, SimError> {
             )
         });
     write_csv(&csv, "arm,x,y,z,t1,t2,t3,t4", rows)?;
+    let slices = workspace_slices(cfg.workspace_grid, sep)?;
+    let grid_csv = cfg.out.join("fig3_workspace_grid.csv");
+    write_csv(
+        &grid_csv,
+        "view,arm,x,y,z,reachable",
+        slices.iter().flat_map(|s| {
+            let arm = if s.side == Side::Right {
+                "right"
+            } else {
+                "left"
+            };
+            (0..s.v.len()).flat_map(move |j| {
+                (0..s.u.len()).map(move |i| {
+                    let p = s.point(i, j);
+                    format!(
+                        "{},{arm},{:.4},{:.4},{:.4},{}",
+                        s.view,
+                        p.x,
+                        p.y,
+                        p.z,
+                        u8::from(s.is_reachable(i, j))
+                    )
+                })
+            })
+        }),
+    )?;
     let path = cfg.out.join("fig3_workspace.svg");
-    let pick = |side: Side, f: fn(&Vec3) -> (f64, f64)| -> Vec<(f64, f64)> {
-        let v = if side == Side::Right {
-            &ws.right
-        } else {
-            &ws.left
-        };
-        v.iter()
-            .map(|(p, _)| f(&in_robot_frame(p, side, sep)))
-            .collect()
+    let table_top = crate::config::Layout::default().table_top;
+    let region = |s: &WorkspaceSlice, colour: RGBColor, label: &'static str| {
+        let fill: Vec<(f64, f64)> = s.fill_rects().into_iter().flatten().collect();
+        let outline: Vec<(f64, f64)> = s.outline().into_iter().flatten().collect();
+        [
+            (label, colour, fill, Mark::Fill),
+            ("", colour, outline, Mark::Segments),
+        ]
     };
-    svg(&path, (1100, 520), |root| {
-        let (a, b) = root.split_horizontally(550);
+    let find = |view: &str, side: Side| slices.iter().find(|s| s.view == view && s.side == side);
+    svg(&path, (1200, 600), |root| {
+        let (a, b) = root.split_horizontally(600);
+        let mut sag: Vec<Series<'_>> = Vec::new();
+        if let Some(s) = find("sagittal", Side::Right) {
+            sag.extend(region(
+                s,
+                RIGHT_COLOUR,
+                "wrist reachable within Table 1's limits (left arm alike at x = -0.40)",
+            ));
+        }
+        sag.push((
+            "table top",
+            RGBColor(0x70, 0x70, 0x70),
+            vec![(0.15, table_top), (1.0, table_top)],
+            Mark::Line,
+        ));
+        sag.push(("right shoulder", BLACK, vec![(0.0, 0.0)], Mark::Ring));
         panel(
             &a,
-            "Fig 3 (a) sagittal plane: wrist reach (both arms alike)",
-            "y forward (m)",
-            "z up (m)",
-            &[(
-                "either arm",
-                RIGHT_COLOUR,
-                pick(Side::Right, |p| (p.y, p.z)),
-                false,
-            )],
+            &format!(
+                "Fig 3 (a) sagittal plane x = {:+.2} m, robot frame R",
+                0.5 * sep
+            ),
+            "y forward, R (m)",
+            "z up, R (m)",
+            &sag,
             true,
+            SeriesLabelPosition::UpperLeft,
         )?;
+        let mut front: Vec<Series<'_>> = Vec::new();
+        if let Some(s) = find("front", Side::Right) {
+            front.extend(region(s, RIGHT_COLOUR, "right arm: wrist reachable"));
+        }
+        if let Some(s) = find("front", Side::Left) {
+            front.extend(region(s, LEFT_COLOUR, "left arm: wrist reachable"));
+        }
+        front.push((
+            "table top",
+            RGBColor(0x70, 0x70, 0x70),
+            vec![(-0.6, table_top), (0.6, table_top)],
+            Mark::Line,
+        ));
+        front.push((
+            "shoulders",
+            BLACK,
+            vec![(0.5 * sep, 0.0), (-0.5 * sep, 0.0)],
+            Mark::Ring,
+        ));
         panel(
             &b,
-            "Fig 3 (b) front view: wrist reach",
-            "x right (m)",
-            "z up (m)",
-            &[
-                (
-                    "right arm",
-                    RIGHT_COLOUR,
-                    pick(Side::Right, |p| (p.x, p.z)),
-                    false,
-                ),
-                (
-                    "left arm",
-                    LEFT_COLOUR,
-                    pick(Side::Left, |p| (p.x, p.z)),
-                    false,
-                ),
-            ],
+            "Fig 3 (b) front plane y = 0 (through the shoulders), R",
+            "x right, R (m)",
+            "z up, R (m)",
+            &front,
             true,
+            SeriesLabelPosition::UpperLeft,
         )
     })?;
+    let area = |view: &str| find(view, Side::Right).map_or(0.0, WorkspaceSlice::area);
     Ok(FigureReport {
         name: "fig3_workspace",
-        files: vec![path, csv],
+        files: vec![path, csv, grid_csv],
         line: format!(
             "Fig 3  working space: reachable wrist volume {:.4} +/- {:.4} m^3 per arm \
-             ({} of {} samples within Table 1's limits)",
+             ({} of {} samples within Table 1's limits); reachable area {:.3} m^2 in the \
+             sagittal plane, {:.3} m^2 in the front plane (grid {} m)",
             ws.volume,
             ws.volume_error,
             ws.right.len(),
-            ws.samples
+            ws.samples,
+            area("sagittal"),
+            area("front"),
+            cfg.workspace_grid
         ),
     })
+}
+
+/// A sentence on a case's lowest elbow: within the limits, or which limit
+/// it breaks and where the lowest feasible elbow is.
+fn elbow_case_text(c: &ElbowCase) -> String {
+    match (&c.violation, &c.feasible) {
+        (None, _) => "lowest elbow within the limits".to_string(),
+        (Some(melarm_core::Error::JointLimit { joint, value, .. }), f) => format!(
+            "lowest elbow breaks joint {joint}'s limit (t{joint} = {:.0} deg); {}",
+            value.to_degrees(),
+            match f {
+                Some((_, phi)) => format!("lowest feasible at swivel {:.1} deg", phi.to_degrees()),
+                None => "no feasible elbow".to_string(),
+            }
+        ),
+        (Some(e), _) => format!("lowest elbow refused: {e}"),
+    }
 }
 
 fn fig5(cfg: &FiguresConfig) -> Result<FigureReport, SimError> {
@@ -601,39 +989,98 @@ fn fig5(cfg: &FiguresConfig) -> Result<FigureReport, SimError> {
     }
     write_csv(&csv, "target,kind,x,y,z,swivel", rows.into_iter())?;
     let path = cfg.out.join("fig5_lowest_elbow.svg");
-    let colours = [
-        RIGHT_COLOUR,
-        LEFT_COLOUR,
-        RGBColor(0x3c, 0xb0, 0x43),
-        RGBColor(0x8e, 0x44, 0xad),
-        RGBColor(0xf3, 0x9c, 0x12),
-    ];
-    svg(&path, (1100, 520), |root| {
-        let (a, b) = root.split_horizontally(550);
-        for (area, view, xl) in [(&a, 0usize, "y forward (m)"), (&b, 1usize, "x right (m)")] {
+    svg(&path, (1100, 740), |root| {
+        let (top, legend) = root.split_vertically(540);
+        let (a, b) = top.split_horizontally(550);
+        for (area, view, xl) in [
+            (&a, 0usize, "y forward, S (m)"),
+            (&b, 1usize, "x right, S (m)"),
+        ] {
             let proj = |v: &Vec3| if view == 0 { (v.y, v.z) } else { (v.x, v.z) };
             let mut series = Vec::new();
             for (k, c) in cases.iter().enumerate() {
-                let col = colours[k % colours.len()];
+                let col = FIG5_COLOURS[k % FIG5_COLOURS.len()];
                 let mut circ: Vec<(f64, f64)> = c.circle.iter().map(proj).collect();
                 circ.push(proj(&c.circle[0]));
-                series.push(("", col, circ, true));
+                series.push(("", col, circ, Mark::Line));
                 let arm = |e: &Vec3| vec![(0.0, 0.0), proj(e), proj(&c.wrist)];
-                series.push(("", col, arm(&c.lowest), true));
-                series.push(("", col, vec![proj(&c.lowest)], false));
+                series.push(("", col, arm(&c.lowest), Mark::Line));
                 if let Some((e, _)) = &c.feasible {
-                    series.push(("", BLACK, arm(e), true));
-                    series.push(("", BLACK, vec![proj(e)], false));
+                    series.push(("", BLACK, arm(e), Mark::Line));
+                    series.push(("", BLACK, vec![proj(e)], Mark::Square));
                 }
+                series.push(("", col, vec![proj(&c.lowest)], Mark::Square));
+                if c.violation.is_some() {
+                    series.push(("", BLACK, vec![proj(&c.lowest)], Mark::Cross));
+                }
+                series.push(("", col, vec![proj(&c.wrist)], Mark::Triangle));
             }
+            series.push(("", BLACK, vec![(0.0, 0.0)], Mark::Ring));
             let title = if view == 0 {
-                "Fig 5 lowest elbow (colour) and lowest feasible (black), side"
+                "Fig 5 (a) side view (y-z), right shoulder frame S"
             } else {
-                "Fig 5 lowest elbow (colour) and lowest feasible (black), front"
+                "Fig 5 (b) front view (x-z), right shoulder frame S"
             };
-            panel(area, title, xl, "z up (m)", &series, true)?;
+            panel(
+                area,
+                title,
+                xl,
+                "z up, S (m)",
+                &series,
+                true,
+                SeriesLabelPosition::UpperRight,
+            )?;
         }
-        Ok(())
+        let targets: Vec<(Mark, RGBColor, String)> = cases
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                (
+                    Mark::Line,
+                    FIG5_COLOURS[k % FIG5_COLOURS.len()],
+                    format!(
+                        "target {}: wrist ({:.2}, {:.2}, {:.2}) m, {}",
+                        k + 1,
+                        c.wrist.x,
+                        c.wrist.y,
+                        c.wrist.z,
+                        elbow_case_text(c)
+                    ),
+                )
+            })
+            .collect();
+        draw_legend(&legend, (16, 16), &targets)?;
+        let grey = RGBColor(0x60, 0x60, 0x60);
+        let marks = [
+            (Mark::Ring, BLACK, "shoulder (origin of S)".to_string()),
+            (
+                Mark::Triangle,
+                grey,
+                "wrist target (its target's colour)".to_string(),
+            ),
+            (
+                Mark::Line,
+                grey,
+                "elbow circle and lowest-elbow arm (colour)".to_string(),
+            ),
+            (
+                Mark::Square,
+                grey,
+                "lowest elbow, Eq 7 (its target's colour)".to_string(),
+            ),
+            (
+                Mark::Cross,
+                BLACK,
+                "lowest elbow breaks a Table 1 limit".to_string(),
+            ),
+            (
+                Mark::Square,
+                BLACK,
+                "lowest feasible elbow and its arm (black)".to_string(),
+            ),
+        ];
+        draw_legend(&legend, (16, 130), &marks[..3])?;
+        draw_legend(&legend, (480, 130), &marks[3..])
     })?;
     let violated = cases.iter().filter(|c| c.violation.is_some()).count();
     let swivels: Vec<String> = cases
@@ -691,10 +1138,11 @@ fn fig8(cfg: &FiguresConfig) -> Result<FigureReport, SimError> {
             "t4 (deg)",
             "torque on joint 4 (N m)",
             &[
-                ("sensor (simulated, noise on)", LEFT_COLOUR, me, false),
-                ("theory, Eq 15", RIGHT_COLOUR, th, true),
+                ("sensor (simulated, noise on)", LEFT_COLOUR, me, Mark::Dot),
+                ("theory, Eq 15", RIGHT_COLOUR, th, Mark::Line),
             ],
             false,
+            SeriesLabelPosition::UpperRight,
         )
     })?;
     let rms = s.rms_difference();
@@ -754,7 +1202,7 @@ fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError
                     mode_name(*m),
                     MODE_COLOURS[k],
                     r.iter().map(|x| (x.t, x.force.norm())).collect(),
-                    true,
+                    Mark::Line,
                 )
             })
             .collect();
@@ -765,6 +1213,7 @@ fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError
             "|F| estimated (N)",
             &force,
             false,
+            SeriesLabelPosition::UpperRight,
         )?;
         // The log's correction is the slave's accumulated correction: its
         // aiming point's offset from the nominal (Eq 26) path.
@@ -773,7 +1222,7 @@ fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError
             .enumerate()
             .map(|(k, (m, r))| {
                 let pts = r.iter().map(|x| (x.t, 1000.0 * x.correction.x)).collect();
-                (mode_name(*m), MODE_COLOURS[k], pts, true)
+                (mode_name(*m), MODE_COLOURS[k], pts, Mark::Line)
             })
             .collect();
         panel(
@@ -783,6 +1232,7 @@ fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError
             "accumulated correction x (mm)",
             &path_series,
             false,
+            SeriesLabelPosition::UpperRight,
         )
     })?;
     let rms: Vec<String> = runs
@@ -803,7 +1253,7 @@ fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError
     let final_x = rows[0].1.last().map_or(0.0, |r| r.correction.x);
     let fig11 = FigureReport {
         name: "fig11_correction",
-        files: vec![path, csv.clone()],
+        files: vec![path, csv],
         line: format!(
             "Fig 11 correction path: secant |F| first quarter {f0:.1} N, last quarter {f1:.1} N, \
              final correction x {:.2} mm ({} mm calibration error, {} N m noise)",
@@ -813,6 +1263,7 @@ fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError
         ),
     };
     let ipath = cfg.out.join("internal_force.svg");
+    // The magnitude plotted and written: |(f_r - f_l) / 2|, ground truth.
     svg(&ipath, (800, 520), |root| {
         let s: Vec<Series<'_>> = rows
             .iter()
@@ -822,7 +1273,7 @@ fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError
                     mode_name(*m),
                     MODE_COLOURS[k],
                     r.iter().map(|x| (x.t, x.internal.norm())).collect(),
-                    true,
+                    Mark::Line,
                 )
             })
             .collect();
@@ -833,11 +1284,22 @@ fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError
             "|internal force| (N)",
             &s,
             false,
+            SeriesLabelPosition::UpperRight,
         )
     })?;
+    let icsv = cfg.out.join("internal_force.csv");
+    write_csv(
+        &icsv,
+        "mode,t,internal_force_n",
+        rows.iter().flat_map(|(m, r)| {
+            r.iter().map(move |row| {
+                format!("{},{:.4},{:.4}", mode_name(*m), row.t, row.internal.norm())
+            })
+        }),
+    )?;
     let internal = FigureReport {
         name: "internal_force",
-        files: vec![ipath, csv],
+        files: vec![ipath, icsv],
         line: format!("Internal force RMS over the transfer: {}", rms.join(", ")),
     };
     Ok(vec![fig11, internal])

@@ -64,8 +64,9 @@
 //! and steer; [`simulate_transfer`] runs one to the end
 //! ([`TransferOutcome`]: a serialisable [`TransferSummary`] and the
 //! [`TransferLog`] as columns); [`figures::write_figures`] recomputes the
-//! paper's figures (Figs 3, 5, 8, 11) as SVG and CSV; [`cli_main`] is the
-//! command line (`transfer`, `teleop`, `fk`, `ik`, `torques`, `figures`),
+//! paper's figures (Figs 3, 5, 8, 11) as SVG and CSV; [`goal_map`] maps
+//! which box goals a transfer accepts; [`cli_main`] is the command line
+//! (`transfer`, `teleop`, `fk`, `ik`, `torques`, `figures`, `goals`),
 //! used by the `melarm` binary and by the Python package's console script.
 //!
 //! ```no_run
@@ -85,6 +86,7 @@ mod cli;
 pub mod config;
 mod error;
 pub mod figures;
+pub mod goals;
 pub mod log;
 pub mod master;
 mod metrics;
@@ -104,13 +106,17 @@ pub use config::{
     SlaveMode, TaskRates, TransferConfig,
 };
 pub use error::SimError;
+pub use goals::{GoalMap, GoalMapConfig, goal_map};
 pub use log::{LogRow, TransferLog, log_columns};
 pub use master::{Event, TargetStatus};
 pub use metrics::Metrics;
 pub use phase::Phase;
 pub use plan::check_goal;
 pub use sensors::{Sensors, Truth};
-pub use slave::{Admittance, OpenLoop, Secant, SlaveInput, SlaveLaw, estimate_wrench};
+pub use slave::{
+    Admittance, LOG_CONDITION_LIMIT, OpenLoop, Secant, SlaveInput, SlaveLaw, WrenchEstimate,
+    estimate_wrench,
+};
 pub use summary::{FailureReason, TransferOutcome, TransferSummary};
 pub use teleop::{TargetLine, TargetReader};
 pub use transfer::{Status, Transfer, simulate_transfer};

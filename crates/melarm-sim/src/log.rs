@@ -95,7 +95,8 @@ log_schema! {
     /// Left arm's torque readings (the slave's sensors), N m.
     tau_left: PerJoint = "tau_left",
     /// The slave's estimated force on its hand, its expected load
-    /// subtracted (S'), newtons.
+    /// subtracted (S'), newtons; NaN while the hand holds nothing or when
+    /// the estimate is ill-conditioned (`force_cond` above 1e3).
     force_est: Xyz = "force_est",
     /// The slave's accumulated correction (S'), metres.
     correction: Xyz = "correction",
@@ -113,6 +114,8 @@ log_schema! {
     /// 1 while the master holds because the last streamed target was
     /// refused, else 0.
     hold: Scalar = "hold",
+    /// Condition number of the slave's force estimate (NaN when it failed).
+    force_cond: Scalar = "force_cond",
 }
 
 impl LogRow {

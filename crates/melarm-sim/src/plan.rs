@@ -6,7 +6,7 @@
 //! while one runs.
 
 use melarm_core::transfer::{BoxPose, DualArm, Grasp, grasp_targets};
-use melarm_core::{Arm, Joints, Mat3, Side, Swivel, Target, Vec3, ik};
+use melarm_core::{Arm, Joints, Mat3, Short, Side, Swivel, Target, Vec3, ik};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -97,8 +97,10 @@ impl PathFault {
     pub fn describe(&self) -> String {
         match self {
             PathFault::Unreachable { arm, at, cause } => format!(
-                "the {arm} arm cannot hold the box at ({:.3}, {:.3}, {:.3}) m: {cause}",
-                at.x, at.y, at.z
+                "the {arm} arm cannot hold the box at ({}, {}, {}) m: {cause}",
+                Short(at.x),
+                Short(at.y),
+                Short(at.z)
             ),
             PathFault::Jump {
                 arm,
@@ -106,9 +108,12 @@ impl PathFault {
                 joint,
                 jump_rad,
             } => format!(
-                "the {arm} arm's joint {joint} would jump {jump_rad:.3} rad near \
-                 ({:.3}, {:.3}, {:.3}) m (the elbow changes branch)",
-                at.x, at.y, at.z
+                "the {arm} arm's joint {joint} would jump {} rad near \
+                 ({}, {}, {}) m (the elbow changes branch)",
+                Short(*jump_rad),
+                Short(at.x),
+                Short(at.y),
+                Short(at.z)
             ),
         }
     }
@@ -143,6 +148,62 @@ impl PathFault {
             },
         }
     }
+}
+
+/// Relative slack of the reach check: a wrist this close outside the
+/// reachable shell is left to the inverse kinematics (which takes points
+/// within 1e-12 of the boundary as on it).
+const REACH_SLACK: f64 = 1e-9;
+
+/// The length of `v` without overflow (a goal of 1e300 m is finite, and
+/// so must be its distance).
+fn safe_norm(v: &Vec3) -> f64 {
+    let m = v.amax();
+    if m == 0.0 || !m.is_finite() {
+        return m;
+    }
+    m * (v / m).norm()
+}
+
+/// Refuses a goal whose hand targets (the box held at the goal, nominal
+/// geometry) put either wrist outside the shell its arm reaches, with the
+/// distances a person needs to see why, before any path is walked.
+fn check_reach(
+    goal: &Vec3,
+    right: &Arm,
+    left: &Arm,
+    truth: &DualArm,
+    targets: &melarm_core::transfer::HandTargets,
+    right_shoulder: &Vec3,
+) -> Result<(), SimError> {
+    let left_shoulder = right_shoulder + truth.left_shoulder;
+    for (name, arm, p, k) in [
+        (
+            "right",
+            right,
+            &targets.right_position,
+            &targets.right_rotation,
+        ),
+        ("left", left, &targets.left_position, &targets.left_rotation),
+    ] {
+        let wrist = p + k.column(2) * arm.lengths()[2];
+        let d = safe_norm(&wrist);
+        let (min, max) = arm.wrist_reach();
+        if d > max * (1.0 + REACH_SLACK) || d < min - max * REACH_SLACK {
+            return Err(SimError::GoalOutOfReach {
+                x: goal.x,
+                y: goal.y,
+                z: goal.z,
+                arm: name,
+                distance_m: d,
+                reach_m: max,
+                min_reach_m: min,
+                right_shoulder_m: safe_norm(&(goal - right_shoulder)),
+                left_shoulder_m: safe_norm(&(goal - left_shoulder)),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Checks that both arms can follow `n + 1` samples `pose_at(k, n)`, each
@@ -231,6 +292,10 @@ pub(crate) fn plan(cfg: &TransferConfig, right: &Arm, left: &Arm) -> Result<Plan
     })?;
     solve(left, &(t0.left_position - x), &t0.left_rotation)
         .map_err(|cause| SimError::StartUnreachable { arm: "left", cause })?;
+    // A goal beyond reach is refused as such (not by the first point of
+    // the path where a joint limit happens to bind).
+    let tg = grasp_targets(&truth, &grasp, &p.box_pose(&goal));
+    check_reach(&goal, right, left, &truth, &tg, &p.right_shoulder)?;
     // The whole master path, both arms, every 2 mm, continuous.
     let n = (p.length() / PATH_SAMPLE).ceil().max(1.0) as usize;
     let len = p.length();
@@ -255,7 +320,8 @@ pub(crate) fn plan(cfg: &TransferConfig, right: &Arm, left: &Arm) -> Result<Plan
 ///
 /// # Errors
 /// [`SimError::InvalidParameter`], [`SimError::GoalBelowTable`],
-/// [`SimError::GoalUnreachable`], [`SimError::PathDiscontinuous`],
+/// [`SimError::GoalOutOfReach`], [`SimError::GoalUnreachable`],
+/// [`SimError::PathDiscontinuous`],
 /// [`SimError::StartUnreachable`].
 pub fn check_goal(cfg: &TransferConfig) -> Result<(), SimError> {
     cfg.validate()?;

@@ -143,21 +143,46 @@ pub fn builtin_law(cfg: &TransferConfig) -> Result<Box<dyn SlaveLaw>, SimError> 
     })
 }
 
+/// The force and moment on the prehension point estimated from the seven
+/// joint torques ([`estimate_wrench`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WrenchEstimate {
+    /// Force on the prehension point, newtons, shoulder frame.
+    pub force: Vec3,
+    /// Moment about the prehension point, N m, shoulder frame.
+    pub moment: Vec3,
+    /// 2-norm condition number of the 6x7 Jacobian `[J_v; J_w]`: torque
+    /// errors reach the wrench amplified by up to this factor.
+    pub condition: f64,
+    /// Norm of the least-squares residual, N m: torque that no wrench at
+    /// the hand explains.
+    pub residual: f64,
+}
+
 /// The force and moment on the prehension point from the seven joint
 /// torques: least squares of `[J_v; J_w]^T [F; M] = tau - T_g`, six unknowns
 /// from seven torques. Separating the moment matters for a hand welded to a
 /// box that another hand also holds: the grips exchange moments as well as
 /// forces (how much is statically indeterminate), and a force-only fit reads
-/// those moments as force.
+/// those moments as force. The same conditioning guard as
+/// [`melarm_core::estimate_force`]: no answer beyond
+/// [`melarm_core::MAX_FORCE_CONDITION`].
 ///
 /// # Errors
 /// [`melarm_core::Error::NonFinite`] for non-finite inputs;
-/// [`melarm_core::Error::Singular`] when the 6x6 normal matrix is singular.
+/// [`melarm_core::Error::Singular`] with `RankDeficientJacobian` when the
+/// Jacobian's condition number exceeds `MAX_FORCE_CONDITION` (a wrist or
+/// elbow singularity: the torques do not determine the wrench).
 pub fn estimate_wrench(
     arm: &Arm,
     q: &Joints,
     measured: &Joints,
-) -> Result<(Vec3, Vec3), melarm_core::Error> {
+) -> Result<WrenchEstimate, melarm_core::Error> {
+    if measured.iter().any(|v| !v.is_finite()) {
+        return Err(melarm_core::Error::NonFinite {
+            what: "measured torques",
+        });
+    }
     let g = gravity_torques(arm, q)?;
     let pose = fk(arm, q)?;
     let axes = joint_axes(arm, q)?;
@@ -171,14 +196,38 @@ pub fn estimate_wrench(
     }
     let b = measured - g;
     let a = j * j.transpose();
-    let x = a
-        .cholesky()
-        .ok_or(melarm_core::Error::Singular {
-            kind: melarm_core::Singularity::RankDeficientJacobian,
-        })?
-        .solve(&(j * b));
-    Ok((Vec3::new(x[0], x[1], x[2]), Vec3::new(x[3], x[4], x[5])))
+    let singular = melarm_core::Error::Singular {
+        kind: melarm_core::Singularity::RankDeficientJacobian,
+    };
+    // The condition number of J from the eigenvalues of J J^T (symmetric,
+    // positive semi-definite): sqrt(max / min).
+    let eig = a.symmetric_eigenvalues();
+    let (lo, hi) = eig.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+        (lo.min(*v), hi.max(*v))
+    });
+    let condition = if lo > 0.0 {
+        (hi / lo).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    // A NaN condition number refuses too.
+    if condition.is_nan() || condition > melarm_core::MAX_FORCE_CONDITION {
+        return Err(singular);
+    }
+    let x = a.cholesky().ok_or(singular)?.solve(&(j * b));
+    let residual = (b - j.transpose() * x).norm();
+    Ok(WrenchEstimate {
+        force: Vec3::new(x[0], x[1], x[2]),
+        moment: Vec3::new(x[3], x[4], x[5]),
+        condition,
+        residual,
+    })
 }
+
+/// Beyond this condition number the slave's logged force estimate is NaN:
+/// torque noise of 0.5 N m would reach the force amplified to hundreds of
+/// newtons (melarm-core's advice: above about 1e3 treat it with suspicion).
+pub const LOG_CONDITION_LIMIT: f64 = 1e3;
 
 /// The slave controller: estimator, law and aim.
 pub(crate) struct Slave {
@@ -197,8 +246,12 @@ pub(crate) struct Slave {
     pub hand: Vec3,
     /// Accumulated correction (S').
     pub correction: Vec3,
-    /// The latest force estimate (S').
+    /// The latest force estimate (S'), for the log: NaN while the hand
+    /// holds nothing, when the estimate failed, or when its condition
+    /// number exceeds [`LOG_CONDITION_LIMIT`].
     pub force_est: Vec3,
+    /// The latest estimate's condition number (NaN when it failed).
+    pub force_condition: f64,
     f_sum: Vec3,
     f_count: u32,
 }
@@ -226,7 +279,8 @@ impl Slave {
             rotation,
             hand,
             correction: Vec3::zeros(),
-            force_est: Vec3::zeros(),
+            force_est: Vec3::repeat(f64::NAN),
+            force_condition: f64::NAN,
             f_sum: Vec3::zeros(),
             f_count: 0,
         }
@@ -253,13 +307,31 @@ impl Slave {
         // through the box).
         let expected = if held { self.expected } else { Vec3::zeros() };
         let est = match self.estimator {
-            ForceEstimator::Force => estimate_force(&self.arm, &q, &tau).map(|e| e.force),
-            ForceEstimator::Wrench => estimate_wrench(&self.arm, &q, &tau).map(|w| w.0),
+            ForceEstimator::Force => {
+                estimate_force(&self.arm, &q, &tau).map(|e| (e.force, e.condition))
+            }
+            ForceEstimator::Wrench => {
+                estimate_wrench(&self.arm, &q, &tau).map(|w| (w.force, w.condition))
+            }
         };
-        if let Ok(f) = est {
-            self.force_est = f - expected;
-            self.f_sum += self.force_est;
-            self.f_count += 1;
+        match est {
+            Ok((f, condition)) => {
+                let f = f - expected;
+                // Averaged for the next slave tick (only ticks while the
+                // box is held use it; the mean restarts at the grip).
+                self.f_sum += f;
+                self.f_count += 1;
+                self.force_condition = condition;
+                self.force_est = if held && condition <= LOG_CONDITION_LIMIT {
+                    f
+                } else {
+                    Vec3::repeat(f64::NAN)
+                };
+            }
+            Err(_) => {
+                self.force_condition = f64::NAN;
+                self.force_est = Vec3::repeat(f64::NAN);
+            }
         }
     }
 
@@ -324,13 +396,38 @@ mod tests {
     use melarm_core::{Side, external_torques};
 
     #[test]
-    fn wrench_estimate_recovers_a_force_exactly() {
-        let arm = Arm::melarm(Side::Left);
-        let q = Joints::from([0.3, -0.2, 0.4, 0.8, -0.3, 0.2, 0.1]);
-        let f = Vec3::new(12.0, -30.0, 7.5);
-        let tau = gravity_torques(&arm, &q).unwrap() + external_torques(&arm, &q, &f).unwrap();
-        let (fe, me) = estimate_wrench(&arm, &q, &tau).unwrap();
-        assert!((fe - f).amax() < 1e-8, "{fe:?}");
-        assert!(me.amax() < 1e-8, "{me:?}");
+    fn wrench_estimate_recovers_a_force_and_a_moment_exactly() {
+        for side in [Side::Left, Side::Right] {
+            let arm = Arm::melarm(side);
+            let q = Joints::from([0.3, -0.2, 0.4, 0.8, -0.3, 0.2, 0.1]);
+            let f = Vec3::new(12.0, -30.0, 7.5);
+            let m = Vec3::new(1.5, -0.5, 2.0);
+            // A moment M at the hand loads joint i by axis_i . M.
+            let axes = joint_axes(&arm, &q).unwrap();
+            let tm = Joints::from_fn(|i, _| axes.axes[i].dot(&m));
+            let tau = gravity_torques(&arm, &q).unwrap() + external_torques(&arm, &q, &f).unwrap();
+            let w = estimate_wrench(&arm, &q, &(tau + tm)).unwrap();
+            assert!((w.force - f).amax() < 1e-8, "{side:?} {:?}", w.force);
+            assert!((w.moment - m).amax() < 1e-8, "{side:?} {:?}", w.moment);
+            assert!(w.condition >= 1.0 && w.condition < 1e3, "{}", w.condition);
+            assert!(w.residual < 1e-8);
+        }
+    }
+
+    #[test]
+    fn wrench_estimate_refuses_a_singular_posture() {
+        let arm = Arm::melarm(Side::Right);
+        // Arm hanging straight, wrist gimbal: the Jacobian loses rank.
+        let q = Joints::from([0.0, 0.0, 0.0, 0.0, 0.0, std::f64::consts::FRAC_PI_2, 0.0]);
+        let tau = gravity_torques(&arm, &q).unwrap();
+        assert!(matches!(
+            estimate_wrench(&arm, &q, &tau),
+            Err(melarm_core::Error::Singular { .. })
+        ));
+        let nan = Joints::repeat(f64::NAN);
+        assert!(matches!(
+            estimate_wrench(&arm, &Joints::zeros(), &nan),
+            Err(melarm_core::Error::NonFinite { .. })
+        ));
     }
 }

@@ -95,13 +95,19 @@ impl<R: BufRead> TargetReader<R> {
                 )
             })?;
             if !(tl.t.is_finite() && tl.t >= 0.0) {
-                return Err((self.line, format!("t = {} must be finite and >= 0", tl.t)));
+                return Err((
+                    self.line,
+                    format!("t = {} must be finite and >= 0", melarm_core::Short(tl.t)),
+                ));
             }
             if tl.t < self.last_t {
                 return Err((
                     self.line,
                     format!(
-                        "t = {} s is earlier than the line before ({} s)",
+                        // Full precision (Debug: shortest round trip, an
+                        // exponent for huge values): the two may differ in
+                        // the last digits only.
+                        "t = {:?} s is earlier than the line before ({:?} s)",
                         tl.t, self.last_t
                     ),
                 ));

@@ -543,6 +543,7 @@ impl Transfer {
             tau_right: PerJoint(s.tau[0].into()),
             target: Xyz(self.master.centre.into()),
             hold: Scalar(f64::from(u8::from(self.master.hold))),
+            force_cond: Scalar(self.slave.force_condition),
         }
     }
 

@@ -70,15 +70,30 @@ fn unreachable_goal_is_refused_with_exit_2_before_simulating() {
 
 #[test]
 fn unreachable_goal_is_an_error_of_the_library_too() {
+    // Beyond reach: refused as such, before the path is walked.
     let cfg = melarm_sim::TransferConfig {
         goal: [0.0, 1.2, -1.25],
         ..Default::default()
     };
     let e = melarm_sim::simulate_transfer(&cfg).unwrap_err();
     assert!(
+        matches!(e, melarm_sim::SimError::GoalOutOfReach { arm: "right", .. }),
+        "{e}"
+    );
+    assert_eq!(e.exit_code(), 2);
+    // Within reach, but a joint limit binds on the way.
+    let cfg = melarm_sim::TransferConfig {
+        goal: [0.0, 0.3, -1.25],
+        ..Default::default()
+    };
+    let e = melarm_sim::simulate_transfer(&cfg).unwrap_err();
+    assert!(
         matches!(
             e,
-            melarm_sim::SimError::GoalUnreachable { arm: "right", .. }
+            melarm_sim::SimError::GoalUnreachable {
+                cause: melarm_core::Error::JointLimit { .. },
+                ..
+            }
         ),
         "{e}"
     );
@@ -116,12 +131,20 @@ fn failed_transfer_stops_safely_keeps_its_log_and_exits_1() {
     let mut lines = log.lines();
     let header = lines.next().unwrap();
     assert!(header.starts_with("t,phase,q_right_1"));
-    let n_cols = header.split(',').count();
+    let names: Vec<&str> = header.split(',').collect();
+    let n_cols = names.len();
     let mut rows = 0;
     for l in lines {
         let vals: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
         assert_eq!(vals.len(), n_cols);
-        assert!(vals.iter().all(|v| v.is_finite()), "NaN in the log");
+        // Only the slave's force estimate (and its condition) may be NaN:
+        // while nothing is held or the estimate is ill-conditioned.
+        for (n, v) in names.iter().zip(&vals) {
+            assert!(
+                v.is_finite() || n.starts_with("force_"),
+                "NaN in column {n}"
+            );
+        }
         rows += 1;
     }
     assert_eq!(rows as u64, summary["log_rows"].as_u64().unwrap());
@@ -375,4 +398,223 @@ fn cli_fk_ik_and_torques_equal_the_library_for_both_arms_and_units() {
         cli_main(args(&["ik", "-0.2,0.45,-1.25", "--all", "--deg"])),
         0
     );
+}
+
+/// Runs the built `melarm` binary: (exit code, stdout, stderr).
+fn run_bin(a: &[&str]) -> (i32, String, String) {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
+        .args(a)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+/// Every number of a message has at most four significant digits (and
+/// the message is short).
+fn assert_short_numbers(msg: &str) {
+    assert!(msg.len() < 400, "{} chars: {msg}", msg.len());
+    for word in msg.split(|c: char| !(c.is_ascii_digit() || c == '.' || c == 'e')) {
+        let mantissa = word.split('e').next().unwrap_or("");
+        let digits: String = mantissa
+            .chars()
+            .filter(char::is_ascii_digit)
+            .collect::<String>()
+            .trim_start_matches('0')
+            .to_string();
+        assert!(digits.len() <= 4, "{word:?} in {msg}");
+    }
+}
+
+#[test]
+fn ik_reports_its_own_errors() {
+    // Out of reach: the distance and the reach, not a refused "goal".
+    let (code, _, err) = run_bin(&["ik", "10,10,10"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(!err.contains("goal") && !err.contains("path"), "{err}");
+    assert!(
+        err.contains("out of reach") && err.contains("17.32 m") && err.contains("1.18 m"),
+        "{err}"
+    );
+    assert_short_numbers(&err);
+    // A joint out of its range at every swivel.
+    for (point, joint) in [("0,0,0", "joint 1"), ("0.2,0.3,-0.9", "joint 4")] {
+        let (code, _, err) = run_bin(&["ik", point]);
+        assert_eq!(code, 2, "{err}");
+        assert!(!err.contains("goal"), "{err}");
+        assert!(
+            err.contains(joint) && err.contains("at every swivel"),
+            "{point}: {err}"
+        );
+        assert_short_numbers(&err);
+    }
+    // Every joint alone has feasible swivels, but not all together: the
+    // swivel where the arm comes closest.
+    let (code, _, err) = run_bin(&["ik", "0.758,-0.099,-0.833"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("no swivel keeps all seven joints")
+            && err.contains("at swivel -1.331 rad")
+            && err.contains("joint 1 would be at"),
+        "{err}"
+    );
+    assert_short_numbers(&err);
+    // The library's variant carries the core's error and the swivel.
+    let e = melarm_sim::SimError::Ik {
+        arm: "right",
+        x: 10.0,
+        y: 10.0,
+        z: 10.0,
+        cause: melarm_core::Error::Unreachable {
+            distance: 17.323105957073633,
+            min: 0.07999999999999996,
+            max: 1.1800000000000002,
+        },
+        swivel: None,
+    };
+    assert_eq!(e.exit_code(), 2);
+    assert!(e.to_string().contains("(10, 10, 10) m"), "{e}");
+}
+
+#[test]
+fn ik_refuses_a_pitch_beyond_90_degrees() {
+    for pitch in ["1e300", "inf", "NaN", "90.5", "-91"] {
+        let (code, _, err) = run_bin(&["ik", "-0.2,0.45,-1.25", "--pitch", pitch]);
+        assert_eq!(code, 2, "{pitch}: {err}");
+        assert!(err.contains("--pitch"), "{err}");
+        assert!(err.len() < 120, "{err}");
+    }
+    for pitch in ["90", "-90", "0"] {
+        // Accepted (answered or refused by the kinematics, not the check).
+        let (_, _, err) = run_bin(&["ik", "-0.2,0.45,-1.25", "--pitch", pitch]);
+        assert!(!err.contains("--pitch"), "{pitch}: {err}");
+    }
+}
+
+#[test]
+fn a_goal_beyond_reach_says_so_first() {
+    let out = tmp("far");
+    let o = out.to_str().unwrap();
+    let (code, _, err) = run_bin(&["transfer", "--goal", "5,5,5", "--out", o, "--quiet"]);
+    assert_eq!(code, 2, "{err}");
+    // The goal, its distance from each shoulder, and the reach; no joint
+    // limit "3 mm from the start".
+    assert!(
+        err.contains("goal (5, 5, 5) m refused: out of reach of the right arm"),
+        "{err}"
+    );
+    assert!(
+        err.contains("8.436 m from the right shoulder")
+            && err.contains("8.897 m from the left")
+            && err.contains("reaches only 1.18 m"),
+        "{err}"
+    );
+    assert!(!err.contains("joint"), "{err}");
+    assert_short_numbers(&err);
+    // A goal of 1e300 m: still a short message, with finite distances.
+    let (code, _, err) = run_bin(&["transfer", "--goal", "0,1e300,-1.25", "--out", o]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.len() < 400 && err.contains("1e300 m from the right shoulder"),
+        "{err}"
+    );
+    let (code, _, err) = run_bin(&["transfer", "--goal", "0,0.6,-1e300", "--out", o]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.len() < 120 && err.contains("-1e300"), "{err}");
+    assert!(!out.join("log.csv").exists());
+    // The library: the fields keep full precision.
+    let cfg = melarm_sim::TransferConfig {
+        goal: [5.0, 5.0, 5.0],
+        ..Default::default()
+    };
+    match melarm_sim::check_goal(&cfg).unwrap_err() {
+        melarm_sim::SimError::GoalOutOfReach {
+            arm,
+            distance_m,
+            reach_m,
+            min_reach_m,
+            right_shoulder_m,
+            left_shoulder_m,
+            ..
+        } => {
+            assert_eq!(arm, "right");
+            assert!((reach_m - 1.18).abs() < 1e-12 && (min_reach_m - 0.08).abs() < 1e-12);
+            assert!(distance_m > 8.5 && distance_m < 8.6);
+            let r = (4.6f64 * 4.6 + 25.0 + 25.0).sqrt();
+            let l = (5.4f64 * 5.4 + 25.0 + 25.0).sqrt();
+            assert!((right_shoulder_m - r).abs() < 1e-12, "{right_shoulder_m}");
+            assert!((left_shoulder_m - l).abs() < 1e-12, "{left_shoulder_m}");
+        }
+        e => panic!("{e}"),
+    }
+}
+
+#[test]
+fn invalid_values_name_the_option_typed() {
+    for (flag, value) in [
+        ("--sensor-noise", "-1"),
+        ("--calibration-error", "-0.5"),
+        ("--box-mass", "0"),
+        ("--duration", "-3"),
+    ] {
+        let (code, _, err) = run_bin(&["transfer", flag, value, "--quiet"]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains(flag), "{flag}: {err}");
+        assert!(!err.contains("sensors.torque_noise"), "{err}");
+    }
+    let dir = tmp("flags");
+    std::fs::create_dir_all(&dir).unwrap();
+    let stream = dir.join("targets.jsonl");
+    std::fs::write(&stream, L_STREAM).unwrap();
+    let (code, _, err) = run_bin(&[
+        "teleop",
+        "--targets",
+        stream.to_str().unwrap(),
+        "--sensor-noise",
+        "-1",
+        "--out",
+        dir.join("out").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--sensor-noise"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+    let (code, _, err) = run_bin(&[
+        "transfer",
+        "--sensor-noise",
+        "1e300",
+        "--box-mass",
+        "-1e300",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--box-mass") && err.len() < 120, "{err}");
+    let (code, _, err) = run_bin(&["figures", "--sensor-noise=-1", "--out", "/nonexistent/x"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--sensor-noise"), "{err}");
+}
+
+#[test]
+fn fk_text_shows_the_hand_rotation() {
+    let (code, out, err) = run_bin(&["fk", "0.3,-0.2,0.1,0.5,0.2,0.1,-0.1"]);
+    assert_eq!(code, 0, "{err}");
+    let arm = melarm_core::Arm::melarm(melarm_core::Side::Right);
+    let q = melarm_core::Joints::from([0.3, -0.2, 0.1, 0.5, 0.2, 0.1, -0.1]);
+    let k = melarm_core::fk(&arm, &q).unwrap().hand_rotation;
+    let lines: Vec<&str> = out.lines().collect();
+    let at = lines
+        .iter()
+        .position(|l| l.contains("hand rotation"))
+        .unwrap_or_else(|| panic!("{out}"));
+    for r in 0..3 {
+        let row: Vec<f64> = lines[at + 1 + r]
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect();
+        assert_eq!(row.len(), 3, "{out}");
+        for c in 0..3 {
+            assert!((row[c] - k[(r, c)]).abs() < 1e-4, "{out}");
+        }
+    }
 }

@@ -3,7 +3,7 @@
 use melarm_core::{Side, Swivel, Vec3, ik_wrist, within_limits};
 use melarm_sim::figures::{
     FIG5_WRISTS, FiguresConfig, joint4_sweep, lowest_elbow_cases, mode_runs, transfer_rows,
-    workspace, wrist_of, write_figures,
+    workspace, workspace_slices, wrist_of, write_figures,
 };
 use melarm_sim::sim_arm_model;
 
@@ -25,6 +25,77 @@ fn workspace_points_satisfy_the_limits_and_fk() {
         assert!((melarm_core::mirror_vector(pr) - pl).norm() < 1e-12);
     }
     assert!(ws.volume > 0.3 && ws.volume < 2.0 && ws.volume_error < 0.2 * ws.volume);
+}
+
+#[test]
+fn fig3_regions_are_the_reachable_cells_and_their_outline() {
+    let sep = 0.8;
+    let slices = workspace_slices(0.04, sep).unwrap();
+    assert_eq!(slices.len(), 3);
+    for s in &slices {
+        let arm = sim_arm_model(s.side);
+        let mut inside = 0;
+        for j in 0..s.v.len() {
+            for i in 0..s.u.len() {
+                // The plane: x through the shoulder (sagittal) or y = 0 (front).
+                let p = s.point(i, j);
+                if s.view == "sagittal" {
+                    assert_eq!(p.x, s.shoulder.x);
+                } else {
+                    assert_eq!(p.y, 0.0);
+                }
+                let sol = ik_wrist(&arm, &(p - s.shoulder), Swivel::LOWEST_FEASIBLE);
+                assert_eq!(sol.is_ok(), s.is_reachable(i, j), "{} {p:?}", s.view);
+                if let Ok(sol) = sol {
+                    inside += 1;
+                    let a = sol.angles;
+                    let q = melarm_core::Joints::from([a[0], a[1], a[2], a[3], 0.0, 0.0, 0.0]);
+                    assert!(within_limits(&arm, &q));
+                }
+            }
+        }
+        assert!(inside > 50, "{} {:?}: {inside} cells", s.view, s.side);
+        // The fill covers exactly the reachable cells.
+        let filled: f64 = s
+            .fill_rects()
+            .iter()
+            .map(|[a, b]| (b.0 - a.0) * (b.1 - a.1))
+            .sum();
+        assert!((filled - s.area()).abs() < 1e-9, "{filled} vs {}", s.area());
+        // Every outline segment is a cell edge with a reachable cell on
+        // exactly one side.
+        let outline = s.outline();
+        assert!(outline.len() > 10);
+        let cell = |u: f64, v: f64| {
+            let i = ((u - s.u[0]) / s.step).round();
+            let j = ((v - s.v[0]) / s.step).round();
+            i >= 0.0 && j >= 0.0 && s.is_reachable(i as usize, j as usize)
+        };
+        let h = 0.5 * s.step;
+        for [a, b] in &outline {
+            let (mu, mv) = (0.5 * (a.0 + b.0), 0.5 * (a.1 + b.1));
+            let (l, r) = if a.1 == b.1 {
+                // Horizontal: cells below and above the middle of the segment
+                // (a run's middle may fall on a cell edge: step off it).
+                let mu = a.0 + h;
+                (cell(mu, mv - h), cell(mu, mv + h))
+            } else {
+                let mv = a.1 + h;
+                (cell(mu - h, mv), cell(mu + h, mv))
+            };
+            assert_ne!(l, r, "{} segment {a:?}-{b:?}", s.view);
+        }
+    }
+    // The left arm's front region is the mirror image of the right arm's.
+    let (r, l) = (&slices[1], &slices[2]);
+    assert_eq!(r.reachable.len(), l.reachable.len());
+    for j in 0..r.v.len() {
+        for i in 0..r.u.len() {
+            let m = r.u.len() - 1 - i;
+            assert_eq!(r.is_reachable(i, j), l.is_reachable(m, j));
+        }
+    }
+    assert!(workspace_slices(0.0, sep).is_err() && workspace_slices(f64::NAN, sep).is_err());
 }
 
 #[test]
@@ -105,6 +176,93 @@ fn every_figure_file_is_written_and_non_trivial() {
             "internal_force"
         ]
     );
+    let text = |name: &str| std::fs::read_to_string(dir.join(name)).unwrap();
+    // Fig 5: a legend entry per target, the marks explained, the frame named.
+    let fig5 = text("fig5_lowest_elbow.svg");
+    let cases = lowest_elbow_cases(&FIG5_WRISTS).unwrap();
+    for (k, c) in cases.iter().enumerate() {
+        let entry = format!(
+            "target {}: wrist ({:.2}, {:.2}, {:.2}) m",
+            k + 1,
+            c.wrist.x,
+            c.wrist.y,
+            c.wrist.z
+        );
+        assert!(fig5.contains(&entry), "fig5 lacks {entry:?}");
+    }
+    let broken = cases.iter().filter(|c| c.violation.is_some()).count();
+    assert!(broken >= 2);
+    assert_eq!(fig5.matches("lowest elbow breaks joint").count(), broken);
+    for entry in [
+        "shoulder (origin of S)",
+        "wrist target",
+        "lowest elbow breaks a Table 1 limit",
+        "lowest feasible elbow",
+        "right shoulder frame S",
+    ] {
+        assert!(fig5.contains(entry), "fig5 lacks {entry:?}");
+    }
+    // Fig 3: the views name their frame and plane; the grid CSV is the
+    // regions drawn, every reachable cell reachable by the IK.
+    let fig3 = text("fig3_workspace.svg");
+    for entry in [
+        "sagittal plane x = +0.40 m, robot frame R",
+        "front plane y = 0",
+        "R (m)",
+    ] {
+        assert!(fig3.contains(entry), "fig3 lacks {entry:?}");
+    }
+    let grid = text("fig3_workspace_grid.csv");
+    let mut lines = grid.lines();
+    assert_eq!(lines.next(), Some("view,arm,x,y,z,reachable"));
+    let slices = workspace_slices(cfg.workspace_grid, 0.8).unwrap();
+    let mut n = 0;
+    let mut reachable = 0;
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        let side = if f[1] == "right" {
+            Side::Right
+        } else {
+            Side::Left
+        };
+        let p = Vec3::new(
+            f[2].parse().unwrap(),
+            f[3].parse().unwrap(),
+            f[4].parse().unwrap(),
+        );
+        let shoulder = Vec3::new(if side == Side::Right { 0.4 } else { -0.4 }, 0.0, 0.0);
+        if f[5] == "1" {
+            reachable += 1;
+            // Only every 7th is solved again: the grid test above checks all.
+            if reachable % 7 == 0 {
+                let arm = sim_arm_model(side);
+                assert!(
+                    ik_wrist(&arm, &(p - shoulder), Swivel::LOWEST_FEASIBLE).is_ok(),
+                    "{l}"
+                );
+            }
+        }
+        n += 1;
+    }
+    let cells: usize = slices.iter().map(|s| s.reachable.len()).sum();
+    let inside: usize = slices
+        .iter()
+        .map(|s| s.reachable.iter().filter(|r| **r).count())
+        .sum();
+    assert_eq!((n, reachable), (cells, inside));
+    // The internal force has its CSV: t and |f| per slave mode.
+    let internal = text("internal_force.csv");
+    let mut lines = internal.lines();
+    assert_eq!(lines.next(), Some("mode,t,internal_force_n"));
+    let mut modes = std::collections::BTreeSet::new();
+    for l in lines {
+        let f: Vec<&str> = l.split(',').collect();
+        assert_eq!(f.len(), 3, "{l}");
+        modes.insert(f[0].to_string());
+        let (t, v): (f64, f64) = (f[1].parse().unwrap(), f[2].parse().unwrap());
+        assert!(t > 0.0 && v.is_finite() && v >= 0.0, "{l}");
+    }
+    assert_eq!(modes.len(), 3, "{modes:?}");
     for r in &reports {
         assert!(!r.line.is_empty() && !r.line.contains("NaN"), "{}", r.line);
         for f in &r.files {

@@ -78,7 +78,11 @@ fn a_user_copy_of_open_loop_equals_the_built_in_one() {
         .unwrap();
     assert_eq!(user.summary.slave, SlaveMode::User);
     assert_eq!(user.summary.slave_law, "zero");
-    assert_eq!(user.log, builtin.log);
+    // Bit for bit (NaN included: the force estimate before the grip).
+    assert_eq!(user.log.names, builtin.log.names);
+    for (a, b) in user.log.columns.iter().zip(&builtin.log.columns) {
+        assert!(a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    }
     assert_eq!(
         user.summary.internal_force_rms_n.to_bits(),
         builtin.summary.internal_force_rms_n.to_bits()
@@ -211,7 +215,12 @@ fn failure_of(cfg: &TransferConfig, law: Option<Box<dyn SlaveLaw>>) -> FailureRe
     assert!(!out.summary.success);
     // The log is kept up to the stop, free of NaN.
     assert!(out.log.rows() > 0);
-    assert!(out.log.columns.iter().flatten().all(|v| v.is_finite()));
+    for (name, c) in out.log.names.iter().zip(&out.log.columns) {
+        assert!(
+            name.starts_with("force_") || c.iter().all(|v| v.is_finite()),
+            "NaN in {name}"
+        );
+    }
     out.summary.failure.expect("a failure")
 }
 

@@ -26,12 +26,30 @@ fn default_transfer_succeeds() {
     let rows = out.log.rows();
     assert_eq!(rows, s.log_rows);
     assert!(rows > 100);
+    let phases = out.log.column("phase").unwrap().to_vec();
+    let held: Vec<bool> = phases.iter().map(|p| (2.0..=3.0).contains(p)).collect();
     for (name, c) in out.log.names.iter().zip(&out.log.columns) {
         assert_eq!(c.len(), rows, "column {name}");
-        assert!(
-            c.iter().all(|v| v.is_finite()),
-            "non-finite value in column {name}"
-        );
+        if name.starts_with("force_est") {
+            // The slave's force estimate is logged only while the box is
+            // held (and well conditioned): NaN, not a huge number, before
+            // (regression: -74,428 N near the singular start posture).
+            for (v, h) in c.iter().zip(&held) {
+                assert_eq!(v.is_finite(), *h, "column {name}: {v}");
+                assert!(v.abs() < 500.0 || v.is_nan(), "column {name}: {v}");
+            }
+        } else if name == "force_cond" {
+            assert!(
+                c.iter()
+                    .zip(&held)
+                    .all(|(v, h)| !h || (*v >= 1.0 && *v < 1e3))
+            );
+        } else {
+            assert!(
+                c.iter().all(|v| v.is_finite()),
+                "non-finite value in column {name}"
+            );
+        }
     }
     // Every phase appears in order.
     let phases = out.log.column("phase").unwrap();
