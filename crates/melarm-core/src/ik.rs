@@ -14,7 +14,7 @@ use crate::math::{
     atan2_n, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt, wrap_angle,
 };
 use crate::model::{Arm, JointLimits, Side};
-use crate::swivel::{Prepared, Shrunk, SwivelMap, nearest, prepare_right};
+use crate::swivel::{Prepared, SwivelMap, nearest, prepare_right, shrink};
 use crate::{Joints, Mat3, Vec3, Vec4};
 
 /// Relative tolerance for "exactly on the workspace boundary": a wrist this
@@ -448,18 +448,17 @@ fn lowest_feasible(
     // direction is the only one with a vertical component), so the lowest
     // feasible elbow is the feasible swivel of smallest |phi|.
     let c0 = Candidates::at(circle, wrist, 0.0, k);
-    let shrunk = Shrunk::new(limits, margin);
-    let lim = shrunk.as_limits();
+    let lim = shrink(limits, margin);
     if let Ok(q) = c0.select(Some(&lim)) {
         return Ok((0.0, c0, q));
     }
     let map = SwivelMap::new(circle, &c0, k);
-    let sets = map.sets(&shrunk);
+    let sets = map.sets(&lim);
     let Some((phi, arc)) = sets.union.nearest_to_zero() else {
-        return Err(binding_limit(&map, circle, wrist, k, &shrunk));
+        return Err(binding_limit(&map, circle, wrist, k, &lim));
     };
     settle(circle, wrist, k, &lim, phi, &arc, None)
-        .ok_or_else(|| binding_limit(&map, circle, wrist, k, &shrunk))
+        .ok_or_else(|| binding_limit(&map, circle, wrist, k, &lim))
 }
 
 /// The solver's answer at `phi` on `arc`, or a hair inside the arc when
@@ -508,38 +507,37 @@ fn binding_limit(
     circle: &ElbowCircle,
     wrist: &Vec3,
     k: Option<&Mat3>,
-    shrunk: &Shrunk,
+    lim: &JointLimits,
 ) -> Error {
     let c0 = Candidates::at(circle, wrist, 0.0, k);
     for j in 0..c0.n {
-        let mut alone = Shrunk {
+        let mut alone = JointLimits {
             lower: [f64::NEG_INFINITY; 7],
             upper: [f64::INFINITY; 7],
         };
-        alone.lower[j] = shrunk.lower[j];
-        alone.upper[j] = shrunk.upper[j];
+        alone.lower[j] = lim.lower[j];
+        alone.upper[j] = lim.upper[j];
         if map.sets(&alone).union.is_empty() {
             // Report the value of the branch that misses by less at phi = 0.
             let v = [c0.q[0][j], c0.q[1][j]]
                 .into_iter()
                 .min_by(|a, b| {
-                    let miss = |v: f64| (shrunk.lower[j] - v).max(v - shrunk.upper[j]);
+                    let miss = |v: f64| (lim.lower[j] - v).max(v - lim.upper[j]);
                     miss(*a).total_cmp(&miss(*b))
                 })
                 .unwrap_or(c0.q[0][j]);
             return Error::JointLimit {
                 joint: (j + 1) as u8,
                 value: v,
-                min: shrunk.lower[j],
-                max: shrunk.upper[j],
+                min: lim.lower[j],
+                max: lim.upper[j],
             };
         }
     }
-    let lim = shrunk.as_limits();
     let mut best: Option<(Error, f64)> = None;
     for i in 0..720 {
         let phi = -PI + (i as f64 + 0.5) * (PI / 360.0);
-        if let Err(e) = Candidates::at(circle, wrist, phi, k).select(Some(&lim))
+        if let Err(e) = Candidates::at(circle, wrist, phi, k).select(Some(lim))
             && best.is_none_or(|b| e.1 < b.1)
         {
             best = Some(e);
@@ -678,14 +676,13 @@ fn solve(
                 upper: [f64::INFINITY; 7],
             };
             let lim = limits.copied().unwrap_or(none);
-            let shrunk = Shrunk::new(&lim, 0.0);
             let map = p.map();
-            let sets = map.sets(&shrunk);
+            let sets = map.sets(&lim);
             let Some((phi, branch, arc)) = nearest(&p, &sets, &seed, &weights) else {
-                return Err(binding_limit(&map, &circle, &w, km.as_ref(), &shrunk));
+                return Err(binding_limit(&map, &circle, &w, km.as_ref(), &lim));
             };
             settle(&circle, &w, km.as_ref(), &lim, phi, &arc, Some(branch))
-                .ok_or_else(|| binding_limit(&map, &circle, &w, km.as_ref(), &shrunk))?
+                .ok_or_else(|| binding_limit(&map, &circle, &w, km.as_ref(), &lim))?
         }
     };
     let elbow = if left {

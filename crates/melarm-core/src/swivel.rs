@@ -330,7 +330,7 @@ struct Test {
 impl Test {
     /// The tests of all seven joints: the 14 limits' sines and cosines in
     /// one vectorised pass.
-    fn all(lim: &Shrunk) -> [Test; 7] {
+    fn all(lim: &JointLimits) -> [Test; 7] {
         let mut x = [0.0; 16];
         x[..7].copy_from_slice(&lim.lower);
         x[8..15].copy_from_slice(&lim.upper);
@@ -479,7 +479,7 @@ impl SwivelMap {
     }
 
     /// Both branches and the union.
-    pub(crate) fn sets(&self, lim: &Shrunk) -> FeasibleSwivels {
+    pub(crate) fn sets(&self, lim: &JointLimits) -> FeasibleSwivels {
         let tests = Test::all(lim);
         // Every limit's roots as points (cos, sin) on the unit circle,
         // tagged with the joint and side; one atan2 pass gives the angles.
@@ -655,25 +655,11 @@ fn assemble(roots: &[(f64, Bound)], ok: &[[bool; 2]], branch: usize) -> SwivelSe
     out
 }
 
-/// Joint limits shrunk by a margin.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Shrunk {
-    pub lower: [f64; 7],
-    pub upper: [f64; 7],
-}
-
-impl Shrunk {
-    pub(crate) fn new(lim: &JointLimits, margin: f64) -> Shrunk {
-        Shrunk {
-            lower: lim.lower.map(|v| v + margin),
-            upper: lim.upper.map(|v| v - margin),
-        }
-    }
-    pub(crate) fn as_limits(&self) -> JointLimits {
-        JointLimits {
-            lower: self.lower,
-            upper: self.upper,
-        }
+/// Joint limits shrunk by a margin (radians) on both sides.
+pub(crate) fn shrink(lim: &JointLimits, margin: f64) -> JointLimits {
+    JointLimits {
+        lower: lim.lower.map(|v| v + margin),
+        upper: lim.upper.map(|v| v - margin),
     }
 }
 
@@ -721,7 +707,7 @@ pub fn feasible_swivels(
             union: full,
         });
     };
-    let shrunk = Shrunk::new(lim, margin);
+    let shrunk = shrink(lim, margin);
     Ok(p.map().sets(&shrunk))
 }
 

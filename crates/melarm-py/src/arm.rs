@@ -9,8 +9,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
 use crate::convert::{
-    Mode, broadcast, drive, drive_flat, drive_rows, fixed, items, joints, mat3, mode, one_item,
-    out_array, put3, put7, put33, vec3,
+    Mode, broadcast, drive_flat, drive_rows, fixed, items, joints, mat3, mode, one_item, out_array,
+    put3, put7, put33, vec3,
 };
 use crate::errors::{self, At};
 
@@ -905,14 +905,14 @@ impl PyArm {
         {
             let rows = q.rows();
             let arm = &self.arm;
-            let o = &mut out;
-            drive(
+            drive_rows(
                 py,
                 &q.lead,
-                n,
                 Mode::Raise,
+                [&mut out],
+                [1],
                 |i| Ok::<bool, Error>(core::within_limits(arm, &joints(rows.get(i)))),
-                |i, b: Option<&bool>| o[i] = b.copied().unwrap_or(false),
+                |b: Option<&bool>, o| o[0][0] = b.copied().unwrap_or(false),
             )?;
         }
         if q.lead.is_empty() {

@@ -295,72 +295,28 @@ fn threads_for(n: usize) -> usize {
     max_threads().min(n / MIN_ITEMS_PER_THREAD).max(1)
 }
 
-/// Runs `item(i)` for the `n` items and hands each result (or `None` for a
-/// failure under [`Mode::Nan`]) to `write(i, ..)` in index order. Batches
-/// run with the GIL released and touch no Python object; large ones are
-/// split over threads (see [`threads_for`]), with the same results and the
-/// same first failure as a serial run. The first failure under
-/// [`Mode::Raise`] becomes the Python exception, with its index.
-pub(crate) fn drive<R, F, W>(
-    py: Python<'_>,
-    lead: &[usize],
-    n: usize,
-    mode: Mode,
-    item: F,
-    mut write: W,
-) -> PyResult<()>
-where
-    R: Copy + Send,
-    F: Fn(usize) -> Result<R, Error> + Send + Sync,
-    W: FnMut(usize, Option<&R>) + Send,
-{
-    let mut emit = move |i: usize, r: Result<R, Error>| -> Result<(), (usize, Error)> {
-        match r {
-            Ok(r) => write(i, Some(&r)),
-            Err(_) if mode == Mode::Nan => write(i, None),
-            Err(e) => return Err((i, e)),
-        }
-        Ok(())
-    };
-    let threads = threads_for(n);
-    let mut run = move || -> Result<(), (usize, Error)> {
-        if threads <= 1 {
-            for i in 0..n {
-                emit(i, item(i))?;
-            }
-            return Ok(());
-        }
-        let results = parallel(n, threads, &item);
-        for (i, r) in results.into_iter().enumerate() {
-            emit(i, r)?;
-        }
-        Ok(())
-    };
-    let batch = !lead.is_empty();
-    let res = if batch { py.detach(run) } else { run() };
-    res.map_err(|(i, e)| item_error(py, lead, i, e))
-}
-
-/// Runs `item(i)` for the `n` items and writes each result (or NaN rows for
-/// a failure under [`Mode::Nan`]) straight into `K` output buffers of
-/// `widths[k]` values per item: `write(r, rows)` gets the item's row of
-/// each buffer. Large batches split the buffers into contiguous chunks, one
+/// Runs `item(i)` for every item and writes each result (or `None`, for
+/// the writer to fill NaN, for a failure under [`Mode::Nan`]) straight into
+/// `K` output buffers of `widths[k]` values of `T` per item: `write(r,
+/// rows)` gets the item's row of each buffer. Batches run with the GIL
+/// released and touch no Python object. Large batches split the buffers into contiguous chunks, one
 /// per thread, so nothing is buffered in between (a 5,000,000-posture `fk`
 /// needs its 1.44 GB of output and no more). GIL released for a batch; the
 /// first failure under [`Mode::Raise`] (smallest index, as a serial run
 /// finds it) becomes the Python exception.
-pub(crate) fn drive_rows<R, F, W, const K: usize>(
+pub(crate) fn drive_rows<T, R, F, W, const K: usize>(
     py: Python<'_>,
     lead: &[usize],
     mode: Mode,
-    outs: [&mut [f64]; K],
+    outs: [&mut [T]; K],
     widths: [usize; K],
     item: F,
     write: W,
 ) -> PyResult<()>
 where
+    T: Send,
     F: Fn(usize) -> Result<R, Error> + Sync,
-    W: Fn(Option<&R>, &mut [&mut [f64]; K]) + Sync,
+    W: Fn(Option<&R>, &mut [&mut [T]; K]) + Sync,
 {
     // The item count is the first buffer's rows (every buffer has as many).
     let n = if K == 0 {
@@ -370,7 +326,7 @@ where
     };
     let threads = threads_for(n);
     // One chunk: items base..base + len into the chunk's buffers.
-    let run_chunk = |base: usize, mut bufs: [&mut [f64]; K]| -> Option<(usize, Error)> {
+    let run_chunk = |base: usize, mut bufs: [&mut [T]; K]| -> Option<(usize, Error)> {
         let len = if K == 0 {
             0
         } else {
@@ -378,7 +334,7 @@ where
         };
         let mut rest = bufs.each_mut().map(std::mem::take);
         for k in 0..len {
-            let mut rows: [&mut [f64]; K] = core::array::from_fn(|j| {
+            let mut rows: [&mut [T]; K] = core::array::from_fn(|j| {
                 let (row, tail) = std::mem::take(&mut rest[j]).split_at_mut(widths[j]);
                 rest[j] = tail;
                 row
@@ -389,7 +345,6 @@ where
                 Err(e) => return Some((base + k, e)),
             }
         }
-        let _ = &mut bufs;
         None
     };
     let run = || -> Option<(usize, Error)> {
@@ -398,11 +353,11 @@ where
         }
         let chunk = n.div_ceil(threads);
         let mut rest = outs;
-        let mut parts: Vec<(usize, [&mut [f64]; K])> = Vec::with_capacity(threads);
+        let mut parts: Vec<(usize, [&mut [T]; K])> = Vec::with_capacity(threads);
         let mut base = 0;
         while base < n {
             let len = chunk.min(n - base);
-            let part: [&mut [f64]; K] = core::array::from_fn(|j| {
+            let part: [&mut [T]; K] = core::array::from_fn(|j| {
                 let (a, b) = std::mem::take(&mut rest[j]).split_at_mut(len * widths[j]);
                 rest[j] = b;
                 a
@@ -450,7 +405,7 @@ where
 /// Runs a flat core batch (`melarm_core::batch::*_into`: `I` values per
 /// input row, `O` per output row, NaN rows for failing items, the first
 /// failure returned) over `input` into `out`, with the same contract as
-/// [`drive`]: GIL released for a batch, large batches split over threads
+/// [`drive_rows`]: GIL released for a batch, large batches split over threads
 /// (each chunk's first failure shifted to its global index, the smallest
 /// kept, so the error is the one a serial run reports), the first failure
 /// raised under [`Mode::Raise`], NaN rows kept under [`Mode::Nan`].
@@ -505,7 +460,7 @@ where
             }
             for h in handles {
                 // The core does not panic; if it ever did, pass it on as
-                // `drive` does (through the scope) rather than lose it.
+                // `drive_rows` does (through the scope) rather than lose it.
                 firsts.push(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
             }
         });
@@ -526,46 +481,6 @@ where
         Err(_) if mode == Mode::Nan => Ok(()),
         Err(BatchError { index, error }) => Err(item_error(py, lead, index, error)),
     }
-}
-
-/// `item(0..n)` over `threads` contiguous chunks, in order. The first chunk
-/// runs on the calling thread; a chunk whose thread cannot be started runs
-/// there too.
-fn parallel<R, F>(n: usize, threads: usize, item: &F) -> Vec<Result<R, Error>>
-where
-    R: Copy + Send,
-    F: Fn(usize) -> Result<R, Error> + Sync,
-{
-    let placeholder: Result<R, Error> = Err(Error::NonFinite { what: "unset" });
-    let mut out = vec![placeholder; n];
-    let chunk = n.div_ceil(threads);
-    let fill = |base: usize, part: &mut [Result<R, Error>]| {
-        for (k, slot) in part.iter_mut().enumerate() {
-            *slot = item(base + k);
-        }
-    };
-    let mut failed = Vec::new();
-    std::thread::scope(|s| {
-        let mut parts = out.chunks_mut(chunk).enumerate();
-        let first = parts.next();
-        for (c, part) in parts {
-            let fill = &fill;
-            let spawned =
-                std::thread::Builder::new().spawn_scoped(s, move || fill(c * chunk, part));
-            if spawned.is_err() {
-                // The chunk went down with the closure: redo it below.
-                failed.push(c);
-            }
-        }
-        if let Some((_, part)) = first {
-            fill(0, part);
-        }
-    });
-    for c in failed {
-        let end = ((c + 1) * chunk).min(n);
-        fill(c * chunk, &mut out[c * chunk..end]);
-    }
-    out
 }
 
 /// Writes a 3-vector (or NaN) into row `i` of `out`.

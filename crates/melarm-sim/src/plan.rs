@@ -42,6 +42,8 @@ pub(crate) struct Plan {
     pub calibration_offset: Vec3,
     /// Lowest box-centre height (resting on the table), metres.
     pub resting_z: f64,
+    /// Arc length of the waypoints, metres.
+    length: f64,
 }
 
 impl Plan {
@@ -51,11 +53,9 @@ impl Plan {
             rotation: self.box_rotation,
         }
     }
+    /// Arc length of the path, metres (computed once, in [`plan`]).
     pub fn length(&self) -> f64 {
-        self.waypoints
-            .windows(2)
-            .map(|w| (w[1] - w[0]).norm())
-            .sum()
+        self.length
     }
     /// The box-centre point at arc length `s` along the path.
     pub fn at(&self, mut s: f64) -> Vec3 {
@@ -272,11 +272,13 @@ pub(crate) fn plan(cfg: &TransferConfig, right: &Arm, left: &Arm) -> Result<Plan
         });
     }
     let lift = Vec3::new(0.0, 0.0, l.lift_height);
+    let waypoints = [start, start + lift, goal + lift, goal];
     let p = Plan {
         grasp,
         believed,
         right_shoulder: Vec3::new(0.5 * l.shoulder_separation, 0.0, 0.0),
-        waypoints: [start, start + lift, goal + lift, goal],
+        length: waypoints.windows(2).map(|w| (w[1] - w[0]).norm()).sum(),
+        waypoints,
         box_rotation: Mat3::identity(),
         calibration_offset: offset,
         resting_z: l.resting_z(),
@@ -297,8 +299,8 @@ pub(crate) fn plan(cfg: &TransferConfig, right: &Arm, left: &Arm) -> Result<Plan
     let tg = grasp_targets(&truth, &grasp, &p.box_pose(&goal));
     check_reach(&goal, right, left, &truth, &tg, &p.right_shoulder)?;
     // The whole master path, both arms, every 2 mm, continuous.
-    let n = (p.length() / PATH_SAMPLE).ceil().max(1.0) as usize;
     let len = p.length();
+    let n = (len / PATH_SAMPLE).ceil().max(1.0) as usize;
     check_samples(right, left, n, |k, n| {
         let c = p.at(len * k as f64 / n as f64);
         let t = grasp_targets(&truth, &grasp, &p.box_pose(&c));
