@@ -126,12 +126,31 @@ struct RunArgs {
     #[arg(long, value_enum, default_value = "secant")]
     slave: SlaveArg,
     /// Error of the slave's model of the shoulder offset, metres (direction
-    /// drawn from the seed).
-    #[arg(long, default_value_t = 0.0)]
-    calibration_error: f64,
-    /// Standard deviation of the torque sensors' noise, N m.
-    #[arg(long, default_value_t = 0.0)]
-    sensor_noise: f64,
+    /// drawn from the seed) [default: 0.005].
+    #[arg(long)]
+    calibration_error: Option<f64>,
+    /// Standard deviation of the torque sensors' noise, N m [default: 0.5].
+    #[arg(long)]
+    sensor_noise: Option<f64>,
+    /// Standard deviation of each torque sensor's fixed bias, N m
+    /// [default: 0.5].
+    #[arg(long)]
+    sensor_bias: Option<f64>,
+    /// Relative error of the controllers' arm models: every link mass,
+    /// centre-of-gravity ratio and length off by this fraction, signs drawn
+    /// from the seed [default: 0.05 on masses and centres of gravity, 0.001
+    /// on lengths].
+    #[arg(long)]
+    model_error: Option<f64>,
+    /// Physics rate, Hz: a multiple of the control rates (120, 20 Hz), e.g.
+    /// 960 or 1920 [default: 480].
+    #[arg(long)]
+    physics_hz: Option<f64>,
+    /// Turn every disturbance off (calibration and model error, sensor
+    /// noise, bias, gain error, encoder offset and quantisation) before the
+    /// flags above apply: the idealised robot.
+    #[arg(long)]
+    ideal: bool,
     /// Box mass, kg.
     #[arg(long, default_value_t = 10.0)]
     box_mass: f64,
@@ -314,6 +333,9 @@ fn cli_parameter_name(name: &str) -> &str {
         "sensors.torque_noise" | "sensor_noise" => "--sensor-noise",
         "calibration_error" => "--calibration-error",
         "box_mass" => "--box-mass",
+        "sensors.torque_bias" => "--sensor-bias",
+        "model_error.mass" | "model_error.com" | "model_error.length" => "--model-error",
+        "physics.dt" | "rates.sensing" | "rates.master" | "rates.slave" => "--physics-hz",
         "duration" => "--duration",
         "goal.x" => "--goal (its x)",
         "goal.y" => "--goal (its y)",
@@ -324,13 +346,35 @@ fn cli_parameter_name(name: &str) -> &str {
 
 fn run_config(a: &RunArgs, duration: f64) -> TransferConfig {
     let mut cfg = TransferConfig::default();
+    if a.ideal {
+        cfg.make_ideal();
+    }
     cfg.slave.mode = match a.slave {
         SlaveArg::Secant => SlaveMode::Secant,
         SlaveArg::OpenLoop => SlaveMode::OpenLoop,
         SlaveArg::Admittance => SlaveMode::Admittance,
     };
-    cfg.calibration_error = a.calibration_error;
-    cfg.sensors.torque_noise = a.sensor_noise;
+    if let Some(v) = a.calibration_error {
+        cfg.calibration_error = v;
+    }
+    if let Some(v) = a.sensor_noise {
+        cfg.sensors.torque_noise = v;
+    }
+    if let Some(v) = a.sensor_bias {
+        cfg.sensors.torque_bias = v;
+    }
+    if let Some(v) = a.model_error {
+        cfg.model_error = crate::config::ModelError {
+            mass: v,
+            com: v,
+            length: v,
+        };
+    }
+    if let Some(hz) = a.physics_hz {
+        // A non-positive or non-finite rate becomes a non-finite step, which
+        // validation refuses naming physics.dt.
+        cfg.physics.dt = if hz > 0.0 { 1.0 / hz } else { f64::NAN };
+    }
     cfg.box_mass = a.box_mass;
     cfg.seed = a.seed;
     cfg.duration = duration;

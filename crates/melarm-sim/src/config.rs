@@ -148,7 +148,15 @@ pub struct ServoConfig {
     /// Feed the gravity torques (and, while the box is held, the expected
     /// box load) forward into the motor targets.
     pub feed_forward: bool,
+    /// Largest torque each joint's actuator can apply, N m. The defaults
+    /// are about 1.5 times the largest static torque (gravity plus half of
+    /// the design payload's weight, [`DESIGN_PAYLOAD`]) over the default
+    /// task's postures, rounded up (see the README's table).
+    pub torque_limit: [f64; 7],
 }
+
+/// The heaviest box the default torque limits are sized for, kilograms.
+pub const DESIGN_PAYLOAD: f64 = 20.0;
 
 impl Default for ServoConfig {
     fn default() -> Self {
@@ -156,24 +164,108 @@ impl Default for ServoConfig {
             stiffness: [1e5, 1e5, 1e5, 1e5, 2e4, 2e4, 2e4],
             damping_time: 0.005,
             feed_forward: true,
+            torque_limit: DEFAULT_TORQUE_LIMIT,
         }
     }
+}
+
+/// The default actuator torque limits, N m (see
+/// [`ServoConfig::torque_limit`]).
+pub const DEFAULT_TORQUE_LIMIT: [f64; 7] = [250.0, 350.0, 100.0, 200.0, 25.0, 30.0, 50.0];
+
+/// The vises (see the world's module docs for the friction model).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GripConfig {
+    /// Clamping force of each vise, newtons.
+    pub clamp_force: f64,
+    /// Coulomb friction coefficient between pads and box.
+    pub friction: f64,
+    /// Stiffness of the pads' rubber, per linear axis, N/m.
+    pub pad_stiffness: f64,
+    /// Angular stiffness of the pads, N m/rad.
+    pub pad_angular_stiffness: f64,
+    /// Pad damping as a time constant (damping = stiffness x this), s.
+    pub pad_damping_time: f64,
+    /// Largest force along the pad's normal the jaws hold, newtons (a
+    /// rigid stop in practice).
+    pub normal_capacity: f64,
+    /// Slip sensor: box travel on a pad that counts as slip, metres (more
+    /// than the rubber's elastic deflection at the friction limit).
+    pub slip_distance: f64,
+    /// Slip sensor: box turn on a pad that counts as slip, radians.
+    pub slip_angle: f64,
+}
+
+impl Default for GripConfig {
+    fn default() -> Self {
+        GripConfig {
+            clamp_force: 150.0,
+            friction: 0.6,
+            pad_stiffness: 1e5,
+            pad_angular_stiffness: 1e4,
+            pad_damping_time: 0.005,
+            normal_capacity: 1e4,
+            slip_distance: 0.005,
+            slip_angle: 0.05,
+        }
+    }
+}
+
+impl GripConfig {
+    /// The tangential force one vise holds before the box slides, newtons
+    /// (`2 mu N`: two jaws).
+    pub fn tangential_capacity(&self) -> f64 {
+        2.0 * self.friction * self.clamp_force
+    }
+}
+
+/// Relative errors of the controllers' arm models (each parameter's sign
+/// drawn from the seed; see [`crate::believed_models`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ModelError {
+    /// Relative error of each link mass.
+    pub mass: f64,
+    /// Relative error of each centre-of-gravity ratio.
+    pub com: f64,
+    /// Relative error of each link length.
+    pub length: f64,
+}
+
+impl Default for ModelError {
+    /// 5 % on masses and centres of gravity (links weighed and balanced
+    /// with their cabling, hoses and covers guessed), 0.1 % on lengths
+    /// (about half a millimetre a link, a measured arm).
+    fn default() -> Self {
+        ModelError {
+            mass: 0.05,
+            com: 0.05,
+            length: 0.001,
+        }
+    }
+}
+
+impl ModelError {
+    /// No model error.
+    pub const NONE: ModelError = ModelError {
+        mass: 0.0,
+        com: 0.0,
+        length: 0.0,
+    };
 }
 
 /// Physics integration settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PhysicsConfig {
-    /// Physics step, seconds. The default, 1/720 s with one solver
-    /// iteration, keeps the torque readings honest while joints move (see
-    /// the crate docs) and runs the default transfer about 60 times faster
-    /// than real time. Note that with one solver pass per step the impulse
-    /// solver is not converged, so the closed chain of two arms and a box
-    /// is stiffer at smaller steps: with a 5 mm calibration error the
-    /// open-loop RMS internal force is 105 N at 720 Hz, 138 N at 960 Hz and
-    /// 215 N at 1920 Hz. Compare slave laws at the same physics settings.
+    /// Physics step, seconds (default 1/480 s). The arms are multibodies
+    /// with implicit servo springs, so results converge with the step: the
+    /// README's convergence table compares 480, 960 and 1920 Hz.
     pub dt: f64,
     /// Solver iterations (rapier sub-steps) per step.
     pub solver_iterations: usize,
+    /// Rapier's inner PGS iterations per sub-step
+    /// (`num_internal_pgs_iterations`): the grips and contacts converge
+    /// with 4.
+    pub pgs_iterations: usize,
     /// Continuous collision detection (rapier's `max_ccd_substeps = 1`);
     /// nothing in this world moves fast enough to need it, so it is off by
     /// default, which saves its per-step sweep.
@@ -181,9 +273,6 @@ pub struct PhysicsConfig {
     /// Rapier's unbiased "stabilization" passes per sub-step (its
     /// `num_internal_stabilization_iterations`, default 1).
     pub stabilization_iterations: usize,
-    /// Warm-start the joint impulses from the previous step (rapier's
-    /// `warmstart_joints`): better convergence of the stiff chains.
-    pub warmstart_joints: bool,
     /// Inertia of each of the two intermediate shoulder bodies, kg m^2.
     pub shoulder_body_inertia: f64,
     /// Mass of each intermediate shoulder body, kg, at the shoulder point,
@@ -202,11 +291,11 @@ pub struct PhysicsConfig {
 impl Default for PhysicsConfig {
     fn default() -> Self {
         PhysicsConfig {
-            dt: 1.0 / 720.0,
+            dt: 1.0 / 480.0,
             solver_iterations: 1,
+            pgs_iterations: 4,
             ccd: false,
             stabilization_iterations: 1,
-            warmstart_joints: true,
             shoulder_body_inertia: 1.0,
             shoulder_body_mass: 5.0,
             wrist_body_inertia: 0.02,
@@ -249,14 +338,28 @@ pub struct SensorConfig {
     /// Contact force on a pad above which the tactile sensor reports
     /// contact, newtons.
     pub tactile_threshold: f64,
+    /// Standard deviation of each torque sensor's fixed bias, N m.
+    pub torque_bias: f64,
+    /// Standard deviation of each torque sensor's fixed relative gain
+    /// error.
+    pub torque_gain_error: f64,
+    /// Standard deviation of each encoder's fixed offset, radians.
+    pub encoder_offset: f64,
+    /// Quantisation step of the encoders, radians (0: none).
+    pub encoder_quantum: f64,
 }
 
 impl Default for SensorConfig {
     fn default() -> Self {
         SensorConfig {
-            torque_noise: 0.0,
+            torque_noise: 0.5,
             torque_quantum: 0.01,
             tactile_threshold: 5.0,
+            torque_bias: 0.5,
+            torque_gain_error: 0.01,
+            encoder_offset: 2e-4,
+            // 16-bit absolute encoders.
+            encoder_quantum: std::f64::consts::TAU / 65536.0,
         }
     }
 }
@@ -309,8 +412,12 @@ impl Default for SlaveConfig {
 pub struct SafetyLimits {
     /// Largest internal force magnitude, newtons.
     pub max_internal_force: f64,
-    /// Largest force one grip can transmit before the box slips, newtons.
-    pub grip_capacity: f64,
+    /// How long a link may touch the table, the box or the other arm
+    /// before the run is stopped (`collision`), seconds.
+    pub collision_debounce: f64,
+    /// How long an actuator may stay saturated before the run is stopped
+    /// (`torque_saturation`), seconds.
+    pub saturation_time: f64,
     /// How far a measured joint may pass its Table 1 limit, radians.
     pub joint_limit_margin: f64,
     /// Largest box tilt before the transfer is stopped, degrees.
@@ -321,7 +428,8 @@ impl Default for SafetyLimits {
     fn default() -> Self {
         SafetyLimits {
             max_internal_force: 600.0,
-            grip_capacity: 1500.0,
+            collision_debounce: 0.05,
+            saturation_time: 0.25,
             joint_limit_margin: 0.02,
             max_tilt_deg: 10.0,
         }
@@ -373,6 +481,10 @@ pub struct TransferConfig {
     pub rates: TaskRates,
     /// Sensor models.
     pub sensors: SensorConfig,
+    /// The vises.
+    pub grip: GripConfig,
+    /// Errors of the controllers' arm models.
+    pub model_error: ModelError,
     /// Safety stops.
     pub safety: SafetyLimits,
 }
@@ -383,7 +495,7 @@ impl Default for TransferConfig {
         TransferConfig {
             goal: layout.default_goal(),
             slave: SlaveConfig::default(),
-            calibration_error: 0.0,
+            calibration_error: 0.005,
             box_mass: 10.0,
             seed: 0,
             duration: 60.0,
@@ -397,8 +509,36 @@ impl Default for TransferConfig {
             physics: PhysicsConfig::default(),
             rates: TaskRates::default(),
             sensors: SensorConfig::default(),
+            grip: GripConfig::default(),
+            model_error: ModelError::default(),
             safety: SafetyLimits::default(),
         }
+    }
+}
+
+impl TransferConfig {
+    /// The default transfer with every disturbance off: no calibration or
+    /// model error, perfect sensors (no noise, bias, gain error, offset or
+    /// quantisation). The physics (compliance, friction, torque limits,
+    /// collisions) stays real.
+    pub fn ideal() -> TransferConfig {
+        let mut c = TransferConfig::default();
+        c.make_ideal();
+        c
+    }
+
+    /// Turns every disturbance of this configuration off (see
+    /// [`TransferConfig::ideal`]).
+    pub fn make_ideal(&mut self) {
+        self.calibration_error = 0.0;
+        self.model_error = ModelError::NONE;
+        let s = &mut self.sensors;
+        s.torque_noise = 0.0;
+        s.torque_quantum = 0.0;
+        s.torque_bias = 0.0;
+        s.torque_gain_error = 0.0;
+        s.encoder_offset = 0.0;
+        s.encoder_quantum = 0.0;
     }
 }
 
@@ -539,7 +679,53 @@ impl TransferConfig {
         non_negative("slave.deadband", s.deadband)?;
         positive("slave.admittance_damping", s.admittance_damping)?;
         positive("safety.max_internal_force", self.safety.max_internal_force)?;
-        positive("safety.grip_capacity", self.safety.grip_capacity)?;
+        positive("safety.collision_debounce", self.safety.collision_debounce)?;
+        positive("safety.saturation_time", self.safety.saturation_time)?;
+        for &t in &self.servo.torque_limit {
+            positive("servo.torque_limit", t)?;
+        }
+        if p.pgs_iterations == 0 {
+            return Err(SimError::InvalidParameter {
+                name: "physics.pgs_iterations",
+                value: 0.0,
+                reason: "must be at least 1",
+            });
+        }
+        let g = &self.grip;
+        positive("grip.clamp_force", g.clamp_force)?;
+        positive("grip.friction", g.friction)?;
+        positive("grip.pad_stiffness", g.pad_stiffness)?;
+        positive("grip.pad_angular_stiffness", g.pad_angular_stiffness)?;
+        non_negative("grip.pad_damping_time", g.pad_damping_time)?;
+        positive("grip.normal_capacity", g.normal_capacity)?;
+        positive("grip.slip_distance", g.slip_distance)?;
+        positive("grip.slip_angle", g.slip_angle)?;
+        let me = &self.model_error;
+        for (name, v) in [
+            ("model_error.mass", me.mass),
+            ("model_error.com", me.com),
+            ("model_error.length", me.length),
+        ] {
+            non_negative(name, v)?;
+            if v >= 0.5 {
+                return Err(SimError::InvalidParameter {
+                    name,
+                    value: v,
+                    reason: "must be below 0.5 (a relative error)",
+                });
+            }
+        }
+        non_negative("sensors.torque_bias", self.sensors.torque_bias)?;
+        non_negative("sensors.torque_gain_error", self.sensors.torque_gain_error)?;
+        if self.sensors.torque_gain_error >= 0.2 {
+            return Err(SimError::InvalidParameter {
+                name: "sensors.torque_gain_error",
+                value: self.sensors.torque_gain_error,
+                reason: "must be below 0.2",
+            });
+        }
+        non_negative("sensors.encoder_offset", self.sensors.encoder_offset)?;
+        non_negative("sensors.encoder_quantum", self.sensors.encoder_quantum)?;
         non_negative("safety.joint_limit_margin", self.safety.joint_limit_margin)?;
         positive("safety.max_tilt_deg", self.safety.max_tilt_deg)?;
         Ok(())

@@ -454,6 +454,10 @@ pub fn joint4_sweep(cfg: &FiguresConfig) -> Result<Joint4Sweep, SimError> {
         ..TransferConfig::default()
     };
     tc.sensors.torque_noise = cfg.sensor_noise;
+    // The arm sweeps in free space, as in the paper's experiment: the
+    // table (and the box on it) out of its reach, or the forearm would hit
+    // the table's edge.
+    tc.layout.table_top = -3.0;
     let mut world = World::new(&tc)?;
     let model = sim_arm_model(Side::Right);
     let (lo, hi) = model

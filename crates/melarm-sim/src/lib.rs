@@ -102,8 +102,9 @@ mod world;
 
 pub use cli::{cli_main, write_summary};
 pub use config::{
-    ForceEstimator, Layout, PhysicsConfig, SafetyLimits, SensorConfig, ServoConfig, SlaveConfig,
-    SlaveMode, TaskRates, TransferConfig,
+    DEFAULT_TORQUE_LIMIT, DESIGN_PAYLOAD, ForceEstimator, GripConfig, Layout, ModelError,
+    PhysicsConfig, SafetyLimits, SensorConfig, ServoConfig, SlaveConfig, SlaveMode, TaskRates,
+    TransferConfig,
 };
 pub use error::SimError;
 pub use goals::{GoalMap, GoalMapConfig, goal_map};
@@ -120,4 +121,4 @@ pub use slave::{
 pub use summary::{FailureReason, TransferOutcome, TransferSummary};
 pub use teleop::{TargetLine, TargetReader};
 pub use transfer::{Status, Transfer, simulate_transfer};
-pub use world::sim_arm_model;
+pub use world::{CONTACT_BOX, CONTACT_OTHER_ARM, CONTACT_TABLE, believed_models, sim_arm_model};

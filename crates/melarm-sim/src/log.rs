@@ -116,6 +116,20 @@ log_schema! {
     hold: Scalar = "hold",
     /// Condition number of the slave's force estimate (NaN when it failed).
     force_cond: Scalar = "force_cond",
+    /// 1 where the right arm's actuator is at its torque limit, else 0.
+    sat_right: PerJoint = "sat_right",
+    /// 1 where the left arm's actuator is at its torque limit, else 0.
+    sat_left: PerJoint = "sat_left",
+    /// The right pad's slip sensor: box travel on the pad, metres.
+    slip_right: Scalar = "slip_right",
+    /// The left pad's slip sensor: box travel on the pad, metres.
+    slip_left: Scalar = "slip_left",
+    /// What the right arm's links touch (ground truth): bit 1 the table,
+    /// 2 the box, 4 the other arm.
+    contact_right: Scalar = "contact_right",
+    /// What the left arm's links touch (ground truth), bits as for the
+    /// right.
+    contact_left: Scalar = "contact_left",
 }
 
 impl LogRow {

@@ -1,14 +1,16 @@
 //! The safety monitor: stops a run safely (a failure, not an error) when
-//! the box is squeezed too hard, slips, tilts, or a measured joint passes
-//! its limit. It may read ground truth: it stands for the hardware limits
-//! and the operator, not for a controller.
+//! the box is squeezed too hard, slips (as the pads' slip sensors see it),
+//! tilts, an actuator stays saturated, a link keeps touching something, or
+//! a measured joint passes its limit. It may read ground truth: it stands
+//! for the hardware limits and the operator, not for a controller.
 
 use melarm_core::{Arm, Joints, Side};
 
-use crate::config::SafetyLimits;
+use crate::config::{GripConfig, SafetyLimits};
 use crate::phase::Phase;
 use crate::sensors::{Sensors, Truth};
 use crate::summary::FailureReason;
+use crate::world::{CONTACT_BOX, CONTACT_TABLE};
 
 pub(crate) fn side_name(side: Side) -> &'static str {
     match side {
@@ -17,17 +19,95 @@ pub(crate) fn side_name(side: Side) -> &'static str {
     }
 }
 
-/// The monitor: the limits and the true arm models.
+/// The monitor: the limits, the true arm models, and how long each
+/// actuator has been saturated and each arm in contact.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SafetyMonitor {
     pub limits: SafetyLimits,
+    pub grip: GripConfig,
+    pub torque_limit: [f64; 7],
     pub arms: [Arm; 2],
+    /// Since when each joint has been saturated, `[right, left]`.
+    pub saturated_since: [[Option<f64>; 7]; 2],
+    /// Since when each arm's links have touched something.
+    pub contact_since: [Option<f64>; 2],
 }
 
 impl SafetyMonitor {
+    /// A monitor with nothing seen yet.
+    pub fn new(
+        limits: SafetyLimits,
+        grip: GripConfig,
+        torque_limit: [f64; 7],
+        arms: [Arm; 2],
+    ) -> Self {
+        SafetyMonitor {
+            limits,
+            grip,
+            torque_limit,
+            arms,
+            saturated_since: [[None; 7]; 2],
+            contact_since: [None; 2],
+        }
+    }
+
     /// The first limit broken at this sensing tick, if any.
-    pub fn check(&self, phase: Phase, truth: &Truth, sensors: &Sensors) -> Option<FailureReason> {
-        let s = &self.limits;
+    pub fn check(
+        &mut self,
+        phase: Phase,
+        truth: &Truth,
+        sensors: &Sensors,
+    ) -> Option<FailureReason> {
+        let s = self.limits;
+        let t = sensors.t;
+        for k in 0..2 {
+            let side = if k == 0 { Side::Right } else { Side::Left };
+            for j in 0..7 {
+                if sensors.saturated[k][j] {
+                    let since = *self.saturated_since[k][j].get_or_insert(t);
+                    if t - since > s.saturation_time {
+                        return Some(FailureReason::TorqueSaturation {
+                            arm: side_name(side).to_string(),
+                            joint: (j + 1) as u8,
+                            limit_nm: self.torque_limit[j],
+                            duration_s: t - since,
+                        });
+                    }
+                } else {
+                    self.saturated_since[k][j] = None;
+                }
+            }
+            let c = truth.contact[k];
+            if c != 0 {
+                let since = *self.contact_since[k].get_or_insert(t);
+                if t - since > s.collision_debounce {
+                    let with = if c & CONTACT_TABLE != 0 {
+                        "table"
+                    } else if c & CONTACT_BOX != 0 {
+                        "box"
+                    } else {
+                        "other arm"
+                    };
+                    return Some(FailureReason::Collision {
+                        arm: side_name(side).to_string(),
+                        with: with.to_string(),
+                        duration_s: t - since,
+                    });
+                }
+            } else {
+                self.contact_since[k] = None;
+            }
+            if sensors.gripped[k]
+                && (sensors.slip[k] > self.grip.slip_distance
+                    || sensors.slip_angle[k] > self.grip.slip_angle)
+            {
+                return Some(FailureReason::GripSlip {
+                    arm: side_name(side).to_string(),
+                    slip_m: sensors.slip[k],
+                    slip_rad: sensors.slip_angle[k],
+                });
+            }
+        }
         if phase >= Phase::Transfer && phase <= Phase::Place {
             let internal = truth.internal.norm();
             if internal > s.max_internal_force {
@@ -35,18 +115,6 @@ impl SafetyMonitor {
                     force_n: internal,
                     limit_n: s.max_internal_force,
                 });
-            }
-            for (side, f) in [
-                (Side::Right, truth.grip_force[0]),
-                (Side::Left, truth.grip_force[1]),
-            ] {
-                if f.norm() > s.grip_capacity {
-                    return Some(FailureReason::GripSlip {
-                        arm: side_name(side).to_string(),
-                        force_n: f.norm(),
-                        limit_n: s.grip_capacity,
-                    });
-                }
             }
             let tilt = truth.tilt_deg();
             if tilt > s.max_tilt_deg {

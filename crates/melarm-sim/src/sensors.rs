@@ -27,6 +27,15 @@ pub struct Sensors {
     /// Whether each vise is closed, `[right, left]` (the robot's own
     /// command, so known to it).
     pub gripped: [bool; 2],
+    /// Slip sensors, `[right, left]`: how far the box has moved along each
+    /// pad since its vise closed, metres (0 while open).
+    pub slip: [f64; 2],
+    /// Slip sensors, `[right, left]`: how far the box has turned on each
+    /// pad since its vise closed, radians (0 while open).
+    pub slip_angle: [f64; 2],
+    /// Whether each actuator was saturated at its torque limit in the last
+    /// physics step, `[right, left]` (the servo's own state).
+    pub saturated: [[bool; 7]; 2],
 }
 
 impl Sensors {
@@ -49,6 +58,11 @@ impl Sensors {
             .chain(self.tau.iter())
             .all(|v| v.iter().all(|x| x.is_finite()))
             && self.tactile.iter().all(|x| x.is_finite())
+            && self
+                .slip
+                .iter()
+                .chain(&self.slip_angle)
+                .all(|x| x.is_finite())
     }
 }
 
@@ -68,6 +82,10 @@ pub struct Truth {
     /// The internal force `(f_r - f_l) / 2`, newtons: what squeezes or
     /// stretches the box beyond carrying it.
     pub internal: Vec3,
+    /// What each arm's links touch, `[right, left]`: bits
+    /// [`crate::CONTACT_TABLE`], [`crate::CONTACT_BOX`] and
+    /// [`crate::CONTACT_OTHER_ARM`].
+    pub contact: [u8; 2],
 }
 
 impl Default for Truth {
@@ -78,6 +96,7 @@ impl Default for Truth {
             box_rotation: Mat3::identity(),
             grip_force: [Vec3::zeros(); 2],
             internal: Vec3::zeros(),
+            contact: [0; 2],
         }
     }
 }

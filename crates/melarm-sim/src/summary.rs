@@ -21,14 +21,38 @@ pub enum FailureReason {
         /// The limit, newtons.
         limit_n: f64,
     },
-    /// A grip had to transmit more than its capacity: the box slips.
+    /// A pad's slip sensor saw the box slide or turn in the hand by more
+    /// than [`crate::GripConfig::slip_distance`] or
+    /// [`crate::GripConfig::slip_angle`].
     GripSlip {
         /// `"right"` or `"left"`.
         arm: String,
-        /// The grip force magnitude, newtons.
-        force_n: f64,
-        /// The capacity, newtons.
-        limit_n: f64,
+        /// How far the box moved on the pad, metres.
+        slip_m: f64,
+        /// How far it turned, radians.
+        slip_rad: f64,
+    },
+    /// An actuator stayed at its torque limit for longer than
+    /// [`crate::SafetyLimits::saturation_time`].
+    TorqueSaturation {
+        /// `"right"` or `"left"`.
+        arm: String,
+        /// Joint number 1-7.
+        joint: u8,
+        /// The torque limit, N m.
+        limit_nm: f64,
+        /// How long it stayed saturated, seconds.
+        duration_s: f64,
+    },
+    /// A link touched the table, the box (outside the pads) or the other arm
+    /// for longer than [`crate::SafetyLimits::collision_debounce`].
+    Collision {
+        /// `"right"` or `"left"`.
+        arm: String,
+        /// What it touched: `"table"`, `"box"` or `"other arm"`.
+        with: String,
+        /// How long the touch lasted, seconds.
+        duration_s: f64,
     },
     /// A measured joint passed its Table 1 limit (plus margin), or the
     /// slave's corrected aim has no solution within the limits.
@@ -39,6 +63,14 @@ pub enum FailureReason {
         joint: u8,
         /// The angle, radians (NaN-free: 0 when unknown).
         value_rad: f64,
+    },
+    /// An arm's aim during the run has no IK solution for another reason
+    /// than a joint limit (out of reach, singular).
+    Unreachable {
+        /// `"right"` or `"left"`.
+        arm: String,
+        /// melarm-core's error, as a sentence.
+        cause: String,
     },
     /// The box tilted more than [`crate::SafetyLimits::max_tilt_deg`].
     BoxTilt {
@@ -80,11 +112,30 @@ impl std::fmt::Display for FailureReason {
             ),
             FailureReason::GripSlip {
                 arm,
-                force_n,
-                limit_n,
+                slip_m,
+                slip_rad,
             } => write!(
                 f,
-                "box slipping: the {arm} grip carried {force_n:.1} N, more than its {limit_n:.1} N"
+                "grip slip: the box moved {:.1} mm and turned {:.2} deg on the {arm} pad",
+                slip_m * 1e3,
+                slip_rad.to_degrees()
+            ),
+            FailureReason::TorqueSaturation {
+                arm,
+                joint,
+                limit_nm,
+                duration_s,
+            } => write!(
+                f,
+                "torque saturation: {arm} arm joint {joint} held its {limit_nm:.0} N m limit for {duration_s:.2} s"
+            ),
+            FailureReason::Collision {
+                arm,
+                with,
+                duration_s,
+            } => write!(
+                f,
+                "collision: the {arm} arm touched the {with} for {duration_s:.2} s"
             ),
             FailureReason::JointLimit {
                 arm,
@@ -95,6 +146,9 @@ impl std::fmt::Display for FailureReason {
                 "joint limit: {arm} arm joint {joint} at {:.2} deg is outside its range",
                 value_rad.to_degrees()
             ),
+            FailureReason::Unreachable { arm, cause } => {
+                write!(f, "the {arm} arm's aim has no solution: {cause}")
+            }
             FailureReason::BoxTilt { tilt_deg } => {
                 write!(f, "box tilted {tilt_deg:.2} deg, more than allowed")
             }

@@ -48,6 +48,9 @@ use crate::slave::{Slave, SlaveLaw, builtin_law};
 use crate::summary::{FailureReason, TransferOutcome, TransferSummary};
 use crate::world::World;
 
+/// How far above its pre-grasp pose each hand starts, metres.
+const READY_HEIGHT: f64 = 0.10;
+
 /// Where a [`Transfer`] stands after a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
@@ -174,8 +177,10 @@ impl Transfer {
     fn build(cfg: &TransferConfig, law: Box<dyn SlaveLaw>) -> Result<Transfer, SimError> {
         let wall = Instant::now();
         let mut world = World::new(cfg)?;
-        let right = world.arms[0].model;
-        let left = world.arms[1].model;
+        // The controllers plan, feed forward and estimate with their own
+        // (believed) models, not the simulated arms.
+        let right = world.arms[0].believed;
+        let left = world.arms[1].believed;
         let plan = plan(cfg, &right, &left)?;
         let dt = cfg.physics.dt;
         let l = &cfg.layout;
@@ -199,6 +204,14 @@ impl Transfer {
         // model; a large calibration error can put it out of reach.
         let qa_l = solve(&left, &hand_l, &nominal.left_rotation)
             .map_err(|cause| SimError::StartUnreachable { arm: "left", cause })?;
+        // Hanging straight down, the hands would be below the table top and
+        // any move forward would sweep them through its edge; the run starts
+        // with both arms at a ready posture above their pre-grasp poses.
+        let up = Vec3::new(0.0, 0.0, READY_HEIGHT);
+        let ready_r = solve(&right, &(hand_r + up), &nominal.right_rotation).unwrap_or(qa_r);
+        let ready_l = solve(&left, &(hand_l + up), &nominal.left_rotation).unwrap_or(qa_l);
+        world.place_arm(Side::Right, &ready_r);
+        world.place_arm(Side::Left, &ready_l);
         world.set_target(Side::Right, &qa_r);
         world.set_target(Side::Left, &qa_l);
 
@@ -225,10 +238,12 @@ impl Transfer {
         );
         let mut t = Transfer {
             cfg: *cfg,
-            safety: SafetyMonitor {
-                limits: cfg.safety,
-                arms: [right, left],
-            },
+            safety: SafetyMonitor::new(
+                cfg.safety,
+                cfg.grip,
+                cfg.servo.torque_limit,
+                [world.arms[0].model, world.arms[1].model],
+            ),
             sensors: Sensors::default(),
             truth: world.truth(),
             world,
@@ -544,18 +559,26 @@ impl Transfer {
             target: Xyz(self.master.centre.into()),
             hold: Scalar(f64::from(u8::from(self.master.hold))),
             force_cond: Scalar(self.slave.force_condition),
+            sat_right: PerJoint(s.saturated[0].map(|b| f64::from(u8::from(b)))),
+            sat_left: PerJoint(s.saturated[1].map(|b| f64::from(u8::from(b)))),
+            slip_right: Scalar(s.slip[0]),
+            slip_left: Scalar(s.slip[1]),
+            contact_right: Scalar(f64::from(tr.contact[0])),
+            contact_left: Scalar(f64::from(tr.contact[1])),
         }
     }
 
     fn fail_ik(&mut self, side: Side, e: &melarm_core::Error) {
-        let (joint, value_rad) = match e {
-            melarm_core::Error::JointLimit { joint, value, .. } => (*joint, *value),
-            _ => (0, 0.0),
-        };
-        self.failure = Some(FailureReason::JointLimit {
-            arm: side_name(side).to_string(),
-            joint,
-            value_rad,
+        self.failure = Some(match e {
+            melarm_core::Error::JointLimit { joint, value, .. } => FailureReason::JointLimit {
+                arm: side_name(side).to_string(),
+                joint: *joint,
+                value_rad: *value,
+            },
+            other => FailureReason::Unreachable {
+                arm: side_name(side).to_string(),
+                cause: other.to_string(),
+            },
         });
     }
 

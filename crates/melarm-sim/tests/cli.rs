@@ -104,8 +104,8 @@ fn unreachable_goal_is_an_error_of_the_library_too() {
 fn failed_transfer_stops_safely_keeps_its_log_and_exits_1() {
     let out = tmp("fail");
     let o = out.to_str().unwrap();
-    // A 3 cm calibration error with no correction squeezes the box past the
-    // internal-force limit.
+    // A 3 cm calibration error with no correction squeezes the box until
+    // the slave's wrist actuator saturates.
     let code = cli_main(args(&[
         "transfer",
         "--slave",
@@ -120,12 +120,12 @@ fn failed_transfer_stops_safely_keeps_its_log_and_exits_1() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["success"], false);
-    assert_eq!(summary["failure"]["kind"], "internal_force_limit");
+    assert_eq!(summary["failure"]["kind"], "torque_saturation");
     assert!(
         summary["failure_reason"]
             .as_str()
             .unwrap()
-            .contains("internal force")
+            .contains("torque saturation")
     );
     let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
     let mut lines = log.lines();
