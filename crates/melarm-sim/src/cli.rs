@@ -65,6 +65,58 @@ enum Command {
     /// it, with the arm and joint that refuse each refused goal. Writes
     /// DIR/goals.csv and DIR/goals.svg.
     Goals(GoalsArgs),
+    /// Compare the slave laws fairly over many seeds: each law's one gain
+    /// tuned by the same log-spaced sweep and selection rule on tuning
+    /// seeds 0..K, then every law measured at its chosen gain on held-out
+    /// seeds (from 1000) under the same disturbance. Writes
+    /// DIR/compare.csv, DIR/tuning.csv, DIR/compare.json and
+    /// DIR/compare.svg and prints a table.
+    Compare(CompareArgs),
+}
+
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+struct CompareArgs {
+    /// Held-out seeds per law, from --first-seed.
+    #[arg(long, default_value_t = 30)]
+    seeds: usize,
+    /// Tuning seeds: seeds 0..K.
+    #[arg(long, default_value_t = 10)]
+    tuning_seeds: usize,
+    /// Points of each law's gain sweep, log-spaced over factors
+    /// 2^-4..2^4 of its default (an odd number includes the default).
+    #[arg(long, default_value_t = 9)]
+    sweep: usize,
+    /// First held-out seed (at least --tuning-seeds).
+    #[arg(long, default_value_t = 1000)]
+    first_seed: u64,
+    /// Error of the slave's model of the shoulder offset, metres (each
+    /// seed draws its direction).
+    #[arg(long, default_value_t = crate::compare::DEFAULT_CALIBRATION_ERROR)]
+    calibration_error: f64,
+    /// Standard deviation of the torque sensors' noise, N m.
+    #[arg(long, default_value_t = crate::compare::DEFAULT_SENSOR_NOISE)]
+    sensor_noise: f64,
+    /// Box mass, kg [default: the transfer's, 10].
+    #[arg(long)]
+    box_mass: Option<f64>,
+    /// The laws to compare, comma-separated.
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "secant,admittance,open-loop"
+    )]
+    laws: Vec<SlaveArg>,
+    /// Worker threads (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Output directory.
+    #[arg(long, default_value = "compare")]
+    out: PathBuf,
+    /// No progress bar, no table on stdout (errors still go to stderr).
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Debug, Args)]
@@ -286,6 +338,7 @@ pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
         Command::Torques(a) => run_torques(&a),
         Command::Figures(a) => run_figures(&a),
         Command::Goals(a) => run_goals(&a),
+        Command::Compare(a) => run_compare(&a),
     };
     match result {
         Ok(code) => code,
@@ -875,5 +928,76 @@ fn run_goals(a: &GoalsArgs) -> Result<i32, SimError> {
             .collect::<Vec<_>>()
             .join(" and ")
     );
+    Ok(0)
+}
+
+fn run_compare(a: &CompareArgs) -> Result<i32, SimError> {
+    let mut base = TransferConfig {
+        calibration_error: a.calibration_error,
+        ..TransferConfig::default()
+    };
+    base.sensors.torque_noise = a.sensor_noise;
+    if let Some(m) = a.box_mass {
+        base.box_mass = m;
+    }
+    let opts = crate::compare::CompareOptions {
+        base,
+        laws: a
+            .laws
+            .iter()
+            .map(|l| match l {
+                SlaveArg::Secant => SlaveMode::Secant,
+                SlaveArg::OpenLoop => SlaveMode::OpenLoop,
+                SlaveArg::Admittance => SlaveMode::Admittance,
+            })
+            .collect(),
+        seeds: a.seeds,
+        first_seed: a.first_seed,
+        tuning_seeds: a.tuning_seeds,
+        sweep: a.sweep,
+        threads: a.threads,
+        progress: !a.quiet,
+        ..crate::compare::CompareOptions::default()
+    };
+    // Refused before anything runs or is written; the options by the flag
+    // typed.
+    let report = crate::compare::compare(&opts).map_err(|e| match e {
+        SimError::InvalidParameter {
+            name,
+            value,
+            reason,
+        } => SimError::InvalidParameter {
+            name: match name {
+                "seeds" => "--seeds",
+                "tuning_seeds" => "--tuning-seeds",
+                "sweep" => "--sweep",
+                "first_seed" => "--first-seed",
+                "threads" => "--threads",
+                "laws" => "--laws",
+                other => other,
+            },
+            value,
+            reason,
+        },
+        other => other,
+    })?;
+    let files = crate::compare::write_compare(&report, &a.out)?;
+    if !a.quiet {
+        // A closed stdout (a pipe into `head`) is not worth a panic.
+        let mut out = std::io::stdout().lock();
+        let _ = write!(out, "{}", report.table());
+        let _ = writeln!(
+            out,
+            "{} runs in {:.1} s on {} thread(s); wrote {}",
+            report.tuning_runs.len() + report.held_out_runs.len(),
+            report.wall_time_s,
+            report.procedure.threads,
+            files
+                .iter()
+                .map(|f| f.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     Ok(0)
 }

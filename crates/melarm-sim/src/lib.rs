@@ -65,8 +65,11 @@
 //! ([`TransferOutcome`]: a serialisable [`TransferSummary`] and the
 //! [`TransferLog`] as columns); [`figures::write_figures`] recomputes the
 //! paper's figures (Figs 3, 5, 8, 11) as SVG and CSV; [`goal_map`] maps
-//! which box goals a transfer accepts; [`cli_main`] is the command line
-//! (`transfer`, `teleop`, `fk`, `ik`, `torques`, `figures`, `goals`),
+//! which box goals a transfer accepts; [`compare()`] compares the slave
+//! laws over many seeds, each tuned by the same procedure
+//! ([`mod@compare`]); [`cli_main`] is the command line
+//! (`transfer`, `teleop`, `fk`, `ik`, `torques`, `figures`, `goals`,
+//! `compare`),
 //! used by the `melarm` binary and by the Python package's console script.
 //!
 //! ```no_run
@@ -83,6 +86,7 @@
 #![forbid(unsafe_code)]
 
 mod cli;
+pub mod compare;
 pub mod config;
 mod error;
 pub mod figures;
@@ -101,6 +105,10 @@ mod transfer;
 mod world;
 
 pub use cli::{cli_main, write_summary};
+pub use compare::{
+    CompareOptions, CompareReport, LawReport, RUNS_CSV_HEADER, RunRecord, RunStats, SweepPoint,
+    compare, write_compare,
+};
 pub use config::{
     ForceEstimator, Layout, PhysicsConfig, SafetyLimits, SensorConfig, ServoConfig, SlaveConfig,
     SlaveMode, TaskRates, TransferConfig,
