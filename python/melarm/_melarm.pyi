@@ -286,8 +286,8 @@ class Transfer:
 
     ``observation`` is the sensors only (``"t"`` float; ``"q_right"``,
     ``"q_left"``, ``"tau_right"``, ``"tau_left"`` (7,); ``"tactile"``,
-    ``"gripped"`` (2,)); ``internal_force`` is ground truth, for rewards and
-    metrics. A Python ``slave`` law's ``step(observation)`` returns the
+    ``"gripped"``, ``"slip"``, ``"slip_angle"`` (2,); ``"saturated"``
+    (2, 7)); ``internal_force`` is ground truth, for rewards and metrics. A Python ``slave`` law's ``step(observation)`` returns the
     correction *step* (increment, m, S') for the tick, not the new total.
     """
 
@@ -295,11 +295,15 @@ class Transfer:
         cls,
         goal: npt.ArrayLike | None = None,
         slave: _Slave = "secant",
-        calibration_error: float = 0.0,
-        sensor_noise: float = 0.0,
+        calibration_error: float | None = None,
+        sensor_noise: float | None = None,
         box_mass: float = 10.0,
         seed: int = 0,
         duration: float | None = None,
+        sensor_bias: float | None = None,
+        model_error: float | None = None,
+        physics_hz: float | None = None,
+        ideal: bool = False,
     ) -> Transfer: ...
     def step(self, n: int = 1) -> bool:
         """Advance ``n`` sensing ticks (GIL released); ``True`` while running."""
@@ -335,11 +339,15 @@ class Transfer:
 def simulate_transfer(
     goal: npt.ArrayLike | None = None,
     slave: _Slave = "secant",
-    calibration_error: float = 0.0,
-    sensor_noise: float = 0.0,
+    calibration_error: float | None = None,
+    sensor_noise: float | None = None,
     box_mass: float = 10.0,
     seed: int = 0,
     duration: float | None = None,
+    sensor_bias: float | None = None,
+    model_error: float | None = None,
+    physics_hz: float | None = None,
+    ideal: bool = False,
 ) -> TransferResult: ...
 def cli_main(args: list[str]) -> int:
     """Run the ``melarm`` command line on ``args`` (without the program

@@ -334,6 +334,9 @@ fn build(py: Python<'_>, e: Error, at: At<'_>) -> PyResult<PyErr> {
 fn python_parameter_name(name: &'static str) -> &'static str {
     match name {
         "sensors.torque_noise" => "sensor_noise",
+        "sensors.torque_bias" => "sensor_bias",
+        "model_error.mass" | "model_error.com" | "model_error.length" => "model_error",
+        "physics.dt" | "rates.sensing" | "rates.master" | "rates.slave" => "physics_hz",
         other => other,
     }
 }

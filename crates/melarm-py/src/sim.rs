@@ -6,7 +6,7 @@
 //! `simulate_transfer` is a `Transfer` stepped to the end: both build their
 //! `TransferResult` through [`result_from`].
 
-use melarm_sim::{TransferConfig, TransferLog, TransferSummary};
+use melarm_sim::{Disturbances, TransferConfig, TransferLog, TransferSummary};
 use numpy::PyArray1;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -111,8 +111,7 @@ fn seed_arg(seed: i128) -> PyResult<u64> {
 /// changed where the arguments say.
 pub(crate) fn transfer_config(
     goal: Option<&Bound<'_, PyAny>>,
-    calibration_error: f64,
-    sensor_noise: f64,
+    disturbances: &Disturbances,
     box_mass: f64,
     seed: i128,
     duration: Option<f64>,
@@ -121,8 +120,7 @@ pub(crate) fn transfer_config(
     if let Some(g) = goal {
         cfg.goal = goal_arg(g)?;
     }
-    cfg.calibration_error = calibration_error;
-    cfg.sensors.torque_noise = sensor_noise;
+    disturbances.apply(&mut cfg);
     cfg.box_mass = box_mass;
     cfg.seed = seed_arg(seed)?;
     if let Some(d) = duration {
@@ -174,12 +172,23 @@ pub(crate) fn result_from(
 ///         correction *step* for the tick (see ``Transfer``; recorded as
 ///         ``summary["slave"] == "user"``).
 ///     calibration_error: error of the slave's model of the shoulder
-///         offset, metres (direction drawn from the seed).
-///     sensor_noise: standard deviation of the torque sensors' noise, N m.
+///         offset, metres (direction drawn from the seed); ``None``: the
+///         realistic default, 0.005.
+///     sensor_noise: standard deviation of the torque sensors' noise, N m;
+///         ``None``: 0.5.
 ///     box_mass: box mass, kg.
 ///     seed: seed of every random draw; the same inputs and seed give the
 ///         same summary (wall-clock fields aside) and the same log.
 ///     duration: longest simulated time, seconds; ``None``: 60 s.
+///     sensor_bias: standard deviation of each torque sensor's fixed bias,
+///         N m; ``None``: 0.5.
+///     model_error: relative error of the controllers' arm models (every
+///         link mass, centre-of-gravity ratio and length, signs drawn from
+///         the seed); ``None``: 5 % on masses and centres of gravity, 0.1 %
+///         on lengths.
+///     physics_hz: physics rate, a multiple of 120 Hz; ``None``: 480.
+///     ideal: turn every disturbance off first (the idealised robot); the
+///         arguments above still apply on top.
 ///
 /// A transfer that runs and fails (box slipping, force or joint limit,
 /// timeout, a non-finite correction from a Python law) is not an
@@ -205,34 +214,44 @@ pub(crate) fn result_from(
     signature = (
         goal = None,
         slave = SlaveArg::SECANT,
-        calibration_error = 0.0,
-        sensor_noise = 0.0,
+        calibration_error = None,
+        sensor_noise = None,
         box_mass = 10.0,
         seed = 0,
         duration = None,
+        sensor_bias = None,
+        model_error = None,
+        physics_hz = None,
+        ideal = false,
     ),
-    text_signature = "(goal=None, slave=\"secant\", calibration_error=0.0, sensor_noise=0.0, \
-                      box_mass=10.0, seed=0, duration=None)"
+    text_signature = "(goal=None, slave=\"secant\", calibration_error=None, sensor_noise=None, \
+                      box_mass=10.0, seed=0, duration=None, sensor_bias=None, model_error=None, \
+                      physics_hz=None, ideal=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate_transfer(
     py: Python<'_>,
     goal: Option<&Bound<'_, PyAny>>,
     slave: SlaveArg,
-    calibration_error: f64,
-    sensor_noise: f64,
+    calibration_error: Option<f64>,
+    sensor_noise: Option<f64>,
     box_mass: f64,
     seed: i128,
     duration: Option<f64>,
+    sensor_bias: Option<f64>,
+    model_error: Option<f64>,
+    physics_hz: Option<f64>,
+    ideal: bool,
 ) -> PyResult<PyTransferResult> {
-    let cfg = transfer_config(
-        goal,
+    let disturbances = Disturbances {
+        ideal,
         calibration_error,
         sensor_noise,
-        box_mass,
-        seed,
-        duration,
-    )?;
+        sensor_bias,
+        model_error,
+        physics_hz,
+    };
+    let cfg = transfer_config(goal, &disturbances, box_mass, seed, duration)?;
     let run = PyTransfer::create(py, cfg, slave)?;
     run.run_to_end(py)?;
     run.result(py)

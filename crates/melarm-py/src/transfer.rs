@@ -7,7 +7,7 @@
 
 use std::sync::{Mutex, MutexGuard, TryLockError};
 
-use melarm_sim::{Sensors, SimError, SlaveLaw, TargetStatus, TransferConfig};
+use melarm_sim::{Disturbances, Sensors, SimError, SlaveLaw, TargetStatus, TransferConfig};
 use numpy::{PyArray1, PyArrayDyn};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -23,8 +23,10 @@ use crate::slave_law::{LawErrors, PySlaveLaw, SlaveArg};
 const TICKS_PER_SIGNAL_CHECK: u64 = 240;
 
 /// Writes the sensor readings into `d`: ``t`` (float), ``q_right``,
-/// ``q_left``, ``tau_right``, ``tau_left`` (7,), ``tactile`` (2,) and
-/// ``gripped`` (2,, 1.0 or 0.0), fresh float64 arrays.
+/// ``q_left``, ``tau_right``, ``tau_left`` (7,), ``tactile`` (2,),
+/// ``gripped`` (2,, 1.0 or 0.0), ``slip`` (2,, m), ``slip_angle`` (2,,
+/// rad) and ``saturated`` (2, 7; 1.0 where an actuator is at its torque
+/// limit), fresh float64 arrays.
 pub(crate) fn put_sensors(d: &Bound<'_, PyDict>, s: &Sensors) -> PyResult<()> {
     let py = d.py();
     d.set_item("t", s.t)?;
@@ -35,6 +37,14 @@ pub(crate) fn put_sensors(d: &Bound<'_, PyDict>, s: &Sensors) -> PyResult<()> {
     d.set_item("tactile", PyArray1::from_slice(py, &s.tactile))?;
     let gripped = s.gripped.map(|g| if g { 1.0 } else { 0.0 });
     d.set_item("gripped", PyArray1::from_slice(py, &gripped))?;
+    d.set_item("slip", PyArray1::from_slice(py, &s.slip))?;
+    d.set_item("slip_angle", PyArray1::from_slice(py, &s.slip_angle))?;
+    let sat: Vec<Vec<f64>> = s
+        .saturated
+        .iter()
+        .map(|a| a.iter().map(|&b| if b { 1.0 } else { 0.0 }).collect())
+        .collect();
+    d.set_item("saturated", numpy::PyArray2::from_vec2(py, &sat)?)?;
     Ok(())
 }
 
@@ -235,34 +245,44 @@ impl PyTransfer {
         signature = (
             goal = None,
             slave = SlaveArg::SECANT,
-            calibration_error = 0.0,
-            sensor_noise = 0.0,
+            calibration_error = None,
+            sensor_noise = None,
             box_mass = 10.0,
             seed = 0,
             duration = None,
+            sensor_bias = None,
+            model_error = None,
+            physics_hz = None,
+            ideal = false,
         ),
-        text_signature = "(goal=None, slave=\"secant\", calibration_error=0.0, sensor_noise=0.0, \
-                          box_mass=10.0, seed=0, duration=None)"
+        text_signature = "(goal=None, slave=\"secant\", calibration_error=None, sensor_noise=None, \
+                          box_mass=10.0, seed=0, duration=None, sensor_bias=None, model_error=None, \
+                          physics_hz=None, ideal=False)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         goal: Option<&Bound<'_, PyAny>>,
         slave: SlaveArg,
-        calibration_error: f64,
-        sensor_noise: f64,
+        calibration_error: Option<f64>,
+        sensor_noise: Option<f64>,
         box_mass: f64,
         seed: i128,
         duration: Option<f64>,
+        sensor_bias: Option<f64>,
+        model_error: Option<f64>,
+        physics_hz: Option<f64>,
+        ideal: bool,
     ) -> PyResult<PyTransfer> {
-        let cfg = transfer_config(
-            goal,
+        let disturbances = Disturbances {
+            ideal,
             calibration_error,
             sensor_noise,
-            box_mass,
-            seed,
-            duration,
-        )?;
+            sensor_bias,
+            model_error,
+            physics_hz,
+        };
+        let cfg = transfer_config(goal, &disturbances, box_mass, seed, duration)?;
         PyTransfer::create(py, cfg, slave)
     }
 
@@ -308,9 +328,12 @@ impl PyTransfer {
     /// The sensors at the last sensing tick, all a controller may see: a
     /// dict of ``"t"`` (float, s), ``"q_right"``, ``"q_left"`` (7,) joint
     /// encoders (rad), ``"tau_right"``, ``"tau_left"`` (7,) joint torque
-    /// sensors (N m, with their noise), ``"tactile"`` (2,) pad forces (N,
-    /// right, left) and ``"gripped"`` (2,) 1.0 where the vise is closed;
-    /// fresh float64 arrays on every access. No ground truth.
+    /// sensors (N m, with their noise, bias and gain error), ``"tactile"``
+    /// (2,) pad forces (N, right, left), ``"gripped"`` (2,) 1.0 where the
+    /// vise is closed, ``"slip"`` (2,) and ``"slip_angle"`` (2,) the pads'
+    /// slip sensors (m, rad since the vise closed) and ``"saturated"`` (2,
+    /// 7) 1.0 where an actuator is at its torque limit; fresh float64
+    /// arrays on every access. No ground truth.
     #[getter]
     fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let s = *self.lock()?.run.sensors();

@@ -90,13 +90,10 @@ struct CompareArgs {
     /// First held-out seed (at least --tuning-seeds).
     #[arg(long, default_value_t = 1000)]
     first_seed: u64,
-    /// Error of the slave's model of the shoulder offset, metres (each
-    /// seed draws its direction).
-    #[arg(long, default_value_t = crate::compare::DEFAULT_CALIBRATION_ERROR)]
-    calibration_error: f64,
-    /// Standard deviation of the torque sensors' noise, N m.
-    #[arg(long, default_value_t = crate::compare::DEFAULT_SENSOR_NOISE)]
-    sensor_noise: f64,
+    /// The disturbances every law and seed gets (each seed draws its own
+    /// error directions and sensor errors).
+    #[command(flatten)]
+    disturbances: DisturbanceArgs,
     /// Box mass, kg [default: the transfer's, 10].
     #[arg(long)]
     box_mass: Option<f64>,
@@ -177,6 +174,26 @@ struct RunArgs {
     /// Slave (left arm) law.
     #[arg(long, value_enum, default_value = "secant")]
     slave: SlaveArg,
+    #[command(flatten)]
+    disturbances: DisturbanceArgs,
+    /// Box mass, kg.
+    #[arg(long, default_value_t = 10.0)]
+    box_mass: f64,
+    /// Seed of every random draw.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output directory.
+    #[arg(long, default_value = "melarm-out")]
+    out: PathBuf,
+    /// No progress bar, no summary on stdout (errors still go to stderr).
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// The robot's disturbances and the physics rate; every flag left out keeps
+/// the realistic default of [`TransferConfig::default`].
+#[derive(Debug, Args)]
+struct DisturbanceArgs {
     /// Error of the slave's model of the shoulder offset, metres (direction
     /// drawn from the seed) [default: 0.005].
     #[arg(long)]
@@ -203,18 +220,20 @@ struct RunArgs {
     /// flags above apply: the idealised robot.
     #[arg(long)]
     ideal: bool,
-    /// Box mass, kg.
-    #[arg(long, default_value_t = 10.0)]
-    box_mass: f64,
-    /// Seed of every random draw.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Output directory.
-    #[arg(long, default_value = "melarm-out")]
-    out: PathBuf,
-    /// No progress bar, no summary on stdout (errors still go to stderr).
-    #[arg(long)]
-    quiet: bool,
+}
+
+impl DisturbanceArgs {
+    fn apply(&self, cfg: &mut TransferConfig) {
+        crate::config::Disturbances {
+            ideal: self.ideal,
+            calibration_error: self.calibration_error,
+            sensor_noise: self.sensor_noise,
+            sensor_bias: self.sensor_bias,
+            model_error: self.model_error,
+            physics_hz: self.physics_hz,
+        }
+        .apply(cfg);
+    }
 }
 
 #[derive(Debug, Args)]
@@ -399,35 +418,12 @@ fn cli_parameter_name(name: &str) -> &str {
 
 fn run_config(a: &RunArgs, duration: f64) -> TransferConfig {
     let mut cfg = TransferConfig::default();
-    if a.ideal {
-        cfg.make_ideal();
-    }
+    a.disturbances.apply(&mut cfg);
     cfg.slave.mode = match a.slave {
         SlaveArg::Secant => SlaveMode::Secant,
         SlaveArg::OpenLoop => SlaveMode::OpenLoop,
         SlaveArg::Admittance => SlaveMode::Admittance,
     };
-    if let Some(v) = a.calibration_error {
-        cfg.calibration_error = v;
-    }
-    if let Some(v) = a.sensor_noise {
-        cfg.sensors.torque_noise = v;
-    }
-    if let Some(v) = a.sensor_bias {
-        cfg.sensors.torque_bias = v;
-    }
-    if let Some(v) = a.model_error {
-        cfg.model_error = crate::config::ModelError {
-            mass: v,
-            com: v,
-            length: v,
-        };
-    }
-    if let Some(hz) = a.physics_hz {
-        // A non-positive or non-finite rate becomes a non-finite step, which
-        // validation refuses naming physics.dt.
-        cfg.physics.dt = if hz > 0.0 { 1.0 / hz } else { f64::NAN };
-    }
     cfg.box_mass = a.box_mass;
     cfg.seed = a.seed;
     cfg.duration = duration;
@@ -976,11 +972,8 @@ fn run_goals(a: &GoalsArgs) -> Result<i32, SimError> {
 }
 
 fn run_compare(a: &CompareArgs) -> Result<i32, SimError> {
-    let mut base = TransferConfig {
-        calibration_error: a.calibration_error,
-        ..TransferConfig::default()
-    };
-    base.sensors.torque_noise = a.sensor_noise;
+    let mut base = TransferConfig::default();
+    a.disturbances.apply(&mut base);
     if let Some(m) = a.box_mass {
         base.box_mass = m;
     }

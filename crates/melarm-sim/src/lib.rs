@@ -110,9 +110,9 @@ pub use compare::{
     compare, write_compare,
 };
 pub use config::{
-    DEFAULT_TORQUE_LIMIT, DESIGN_PAYLOAD, ForceEstimator, GripConfig, Layout, ModelError,
-    PhysicsConfig, SafetyLimits, SensorConfig, ServoConfig, SlaveConfig, SlaveMode, TaskRates,
-    TransferConfig,
+    DEFAULT_TORQUE_LIMIT, DESIGN_PAYLOAD, Disturbances, ForceEstimator, GripConfig, Layout,
+    ModelError, PhysicsConfig, SafetyLimits, SensorConfig, ServoConfig, SlaveConfig, SlaveMode,
+    TaskRates, TransferConfig,
 };
 pub use error::SimError;
 pub use goals::{GoalMap, GoalMapConfig, goal_map};

@@ -7,7 +7,8 @@ use crate::sensors::Truth;
 /// Running metrics of one transfer.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Metrics {
-    /// Largest box tilt from the grip on, degrees.
+    /// Largest box tilt while the box is held (transfer and place phases),
+    /// degrees.
     pub tilt_max_deg: f64,
     /// Peak internal force over the transfer phase, newtons.
     pub internal_peak_n: f64,
@@ -23,7 +24,10 @@ pub struct Metrics {
 impl Metrics {
     /// Adds one sensing tick.
     pub fn record(&mut self, phase: Phase, truth: &Truth, weight: f64) {
-        if phase >= Phase::Transfer {
+        // The tilt of carrying: once the vises open, the box settling on
+        // the table is the table contact's business (rapier's contact lets
+        // it rock 1.8 degrees on release at 1920 Hz, 0.06 at 480 and 960).
+        if (Phase::Transfer..=Phase::Place).contains(&phase) {
             self.tilt_max_deg = self.tilt_max_deg.max(truth.tilt_deg());
         }
         if phase == Phase::Transfer {

@@ -139,3 +139,113 @@ fn outside(arm: &Arm, q: &Joints, margin: f64) -> Option<usize> {
     let lim = arm.limits()?;
     (0..7).find(|&j| q[j] < lim.lower[j] - margin || q[j] > lim.upper[j] + margin)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::TransferConfig;
+    use crate::world::{CONTACT_OTHER_ARM, sim_arm_model};
+
+    fn monitor() -> SafetyMonitor {
+        let c = TransferConfig::default();
+        SafetyMonitor::new(
+            c.safety,
+            c.grip,
+            c.servo.torque_limit,
+            [sim_arm_model(Side::Right), sim_arm_model(Side::Left)],
+        )
+    }
+
+    #[test]
+    fn a_touch_shorter_than_the_debounce_is_no_failure_a_longer_one_is() {
+        let mut m = monitor();
+        let d = m.limits.collision_debounce;
+        let sensors = |t: f64| Sensors {
+            t,
+            ..Sensors::default()
+        };
+        let mut truth = Truth::default();
+        for (bits, with) in [
+            (CONTACT_TABLE, "table"),
+            (CONTACT_BOX, "box"),
+            (CONTACT_OTHER_ARM, "other arm"),
+        ] {
+            // A short touch, then free again: nothing.
+            truth.contact = [0, bits];
+            assert!(m.check(Phase::Transfer, &truth, &sensors(0.0)).is_none());
+            assert!(
+                m.check(Phase::Transfer, &truth, &sensors(0.5 * d))
+                    .is_none()
+            );
+            truth.contact = [0, 0];
+            assert!(
+                m.check(Phase::Transfer, &truth, &sensors(0.6 * d))
+                    .is_none()
+            );
+            // A touch that lasts: a collision, named.
+            truth.contact = [0, bits];
+            assert!(m.check(Phase::Transfer, &truth, &sensors(d)).is_none());
+            match m.check(Phase::Approach, &truth, &sensors(2.5 * d)) {
+                Some(FailureReason::Collision { arm, with: w, .. }) => {
+                    assert_eq!(arm, "left");
+                    assert_eq!(w, with);
+                }
+                f => panic!("{f:?}"),
+            }
+            truth.contact = [0, 0];
+            assert!(
+                m.check(Phase::Transfer, &truth, &sensors(3.0 * d))
+                    .is_none()
+            );
+        }
+    }
+
+    #[test]
+    fn sustained_saturation_fails_a_blip_does_not() {
+        let mut m = monitor();
+        let t_sat = m.limits.saturation_time;
+        let truth = Truth::default();
+        let mut s = Sensors::default();
+        s.saturated[0][4] = true;
+        assert!(m.check(Phase::Transfer, &truth, &s).is_none());
+        s.t = 0.5 * t_sat;
+        assert!(m.check(Phase::Transfer, &truth, &s).is_none());
+        s.saturated[0][4] = false;
+        s.t = 0.6 * t_sat;
+        assert!(m.check(Phase::Transfer, &truth, &s).is_none());
+        s.saturated[0][4] = true;
+        s.t = t_sat;
+        assert!(m.check(Phase::Transfer, &truth, &s).is_none());
+        s.t = 2.5 * t_sat;
+        match m.check(Phase::Transfer, &truth, &s) {
+            Some(FailureReason::TorqueSaturation { arm, joint, .. }) => {
+                assert_eq!((arm.as_str(), joint), ("right", 5));
+            }
+            f => panic!("{f:?}"),
+        }
+    }
+
+    #[test]
+    fn slip_is_read_from_the_slip_sensors_of_a_closed_vise() {
+        let mut m = monitor();
+        let truth = Truth::default();
+        let mut s = Sensors::default();
+        s.slip[1] = 2.0 * m.grip.slip_distance;
+        // The vise is open: the reading means nothing.
+        assert!(m.check(Phase::Transfer, &truth, &s).is_none());
+        s.gripped = [true, true];
+        match m.check(Phase::Transfer, &truth, &s) {
+            Some(FailureReason::GripSlip { arm, .. }) => assert_eq!(arm, "left"),
+            f => panic!("{f:?}"),
+        }
+        let mut s = Sensors {
+            gripped: [true, true],
+            ..Sensors::default()
+        };
+        s.slip_angle[0] = 2.0 * m.grip.slip_angle;
+        assert!(matches!(
+            m.check(Phase::Transfer, &truth, &s),
+            Some(FailureReason::GripSlip { .. })
+        ));
+    }
+}

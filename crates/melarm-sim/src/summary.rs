@@ -203,8 +203,8 @@ pub struct TransferSummary {
     pub box_goal_error_m: f64,
     /// Distance of the box centre from the goal after release, metres.
     pub box_final_error_m: f64,
-    /// Largest angle between the box's up axis and the vertical from the
-    /// grip on, degrees.
+    /// Largest angle between the box's up axis and the vertical while the
+    /// box is held (transfer and place phases), degrees.
     pub box_tilt_max_deg: f64,
     /// Peak magnitude of the internal force `(f_r - f_l) / 2` over the
     /// transfer phase, newtons (ground truth from the grip joints).

@@ -793,13 +793,13 @@ impl World {
         self.grips[k] = Some(Grip { joint: h });
     }
 
-    /// Opens both vises; the pads collide with the box again.
+    /// Opens both vises. The pads stay out of contact with the box: they
+    /// start inside the rubber's compression and would kick the box as
+    /// the hands back away (nothing after the release needs their touch).
     pub fn release(&mut self) {
-        for k in 0..2 {
-            if let Some(g) = self.grips[k].take() {
+        for g in &mut self.grips {
+            if let Some(g) = g.take() {
                 self.physics.impulse_joints.remove(g.joint, true);
-                let pad = self.arms[k].pad;
-                self.physics.colliders[pad].set_collision_groups(pad_groups());
             }
         }
     }
@@ -1245,6 +1245,27 @@ mod tests {
         // at this posture, so t1 falls.
         let q2 = w.true_angles(Side::Right)[0];
         assert!(q2 < q1 - 1e-3, "{q1} -> {q2}");
+    }
+
+    #[test]
+    fn a_hand_in_the_table_is_a_contact_and_pushes_back() {
+        // Straight arms swung 0.2 rad forward (t1): the hands' capsules
+        // reach 2 cm below the table top, 0.28 m forward of the shoulders.
+        let q = Joints::from([0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let mut w = World::new(&TransferConfig::ideal()).unwrap();
+        assert_eq!(w.contacts(Side::Right), 0);
+        w.set_target(Side::Right, &q);
+        w.set_target(Side::Left, &q);
+        let mut seen = [0u8; 2];
+        while w.time < 2.0 {
+            w.step();
+            seen[0] |= w.contacts(Side::Right);
+            seen[1] |= w.contacts(Side::Left);
+        }
+        assert_eq!(seen, [CONTACT_TABLE; 2]);
+        assert_eq!(w.truth().contact, [CONTACT_TABLE; 2]);
+        // The table is solid: the arm stops short of its command.
+        assert!(w.true_angles(Side::Right)[0] < 0.2 - 1e-3);
     }
 
     #[test]

@@ -1,0 +1,209 @@
+//! The physics a roboticist would believe (issue 12), each claim a test
+//! that can fail: the friction grip slips above its capacity and the slip
+//! sensors see it; an actuator below its load saturates; a goal below the
+//! table is refused before anything runs; the default run, with its
+//! realistic disturbances, succeeds; and the results converge with the
+//! physics rate.
+//!
+//! Release-mode tests (each transfer is 0.2 to 1 s of wall time).
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use melarm_sim::{
+    FailureReason, SimError, SlaveMode, TransferConfig, TransferSummary, check_goal,
+    simulate_transfer,
+};
+
+fn summary(cfg: &TransferConfig) -> TransferSummary {
+    simulate_transfer(cfg).expect("the run starts").summary
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("melarm-physics-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn the_default_run_is_a_realistic_robot_and_succeeds() {
+    let cfg = TransferConfig::default();
+    // Every disturbance is on by default.
+    assert!(cfg.calibration_error > 0.0);
+    assert!(cfg.sensors.torque_noise > 0.0 && cfg.sensors.torque_bias > 0.0);
+    assert!(cfg.sensors.torque_gain_error > 0.0 && cfg.sensors.encoder_offset > 0.0);
+    assert!(cfg.sensors.encoder_quantum > 0.0);
+    assert!(cfg.model_error.mass > 0.0 && cfg.model_error.com > 0.0);
+    assert!(cfg.model_error.length > 0.0);
+    let s = summary(&cfg);
+    assert!(s.success, "{:?}", s.failure_reason);
+    assert!(s.box_goal_error_m < 0.01, "{}", s.box_goal_error_m);
+    assert!(s.box_tilt_max_deg < 3.0, "{}", s.box_tilt_max_deg);
+    // The paper's point on the default run: the secant slave squeezes the
+    // box far less than no correction at all.
+    let mut open = cfg;
+    open.slave.mode = SlaveMode::OpenLoop;
+    let o = summary(&open);
+    assert!(o.success, "{:?}", o.failure_reason);
+    assert!(
+        s.internal_force_rms_n < 0.5 * o.internal_force_rms_n,
+        "secant {} N, open loop {} N",
+        s.internal_force_rms_n,
+        o.internal_force_rms_n
+    );
+}
+
+#[test]
+fn ideal_turns_every_disturbance_off() {
+    let c = TransferConfig::ideal();
+    assert_eq!(c.calibration_error, 0.0);
+    assert_eq!(c.model_error, melarm_sim::ModelError::NONE);
+    let s = &c.sensors;
+    assert_eq!(
+        [
+            s.torque_noise,
+            s.torque_quantum,
+            s.torque_bias,
+            s.torque_gain_error,
+            s.encoder_offset,
+            s.encoder_quantum
+        ],
+        [0.0; 6]
+    );
+    // The physics stays real.
+    assert_eq!(
+        c.servo.torque_limit,
+        TransferConfig::default().servo.torque_limit
+    );
+    assert!(summary(&c).success);
+}
+
+/// The heaviest box the default vises hold: 2 mu N = 180 N a hand, 360 N
+/// for both, 36.7 kg static. Measured on seed 0: 31 kg succeeds, 32-34 kg
+/// stop on the master's wrist actuator (joint 5, 25 N m), 35 kg and more
+/// slip. A 45 kg box slips well before any actuator saturates.
+#[test]
+fn a_box_heavier_than_the_grip_holds_slips_and_the_slip_sensors_see_it() {
+    let mut cfg = TransferConfig::default();
+    cfg.box_mass = 30.0;
+    let ok = simulate_transfer(&cfg).unwrap();
+    assert!(ok.summary.success, "{:?}", ok.summary.failure_reason);
+    // It held, yet the pads felt the load: the rubber's elastic deflection.
+    let slip = ok.log.column("slip_left").unwrap();
+    let peak = slip.iter().cloned().fold(0.0, f64::max);
+    assert!(peak > 1e-4 && peak < cfg.grip.slip_distance, "{peak}");
+
+    cfg.box_mass = 45.0;
+    let s = summary(&cfg);
+    match s.failure {
+        Some(FailureReason::GripSlip { slip_m, .. }) => {
+            assert!(slip_m > cfg.grip.slip_distance);
+        }
+        f => panic!("{f:?}"),
+    }
+}
+
+#[test]
+fn grip_slip_from_the_command_line_exits_1_and_keeps_the_log() {
+    let out = tmp("slip");
+    let o = Command::new(env!("CARGO_BIN_EXE_melarm"))
+        .args(["transfer", "--box-mass", "45", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["failure"]["kind"], "grip_slip");
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let header = log.lines().next().unwrap();
+    assert!(header.contains("slip_left") && header.contains("sat_right_1"));
+    assert!(log.lines().count() > 100);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn an_actuator_below_its_load_saturates() {
+    let mut cfg = TransferConfig::default();
+    // The slave's elbow carries about 90 N m while it holds the box.
+    cfg.servo.torque_limit[3] = 60.0;
+    let s = summary(&cfg);
+    match s.failure {
+        Some(FailureReason::TorqueSaturation {
+            joint, limit_nm, ..
+        }) => {
+            assert_eq!(joint, 4);
+            assert_eq!(limit_nm, 60.0);
+        }
+        f => panic!("{f:?}"),
+    }
+}
+
+#[test]
+fn a_goal_through_the_table_is_refused_before_the_run() {
+    let mut cfg = TransferConfig::default();
+    cfg.goal = [0.0, 0.6, -1.40];
+    match check_goal(&cfg) {
+        Err(SimError::GoalBelowTable { .. }) => {}
+        r => panic!("{r:?}"),
+    }
+    assert!(matches!(
+        simulate_transfer(&cfg),
+        Err(SimError::GoalBelowTable { .. })
+    ));
+    // And from the command line: exit 2, nothing written.
+    let out = tmp("table");
+    let o = Command::new(env!("CARGO_BIN_EXE_melarm"))
+        .args(["transfer", "--goal", "0,0.6,-1.40", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.join("log.csv").exists() && !out.join("summary.json").exists());
+}
+
+/// Time-step convergence: the same seed and disturbances at 480 (the
+/// default), 960 and 1920 Hz. Internal-force RMS and peak change by less
+/// than 10 %; the goal error and the tilt, at their floor of tenths of a
+/// millimetre and hundredths of a degree, by less than 10 % or 0.5 mm and
+/// 0.1 degree. A release test rather than a bench report: it is cheap
+/// (about 3 s of wall time) and it guards the property the physics was
+/// rebuilt for.
+#[test]
+fn results_converge_with_the_physics_rate() {
+    for mode in [SlaveMode::Secant, SlaveMode::OpenLoop] {
+        let runs: Vec<TransferSummary> = [480.0, 960.0, 1920.0]
+            .iter()
+            .map(|hz| {
+                let mut cfg = TransferConfig::default();
+                cfg.slave.mode = mode;
+                cfg.physics.dt = 1.0 / hz;
+                let s = summary(&cfg);
+                assert!(s.success, "{mode:?} at {hz} Hz: {:?}", s.failure_reason);
+                eprintln!(
+                    "{mode:?} {hz} Hz: rms {:.2} N, peak {:.2} N, goal {:.3} mm, tilt {:.3} deg",
+                    s.internal_force_rms_n,
+                    s.internal_force_peak_n,
+                    s.box_goal_error_m * 1e3,
+                    s.box_tilt_max_deg
+                );
+                s
+            })
+            .collect();
+        let base = &runs[0];
+        for r in &runs[1..] {
+            let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+            assert!(rel(r.internal_force_rms_n, base.internal_force_rms_n) < 0.1);
+            assert!(rel(r.internal_force_peak_n, base.internal_force_peak_n) < 0.1);
+            let dg = (r.box_goal_error_m - base.box_goal_error_m).abs();
+            assert!(dg < 0.1 * base.box_goal_error_m || dg < 5e-4, "goal {dg}");
+            let dt = (r.box_tilt_max_deg - base.box_tilt_max_deg).abs();
+            assert!(dt < 0.1 * base.box_tilt_max_deg || dt < 0.1, "tilt {dt}");
+        }
+    }
+}
