@@ -84,8 +84,10 @@ fn ideal_turns_every_disturbance_off() {
 /// slip. A 45 kg box slips well before any actuator saturates.
 #[test]
 fn a_box_heavier_than_the_grip_holds_slips_and_the_slip_sensors_see_it() {
-    let mut cfg = TransferConfig::default();
-    cfg.box_mass = 30.0;
+    let mut cfg = TransferConfig {
+        box_mass: 30.0,
+        ..TransferConfig::default()
+    };
     let ok = simulate_transfer(&cfg).unwrap();
     assert!(ok.summary.success, "{:?}", ok.summary.failure_reason);
     // It held, yet the pads felt the load: the rubber's elastic deflection.
@@ -146,8 +148,10 @@ fn an_actuator_below_its_load_saturates() {
 
 #[test]
 fn a_goal_through_the_table_is_refused_before_the_run() {
-    let mut cfg = TransferConfig::default();
-    cfg.goal = [0.0, 0.6, -1.40];
+    let cfg = TransferConfig {
+        goal: [0.0, 0.6, -1.40],
+        ..TransferConfig::default()
+    };
     match check_goal(&cfg) {
         Err(SimError::GoalBelowTable { .. }) => {}
         r => panic!("{r:?}"),
