@@ -1,5 +1,5 @@
 //! Speed of the default transfer (target: at least 50x faster than real
-//! time on one core). Run with
+//! time on one core), and what the link colliders and the grips cost. Run with
 //! `cargo bench -p melarm-sim --bench transfer`; the real-time factor is
 //! printed after the timing (simulated seconds per wall-clock second).
 use std::hint::black_box;
@@ -62,5 +62,44 @@ fn stepped(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, default_transfer, stepped);
+/// What the link colliders and the friction grip cost: the default run
+/// with the links' capsules switched off, and the wall time of a sensing
+/// tick per phase (the grips are closed in the transfer and place phases
+/// only; the approach has the same arms and servos without them).
+fn physics_costs(c: &mut Criterion) {
+    let mut cfg = TransferConfig::default();
+    cfg.physics.link_colliders = false;
+    let mut group = c.benchmark_group("transfer");
+    group.sample_size(10);
+    group.bench_function("no_link_colliders", |b| {
+        b.iter(|| simulate_transfer(black_box(&cfg)).expect("default transfer"))
+    });
+    group.finish();
+    let cfg = TransferConfig::default();
+    let mut per_phase = [(0.0f64, 0usize); 6];
+    for _ in 0..5 {
+        let mut t = Transfer::new(&cfg).expect("default transfer");
+        loop {
+            let phase = t.phase() as usize;
+            let t0 = Instant::now();
+            let s = t.step().expect("step");
+            per_phase[phase].0 += t0.elapsed().as_secs_f64();
+            per_phase[phase].1 += 1;
+            if s != Status::Running {
+                break;
+            }
+        }
+    }
+    for (k, name) in ["approach", "search", "transfer", "place", "release"]
+        .iter()
+        .enumerate()
+    {
+        let (w, n) = per_phase[k];
+        if n > 0 {
+            println!("{name}: {:.1} us per sensing tick", w / n as f64 * 1e6);
+        }
+    }
+}
+
+criterion_group!(benches, default_transfer, stepped, physics_costs);
 criterion_main!(benches);

@@ -262,6 +262,11 @@ pub struct PhysicsConfig {
     pub dt: f64,
     /// Solver iterations (rapier sub-steps) per step.
     pub solver_iterations: usize,
+    /// Capsules on every link that collide with the table, the box and the
+    /// other arm (see [`crate::Truth::contact`]). Off, the links pass
+    /// through everything and no collision is ever reported: faster, and
+    /// blind.
+    pub link_colliders: bool,
     /// Rapier's inner PGS iterations per sub-step
     /// (`num_internal_pgs_iterations`): the grips and contacts converge
     /// with 4.
@@ -294,6 +299,7 @@ impl Default for PhysicsConfig {
             dt: 1.0 / 480.0,
             solver_iterations: 1,
             pgs_iterations: 4,
+            link_colliders: true,
             ccd: false,
             stabilization_iterations: 1,
             shoulder_body_inertia: 1.0,

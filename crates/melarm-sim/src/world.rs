@@ -912,7 +912,10 @@ fn pad_groups() -> InteractionGroups {
     InteractionGroups::new(GROUP_PAD, GROUP_BOX, InteractionTestMode::And)
 }
 
-fn link_groups(side: Side, touches_box: bool) -> InteractionGroups {
+fn link_groups(side: Side, touches_box: bool, on: bool) -> InteractionGroups {
+    if !on {
+        return InteractionGroups::none();
+    }
     let (me, other) = match side {
         Side::Right => (GROUP_RIGHT, GROUP_LEFT),
         Side::Left => (GROUP_LEFT, GROUP_RIGHT),
@@ -1013,11 +1016,11 @@ fn build_arm(
     let links = [
         physics.insert_collider(
             capsule(s + down * LINK_RADIUS[0], e, specs[2].0, LINK_RADIUS[0])
-                .collision_groups(link_groups(side, true)),
+                .collision_groups(link_groups(side, true, p.link_colliders)),
             Some(bodies[2]),
         ),
         physics.insert_collider(
-            capsule(e, w, specs[3].0, LINK_RADIUS[1]).collision_groups(link_groups(side, true)),
+            capsule(e, w, specs[3].0, LINK_RADIUS[1]).collision_groups(link_groups(side, true, p.link_colliders)),
             Some(bodies[3]),
         ),
         physics.insert_collider(
@@ -1027,7 +1030,7 @@ fn build_arm(
                 specs[6].0,
                 LINK_RADIUS[2],
             )
-            .collision_groups(link_groups(side, false)),
+            .collision_groups(link_groups(side, false, p.link_colliders)),
             Some(bodies[6]),
         ),
     ];
