@@ -107,7 +107,12 @@ class GoalRefusedError(MelarmError, ValueError):
 
     goal: tuple[float, float, float]
     kind: Literal[
-        "out-of-reach", "unreachable", "path-discontinuous", "below-table", "start-unreachable"
+        "out-of-reach",
+        "unreachable",
+        "path-discontinuous",
+        "below-table",
+        "start-unreachable",
+        "search-out-of-stroke",
     ]
     arm: Literal["right", "left"] | None
     point: tuple[float, float, float] | None

@@ -41,7 +41,7 @@ def test_default_map_shapes_and_the_default_goal(gm: dict[str, np.ndarray]) -> N
     assert gm["accepted"][_at(gm, 0.0, 0.6, -1.25)]
     acc = gm["accepted"]
     assert 20 < acc.sum() < 300
-    assert np.abs(gm["x"][acc]).max() <= 0.3 and gm["z"][acc].max() <= -1.1
+    assert np.abs(gm["x"][acc]).max() <= 0.3 and gm["z"][acc].max() <= -1.0
     # Accepted goals name nothing; refused ones name their arm; a joint
     # exactly where a limit or a jump binds.
     assert (gm["joint"][acc] == 0).all() and (gm["arm"][acc] == "").all()

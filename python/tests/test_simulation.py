@@ -199,17 +199,21 @@ def test_a_goal_beyond_reach_is_refused_for_what_it_is() -> None:
 
 
 def test_a_joint_limit_on_the_path_names_the_joint() -> None:
+    # Lifted 15 cm and drawn in: the wrist comes too close to the shoulder
+    # for joint 4 (checked keeping the 2 deg planning margin).
     with pytest.raises(melarm.GoalRefusedError) as info:
-        melarm.simulate_transfer(goal=(0.0, 0.3, -1.25))
+        melarm.simulate_transfer(goal=(0.0, 0.3, -1.1))
     e = info.value
     assert e.kind == "unreachable" and e.arm == "right"
     assert isinstance(e.cause, melarm.JointLimitError)
     assert e.joint == e.cause.joint == 4
     assert e.distance is None and e.reach is None
     assert e.point is not None and len(e.point) == 3
-    # Four significant digits in the message, full precision in the fields.
-    assert "[-1.047, 1.047] rad" in str(e) and "1.0471975511965976" not in str(e), str(e)
-    assert e.cause.max == pytest.approx(np.pi / 3, abs=1e-15)
+    # Four significant digits in the message, full precision in the fields;
+    # the range is Table 1's less the margin.
+    assert "[-1.012, 1.012] rad" in str(e) and repr(e.cause.max) not in str(e), str(e)
+    assert "planning margin" in str(e)
+    assert e.cause.max == pytest.approx(np.radians(58.0), abs=1e-15)
 
 
 def test_goal_below_the_table_is_refused() -> None:

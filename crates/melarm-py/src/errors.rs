@@ -143,14 +143,18 @@ pub(crate) static INVALID_PARAMETER: ExcType = ExcType::new(
 pub(crate) static GOAL_REFUSED: ExcType = ExcType::new(
     "GoalRefusedError",
     "``simulate_transfer`` (or ``Transfer``) refused the goal before simulating: one arm cannot\n\
-     follow the path to it within Table 1's joint limits, its joint solution\n\
-     would jump along the path, or the goal is below the table (the\n\
+     follow the path to it keeping the planning margin inside Table 1's joint\n\
+     limits (the slave through its believed geometry), its joint solution\n\
+     would jump along the path, the slave's search could not find the box, or\n\
+     the goal is below the table (the\n\
      ``melarm transfer`` command line exits with code 2 for the same goals).\n\n\
      Attributes: ``goal`` (x, y, z of the requested box centre, robot frame, m),\n\
      ``kind`` (``\"out-of-reach\"``: the goal is beyond an arm's reach, checked\n\
      first; ``\"unreachable\"``: a point of the path cannot be held within the\n\
-     joint limits; ``\"path-discontinuous\"``, ``\"below-table\"`` or\n\
-     ``\"start-unreachable\"``), ``arm`` (``\"right\"``, ``\"left\"`` or ``None``),\n\
+     joint limits; ``\"path-discontinuous\"``, ``\"below-table\"``,\n\
+     ``\"start-unreachable\"`` or ``\"search-out-of-stroke\"``: the calibration\n\
+     error carries the slave's search past the box face), ``arm``\n\
+     (``\"right\"``, ``\"left\"`` or ``None``),\n\
      ``point`` (the box-centre point where the arm fails: the goal itself for\n\
      ``\"out-of-reach\"``; or ``None``), ``cause`` (the kinematics exception, e.g.\n\
      a ``JointLimitError`` or an ``UnreachableError``, or ``None``; also chained\n\
@@ -488,6 +492,10 @@ fn build_sim(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyResult<PyErr> {
             ..Refusal::new("start-unreachable")
         }
         .with_cause(cause),
+        SimError::SearchOutOfStroke { arm, .. } => Refusal {
+            arm: Some(arm),
+            ..Refusal::new("search-out-of-stroke")
+        },
         SimError::TeleopInput { line, message } => {
             let exc = TELEOP_INPUT.get(py)?.call1((msg,))?;
             exc.setattr("line", line)?;

@@ -76,6 +76,10 @@ struct GoalsArgs {
     /// from the resting height -1.25 to -0.90).
     #[arg(long, default_value_t = 0.05)]
     step: f64,
+    /// How far inside every joint limit the planned postures must stay,
+    /// degrees (as `melarm transfer --plan-margin`).
+    #[arg(long, value_name = "DEG", default_value_t = 2.0)]
+    plan_margin: f64,
 }
 
 #[derive(Debug, Args)]
@@ -138,6 +142,11 @@ struct RunArgs {
     /// Seed of every random draw.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// How far inside every joint limit the planned postures stay, degrees
+    /// (the master's path, the slave's expected path, the pre-grasp poses;
+    /// a goal that cannot keep it is refused).
+    #[arg(long, value_name = "DEG", default_value_t = 2.0)]
+    plan_margin: f64,
     /// Output directory.
     #[arg(long, default_value = "melarm-out")]
     out: PathBuf,
@@ -200,7 +209,8 @@ struct IkArgs {
     #[arg(long, value_enum, default_value = "right")]
     arm: ArmArg,
     /// The hand points forward and this many degrees below the horizontal,
-    /// its x axis along i (the transfer's grasp).
+    /// its x axis along i (the transfer's kind of grasp; the default
+    /// transfer's hands point 35 degrees down).
     #[arg(long, default_value_t = 45.0, allow_hyphen_values = true)]
     pitch: f64,
     /// Print the angles (joints, swivel, feasible arcs) in degrees instead
@@ -322,7 +332,23 @@ fn cli_parameter_name(name: &str) -> &str {
     }
 }
 
-fn run_config(a: &RunArgs, duration: f64) -> TransferConfig {
+/// `--plan-margin` in degrees as the configuration's radians, refused
+/// (naming the flag, in degrees) outside `[0, 45)`.
+fn plan_margin(deg: f64) -> Result<f64, SimError> {
+    let max = crate::config::MAX_PLAN_MARGIN.to_degrees();
+    if deg.is_finite() && deg >= 0.0 && deg < max {
+        Ok(deg.to_radians())
+    } else {
+        Err(SimError::InvalidParameter {
+            name: "--plan-margin",
+            value: deg,
+            reason: "must be finite, not negative and below 45 degrees (half the narrowest \
+                     Table 1 range)",
+        })
+    }
+}
+
+fn run_config(a: &RunArgs, duration: f64) -> Result<TransferConfig, SimError> {
     let mut cfg = TransferConfig::default();
     cfg.slave.mode = match a.slave {
         SlaveArg::Secant => SlaveMode::Secant,
@@ -334,7 +360,8 @@ fn run_config(a: &RunArgs, duration: f64) -> TransferConfig {
     cfg.box_mass = a.box_mass;
     cfg.seed = a.seed;
     cfg.duration = duration;
-    cfg
+    cfg.plan_margin = plan_margin(a.plan_margin)?;
+    Ok(cfg)
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
@@ -461,7 +488,7 @@ fn report(outcome: &TransferOutcome, log_path: &Path, summary_path: &Path, comma
 }
 
 fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
-    let mut cfg = run_config(&a.run, a.duration);
+    let mut cfg = run_config(&a.run, a.duration)?;
     if let Some(g) = a.goal {
         cfg.goal = [g.x, g.y, g.z];
     }
@@ -492,7 +519,7 @@ fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
 }
 
 fn run_teleop(a: &TeleopArgs) -> Result<i32, SimError> {
-    let cfg = run_config(&a.run, a.duration);
+    let cfg = run_config(&a.run, a.duration)?;
     let input: Box<dyn std::io::BufRead> = if a.targets == "-" {
         Box::new(std::io::stdin().lock())
     } else {
@@ -860,10 +887,11 @@ fn run_figures(a: &FiguresArgs) -> Result<i32, SimError> {
 }
 
 fn run_goals(a: &GoalsArgs) -> Result<i32, SimError> {
-    let cfg = crate::goals::GoalMapConfig {
+    let mut cfg = crate::goals::GoalMapConfig {
         step: a.step,
         ..crate::goals::GoalMapConfig::default()
     };
+    cfg.transfer.plan_margin = plan_margin(a.plan_margin)?;
     let map = crate::goals::goal_map(&cfg)?;
     let files = crate::goals::write_goal_map(&map, &a.out)?;
     println!("{}", map.summary_line());

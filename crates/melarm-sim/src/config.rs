@@ -15,14 +15,35 @@
 //! 0.40 m between the gripped faces (x), 0.30 m deep (y) and 0.30 m high (z),
 //! resting on the table with its centre at `(0, 0.40, -1.25)`. The goal is
 //! `(0, 0.60, -1.25)`, on the table 0.20 m further forward. The hands grip
-//! the box's side faces pointing forward and 45 degrees down
-//! (`Grasp::pointing(0.40, pi/4)`); the master path lifts the box 0.05 m,
-//! carries it, and lowers it. A scan of both arms' lowest-feasible IK over
-//! box centres (1 cm grid) shows this whole path inside the region where the
-//! plain lowest elbow (swivel 0) is already within all seven Table 1
-//! limits, so the joint solutions are continuous along it; for the box
-//! centre at `z = -1.25` that region spans `y = 0.35` to `0.70` m, at
-//! `z = -1.20` from `0.40` to `0.80` m.
+//! the box's side faces pointing forward and 35 degrees down
+//! (`Grasp::pointing(0.40, 35 deg)`); the master path lifts the box 0.05 m,
+//! carries it, and lowers it.
+//!
+//! Why 35 degrees: with Table 1's lengths the wrist can only be between
+//! 1.023 m (joint 4 at its 60 degree limit) and 1.18 m (the arm straight)
+//! from the shoulder, and the path spans about 9 cm of that 16 cm shell: the
+//! lifted start is its nearest point, the goal its farthest. With the hands
+//! 45 degrees down (the layout before) the lifted start put the wrists
+//! 1.025 m from the shoulders, joint 4 at 58.3 degrees, so no path kept the
+//! 2 degree planning margin, and a 5 mm calibration error took the slave's
+//! joint 4 past 60 degrees for 4 of the 20 seeds 100-119. Pitching the
+//! hands up moves the wrists back and down, away from the shoulders. A scan
+//! over the grasp pitch (20 to 70 degrees) and the box start (y 0.26 to 0.64
+//! m, the same 20 cm carry and 5 cm lift), scoring the largest margin the
+//! master path and the slave's expected paths keep (over those 20 seeds with
+//! a 5 mm error) and the wrist's room to both ends of the shell, puts the
+//! balance at 35 degrees with the start and goal kept: joint 3's room
+//! shrinks below it and joint 4's above it. The wrists then stay 1.059 to
+//! 1.152 m from the shoulders (3.6 cm from the joint 4 limit, 2.8 cm from
+//! full reach), joint 4 between 25.0 and 52.6 degrees, and the least
+//! distance of each joint to its nearer limit along the path is, in degrees,
+//! 23.5, 25.6, 7.8, 7.4, 103.3, 13.0, 13.1 (joints 1-7, both arms): the
+//! lowest elbow itself keeps the margin everywhere, with room. Through the
+//! slave's believed geometry with a 5 mm error (seeds 100-119) the left
+//! arm's least distances are 23.2, 25.0, 6.7, 6.4, 102.1, 12.4, 12.4.
+//! `melarm goals` maps the goals this layout accepts: 145 of its 2,448 grid
+//! goals, a band through the start from `y = 0.15` on the table to
+//! `y = 1.0` at `z = -1.05` (at 45 degrees no goal kept the margin).
 //!
 //! # Servo stiffness
 //! Joints 1-4 (electro-hydraulic) default to 1e5 N m/rad and joints 5-7
@@ -96,7 +117,8 @@ pub struct Layout {
     /// Box centre at the start, in R, metres (resting on the table: its z is
     /// `table_top + box_size[2] / 2`).
     pub box_start: [f64; 2],
-    /// How far the hands point below the horizontal, radians.
+    /// How far the hands point below the horizontal, radians (35 degrees by
+    /// default: see the module docs, "Default layout").
     pub grasp_pitch: f64,
     /// How far outside the faces the hands wait before the search, metres.
     pub approach_clearance: f64,
@@ -111,7 +133,7 @@ impl Default for Layout {
             table_top: -1.40,
             box_size: [0.40, 0.30, 0.30],
             box_start: [0.0, 0.40],
-            grasp_pitch: std::f64::consts::FRAC_PI_4,
+            grasp_pitch: 35.0 * std::f64::consts::PI / 180.0,
             approach_clearance: 0.03,
             lift_height: 0.05,
         }
@@ -375,6 +397,28 @@ pub struct TransferConfig {
     pub sensors: SensorConfig,
     /// Safety stops.
     pub safety: SafetyLimits,
+    /// How far inside every Table 1 joint limit the planned postures stay,
+    /// radians (default [`DEFAULT_PLAN_MARGIN`], 2 degrees): the master's
+    /// path, the slave's expected path and the pre-grasp poses are solved
+    /// at the lowest feasible elbow within the limits shrunk by this, and a
+    /// goal or streamed target whose path cannot keep it is refused. While
+    /// a transfer runs, a commanded posture keeps as much of it as its
+    /// target allows (see [`crate::check_goal`] and the `plan` module
+    /// docs): a force correction that eats into it is not a failure.
+    #[serde(default = "default_plan_margin")]
+    pub plan_margin: f64,
+}
+
+/// The default [`TransferConfig::plan_margin`]: 2 degrees, radians.
+pub const DEFAULT_PLAN_MARGIN: f64 = 2.0 * std::f64::consts::PI / 180.0;
+
+/// The largest [`TransferConfig::plan_margin`] (excluded): half the
+/// narrowest Table 1 range (t7's 90 degrees), beyond which no posture keeps
+/// it.
+pub const MAX_PLAN_MARGIN: f64 = std::f64::consts::FRAC_PI_4;
+
+fn default_plan_margin() -> f64 {
+    DEFAULT_PLAN_MARGIN
 }
 
 impl Default for TransferConfig {
@@ -398,6 +442,7 @@ impl Default for TransferConfig {
             rates: TaskRates::default(),
             sensors: SensorConfig::default(),
             safety: SafetyLimits::default(),
+            plan_margin: DEFAULT_PLAN_MARGIN,
         }
     }
 }
@@ -542,6 +587,17 @@ impl TransferConfig {
         positive("safety.grip_capacity", self.safety.grip_capacity)?;
         non_negative("safety.joint_limit_margin", self.safety.joint_limit_margin)?;
         positive("safety.max_tilt_deg", self.safety.max_tilt_deg)?;
+        if !(self.plan_margin.is_finite()
+            && self.plan_margin >= 0.0
+            && self.plan_margin < MAX_PLAN_MARGIN)
+        {
+            return Err(SimError::InvalidParameter {
+                name: "plan_margin",
+                value: self.plan_margin,
+                reason: "must be finite, not negative and below pi/4 rad (45 deg, half the \
+                         narrowest Table 1 range)",
+            });
+        }
         Ok(())
     }
 }

@@ -25,11 +25,13 @@ pub enum SimError {
         reason: &'static str,
     },
     /// The goal (or a point on the way to it) cannot be reached by one of
-    /// the arms within Table 1's joint limits. Refused before simulating.
+    /// the arms keeping the planning margin inside Table 1's joint limits.
+    /// Refused before simulating.
     #[error(
         "goal ({}, {}, {}) m refused: the {arm} arm cannot follow the path \
-         at ({}, {}, {}) m: {cause}",
-        Short(*.x), Short(*.y), Short(*.z), Short(*.px), Short(*.py), Short(*.pz)
+         at ({}, {}, {}) m: {cause}{}",
+        Short(*.x), Short(*.y), Short(*.z), Short(*.px), Short(*.py), Short(*.pz),
+        margin_note(cause, *.margin_rad)
     )]
     GoalUnreachable {
         /// Goal x (robot frame), metres.
@@ -46,8 +48,12 @@ pub enum SimError {
         py: f64,
         /// Same, z.
         pz: f64,
-        /// Why, from the inverse kinematics.
+        /// Why, from the inverse kinematics (a joint limit's range is
+        /// Table 1's shrunk by `margin_rad` on both sides).
         cause: melarm_core::Error,
+        /// The planning margin the path had to keep, radians
+        /// ([`crate::TransferConfig::plan_margin`]).
+        margin_rad: f64,
     },
     /// The goal is beyond the reach of one of the arms: holding the box
     /// there, its wrist would be farther from its shoulder than the upper
@@ -148,6 +154,31 @@ pub enum SimError {
         /// Why, from the inverse kinematics.
         cause: melarm_core::Error,
     },
+    /// The slave's search cannot be relied on to find the box face:
+    /// through its believed geometry its pre-grasp pose lies `gap_m` from
+    /// the true face along the search, outside `(0, stroke_m - 0.005]` (a
+    /// calibration error along the box's x axis beyond the search's
+    /// overtravel, less the 5 mm the pad needs to press in, or beyond the
+    /// approach clearance the other way, which would put the hand inside
+    /// the box). Refused before simulating.
+    #[error(
+        "the {arm} hand's search cannot find the box face: through the slave's believed \
+         geometry its pre-grasp pose is {} m from the face along the search, but the search \
+         stroke is {} m, 5 mm of it kept for the pad to press in (the calibration error along \
+         the box's x axis is too large)",
+        Short(*.gap_m),
+        Short(*.stroke_m)
+    )]
+    SearchOutOfStroke {
+        /// `"left"` (the master's search always starts at the clearance).
+        arm: &'static str,
+        /// Distance from the pre-grasp pose to the true face along the
+        /// search direction, metres (negative: inside the box).
+        gap_m: f64,
+        /// The search stroke, `approach_clearance` plus 0.03 m of
+        /// overtravel, metres.
+        stroke_m: f64,
+    },
     /// A teleoperation stream's line is not a valid target.
     #[error("teleoperation input, line {line}: {message}")]
     TeleopInput {
@@ -192,9 +223,21 @@ impl SimError {
             | SimError::GoalBelowTable { .. }
             | SimError::PathDiscontinuous { .. }
             | SimError::StartUnreachable { .. }
+            | SimError::SearchOutOfStroke { .. }
             | SimError::TeleopInput { .. } => 2,
             _ => 3,
         }
+    }
+}
+
+/// What a joint limit's range means when the planning margin shrank it.
+pub(crate) fn margin_note(cause: &melarm_core::Error, margin_rad: f64) -> String {
+    match cause {
+        melarm_core::Error::JointLimit { .. } if margin_rad > 0.0 => format!(
+            " (Table 1's range less the {} deg planning margin)",
+            Short(margin_rad.to_degrees())
+        ),
+        _ => String::new(),
     }
 }
 

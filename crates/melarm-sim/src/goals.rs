@@ -1,9 +1,11 @@
 //! `melarm goals`: which box goals the transfer accepts.
 //!
 //! A transfer starts only if both arms can follow the whole master path
-//! (lift, carry, set down) within Table 1's joint limits, every 2 mm,
-//! without an elbow branch jump ([`crate::check_goal`]). That leaves a small
-//! region of box-centre goals, nowhere near the whole table. [`goal_map`]
+//! (lift, carry, set down; the slave through its believed geometry) every
+//! 2 mm, keeping the planning margin ([`crate::TransferConfig::plan_margin`],
+//! 2 degrees) inside Table 1's joint limits, without an elbow branch jump
+//! ([`crate::check_goal`]). That leaves a small region of box-centre goals,
+//! nowhere near the whole table. [`goal_map`]
 //! runs every point of a grid of goals through [`crate::check_goal`] and
 //! records, for each refused goal, the arm and joint that refuse it;
 //! [`write_goal_map`] writes the map as `goals.csv` and `goals.svg`.
@@ -21,6 +23,7 @@ use crate::config::{Layout, TransferConfig};
 use crate::error::SimError;
 use crate::figures::{Panel, io_err, svg, tick, write_csv};
 use crate::plan::check_goal;
+use melarm_core::Short;
 
 /// Largest number of grid points [`goal_map`] accepts.
 pub const MAX_GOAL_CELLS: usize = 200_000;
@@ -32,8 +35,8 @@ const TABLE_Y: [f64; 2] = [0.15, 1.0];
 /// metres), each the goal of [`GoalMapConfig::transfer`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GoalMapConfig {
-    /// The transfer whose goal is varied (layout, grasp, start); its own
-    /// `goal` is ignored.
+    /// The transfer whose goal is varied (layout, grasp, start, planning
+    /// margin, calibration error); its own `goal` is ignored.
     pub transfer: TransferConfig,
     /// Grid range along x, `[low, high]`, metres.
     pub x: [f64; 2],
@@ -67,7 +70,8 @@ impl Default for GoalMapConfig {
 pub enum GoalVerdict {
     /// The transfer would start.
     Accepted,
-    /// Along the path one arm's joint would leave its Table 1 range
+    /// Along the path one arm's joint would come closer to its Table 1
+    /// limit than the planning margin, or leave its range
     /// ([`SimError::GoalUnreachable`] with a [`melarm_core::Error::JointLimit`]).
     JointLimit {
         /// `"right"` or `"left"`.
@@ -92,8 +96,9 @@ pub enum GoalVerdict {
     },
     /// The goal is below the box's resting height ([`SimError::GoalBelowTable`]).
     BelowTable,
-    /// The box's start cannot be grasped ([`SimError::StartUnreachable`]):
-    /// every goal of the layout is refused.
+    /// The box's start cannot be grasped ([`SimError::StartUnreachable`],
+    /// or [`SimError::SearchOutOfStroke`] with no joint named): every goal
+    /// of the layout is refused.
     StartUnreachable {
         /// `"right"` or `"left"`.
         arm: &'static str,
@@ -134,6 +139,9 @@ impl GoalVerdict {
                     _ => None,
                 },
             },
+            Err(SimError::SearchOutOfStroke { arm, .. }) => {
+                GoalVerdict::StartUnreachable { arm, joint: None }
+            }
             Err(e) => return Err(e),
         })
     }
@@ -207,6 +215,8 @@ pub struct GoalMap {
     pub cells: Vec<GoalCell>,
     /// The layout the goals were checked in (table, box start).
     pub layout: Layout,
+    /// The planning margin the goals were checked with, radians.
+    pub plan_margin: f64,
 }
 
 impl GoalMap {
@@ -381,6 +391,7 @@ pub fn goal_map(cfg: &GoalMapConfig) -> Result<GoalMap, SimError> {
         step,
         cells,
         layout,
+        plan_margin: cfg.transfer.plan_margin,
     })
 }
 
@@ -483,7 +494,7 @@ fn draw_goal_map(map: &GoalMap, path: &Path) -> Result<(), SimError> {
         for (k, (area, &z)) in panels.iter().zip(&map.zs).enumerate() {
             draw_level(area, map, k, z)?;
         }
-        draw_legend(&legend, &entries)
+        draw_legend(&legend, &entries, map)
     })
 }
 
@@ -615,7 +626,7 @@ fn legend_entries(map: &GoalMap) -> Vec<LegendEntry> {
 
 /// The legend, drawn by hand: one swatch and one line per entry, the two
 /// marks, and how the map was made.
-fn draw_legend(legend: &Panel<'_>, entries: &[LegendEntry]) -> DrawResult {
+fn draw_legend(legend: &Panel<'_>, entries: &[LegendEntry], map: &GoalMap) -> DrawResult {
     let font = ("sans-serif", 12).into_font().color(&BLACK);
     let left = font.clone().pos(Pos::new(HPos::Left, VPos::Center));
     legend.draw(&Text::new("Legend", (12, 14), font.clone()))?;
@@ -639,17 +650,21 @@ fn draw_legend(legend: &Panel<'_>, entries: &[LegendEntry]) -> DrawResult {
     legend.draw(&Text::new("default goal", (36, y + 8), left))?;
     y += 40;
     for line in [
-        "Each cell: the transfer from",
-        "the box start to that goal",
-        "(lift 5 cm, carry, set down),",
-        "checked every 2 mm for both",
-        "arms within Table 1's limits",
-        "(melarm_sim::check_goal).",
-        "The binding joint is the first",
-        "one out along the path.",
-        "y 0.15-1.00: the table's extent.",
+        "Each cell: the transfer from".to_string(),
+        "the box start to that goal".to_string(),
+        format!(
+            "(lift {} cm, carry, set down),",
+            Short(map.layout.lift_height * 100.0)
+        ),
+        "checked every 2 mm for both".to_string(),
+        format!("arms, {} deg inside", Short(map.plan_margin.to_degrees())),
+        "Table 1's limits".to_string(),
+        "(melarm_sim::check_goal).".to_string(),
+        "The binding joint is the first".to_string(),
+        "one out along the path.".to_string(),
+        "y 0.15-1.00: the table's extent.".to_string(),
     ] {
-        legend.draw(&Text::new(line, (12, y), font.clone()))?;
+        legend.draw(&Text::new(line.as_str(), (12, y), font.clone()))?;
         y += 16;
     }
     Ok(())

@@ -37,6 +37,13 @@
 //!   split actually obtained (`slave_load_share_mean`), and the internal
 //!   force `(f_r - f_l) / 2` counts any departure from an even split as
 //!   shear.
+//! - **Planning margin** ([`TransferConfig::plan_margin`], 2 degrees): the
+//!   master's path (true geometry) and the slave's expected path (through
+//!   its believed shoulder offset) are planned that far inside every joint
+//!   limit, and [`check_goal`] runs the very planning of [`Transfer::new`];
+//!   while a run goes on, a commanded posture keeps as much of the margin
+//!   as its target allows, so a force correction that eats into it is not
+//!   a failure.
 //! - **Torque readings** come from rapier's motor impulses of the last
 //!   sub-step; one sub-step per step (720 Hz) keeps them honest while the
 //!   joints move.
@@ -102,8 +109,8 @@ mod world;
 
 pub use cli::{cli_main, write_summary};
 pub use config::{
-    ForceEstimator, Layout, PhysicsConfig, SafetyLimits, SensorConfig, ServoConfig, SlaveConfig,
-    SlaveMode, TaskRates, TransferConfig,
+    DEFAULT_PLAN_MARGIN, ForceEstimator, Layout, MAX_PLAN_MARGIN, PhysicsConfig, SafetyLimits,
+    SensorConfig, ServoConfig, SlaveConfig, SlaveMode, TaskRates, TransferConfig,
 };
 pub use error::SimError;
 pub use goals::{GoalMap, GoalMapConfig, goal_map};
@@ -111,7 +118,7 @@ pub use log::{LogRow, TransferLog, log_columns};
 pub use master::{Event, TargetStatus};
 pub use metrics::Metrics;
 pub use phase::Phase;
-pub use plan::check_goal;
+pub use plan::{Clearance, check_goal, path_clearance};
 pub use sensors::{Sensors, Truth};
 pub use slave::{
     Admittance, LOG_CONDITION_LIMIT, OpenLoop, Secant, SlaveInput, SlaveLaw, WrenchEstimate,

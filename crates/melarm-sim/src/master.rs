@@ -11,7 +11,7 @@ use melarm_core::{Arm, Joints, Mat3, Vec3};
 use nalgebra::{Rotation3, UnitQuaternion};
 use serde::{Deserialize, Serialize};
 
-use crate::plan::{PATH_SAMPLE, PathFault, Plan, check_samples, solve};
+use crate::plan::{PATH_SAMPLE, PathFault, Plan, check_samples, solve_command};
 use crate::slave::Slave;
 
 /// What the master follows.
@@ -84,6 +84,9 @@ pub(crate) struct Master {
     pub mode: MasterMode,
     /// Holding because the last target was refused.
     pub hold: bool,
+    /// The planning margin, radians: kept by every checked move, and by
+    /// the commanded postures where the target allows.
+    pub margin: f64,
 }
 
 impl Master {
@@ -124,10 +127,11 @@ impl Master {
             }
         }
         self.hand = self.hand_for(plan, &self.centre, &self.box_rotation);
-        solve(
+        solve_command(
             &self.arm,
             &self.hand,
             &self.hand_rotation(&self.box_rotation),
+            self.margin,
         )
     }
 
@@ -146,7 +150,8 @@ impl Master {
 
     /// Checks the straight move from the commanded pose to a target for
     /// both arms (the master's true geometry and the slave's aim through
-    /// its own model), every 2 mm and every `angular_step`.
+    /// its own model, with its correction so far), every 2 mm and every
+    /// `angular_step`, each posture keeping the planning margin.
     pub fn check_move(
         &self,
         plan: &Plan,
@@ -168,7 +173,7 @@ impl Master {
             .max(1.0) as usize;
         let q0 = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(from.1));
         let q1 = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(r));
-        check_samples(&self.arm, &slave.arm, n, |k, n| {
+        check_samples(&self.arm, &slave.arm, self.margin, n, |k, n| {
             let u = k as f64 / n as f64;
             let c = from.0 + (p - from.0) * u;
             let rot = if angle > 0.0 {
@@ -186,6 +191,7 @@ impl Master {
                 ],
             )
         })
+        .map(|_| ())
         .map_err(|f: PathFault| f.describe())
     }
 }

@@ -10,7 +10,7 @@ use melarm_core::{Arm, Joints, Mat3, Vec3, estimate_force, fk, gravity_torques, 
 
 use crate::config::{ForceEstimator, SlaveMode, TransferConfig};
 use crate::error::SimError;
-use crate::plan::solve;
+use crate::plan::solve_command;
 use crate::sensors::Sensors;
 
 /// What a slave law is given at each slave tick.
@@ -254,6 +254,9 @@ pub(crate) struct Slave {
     pub force_condition: f64,
     f_sum: Vec3,
     f_count: u32,
+    /// The planning margin, radians: the aim keeps as much of it as its
+    /// target allows ([`crate::plan`]'s `solve_command`).
+    margin: f64,
 }
 
 impl Slave {
@@ -283,6 +286,7 @@ impl Slave {
             force_condition: f64::NAN,
             f_sum: Vec3::zeros(),
             f_count: 0,
+            margin: cfg.plan_margin,
         }
     }
 
@@ -367,7 +371,8 @@ impl Slave {
     /// Eq 26 read backwards through the slave's own model: the left hand
     /// belongs `l0` along `-x_B` from the master's commanded point (S),
     /// expressed in S' as the slave believes, plus the correction. Returns
-    /// the joint solution for it.
+    /// the joint solution for it: the planning margin kept where the
+    /// corrected point allows, the plain limits otherwise.
     pub fn aim(
         &mut self,
         master_hand: &Vec3,
@@ -378,7 +383,7 @@ impl Slave {
             .believed
             .right_to_left(&(master_hand - x_b * self.width));
         self.hand = nominal + self.correction;
-        solve(&self.arm, &self.hand, k)
+        solve_command(&self.arm, &self.hand, k, self.margin)
     }
 
     /// Where the slave would aim for a master hand point (S), with its

@@ -32,7 +32,6 @@
 
 use std::time::Instant;
 
-use melarm_core::transfer::grasp_targets;
 use melarm_core::{Mat3, STANDARD_GRAVITY, Side, Vec3};
 
 use crate::config::{SlaveMode, TransferConfig, steps_per_tick};
@@ -41,7 +40,7 @@ use crate::log::{LogRow, PerJoint, Rpy, Scalar, TransferLog, Xyz};
 use crate::master::{Event, Master, MasterMode, TargetStatus, is_rotation};
 use crate::metrics::Metrics;
 use crate::phase::Phase;
-use crate::plan::{Plan, plan, solve};
+use crate::plan::{Plan, SEARCH_OVERTRAVEL, plan, solve_command};
 use crate::safety::{SafetyMonitor, side_name};
 use crate::sensors::{Sensors, Truth};
 use crate::slave::{Slave, SlaveLaw, builtin_law};
@@ -148,9 +147,13 @@ impl Transfer {
     /// # Errors
     /// [`SimError::InvalidParameter`] for a bad configuration (including
     /// [`SlaveMode::User`], which needs [`Transfer::with_slave_law`]);
-    /// [`SimError::GoalBelowTable`], [`SimError::GoalUnreachable`],
-    /// [`SimError::PathDiscontinuous`] or [`SimError::StartUnreachable`]
-    /// when the goal or the start is refused, before simulating.
+    /// [`SimError::GoalBelowTable`], [`SimError::GoalOutOfReach`],
+    /// [`SimError::GoalUnreachable`], [`SimError::PathDiscontinuous`],
+    /// [`SimError::StartUnreachable`] or [`SimError::SearchOutOfStroke`]
+    /// when the goal, the start or the search is refused, before
+    /// simulating: exactly what [`crate::check_goal`] refuses (both run the
+    /// same planning, the slave's believed geometry and the planning margin
+    /// included).
     pub fn new(cfg: &TransferConfig) -> Result<Transfer, SimError> {
         cfg.validate()?;
         Transfer::build(cfg, builtin_law(cfg)?)
@@ -178,34 +181,18 @@ impl Transfer {
         let left = world.arms[1].model;
         let plan = plan(cfg, &right, &left)?;
         let dt = cfg.physics.dt;
-        let l = &cfg.layout;
-        let x_b = plan.box_rotation.column(0).into_owned();
 
-        // Approach targets: the master from the true box pose; the slave
-        // from its own (believed) model of where it stands relative to the
-        // master.
-        let start_pose = plan.box_pose(&plan.waypoints[0]);
-        let nominal = grasp_targets(&plan.believed, &plan.grasp, &start_pose);
-        let clearance = x_b * l.approach_clearance;
-        let hand_r = nominal.right_position + clearance;
-        let hand_l = nominal.left_position - clearance;
-        let qa_r = solve(&right, &hand_r, &nominal.right_rotation).map_err(|cause| {
-            SimError::StartUnreachable {
-                arm: "right",
-                cause,
-            }
-        })?;
-        // The slave's pre-grasp pose comes through its own (possibly wrong)
-        // model; a large calibration error can put it out of reach.
-        let qa_l = solve(&left, &hand_l, &nominal.left_rotation)
-            .map_err(|cause| SimError::StartUnreachable { arm: "left", cause })?;
-        world.set_target(Side::Right, &qa_r);
-        world.set_target(Side::Left, &qa_l);
+        // The approach (planned, the margin kept): the master's pre-grasp
+        // pose from the true box pose, the slave's through its own
+        // (believed) model of where it stands relative to the master.
+        let a = plan.approach;
+        world.set_target(Side::Right, &a.q[0]);
+        world.set_target(Side::Left, &a.q[1]);
 
         let master = Master {
             arm: right,
-            rotation: nominal.right_rotation,
-            hand: hand_r,
+            rotation: a.rotation[0],
+            hand: a.hand[0],
             grip: Vec3::zeros(),
             centre: plan.waypoints[0],
             box_rotation: plan.box_rotation,
@@ -213,6 +200,7 @@ impl Transfer {
             angular_step: cfg.angular_speed / cfg.rates.master,
             mode: MasterMode::Path { s: 0.0 },
             hold: false,
+            margin: plan.margin,
         };
         let slave = Slave::new(
             left,
@@ -220,8 +208,8 @@ impl Transfer {
             cfg,
             plan.believed,
             plan.grasp.width,
-            nominal.left_rotation,
-            hand_l,
+            a.rotation[1],
+            a.hand[1],
         );
         let mut t = Transfer {
             cfg: *cfg,
@@ -341,7 +329,9 @@ impl Transfer {
     /// Sets the master's box target: the box centre in the robot frame
     /// (metres) and, optionally, its rotation (`None`: as it is now). The
     /// move from the commanded pose to it is checked for both arms (every
-    /// 2 mm, within the joint limits, no branch jump, not below the table)
+    /// 2 mm, the planning margin kept inside the joint limits, the slave
+    /// through its own model with its correction, no branch jump, not
+    /// below the table)
     /// and followed only if it passes; a refused target is logged in
     /// [`Transfer::events`] and the master holds where it is. Before the
     /// grip closes a target is kept and checked then. Switches to streamed
@@ -594,7 +584,7 @@ impl Transfer {
                             continue;
                         }
                         travel[k] += ds;
-                        if travel[k] > self.cfg.layout.approach_clearance + 0.03 {
+                        if travel[k] > self.cfg.layout.approach_clearance + SEARCH_OVERTRAVEL {
                             self.failure = Some(FailureReason::NoContact {
                                 arm: side_name([Side::Right, Side::Left][k]).to_string(),
                             });
@@ -603,14 +593,24 @@ impl Transfer {
                     self.stage = Stage::Search { contact, travel };
                     if !contact[0] {
                         self.master.hand -= x_b * ds;
-                        match solve(&self.master.arm, &self.master.hand, &self.master.rotation) {
+                        match solve_command(
+                            &self.master.arm,
+                            &self.master.hand,
+                            &self.master.rotation,
+                            self.plan.margin,
+                        ) {
                             Ok(q) => self.world.set_target(Side::Right, &q),
                             Err(e) => self.fail_ik(Side::Right, &e),
                         }
                     }
                     if !contact[1] {
                         self.slave.hand += x_b * ds;
-                        match solve(&self.slave.arm, &self.slave.hand, &self.slave.rotation) {
+                        match solve_command(
+                            &self.slave.arm,
+                            &self.slave.hand,
+                            &self.slave.rotation,
+                            self.plan.margin,
+                        ) {
                             Ok(q) => self.world.set_target(Side::Left, &q),
                             Err(e) => self.fail_ik(Side::Left, &e),
                         }
@@ -688,11 +688,12 @@ impl Transfer {
         self.master.hand += clearance;
         self.slave.hand += -clearance;
         let kr = self.master.hand_rotation(&self.master.box_rotation);
-        if let Ok(q) = solve(&self.master.arm, &self.master.hand, &kr) {
+        let m = self.plan.margin;
+        if let Ok(q) = solve_command(&self.master.arm, &self.master.hand, &kr, m) {
             self.world.set_target(Side::Right, &q);
         }
         let kl = self.master.box_rotation * self.slave.rotation;
-        if let Ok(q) = solve(&self.slave.arm, &self.slave.hand, &kl) {
+        if let Ok(q) = solve_command(&self.slave.arm, &self.slave.hand, &kl, m) {
             self.world.set_target(Side::Left, &q);
         }
         self.enter(Stage::Release);

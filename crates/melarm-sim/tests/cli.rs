@@ -69,6 +69,36 @@ fn unreachable_goal_is_refused_with_exit_2_before_simulating() {
 }
 
 #[test]
+fn a_refused_calibration_error_writes_no_file() {
+    // 5 cm of calibration error (seed 0: 4.5 cm along the box's x axis)
+    // would carry the slave's search past the face: refused before
+    // simulating, exit 2, nothing written.
+    let out = tmp("refuse-calibration");
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
+            .args(["transfer", "--out", out.to_str().unwrap(), "--quiet"])
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = run(&["--calibration-error", "0.05"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("search cannot find the box face"), "{err}");
+    assert!(!out.join("log.csv").exists());
+    assert!(!out.join("summary.json").exists());
+    assert!(!out.exists());
+    // The planning margin is checked too, in degrees.
+    for bad in ["-1", "45", "nan"] {
+        let o = run(&["--plan-margin", bad]);
+        assert_eq!(o.status.code(), Some(2), "--plan-margin {bad}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("--plan-margin"), "{err}");
+    }
+    assert!(!out.exists());
+}
+
+#[test]
 fn unreachable_goal_is_an_error_of_the_library_too() {
     // Beyond reach: refused as such, before the path is walked.
     let cfg = melarm_sim::TransferConfig {
@@ -81,9 +111,10 @@ fn unreachable_goal_is_an_error_of_the_library_too() {
         "{e}"
     );
     assert_eq!(e.exit_code(), 2);
-    // Within reach, but a joint limit binds on the way.
+    // Within reach, but a joint limit binds on the way (lifted 15 cm and
+    // drawn in, the wrist comes too close to the shoulder for joint 4).
     let cfg = melarm_sim::TransferConfig {
-        goal: [0.0, 0.3, -1.25],
+        goal: [0.0, 0.3, -1.1],
         ..Default::default()
     };
     let e = melarm_sim::simulate_transfer(&cfg).unwrap_err();
@@ -104,14 +135,17 @@ fn unreachable_goal_is_an_error_of_the_library_too() {
 fn failed_transfer_stops_safely_keeps_its_log_and_exits_1() {
     let out = tmp("fail");
     let o = out.to_str().unwrap();
-    // A 3 cm calibration error with no correction squeezes the box past the
-    // internal-force limit.
+    // A 2 cm calibration error with no correction, and too little time:
+    // the run stops in the middle of the transfer (the box is gripped at
+    // about 5 s).
     let code = cli_main(args(&[
         "transfer",
         "--slave",
         "open-loop",
         "--calibration-error",
-        "0.03",
+        "0.02",
+        "--duration",
+        "7",
         "--out",
         o,
         "--quiet",
@@ -120,12 +154,12 @@ fn failed_transfer_stops_safely_keeps_its_log_and_exits_1() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["success"], false);
-    assert_eq!(summary["failure"]["kind"], "internal_force_limit");
+    assert_eq!(summary["failure"]["kind"], "timeout");
     assert!(
         summary["failure_reason"]
             .as_str()
             .unwrap()
-            .contains("internal force")
+            .contains("transfer")
     );
     let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
     let mut lines = log.lines();

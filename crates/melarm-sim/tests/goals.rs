@@ -53,14 +53,17 @@ fn default_goal_is_accepted_and_every_cell_agrees_with_check_goal() {
     let c = map.cell(3, 5, 2).unwrap();
     assert_eq!(c.goal, [map.xs[3], map.ys[5], map.zs[2]]);
     assert!(map.cell(17, 0, 0).is_none());
-    // The accepted region is small and holds the default goal (issue 9:
-    // about |x| <= 0.2, y 0.4-0.75, z <= -1.15).
+    // The accepted region is small and holds the default goal. With the
+    // hands pitched 35 deg down it is a band through the start: |x| <=
+    // 0.25, from y 0.15 at the resting height up to y 1.0 at z -1.05 (145
+    // goals, 2 deg margin; at 45 deg it was |x| <= 0.2, y 0.4-0.75, z <=
+    // -1.15, and no goal kept the margin).
     let acc = map.accepted();
     assert!(acc > 20 && acc < 300, "{acc} accepted");
     let [x, y, z] = map.accepted_ranges().unwrap();
     assert!(x[0] >= -0.3 && x[1] <= 0.3, "{x:?}");
-    assert!(y[0] >= 0.3 && y[1] <= 0.9, "{y:?}");
-    assert!(z[0] == map.zs[0] && z[1] <= -1.1, "{z:?}");
+    assert!(y[0] >= 0.15 && y[1] <= 1.0, "{y:?}");
+    assert!(z[0] == map.zs[0] && z[1] <= -1.0, "{z:?}");
     // Refused goals name the binding joint where a limit binds.
     assert!(
         map.cells

@@ -237,10 +237,13 @@ impl SlaveLaw for Push {
 
 #[test]
 fn every_failure_reason_can_happen() {
-    // Internal force: 3 cm of calibration error, no correction.
+    // Internal force: 2 cm of calibration error, no correction, a 150 N
+    // limit (the arms yield along the box at this layout: 3 cm squeeze it
+    // with about 300 N).
     let mut cfg = TransferConfig::default();
     cfg.slave.mode = SlaveMode::OpenLoop;
-    cfg.calibration_error = 0.03;
+    cfg.calibration_error = 0.02;
+    cfg.safety.max_internal_force = 150.0;
     assert!(matches!(
         failure_of(&cfg, None),
         FailureReason::InternalForceLimit { .. }
@@ -281,14 +284,14 @@ fn every_failure_reason_can_happen() {
         FailureReason::NonFinite { what } => assert_eq!(what, "slave law correction"),
         f => panic!("{f:?}"),
     }
-    // Joint limit: a law that walks the slave's hand down, the force and
-    // tilt limits out of the way (the box it drags down takes the master's
-    // wrist past a limit first).
+    // Joint limit: a law that walks the slave's hand up, the force and
+    // tilt limits out of the way (its wrist comes too close to its
+    // shoulder for joint 4, or the box it drags takes the master's there).
     let mut cfg = TransferConfig::default();
     cfg.safety.max_internal_force = 1e9;
     cfg.safety.grip_capacity = 1e9;
     cfg.safety.max_tilt_deg = 90.0;
-    match failure_of(&cfg, Some(Box::new(Push(Vec3::new(0.0, 0.0, -0.002))))) {
+    match failure_of(&cfg, Some(Box::new(Push(Vec3::new(0.0, 0.0, 0.002))))) {
         FailureReason::JointLimit { arm, joint, .. } => {
             eprintln!("joint limit: {arm} arm joint {joint}");
             assert!((1..=7).contains(&joint));
