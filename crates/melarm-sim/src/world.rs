@@ -508,6 +508,11 @@ impl World {
     /// Sets where an arm's servos head (clamped to the joint limits; the
     /// servos slew toward it at Table 1's rates).
     pub fn set_target(&mut self, side: Side, q: &Joints) {
+        self.set_target_over(side, q, self.interpolation);
+    }
+
+    /// As [`World::set_target`], the move taking at least `seconds`.
+    pub fn set_target_over(&mut self, side: Side, q: &Joints, seconds: f64) {
         let arm = &mut self.arms[arm_index(side)];
         let mut t = *q;
         if let Some(l) = arm.model.limits() {
@@ -522,7 +527,7 @@ impl World {
         // forward through the table before the elbow bends).
         let d = t - arm.command;
         let rates = arm.model.rates();
-        let time = (0..7).fold(self.interpolation, |m, i| m.max(d[i].abs() / rates[i]));
+        let time = (0..7).fold(seconds, |m, i| m.max(d[i].abs() / rates[i]));
         arm.ramp_rate = d / time;
         arm.target = t;
     }
@@ -1020,7 +1025,11 @@ fn build_arm(
             Some(bodies[2]),
         ),
         physics.insert_collider(
-            capsule(e, w, specs[3].0, LINK_RADIUS[1]).collision_groups(link_groups(side, true, p.link_colliders)),
+            capsule(e, w, specs[3].0, LINK_RADIUS[1]).collision_groups(link_groups(
+                side,
+                true,
+                p.link_colliders,
+            )),
             Some(bodies[3]),
         ),
         physics.insert_collider(

@@ -79,9 +79,9 @@ fn ideal_turns_every_disturbance_off() {
 }
 
 /// The heaviest box the default vises hold: 2 mu N = 180 N a hand, 360 N
-/// for both, 36.7 kg static. Measured on seed 0: 31 kg succeeds, 32-34 kg
-/// stop on the master's wrist actuator (joint 5, 25 N m), 35 kg and more
-/// slip. A 45 kg box slips well before any actuator saturates.
+/// for both, 36.7 kg static. Measured on seed 0: 33 kg succeeds, 35 kg and
+/// more slip (the carry's accelerations and the internal force take the
+/// rest). A 45 kg box slips before any actuator saturates.
 #[test]
 fn a_box_heavier_than_the_grip_holds_slips_and_the_slip_sensors_see_it() {
     let mut cfg = TransferConfig {

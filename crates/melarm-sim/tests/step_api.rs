@@ -296,9 +296,9 @@ fn every_failure_reason_can_happen() {
         FailureReason::NonFinite { what } => assert_eq!(what, "slave law correction"),
         f => panic!("{f:?}"),
     }
-    // Joint limit: a law that walks the slave's hand down, the force and
-    // tilt limits out of the way (the box it drags down takes the master's
-    // wrist past a limit first).
+    // Joint limit: a law that walks the slave's hand up, the force and
+    // tilt limits out of the way (its wrist comes too close to its
+    // shoulder for joint 4, or the box it drags takes the master's there).
     let mut cfg = TransferConfig::default();
     cfg.safety.max_internal_force = 1e9;
     cfg.servo.torque_limit = [1e6; 7];
@@ -307,7 +307,7 @@ fn every_failure_reason_can_happen() {
     cfg.grip.slip_distance = 1.0;
     cfg.grip.slip_angle = 1.0;
     cfg.safety.max_tilt_deg = 90.0;
-    match failure_of(&cfg, Some(Box::new(Push(Vec3::new(0.0, 0.0, -0.002))))) {
+    match failure_of(&cfg, Some(Box::new(Push(Vec3::new(0.0, 0.0, 0.002))))) {
         FailureReason::JointLimit { arm, joint, .. } => {
             eprintln!("joint limit: {arm} arm joint {joint}");
             assert!((1..=7).contains(&joint));

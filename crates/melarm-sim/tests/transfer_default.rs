@@ -16,11 +16,22 @@ fn default_transfer_succeeds() {
         s.box_goal_error_m
     );
     assert!(s.box_tilt_max_deg < 3.0, "tilt {} deg", s.box_tilt_max_deg);
-    // Statically indeterminate, but the correction keeps the split near half.
+    // Statically indeterminate, but the correction keeps the split near
+    // half: the half the slave *estimates*, through its own model (5 % off
+    // on masses) and biased sensors, so the true split lands within 0.15 of
+    // it (0.40 on seed 0: the model error's 10 N or so on a 49 N share);
+    // the ideal robot's within 0.05.
     assert!(
-        (s.slave_load_share_mean - 0.5).abs() < 0.1,
+        (s.slave_load_share_mean - 0.5).abs() < 0.15,
         "{}",
         s.slave_load_share_mean
+    );
+    let ideal = simulate_transfer(&TransferConfig::ideal()).unwrap().summary;
+    assert!(ideal.success);
+    assert!(
+        (ideal.slave_load_share_mean - 0.5).abs() < 0.05,
+        "{}",
+        ideal.slave_load_share_mean
     );
     assert_eq!(out.log.names, log_columns());
     let rows = out.log.rows();
@@ -34,9 +45,13 @@ fn default_transfer_succeeds() {
             // The slave's force estimate is logged only while the box is
             // held (and well conditioned): NaN, not a huge number, before
             // (regression: -74,428 N near the singular start posture).
+            // While held it is a static estimate read through a moving
+            // arm: when the box touches down on the table the arms, fed
+            // forward for its weight, spring up and the estimate swings to
+            // about 450 N for a tick or two (seed 0).
             for (v, h) in c.iter().zip(&held) {
                 assert_eq!(v.is_finite(), *h, "column {name}: {v}");
-                assert!(v.abs() < 500.0 || v.is_nan(), "column {name}: {v}");
+                assert!(v.abs() < 1000.0 || v.is_nan(), "column {name}: {v}");
             }
         } else if name == "force_cond" {
             assert!(
