@@ -19,7 +19,7 @@ use serde::Serialize;
 use crate::config::{SlaveMode, TransferConfig};
 use crate::error::SimError;
 use crate::log::LogRow;
-use crate::summary::{FailureReason, TransferOutcome};
+use crate::summary::{FailureReason, TransferOutcome, TransferSummary};
 use crate::teleop::{TargetReader, TeleopEnd, drive};
 use crate::transfer::Transfer;
 
@@ -541,7 +541,21 @@ impl LogWriter {
     }
 }
 
-fn report(outcome: &TransferOutcome, log_path: &Path, summary_path: &Path, command: &str) {
+/// The configuration with every disturbance off, to tell whether a run was
+/// the ideal robot.
+fn ideal_of(c: &TransferConfig) -> TransferConfig {
+    let mut i = *c;
+    i.make_ideal();
+    i
+}
+
+fn report(
+    outcome: &TransferOutcome,
+    baseline: Option<&TransferSummary>,
+    log_path: &Path,
+    summary_path: &Path,
+    command: &str,
+) {
     let s = &outcome.summary;
     println!(
         "melarm {command}: {} (phase reached: {})",
@@ -556,12 +570,32 @@ fn report(outcome: &TransferOutcome, log_path: &Path, summary_path: &Path, comma
         s.box_goal_error_m * 1e3,
         s.box_tilt_max_deg
     );
+    let c = &s.config;
+    println!(
+        "  disturbances: calibration error {:.1} mm, model error {:.0} % (masses, centres of gravity), \
+         torque noise {} N m, bias {} N m, gain error {:.0} %, encoder offset {} mrad{}",
+        c.calibration_error * 1e3,
+        c.model_error.mass.max(c.model_error.com) * 100.0,
+        Short(c.sensors.torque_noise),
+        Short(c.sensors.torque_bias),
+        c.sensors.torque_gain_error * 100.0,
+        Short(c.sensors.encoder_offset * 1e3),
+        if *c == ideal_of(c) { " (ideal)" } else { "" }
+    );
     println!(
         "  internal force ({} slave): peak {:.1} N, rms {:.1} N",
         s.slave.name(),
         s.internal_force_peak_n,
         s.internal_force_rms_n
     );
+    if let Some(b) = baseline {
+        println!(
+            "  without correction (open-loop slave, same seed and disturbances): peak {:.1} N, rms {:.1} N{}",
+            b.internal_force_peak_n,
+            b.internal_force_rms_n,
+            if b.success { "" } else { " (that run failed)" }
+        );
+    }
     if !s.events.is_empty() {
         println!(
             "  {} streamed target(s) refused (see summary events)",
@@ -606,7 +640,23 @@ fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
     let summary_path = a.run.out.join("summary.json");
     write_summary(&outcome, &summary_path)?;
     if !a.run.quiet {
-        report(&outcome, &log_path, &summary_path, "transfer");
+        // The paper's point on this very run: the same seed and
+        // disturbances without any correction (printed only; `--slave
+        // open-loop` writes that run's own files).
+        let baseline = (cfg.slave.mode != SlaveMode::OpenLoop)
+            .then(|| {
+                let mut b = cfg;
+                b.slave.mode = SlaveMode::OpenLoop;
+                crate::transfer::simulate_transfer(&b).ok()
+            })
+            .flatten();
+        report(
+            &outcome,
+            baseline.as_ref().map(|o| &o.summary),
+            &log_path,
+            &summary_path,
+            "transfer",
+        );
     }
     Ok(if outcome.summary.success { 0 } else { 1 })
 }
@@ -656,7 +706,7 @@ fn run_teleop(a: &TeleopArgs) -> Result<i32, SimError> {
         );
     }
     if !a.run.quiet {
-        report(&outcome, &log_path, &summary_path, "teleop");
+        report(&outcome, None, &log_path, &summary_path, "teleop");
     }
     Ok(match end {
         TeleopEnd::BadInput => 2,
