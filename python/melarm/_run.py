@@ -132,7 +132,11 @@ class Run:
     ``hold`` (1 while the master holds on a refused target) and
     ``force_cond`` (the condition number of the slave's force estimate;
     ``force_est`` is NaN while the hand holds nothing or the estimate is
-    ill-conditioned). ``phase`` holds integer codes into ``phase_names``.
+    ill-conditioned); ``sat_right``, ``sat_left`` (n, 7: 1 where an actuator
+    is at its torque limit), ``slip_right``, ``slip_left`` (the pads' slip
+    sensors, m) and ``contact_right``, ``contact_left`` (what each arm's
+    links touch, ground truth: bit 1 the table, 2 the box, 4 the other
+    arm). ``phase`` holds integer codes into ``phase_names``.
     """
 
     t: _F64
@@ -149,6 +153,12 @@ class Run:
     target: _F64 | None = None
     hold: _F64 | None = None
     force_cond: _F64 | None = None
+    sat_right: _F64 | None = None
+    sat_left: _F64 | None = None
+    slip_right: _F64 | None = None
+    slip_left: _F64 | None = None
+    contact_right: _F64 | None = None
+    contact_left: _F64 | None = None
     summary: dict[str, Any] = field(default_factory=dict)
     phase_names: tuple[str, ...] = PHASES
     #: Columns the loader did not map, by name.
@@ -215,6 +225,17 @@ _GROUPS: tuple[tuple[str, int, tuple[str, ...], tuple[tuple[str, ...], ...]], ..
     ("internal", 3, ("internal_force", "internal", "f_int"), (_XYZ,)),
     ("tau_right", 7, ("tau_right", "tauright", "tau_r", "right_tau", "torque_right"), ()),
     ("target", 3, ("target",), (_XYZ,)),
+    ("sat_right", 7, ("sat_right",), ()),
+    ("sat_left", 7, ("sat_left",), ()),
+)
+#: Optional one-column quantities (field, accepted names).
+_SCALARS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("hold", ("hold",)),
+    ("force_cond", ("force_cond", "force_condition")),
+    ("slip_right", ("slip_right",)),
+    ("slip_left", ("slip_left",)),
+    ("contact_right", ("contact_right",)),
+    ("contact_left", ("contact_left",)),
 )
 _REQUIRED = ("t", "phase", "q_right", "q_left", "tau_left", "force_est", "correction", "box_pos", "box_rpy")
 
@@ -306,15 +327,15 @@ def _run_from_columns(
     used: set[str] = set()
     missing: list[str] = []
 
+    optional = {k for k, _ in _SCALARS}
     for key, alts in (
         ("t", ("t", "time", "time_s", "t_s")),
         ("phase", ("phase", "phase_code")),
-        ("hold", ("hold",)),
-        ("force_cond", ("force_cond", "force_condition")),
+        *_SCALARS,
     ):
         hit = next((lower[a] for a in alts if a in lower), None)
         if hit is None:
-            if key not in ("hold", "force_cond"):
+            if key not in optional:
                 missing.append(key)
         else:
             data[key] = cols[hit]
@@ -362,12 +383,12 @@ def _run_from_columns(
         internal=data.get("internal"),
         tau_right=data.get("tau_right"),
         target=data.get("target"),
-        hold=None if "hold" not in data else np.asarray(data["hold"], dtype=float).reshape(-1),
-        force_cond=(
-            None
-            if "force_cond" not in data
-            else np.asarray(data["force_cond"], dtype=float).reshape(-1)
-        ),
+        sat_right=data.get("sat_right"),
+        sat_left=data.get("sat_left"),
+        **{
+            k: None if k not in data else np.asarray(data[k], dtype=float).reshape(-1)
+            for k in optional
+        },
         summary=dict(summary or {}),
         phase_names=phase_names,
         extra=extra,

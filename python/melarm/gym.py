@@ -35,14 +35,18 @@ registers the environment as ``"melarm/TeleopTransfer-v0"``::
 - **Observation**: the sensors only, a ``Dict`` of float64 ``Box`` spaces:
   ``"t"`` () s; ``"q_right"``, ``"q_left"`` (7,) joint encoders, rad;
   ``"tau_right"``, ``"tau_left"`` (7,) joint torque sensors, N m (with the
-  configured noise); ``"tactile"`` (2,) pad forces, N; ``"gripped"`` (2,)
-  1.0 where a vise is closed. The slave's own correction is not in it (it
+  configured noise, bias and gain error); ``"tactile"`` (2,) pad forces,
+  N; ``"gripped"`` (2,) 1.0 where a vise is closed; ``"slip"`` (2,) m and
+  ``"slip_angle"`` (2,) rad, the pads' slip sensors; ``"saturated"`` (2, 7)
+  1.0 where an actuator is at its torque limit. The slave's own correction
+  is not in it (it
   runs inside the transfer with its law, ``slave=``).
 - **Reward**: minus the magnitude of the internal force squeezing or
   stretching the box, N (ground truth, :attr:`melarm.Transfer.internal_force`,
   used for the reward only and reported in ``info``).
 - **Termination**: the transfer ended, which with streamed targets means it
-  stopped safely on a failure (force or joint limit, slip, tilt, timeout;
+  stopped safely on a failure (force or joint limit, slip, torque
+  saturation, collision, tilt, timeout;
   ``info["failure"]`` says which). **Truncation**: after
   ``max_episode_steps`` steps (200 by default, 10 s). Through
   ``gymnasium.make`` the ``TimeLimit`` wrapper truncates instead (the
@@ -73,7 +77,10 @@ __all__ = ["ENV_ID", "OBSERVATION_KEYS", "TeleopTransferEnv"]
 ENV_ID = "melarm/TeleopTransfer-v0"
 
 #: The observation's keys: exactly those of :attr:`melarm.Transfer.observation`.
-OBSERVATION_KEYS = ("t", "q_right", "q_left", "tau_right", "tau_left", "tactile", "gripped")
+OBSERVATION_KEYS = (
+    "t", "q_right", "q_left", "tau_right", "tau_left", "tactile", "gripped", "slip", "slip_angle",
+    "saturated",
+)
 
 
 def _box(low: float, high: float, shape: tuple[int, ...]) -> spaces.Box:
@@ -94,7 +101,8 @@ class TeleopTransferEnv(gymnasium.Env):  # type: ignore[type-arg]
             for a 3D replay).
         **transfer_kwargs: keyword arguments of :class:`melarm.Transfer`
             (``goal``, ``slave``, ``calibration_error``, ``sensor_noise``,
-            ``box_mass``, ``duration``) except ``seed``, which comes from
+            ``box_mass``, ``duration``, ``sensor_bias``, ``model_error``,
+            ``physics_hz``, ``ideal``) except ``seed``, which comes from
             ``reset``. They are checked here, by planning one transfer.
 
     Attributes:
@@ -150,6 +158,9 @@ class TeleopTransferEnv(gymnasium.Env):  # type: ignore[type-arg]
                 "tau_left": _box(-inf, inf, (7,)),
                 "tactile": _box(0.0, inf, (2,)),
                 "gripped": _box(0.0, 1.0, (2,)),
+                "slip": _box(0.0, inf, (2,)),
+                "slip_angle": _box(0.0, math.pi, (2,)),
+                "saturated": _box(0.0, 1.0, (2, 7)),
             }
         )
         self.transfer: melarm.Transfer | None = None

@@ -100,7 +100,8 @@ def test_summary_has_every_key_and_the_parameters(default: melarm.TransferResult
     # The defaults are the command line's: the layout's goal, 60 s, 10 kg.
     assert s["goal"] == pytest.approx([0.0, 0.6, -1.25])
     assert s["slave"] == "secant"
-    assert s["calibration_error"] == 0.0 and s["sensor_noise"] == 0.0
+    # The realistic robot by default: 5 mm calibration error, 0.5 N m noise.
+    assert s["calibration_error"] == 0.005 and s["sensor_noise"] == 0.5
     assert s["box_mass"] == 10.0 and s["seed"] == 0 and s["duration"] == 60.0
     assert s["config"]["goal"] == s["goal"]
     assert s["log_rows"] == len(default.log["t"])
@@ -180,8 +181,10 @@ def test_refused_goal_raises_goal_refused_error() -> None:
 def test_a_goal_beyond_reach_is_refused_for_what_it_is() -> None:
     # Regression: (5, 5, 5) was blamed on "joint 4 at a point 3 mm from the
     # start"; the goal is simply out of reach.
+    # The ideal robot: its reach is Table 1's (the default robot's model of
+    # itself is 0.1 % off in length).
     with pytest.raises(melarm.GoalRefusedError) as info:
-        melarm.simulate_transfer(goal=(5.0, 5.0, 5.0))
+        melarm.simulate_transfer(goal=(5.0, 5.0, 5.0), ideal=True)
     e = info.value
     assert e.kind == "out-of-reach" and e.arm == "right" and e.joint is None
     assert e.reach == pytest.approx(1.18)
@@ -395,3 +398,44 @@ def test_cli_main_in_process_returns_the_exit_code() -> None:
     assert melarm.cli_main(["fk", "0,0,0,0,0,0,0"]) == 0
     # A program name in front is now an unknown command.
     assert melarm.cli_main(["melarm", "--version"]) == 2
+
+
+def test_the_disturbance_arguments_reach_the_config() -> None:
+    # The default is the realistic robot; ideal=True turns every
+    # disturbance off, and the arguments given apply on top.
+    real = melarm.Transfer().config
+    assert real["calibration_error"] == 0.005 and real["model_error"]["mass"] == 0.05
+    assert real["sensors"]["torque_bias"] == 0.5 and real["physics"]["dt"] == 1 / 480
+    ideal = melarm.Transfer(ideal=True).config
+    assert ideal["calibration_error"] == 0.0 and ideal["model_error"]["mass"] == 0.0
+    assert ideal["sensors"]["torque_noise"] == 0.0 and ideal["sensors"]["encoder_offset"] == 0.0
+    c = melarm.Transfer(
+        ideal=True, sensor_bias=1.0, model_error=0.02, physics_hz=960, calibration_error=0.002
+    ).config
+    assert c["sensors"]["torque_bias"] == 1.0 and c["physics"]["dt"] == 1 / 960
+    assert c["model_error"] == {"mass": 0.02, "com": 0.02, "length": 0.02}
+    assert c["calibration_error"] == 0.002 and c["sensors"]["torque_noise"] == 0.0
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"physics_hz": 1000.0}, "physics_hz"),
+        ({"physics_hz": -1.0}, "physics_hz"),
+        ({"model_error": 0.7}, "model_error"),
+        ({"sensor_bias": -0.1}, "sensor_bias"),
+    ],
+)
+def test_bad_disturbances_name_the_argument(kwargs: dict[str, Any], name: str) -> None:
+    with pytest.raises(melarm.InvalidParameterError) as info:
+        melarm.simulate_transfer(**kwargs)
+    assert info.value.name == name, info.value
+    assert isinstance(info.value, ValueError)
+
+
+def test_a_box_too_heavy_for_the_vises_slips_as_the_pads_sense_it() -> None:
+    r = melarm.simulate_transfer(box_mass=45.0)
+    assert not r.success
+    assert r.summary["failure"]["kind"] == "grip_slip"
+    assert r.summary["failure"]["slip_m"] > 0.005
+    assert np.nanmax(r.log["slip_left"]) > 0.005

@@ -24,7 +24,10 @@ KW: dict[str, Any] = dict(calibration_error=0.005, sensor_noise=0.5)
 #: Not deterministic.
 WALL_CLOCK_KEYS = ("wall_time_s", "real_time_factor")
 #: What a controller may see: exactly these keys.
-SENSOR_KEYS = {"t", "q_right", "q_left", "tau_right", "tau_left", "tactile", "gripped"}
+SENSOR_KEYS = {
+    "t", "q_right", "q_left", "tau_right", "tau_left", "tactile", "gripped", "slip", "slip_angle",
+    "saturated",
+}
 #: What a Python slave law is given.
 LAW_KEYS = SENSOR_KEYS | {"force_est", "correction", "period"}
 #: The box centre at the start in the default layout (robot frame, m).
