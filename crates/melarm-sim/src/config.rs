@@ -55,6 +55,21 @@
 //! remove. Gravity (and the expected box load) is fed forward from the core
 //! model, so the stiffness sets how the arms yield to *unexpected* loads
 //! without costing posture accuracy.
+//!
+//! # Realistic defaults
+//! The default robot is not ideal ([`TransferConfig::ideal`] is):
+//!
+//! | disturbance | default | why |
+//! |---|---|---|
+//! | calibration error (slave's shoulder offset) | 5 mm, direction from the seed | a hand-measured mounting |
+//! | model error (masses, centres of gravity) | 5 %, signs from the seed | links weighed with cabling and covers guessed |
+//! | model error (lengths) | 0.1 % | about 0.5 mm a link, a measured arm |
+//! | torque noise | 0.5 N m (1 sigma, white) | strain-gauge torsion bars |
+//! | torque bias | 0.5 N m (1 sigma, fixed per sensor) | zero drift |
+//! | torque gain error | 1 % (1 sigma, fixed per sensor) | calibration of the gauges |
+//! | torque quantisation | 0.01 N m | |
+//! | encoder offset | 0.2 mrad (1 sigma, fixed per joint) | homing |
+//! | encoder quantisation | 2 pi / 2^16 rad | 16-bit absolute encoders |
 
 use serde::{Deserialize, Serialize};
 
@@ -192,7 +207,13 @@ impl Default for ServoConfig {
 }
 
 /// The default actuator torque limits, N m (see
-/// [`ServoConfig::torque_limit`]).
+/// [`ServoConfig::torque_limit`]): 1.5 times the largest torque either arm
+/// reads over a whole ideal default transfer with a [`DESIGN_PAYLOAD`] box
+/// (joints 1-7: 170.8, 102.8, 23.8, 137.6, 20.6, 17.1, 37.3 N m), rounded
+/// up; joint 3 (upper-arm rotation) gets 60 instead of 36, because it
+/// carries little gravity but much of the internal force's moment, and the
+/// uncorrected squeeze of a 5 mm calibration error (the open-loop
+/// baseline) saturates it at 40.
 pub const DEFAULT_TORQUE_LIMIT: [f64; 7] = [260.0, 160.0, 60.0, 210.0, 35.0, 30.0, 60.0];
 
 /// The vises (see the world's module docs for the friction model).
@@ -304,9 +325,9 @@ pub struct PhysicsConfig {
     pub shoulder_body_inertia: f64,
     /// Mass of each intermediate shoulder body, kg, at the shoulder point,
     /// carved out of the upper arm's 81 kg (see [`crate::sim_arm_model`]).
-    /// Bodies much lighter than the load they pass on (an arm of 100 kg
-    /// hanging from 1 kg) leave the impulse solver with millimetres of
-    /// joint separation; 5 kg keeps it below a tenth of a millimetre.
+    /// (The multibody arms need no such mass for stiffness; the bodies
+    /// keep the masses the impulse-joint arms of earlier versions needed,
+    /// so that the inertia, which statics does not see, stays as it was.)
     pub shoulder_body_mass: f64,
     /// Inertia of each of the two intermediate wrist bodies, kg m^2.
     pub wrist_body_inertia: f64,

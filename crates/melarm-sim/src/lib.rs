@@ -30,7 +30,7 @@
 //!   rigid: with near-rigid joints a few millimetres of calibration error
 //!   would squeeze the box with unphysical thousands of newtons; with these
 //!   a 5 mm error gives internal forces of the order of the box weight.
-//! - **The weight split is statically indeterminate**: two hands welded to
+//! - **The weight split is statically indeterminate**: two hands gripping
 //!   one box share its weight in a ratio set by the arms' stiffness, not by
 //!   statics. The slave expects [`SlaveConfig::load_share`] (default half)
 //!   and its correction drives the split there; the summary reports the
@@ -44,19 +44,36 @@
 //!   while a run goes on, a commanded posture keeps as much of the margin
 //!   as its target allows, so a force correction that eats into it is not
 //!   a failure.
-//! - **Torque readings** come from rapier's motor impulses of the last
-//!   sub-step; one sub-step per step (720 Hz) keeps them honest while the
-//!   joints move.
+//! - **Arms** are reduced-coordinate multibodies with implicit
+//!   series-elastic servos: the chain cannot separate and its stiffness
+//!   does not depend on solver iterations, so results converge with the
+//!   physics rate (480 Hz default; within 5 % at 960 and 1920 Hz, tested).
+//! - **Torque readings** are the actuator torque the integrator applied
+//!   (the servo spring's deflection), with each sensor's fixed bias and
+//!   gain error, noise and quantisation. Encoders have an offset and 16-bit
+//!   quantisation. The controllers' arm models are wrong by the configured
+//!   [`ModelError`] (5 % on masses and centres of gravity by default).
+//! - **Actuators saturate** at [`ServoConfig::torque_limit`] (about 1.5x
+//!   the static torques with a [`DESIGN_PAYLOAD`] box); sustained
+//!   saturation stops a run (`torque_saturation`).
+//! - **The grip holds by friction**: a vise clamps with a bounded force,
+//!   Coulomb friction caps what it carries (the friction circle, torsion
+//!   and tilt), and the box slides in the hand beyond that; the pads' slip
+//!   sensors see it (`grip_slip`), not a ground-truth threshold.
+//! - **Every link collides** with the table, the box and the other arm;
+//!   a touch that persists past a debounce stops a run (`collision`).
+//! - **The default run is a realistic robot** (every disturbance on);
+//!   [`TransferConfig::ideal`] (`--ideal`) turns them off.
 //! - **Force estimation**: the default estimator fits force and moment at
-//!   the hand together ([`estimate_wrench`]) because the welded grips also
+//!   the hand together ([`estimate_wrench`]) because the vises also
 //!   exchange moments, which melarm-core's force-only fit
 //!   ([`melarm_core::estimate_force`], selectable) reads as force.
 //!
 //! ## The shape
 //! - `World` (private): the rapier physics, servos and raw sensors.
 //! - [`Sensors`]: a snapshot of what the robot can measure (encoders,
-//!   torque sensors with their noise, tactile pads): the only input a
-//!   controller gets. [`Truth`]: box pose, grip and internal forces, for
+//!   torque sensors with their errors, tactile pads, slip sensors, which
+//!   actuators are saturated): the only input a controller gets. [`Truth`]: box pose, grip and internal forces, for
 //!   logs, metrics and the safety monitor only.
 //! - Controllers: the master ([`master`]: planned path or streamed
 //!   targets) and the slave ([`slave`]) with its law behind the
