@@ -686,6 +686,18 @@ fn non_negative(name: &'static str, v: f64) -> Result<(), SimError> {
     }
 }
 
+fn at_least_one(name: &'static str, n: usize) -> Result<(), SimError> {
+    if n >= 1 {
+        Ok(())
+    } else {
+        Err(SimError::InvalidParameter {
+            name,
+            value: n as f64,
+            reason: "must be at least 1",
+        })
+    }
+}
+
 /// Steps of the physics rate per tick of a task at `rate`.
 pub(crate) fn steps_per_tick(name: &'static str, dt: f64, rate: f64) -> Result<u64, SimError> {
     positive(name, rate)?;
@@ -768,13 +780,7 @@ impl TransferConfig {
         non_negative("servo.damping_time", self.servo.damping_time)?;
         let p = &self.physics;
         positive("physics.dt", p.dt)?;
-        if p.solver_iterations == 0 {
-            return Err(SimError::InvalidParameter {
-                name: "physics.solver_iterations",
-                value: 0.0,
-                reason: "must be at least 1",
-            });
-        }
+        at_least_one("physics.solver_iterations", p.solver_iterations)?;
         positive("physics.shoulder_body_inertia", p.shoulder_body_inertia)?;
         positive("physics.shoulder_body_mass", p.shoulder_body_mass)?;
         positive("physics.wrist_body_inertia", p.wrist_body_inertia)?;
@@ -804,13 +810,7 @@ impl TransferConfig {
         for &t in &self.servo.torque_limit {
             positive("servo.torque_limit", t)?;
         }
-        if p.pgs_iterations == 0 {
-            return Err(SimError::InvalidParameter {
-                name: "physics.pgs_iterations",
-                value: 0.0,
-                reason: "must be at least 1",
-            });
-        }
+        at_least_one("physics.pgs_iterations", p.pgs_iterations)?;
         let g = &self.grip;
         positive("grip.clamp_force", g.clamp_force)?;
         positive("grip.friction", g.friction)?;
