@@ -557,21 +557,27 @@ fn report(
     command: &str,
 ) {
     let s = &outcome.summary;
-    println!(
+    // A closed pipe (`melarm transfer | head`) ends the report quietly,
+    // not in a panic: the files are written already.
+    let mut o = std::io::stdout().lock();
+    let _ = writeln!(
+        o,
         "melarm {command}: {} (phase reached: {})",
         if s.success { "success" } else { "FAILED" },
         s.phase_reached.name()
     );
     if let Some(r) = &s.failure_reason {
-        println!("  reason: {r}");
+        let _ = writeln!(o, "  reason: {r}");
     }
-    println!(
+    let _ = writeln!(
+        o,
         "  box: {:.1} mm from the goal, tilt max {:.2} deg",
         s.box_goal_error_m * 1e3,
         s.box_tilt_max_deg
     );
     let c = &s.config;
-    println!(
+    let _ = writeln!(
+        o,
         "  disturbances: calibration error {:.1} mm, model error {:.0} % (masses, centres of gravity), \
          torque noise {} N m, bias {} N m, gain error {:.0} %, encoder offset {} mrad{}",
         c.calibration_error * 1e3,
@@ -582,14 +588,16 @@ fn report(
         Short(c.sensors.encoder_offset * 1e3),
         if *c == ideal_of(c) { " (ideal)" } else { "" }
     );
-    println!(
+    let _ = writeln!(
+        o,
         "  internal force ({} slave): peak {:.1} N, rms {:.1} N",
         s.slave.name(),
         s.internal_force_peak_n,
         s.internal_force_rms_n
     );
     if let Some(b) = baseline {
-        println!(
+        let _ = writeln!(
+            o,
             "  without correction (open-loop slave, same seed and disturbances): peak {:.1} N, rms {:.1} N{}",
             b.internal_force_peak_n,
             b.internal_force_rms_n,
@@ -597,16 +605,19 @@ fn report(
         );
     }
     if !s.events.is_empty() {
-        println!(
+        let _ = writeln!(
+            o,
             "  {} streamed target(s) refused (see summary events)",
             s.events.len()
         );
     }
-    println!(
+    let _ = writeln!(
+        o,
         "  simulated {:.1} s in {:.2} s ({:.0}x real time)",
         s.sim_time_s, s.wall_time_s, s.real_time_factor
     );
-    println!(
+    let _ = writeln!(
+        o,
         "  wrote {} ({} rows) and {}",
         log_path.display(),
         s.log_rows,

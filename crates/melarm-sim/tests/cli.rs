@@ -652,3 +652,24 @@ fn fk_text_shows_the_hand_rotation() {
         }
     }
 }
+
+#[test]
+fn a_closed_stdout_does_not_panic_the_report() {
+    // Regression: `melarm transfer | head -1` panicked in the report's
+    // println! once the pipe closed.
+    let out = tmp("pipe");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
+        .args(["transfer", "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Close the read end before the report is written.
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(out.join("summary.json").exists());
+}
