@@ -951,6 +951,62 @@ fn draw_errors(cfg: &TransferConfig, rng: &mut ChaCha8Rng) -> SensorErrors {
     }
 }
 
+/// The link capsules (upper arm, forearm, hand) and the tactile pad of one
+/// arm built at home, `points` its `[S, E, W, H]` in R and `coms` its
+/// bodies' centres of mass; `on` false leaves the capsules colliding with
+/// nothing ([`crate::PhysicsConfig::link_colliders`]).
+fn colliders(
+    physics: &mut PhysicsWorld,
+    side: Side,
+    points: [Vec3; 4],
+    coms: &[Vec3; 7],
+    bodies: &[RigidBodyHandle; 7],
+    on: bool,
+) -> ([ColliderHandle; 3], ColliderHandle) {
+    let [s, e, w, hpt] = points;
+    // Link capsules, in each link body's frame (parallel to R at home).
+    let capsule = |a: Vec3, b: Vec3, com: Vec3, r: f64| {
+        ColliderBuilder::capsule_from_endpoints(gv(&(a - com)), gv(&(b - com)), r)
+            .density(0.0)
+            .friction(0.5)
+    };
+    let down = Vec3::new(0.0, 0.0, -1.0);
+    let links = [
+        physics.insert_collider(
+            capsule(s + down * LINK_RADIUS[0], e, coms[2], LINK_RADIUS[0])
+                .collision_groups(link_groups(side, true, on)),
+            Some(bodies[2]),
+        ),
+        physics.insert_collider(
+            capsule(e, w, coms[3], LINK_RADIUS[1]).collision_groups(link_groups(side, true, on)),
+            Some(bodies[3]),
+        ),
+        physics.insert_collider(
+            capsule(w, hpt - down * HAND_CAPSULE_SHORT, coms[6], LINK_RADIUS[2])
+                .collision_groups(link_groups(side, false, on)),
+            Some(bodies[6]),
+        ),
+    ];
+    // The pad: its inner face is the prehension point, facing the box (the
+    // box lies on the hand's -x side for the right hand, +x for the left).
+    let out = match side {
+        Side::Right => 1.0,
+        Side::Left => -1.0,
+    };
+    let pad_centre = hpt + Vec3::new(out * 0.5 * PAD_THICKNESS, 0.0, 0.0);
+    let hand_com = coms[6];
+    let pad = physics.insert_collider(
+        ColliderBuilder::cuboid(0.5 * PAD_THICKNESS, PAD_HALF_SIDE, PAD_HALF_SIDE)
+            .translation(gv(&(pad_centre - hand_com)))
+            .density(0.0)
+            .friction(1.0)
+            .collision_groups(pad_groups()),
+        Some(bodies[6]),
+    );
+
+    (links, pad)
+}
+
 fn build_arm(
     physics: &mut PhysicsWorld,
     side: Side,
@@ -1011,54 +1067,16 @@ fn build_arm(
                 .can_sleep(false),
         );
     }
-    // Link capsules, in each link body's frame (parallel to R at home).
-    let capsule = |a: Vec3, b: Vec3, com: Vec3, r: f64| {
-        ColliderBuilder::capsule_from_endpoints(gv(&(a - com)), gv(&(b - com)), r)
-            .density(0.0)
-            .friction(0.5)
-    };
-    let down = Vec3::new(0.0, 0.0, -1.0);
-    let links = [
-        physics.insert_collider(
-            capsule(s + down * LINK_RADIUS[0], e, specs[2].0, LINK_RADIUS[0])
-                .collision_groups(link_groups(side, true, p.link_colliders)),
-            Some(bodies[2]),
-        ),
-        physics.insert_collider(
-            capsule(e, w, specs[3].0, LINK_RADIUS[1]).collision_groups(link_groups(
-                side,
-                true,
-                p.link_colliders,
-            )),
-            Some(bodies[3]),
-        ),
-        physics.insert_collider(
-            capsule(
-                w,
-                hpt - down * HAND_CAPSULE_SHORT,
-                specs[6].0,
-                LINK_RADIUS[2],
-            )
-            .collision_groups(link_groups(side, false, p.link_colliders)),
-            Some(bodies[6]),
-        ),
-    ];
-    // The pad: its inner face is the prehension point, facing the box (the
-    // box lies on the hand's -x side for the right hand, +x for the left).
-    let out = match side {
-        Side::Right => 1.0,
-        Side::Left => -1.0,
-    };
-    let pad_centre = hpt + Vec3::new(out * 0.5 * PAD_THICKNESS, 0.0, 0.0);
-    let hand_com = specs[6].0;
-    let pad = physics.insert_collider(
-        ColliderBuilder::cuboid(0.5 * PAD_THICKNESS, PAD_HALF_SIDE, PAD_HALF_SIDE)
-            .translation(gv(&(pad_centre - hand_com)))
-            .density(0.0)
-            .friction(1.0)
-            .collision_groups(pad_groups()),
-        Some(bodies[6]),
+    let coms: [Vec3; 7] = core::array::from_fn(|k| specs[k].0);
+    let (links, pad) = colliders(
+        physics,
+        side,
+        [s, e, w, hpt],
+        &coms,
+        &bodies,
+        p.link_colliders,
     );
+    let hand_com = coms[6];
 
     let limits = model.limits().copied();
     let mut joints = [MultibodyJointHandle::invalid(); 7];
