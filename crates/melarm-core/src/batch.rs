@@ -216,6 +216,116 @@ pub fn jacobian_into(
     first.map_or(Ok(()), Err)
 }
 
+/// Width of a [`fk_into`] row: elbow, wrist and hand points (3 each), then
+/// `C_e`, `C_w` and `C_h` (9 each, row-major).
+pub const POSE_ROW: usize = 36;
+
+/// [`crate::fk`] over flat rows: `out[i]` gets posture `q[i]`'s
+/// [`Pose`] as `[elbow(3), wrist(3), hand(3), C_e(9), C_w(9), C_h(9)]`,
+/// each rotation row-major (`C[3 * r + c]`), bit-for-bit the single call's,
+/// or NaN if that call fails.
+///
+/// # Errors
+/// As [`gravity_torques_into`].
+pub fn fk_into(
+    arm: &Arm,
+    q: &[[f64; 7]],
+    out: &mut [[f64; POSE_ROW]],
+) -> core::result::Result<(), BatchError> {
+    flat_len(q.len(), out.len())?;
+    let mut first = None;
+    for (i, (q, row)) in q.iter().zip(out.iter_mut()).enumerate() {
+        put_row(
+            &mut first,
+            i,
+            row,
+            crate::fk(arm, &Joints::from(*q)).map(|p| pose_row(&p)),
+        );
+    }
+    first.map_or(Ok(()), Err)
+}
+
+/// The [`POSE_ROW`] numbers of a pose.
+#[inline(always)]
+fn pose_row(p: &Pose) -> [f64; POSE_ROW] {
+    let mut r = [0.0; POSE_ROW];
+    r[0..3].copy_from_slice(p.elbow.as_slice());
+    r[3..6].copy_from_slice(p.wrist.as_slice());
+    r[6..9].copy_from_slice(p.hand.as_slice());
+    for (k, m) in [&p.elbow_rotation, &p.wrist_rotation, &p.hand_rotation]
+        .into_iter()
+        .enumerate()
+    {
+        for i in 0..3 {
+            for j in 0..3 {
+                r[9 + 9 * k + 3 * i + j] = m[(i, j)];
+            }
+        }
+    }
+    r
+}
+
+/// [`crate::external_torques`] over flat rows: `out[i]` gets the torques of
+/// force `force[i]` (N, shoulder frame) at the hand of posture `q[i]`,
+/// bit-for-bit the single call's, or NaN if that call fails.
+///
+/// # Errors
+/// As [`gravity_torques_into`]; [`Error::LengthMismatch`] also if
+/// `force.len() != q.len()`.
+pub fn external_torques_into(
+    arm: &Arm,
+    q: &[[f64; 7]],
+    force: &[[f64; 3]],
+    out: &mut [[f64; 7]],
+) -> core::result::Result<(), BatchError> {
+    same_len("force", q.len(), force.len()).map_err(|error| BatchError {
+        index: q.len().min(force.len()),
+        error,
+    })?;
+    flat_len(q.len(), out.len())?;
+    let mut first = None;
+    for (i, ((q, f), row)) in q.iter().zip(force).zip(out.iter_mut()).enumerate() {
+        let r = crate::external_torques(arm, &Joints::from(*q), &Vec3::from(*f));
+        put_row(&mut first, i, row, r.map(Into::into));
+    }
+    first.map_or(Ok(()), Err)
+}
+
+/// [`crate::ik`] over flat rows: `out[i]` gets the joints that put the
+/// `target` point at `positions[i]` with hand rotation `rotations[i]`
+/// (row-major, `R[3 * r + c]`), bit-for-bit the single call's, or NaN if
+/// that call fails.
+///
+/// # Errors
+/// As [`gravity_torques_into`] (each item's error as [`crate::ik`]);
+/// [`Error::LengthMismatch`] also if `rotations.len() != positions.len()`.
+pub fn ik_into(
+    arm: &Arm,
+    target: Target,
+    positions: &[[f64; 3]],
+    rotations: &[[f64; 9]],
+    swivel: Swivel,
+    out: &mut [[f64; 7]],
+) -> core::result::Result<(), BatchError> {
+    same_len("rotations", positions.len(), rotations.len()).map_err(|error| BatchError {
+        index: positions.len().min(rotations.len()),
+        error,
+    })?;
+    flat_len(positions.len(), out.len())?;
+    let mut first = None;
+    for (i, ((p, r), row)) in positions
+        .iter()
+        .zip(rotations)
+        .zip(out.iter_mut())
+        .enumerate()
+    {
+        let rot = Mat3::from_row_slice(r);
+        let s = crate::ik(arm, target, &Vec3::from(*p), &rot, swivel);
+        put_row(&mut first, i, row, s.map(|s| s.q.into()));
+    }
+    first.map_or(Ok(()), Err)
+}
+
 #[inline]
 fn same_len(what: &'static str, expected: usize, actual: usize) -> Result<()> {
     if expected == actual {
