@@ -6,9 +6,13 @@ mod common;
 
 use common::Rng;
 use melarm::batch::{
-    BatchError, LANES, gravity_torques_batch, gravity_torques_into, jacobian_batch, jacobian_into,
+    BatchError, gravity_torques_batch, gravity_torques_into, jacobian_batch, jacobian_into,
 };
 use melarm::{Arm, Error, Jacobian, JointLimits, Joints, Side};
+
+/// The widest SIMD group (AVX-512: 8 postures), so the shapes below cover
+/// every level's groups and remainders.
+const LANES: usize = 8;
 
 /// Postures covering every group shape: fast groups, groups with a bad
 /// item (NaN, infinity, an angle beyond the fast kernel's range), and a

@@ -10,20 +10,23 @@
 //!   onto both "raise on the first bad item" and "NaN for bad items"
 //!   without a per-item status array.
 //!
-//! The statics batches run [`LANES`] postures at a time: their 28 angles go
-//! through the vectorised sine/cosine kernel in one pass (no padding lane)
-//! and the rest of the work is laid out structure-of-arrays so that the
-//! compiler can pair postures in SIMD registers. Every item's arithmetic is
-//! the same as its single call's, so the results are bit-for-bit equal.
+//! The flat forms of FK, the gravity and external torques and the Jacobian
+//! (and the `*_batch` forms of the first three) put several postures in one
+//! SIMD vector: [`crate::simd::SimdLevel::current`] picks AVX-512 (8 a
+//! vector), AVX2 (4) or the portable build (4, in pairs of SSE2 vectors) at
+//! run time, and each `*_at` form takes the level explicitly. The kernels
+//! are the single calls' own code instantiated on vectors (see
+//! [`crate::simd`]), so every level gives the single calls' results bit for
+//! bit. A group holding an angle outside the fast sine/cosine range (or a
+//! NaN), and any item whose outputs come out non-finite, goes through the
+//! single call instead, which gives its exact result or error.
 
 use crate::ik::{IkSolution, Swivel, Target, WristSolution};
-use crate::kinematics::{Links, Pose, Trig};
-use crate::math::{fast_range, sin_cos_fast_n};
-use crate::statics::{ForceEstimate, gravity_right, jacobian_rows_right};
+use crate::kinematics::{Links, Pose, Trig, V3};
+use crate::math::{FAST_REDUCTION_LIMIT, sin_cos_lanes};
+use crate::simd::{Lanes, SimdLevel, dispatch};
+use crate::statics::{ForceEstimate, external_right, gravity_right, jacobian_rows_right};
 use crate::{Arm, Error, Jacobian, Joints, Mat3, Result, Side, Vec3};
-
-/// How many postures the statics batches process together.
-pub const LANES: usize = 4;
 
 /// The first failing item of a flat (`*_into`) batch call.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,63 +58,136 @@ fn flat_len(expected: usize, actual: usize) -> core::result::Result<(), BatchErr
     })
 }
 
-/// Runs a per-posture function over `n` postures, [`LANES`] at a time.
-///
-/// `lane` computes one posture's `W` outputs from its sines and cosines; it
-/// is the same code as the single call's, inlined into a loop over the
-/// lanes whose inputs and outputs are structure-of-arrays, so the compiler
-/// can vectorise it across postures. A group with any angle outside the
-/// fast kernel's range (including NaN) goes item by item through `single`,
-/// which gives the single call's result or error. `put(i, r)` receives the
-/// items in index order.
+/// Runs a kernel over `n` postures, `N` at a time, in structure-of-arrays
+/// form: `get(i)` gives item `i`'s seven angles and `E` further inputs,
+/// `kernel` computes the `W` outputs of `N` items from their sines and
+/// cosines (one [`Lanes`] value per quantity), and `put(i, r)` receives
+/// the items in index order. A group with an angle outside the fast kernel's
+/// range (including NaN and infinities) goes item by item through
+/// `single(i)`, as does any item whose outputs are not all finite and the
+/// `n % N` items at the end; `single` is the single call, which gives the
+/// exact result or error.
 // Index loops on purpose: the lane index addresses the structure-of-arrays
 // buffers, which is the layout the vectoriser needs.
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
-fn run_lanes<const W: usize>(
+fn run_kernel<const N: usize, const E: usize, const W: usize>(
     n: usize,
-    get: impl Fn(usize) -> [f64; 7],
-    lane: impl Fn(&Trig) -> [f64; W],
-    single: impl Fn(&[f64; 7]) -> Result<[f64; W]>,
-    mut put: impl FnMut(usize, Result<[f64; W]>),
+    get: &impl Fn(usize) -> ([f64; 7], [f64; E]),
+    kernel: &impl Fn(&Trig<Lanes<N>>, &[Lanes<N>; E]) -> [Lanes<N>; W],
+    single: &impl Fn(usize) -> Result<[f64; W]>,
+    put: &mut impl FnMut(usize, Result<[f64; W]>),
 ) {
-    let groups = n / LANES;
+    let groups = n / N;
     for g in 0..groups {
-        let base = g * LANES;
-        // x[j * LANES + l]: joint j of posture base + l.
-        let mut x = [0.0; 7 * LANES];
-        for l in 0..LANES {
-            let q = get(base + l);
+        let base = g * N;
+        // x[j].0[l]: joint j of posture base + l.
+        let mut x = [Lanes([0.0; N]); 7];
+        let mut e = [Lanes([0.0; N]); E];
+        let mut fast = true;
+        for l in 0..N {
+            let (q, extra) = get(base + l);
             for j in 0..7 {
-                x[j * LANES + l] = q[j];
+                x[j].0[l] = q[j];
+                fast &= q[j].abs() < FAST_REDUCTION_LIMIT;
+            }
+            for k in 0..E {
+                e[k].0[l] = extra[k];
             }
         }
-        if fast_range(&x) {
-            let (s, c) = sin_cos_fast_n(&x);
-            // y[k][l]: output k of posture base + l.
-            let mut y = [[0.0; LANES]; W];
-            for l in 0..LANES {
-                let t = Trig {
-                    s: core::array::from_fn(|j| s[j * LANES + l]),
-                    c: core::array::from_fn(|j| c[j * LANES + l]),
-                };
-                let v = lane(&t);
-                for k in 0..W {
-                    y[k][l] = v[k];
-                }
+        if !fast {
+            for l in 0..N {
+                put(base + l, single(base + l));
             }
-            for l in 0..LANES {
-                put(base + l, Ok(core::array::from_fn(|k| y[k][l])));
-            }
-        } else {
-            for l in 0..LANES {
-                put(base + l, single(&get(base + l)));
+            continue;
+        }
+        let mut t = Trig {
+            s: [Lanes([0.0; N]); 7],
+            c: [Lanes([0.0; N]); 7],
+        };
+        for j in 0..7 {
+            (t.s[j], t.c[j]) = sin_cos_lanes(x[j]);
+        }
+        let y = kernel(&t, &e);
+        for l in 0..N {
+            let row: [f64; W] = core::array::from_fn(|k| y[k].0[l]);
+            if row.iter().fold(true, |a, v| a & v.is_finite()) {
+                put(base + l, Ok(row));
+            } else {
+                put(base + l, single(base + l));
             }
         }
     }
-    for i in groups * LANES..n {
-        put(i, single(&get(i)));
+    for i in groups * N..n {
+        put(i, single(i));
     }
+}
+
+/// The kernel of [`fk_into`]: the pose rows of `N` postures.
+#[inline(always)]
+fn fk_kernel<const N: usize>(
+    arm: &Arm,
+) -> impl Fn(&Trig<Lanes<N>>, &[Lanes<N>; 0]) -> [Lanes<N>; POSE_ROW] + '_ {
+    #[inline(always)]
+    move |t, _| {
+        let l = Links::new(t);
+        let l = match arm.side() {
+            Side::Right => l,
+            Side::Left => l.mirrored(),
+        };
+        l.pose_row(&arm.lengths())
+    }
+}
+
+/// The kernel of [`gravity_torques_into`].
+#[inline(always)]
+fn gravity_kernel<const N: usize>(
+    arm: &Arm,
+) -> impl Fn(&Trig<Lanes<N>>, &[Lanes<N>; 0]) -> [Lanes<N>; 7] + '_ {
+    #[inline(always)]
+    move |t, _| gravity_right(arm, &Links::new(t))
+}
+
+/// The kernel of [`jacobian_into`] (row-major, the left arm's x row negated
+/// as [`crate::jacobian`] does).
+#[inline(always)]
+fn jacobian_kernel<const N: usize>(
+    arm: &Arm,
+) -> impl Fn(&Trig<Lanes<N>>, &[Lanes<N>; 0]) -> [Lanes<N>; 21] + '_ {
+    #[inline(always)]
+    move |t, _| {
+        let mut j = jacobian_rows_right(&arm.lengths(), &Links::new(t));
+        if arm.side() == Side::Left {
+            for v in &mut j[..7] {
+                *v = -*v;
+            }
+        }
+        j
+    }
+}
+
+/// The kernel of [`external_torques_into`]: the force arrives in the three
+/// extra inputs (mirrored for the left arm as [`crate::external_torques`]
+/// does).
+#[inline(always)]
+fn external_kernel<const N: usize>(
+    arm: &Arm,
+) -> impl Fn(&Trig<Lanes<N>>, &[Lanes<N>; 3]) -> [Lanes<N>; 7] + '_ {
+    #[inline(always)]
+    move |t, f| {
+        let f = V3::new(f[0], f[1], f[2]);
+        let f = match arm.side() {
+            Side::Right => f,
+            Side::Left => V3::new(-f.x, f.y, f.z),
+        };
+        external_right(&arm.lengths(), &Links::new(t), &f)
+    }
+}
+
+/// The rows of a single call's pose.
+#[inline(always)]
+fn fk_single(arm: &Arm, q: &[f64; 7]) -> Result<[f64; POSE_ROW]> {
+    crate::fk(arm, &Joints::from(*q)).map(|p| pose_row(&p))
 }
 
 /// Writes `r` into `row`, or NaN and the first error into `first`.
@@ -133,16 +209,6 @@ fn put_row<const W: usize>(
     }
 }
 
-#[inline(always)]
-fn gravity_lane(arm: &Arm) -> impl Fn(&Trig) -> [f64; 7] + '_ {
-    move |t| gravity_right(arm, &Links::new(t)).into()
-}
-
-#[inline(always)]
-fn gravity_single(arm: &Arm) -> impl Fn(&[f64; 7]) -> Result<[f64; 7]> + '_ {
-    move |q| crate::gravity_torques(arm, &Joints::from(*q)).map(Into::into)
-}
-
 /// Row-major `3 x 7` Jacobian of one posture (left arm mirrored), the
 /// numbers of [`crate::jacobian`].
 ///
@@ -162,7 +228,8 @@ fn jacobian_rows(arm: &Arm, q: &Joints) -> Result<[f64; 21]> {
 
 /// [`crate::gravity_torques`] over flat rows: `out[i]` gets the torques of
 /// posture `q[i]` (N m), bit-for-bit the single call's, or NaN if that call
-/// fails. Runs [`LANES`] postures at a time (see the module docs).
+/// fails. Several postures a SIMD vector, at
+/// [`SimdLevel::current`] (see the module docs).
 ///
 /// # Errors
 /// The first failing item (only [`Error::NonFinite`] for a NaN or infinite
@@ -184,22 +251,34 @@ pub fn gravity_torques_into(
     q: &[[f64; 7]],
     out: &mut [[f64; 7]],
 ) -> core::result::Result<(), BatchError> {
+    gravity_torques_into_at(SimdLevel::current(), arm, q, out)
+}
+
+/// [`gravity_torques_into`] at a given SIMD level (for tests and
+/// comparisons; a level the CPU lacks runs the portable code). Every level
+/// gives the same bits.
+///
+/// # Errors
+/// As [`gravity_torques_into`].
+pub fn gravity_torques_into_at(
+    level: SimdLevel,
+    arm: &Arm,
+    q: &[[f64; 7]],
+    out: &mut [[f64; 7]],
+) -> core::result::Result<(), BatchError> {
     flat_len(q.len(), out.len())?;
     let mut first = None;
-    run_lanes(
-        q.len(),
-        |i| q[i],
-        gravity_lane(arm),
-        gravity_single(arm),
-        |i, r| put_row(&mut first, i, &mut out[i], r),
-    );
+    let get = |i: usize| (q[i], []);
+    let single = |i: usize| crate::gravity_torques(arm, &Joints::from(q[i])).map(Into::into);
+    let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
+    dispatch!(level, N => run_kernel::<N, 0, 7>(q.len(), &get, &gravity_kernel::<N>(arm), &single, &mut put));
     first.map_or(Ok(()), Err)
 }
 
 /// [`crate::jacobian`] over flat rows: `out[i]` gets the `3 x 7` Jacobian
 /// of posture `q[i]` in row-major order (`out[i][7 * r + c]` is row `r`,
 /// column `c`, as numpy lays out a `(3, 7)` array), bit-for-bit the single
-/// call's, or NaN if that call fails.
+/// call's, or NaN if that call fails. Several postures a SIMD vector.
 ///
 /// # Errors
 /// As [`gravity_torques_into`].
@@ -208,11 +287,25 @@ pub fn jacobian_into(
     q: &[[f64; 7]],
     out: &mut [[f64; 21]],
 ) -> core::result::Result<(), BatchError> {
+    jacobian_into_at(SimdLevel::current(), arm, q, out)
+}
+
+/// [`jacobian_into`] at a given SIMD level.
+///
+/// # Errors
+/// As [`gravity_torques_into`].
+pub fn jacobian_into_at(
+    level: SimdLevel,
+    arm: &Arm,
+    q: &[[f64; 7]],
+    out: &mut [[f64; 21]],
+) -> core::result::Result<(), BatchError> {
     flat_len(q.len(), out.len())?;
     let mut first = None;
-    for (i, (q, row)) in q.iter().zip(out.iter_mut()).enumerate() {
-        put_row(&mut first, i, row, jacobian_rows(arm, &Joints::from(*q)));
-    }
+    let get = |i: usize| (q[i], []);
+    let single = |i: usize| jacobian_rows(arm, &Joints::from(q[i]));
+    let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
+    dispatch!(level, N => run_kernel::<N, 0, 21>(q.len(), &get, &jacobian_kernel::<N>(arm), &single, &mut put));
     first.map_or(Ok(()), Err)
 }
 
@@ -223,7 +316,7 @@ pub const POSE_ROW: usize = 36;
 /// [`crate::fk`] over flat rows: `out[i]` gets posture `q[i]`'s
 /// [`Pose`] as `[elbow(3), wrist(3), hand(3), C_e(9), C_w(9), C_h(9)]`,
 /// each rotation row-major (`C[3 * r + c]`), bit-for-bit the single call's,
-/// or NaN if that call fails.
+/// or NaN if that call fails. Several postures a SIMD vector.
 ///
 /// # Errors
 /// As [`gravity_torques_into`].
@@ -232,16 +325,25 @@ pub fn fk_into(
     q: &[[f64; 7]],
     out: &mut [[f64; POSE_ROW]],
 ) -> core::result::Result<(), BatchError> {
+    fk_into_at(SimdLevel::current(), arm, q, out)
+}
+
+/// [`fk_into`] at a given SIMD level.
+///
+/// # Errors
+/// As [`gravity_torques_into`].
+pub fn fk_into_at(
+    level: SimdLevel,
+    arm: &Arm,
+    q: &[[f64; 7]],
+    out: &mut [[f64; POSE_ROW]],
+) -> core::result::Result<(), BatchError> {
     flat_len(q.len(), out.len())?;
     let mut first = None;
-    for (i, (q, row)) in q.iter().zip(out.iter_mut()).enumerate() {
-        put_row(
-            &mut first,
-            i,
-            row,
-            crate::fk(arm, &Joints::from(*q)).map(|p| pose_row(&p)),
-        );
-    }
+    let get = |i: usize| (q[i], []);
+    let single = |i: usize| fk_single(arm, &q[i]);
+    let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
+    dispatch!(level, N => run_kernel::<N, 0, POSE_ROW>(q.len(), &get, &fk_kernel::<N>(arm), &single, &mut put));
     first.map_or(Ok(()), Err)
 }
 
@@ -267,12 +369,28 @@ fn pose_row(p: &Pose) -> [f64; POSE_ROW] {
 
 /// [`crate::external_torques`] over flat rows: `out[i]` gets the torques of
 /// force `force[i]` (N, shoulder frame) at the hand of posture `q[i]`,
-/// bit-for-bit the single call's, or NaN if that call fails.
+/// bit-for-bit the single call's, or NaN if that call fails. Several
+/// postures a SIMD vector.
 ///
 /// # Errors
-/// As [`gravity_torques_into`]; [`Error::LengthMismatch`] also if
+/// As [`gravity_torques_into`] (each item's error as
+/// [`crate::external_torques`]); [`Error::LengthMismatch`] also if
 /// `force.len() != q.len()`.
 pub fn external_torques_into(
+    arm: &Arm,
+    q: &[[f64; 7]],
+    force: &[[f64; 3]],
+    out: &mut [[f64; 7]],
+) -> core::result::Result<(), BatchError> {
+    external_torques_into_at(SimdLevel::current(), arm, q, force, out)
+}
+
+/// [`external_torques_into`] at a given SIMD level.
+///
+/// # Errors
+/// As [`external_torques_into`].
+pub fn external_torques_into_at(
+    level: SimdLevel,
     arm: &Arm,
     q: &[[f64; 7]],
     force: &[[f64; 3]],
@@ -284,10 +402,12 @@ pub fn external_torques_into(
     })?;
     flat_len(q.len(), out.len())?;
     let mut first = None;
-    for (i, ((q, f), row)) in q.iter().zip(force).zip(out.iter_mut()).enumerate() {
-        let r = crate::external_torques(arm, &Joints::from(*q), &Vec3::from(*f));
-        put_row(&mut first, i, row, r.map(Into::into));
-    }
+    let get = |i: usize| (q[i], force[i]);
+    let single = |i: usize| {
+        crate::external_torques(arm, &Joints::from(q[i]), &Vec3::from(force[i])).map(Into::into)
+    };
+    let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
+    dispatch!(level, N => run_kernel::<N, 3, 7>(q.len(), &get, &external_kernel::<N>(arm), &single, &mut put));
     first.map_or(Ok(()), Err)
 }
 
@@ -339,16 +459,33 @@ fn same_len(what: &'static str, expected: usize, actual: usize) -> Result<()> {
     }
 }
 
-/// [`crate::fk`] over a slice.
+/// [`crate::fk`] over a slice, several postures a SIMD vector (bit-for-bit
+/// the single calls' results).
 ///
 /// # Errors
 /// [`Error::LengthMismatch`] if `out.len() != q.len()`.
 pub fn fk_batch(arm: &Arm, q: &[Joints], out: &mut [Result<Pose>]) -> Result<()> {
     same_len("out", q.len(), out.len())?;
-    for (o, q) in out.iter_mut().zip(q) {
-        *o = crate::fk(arm, q);
-    }
+    let get = |i: usize| (q[i].into(), []);
+    let single = |i: usize| fk_single(arm, &q[i].into());
+    let mut put = |i: usize, r: Result<[f64; POSE_ROW]>| out[i] = r.map(|r| row_pose(&r));
+    dispatch!(SimdLevel::current(), N => run_kernel::<N, 0, POSE_ROW>(q.len(), &get, &fk_kernel::<N>(arm), &single, &mut put));
     Ok(())
+}
+
+/// The pose of a [`POSE_ROW`] row.
+#[inline(always)]
+fn row_pose(r: &[f64; POSE_ROW]) -> Pose {
+    let v = |k: usize| Vec3::new(r[k], r[k + 1], r[k + 2]);
+    let m = |k: usize| Mat3::from_row_slice(&r[k..k + 9]);
+    Pose {
+        elbow: v(0),
+        wrist: v(3),
+        hand: v(6),
+        elbow_rotation: m(9),
+        wrist_rotation: m(18),
+        hand_rotation: m(27),
+    }
 }
 
 /// [`crate::ik_wrist`] over a slice.
@@ -493,24 +630,22 @@ fn follow(
     Ok((end, j1 || j2))
 }
 
-/// [`crate::gravity_torques`] over a slice, [`LANES`] postures at a time
+/// [`crate::gravity_torques`] over a slice, several postures a SIMD vector
 /// (bit-for-bit the single calls' results).
 ///
 /// # Errors
 /// [`Error::LengthMismatch`] if `out.len() != q.len()`.
 pub fn gravity_torques_batch(arm: &Arm, q: &[Joints], out: &mut [Result<Joints>]) -> Result<()> {
     same_len("out", q.len(), out.len())?;
-    run_lanes(
-        q.len(),
-        |i| q[i].into(),
-        gravity_lane(arm),
-        gravity_single(arm),
-        |i, r| out[i] = r.map(Joints::from),
-    );
+    let get = |i: usize| (q[i].into(), []);
+    let single = |i: usize| crate::gravity_torques(arm, &q[i]).map(Into::into);
+    let mut put = |i: usize, r: Result<[f64; 7]>| out[i] = r.map(Joints::from);
+    dispatch!(SimdLevel::current(), N => run_kernel::<N, 0, 7>(q.len(), &get, &gravity_kernel::<N>(arm), &single, &mut put));
     Ok(())
 }
 
-/// [`crate::external_torques`] over slices of postures and forces.
+/// [`crate::external_torques`] over slices of postures and forces, several
+/// postures a SIMD vector (bit-for-bit the single calls' results).
 ///
 /// # Errors
 /// [`Error::LengthMismatch`] if the slices differ in length.
@@ -522,21 +657,24 @@ pub fn external_torques_batch(
 ) -> Result<()> {
     same_len("forces", q.len(), forces.len())?;
     same_len("out", q.len(), out.len())?;
-    for ((o, q), f) in out.iter_mut().zip(q).zip(forces) {
-        *o = crate::external_torques(arm, q, f);
-    }
+    let get = |i: usize| (q[i].into(), forces[i].into());
+    let single = |i: usize| crate::external_torques(arm, &q[i], &forces[i]).map(Into::into);
+    let mut put = |i: usize, r: Result<[f64; 7]>| out[i] = r.map(Joints::from);
+    dispatch!(SimdLevel::current(), N => run_kernel::<N, 3, 7>(q.len(), &get, &external_kernel::<N>(arm), &single, &mut put));
     Ok(())
 }
 
-/// [`crate::jacobian`] over a slice.
+/// [`crate::jacobian`] over a slice, several postures a SIMD vector
+/// (bit-for-bit the single calls' results).
 ///
 /// # Errors
 /// [`Error::LengthMismatch`] if `out.len() != q.len()`.
 pub fn jacobian_batch(arm: &Arm, q: &[Joints], out: &mut [Result<Jacobian>]) -> Result<()> {
     same_len("out", q.len(), out.len())?;
-    for (o, q) in out.iter_mut().zip(q) {
-        *o = crate::jacobian(arm, q);
-    }
+    let get = |i: usize| (q[i].into(), []);
+    let single = |i: usize| jacobian_rows(arm, &q[i]);
+    let mut put = |i: usize, r: Result<[f64; 21]>| out[i] = r.map(|j| Jacobian::from_row_slice(&j));
+    dispatch!(SimdLevel::current(), N => run_kernel::<N, 0, 21>(q.len(), &get, &jacobian_kernel::<N>(arm), &single, &mut put));
     Ok(())
 }
 

@@ -4,7 +4,11 @@ use crate::math::{
     fast_range, finite_joints, mirror_rotation, mirror_vector, sin_cos_fast_n, sin_cos_n,
 };
 use crate::model::{Arm, Side};
+use crate::simd::Real;
 use crate::{Joints, Mat3, Result, Vec3};
+
+/// A 3-vector of a kernel number type (`f64`, or one number per posture).
+pub(crate) type V3<T> = nalgebra::Vector3<T>;
 
 /// Where the arm is: the three rotation matrices of Eqs 1-3 and the three
 /// points of Eq 6, in the arm's own shoulder frame (S for the right arm, S'
@@ -42,9 +46,9 @@ pub struct JointAxes {
 /// Sines and cosines of the seven joint angles, from one padded
 /// eight-lane pass of the vectorised kernel (no remainder loop).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Trig {
-    pub s: [f64; 7],
-    pub c: [f64; 7],
+pub(crate) struct Trig<T = f64> {
+    pub s: [T; 7],
+    pub c: [T; 7],
 }
 
 impl Trig {
@@ -94,23 +98,23 @@ impl Trig {
 /// ones a caller does not read (gravity reads only x and y), where a
 /// `Mat3` product would be packed and shuffled as a whole.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Links {
+pub(crate) struct Links<T: Real = f64> {
     /// Columns of `C_e`.
-    pub e0: Vec3,
-    pub e1: Vec3,
-    pub e2: Vec3,
+    pub e0: V3<T>,
+    pub e1: V3<T>,
+    pub e2: V3<T>,
     /// Columns 1 and 2 of `C_w` (column 0 is `e0`).
-    pub w1: Vec3,
-    pub w2: Vec3,
+    pub w1: V3<T>,
+    pub w2: V3<T>,
     /// Columns of `C_h`; `h0` is also the axis of joint 7.
-    pub h0: Vec3,
-    pub h1: Vec3,
-    pub h2: Vec3,
+    pub h0: V3<T>,
+    pub h1: V3<T>,
+    pub h2: V3<T>,
     /// Axis of joint 6, `C_w Cz(t5) j`.
-    pub j6: Vec3,
+    pub j6: V3<T>,
     /// `(c1, s1)`: joint 2's axis is `(0, c1, s1)`.
-    pub c1: f64,
-    pub s1: f64,
+    pub c1: T,
+    pub s1: T,
 }
 
 /// Columns of `C_e = Cx(t1) Cy(t2) Cz(t3)` (Eq 1) and columns 1 and 2 of
@@ -118,20 +122,20 @@ pub(crate) struct Links {
 /// the sines and cosines of t1..t4 as scalar expressions. Shared by FK, the
 /// statics and IK (which has the sines and cosines without the angles).
 #[inline(always)]
-pub(crate) fn upper_frames(s: [f64; 4], c: [f64; 4]) -> [Vec3; 5] {
+pub(crate) fn upper_frames<T: Real>(s: [T; 4], c: [T; 4]) -> [V3<T>; 5] {
     let [s1, s2, s3, s4] = s;
     let [c1, c2, c3, c4] = c;
     let s1s2 = s1 * s2;
     let c1s2 = c1 * s2;
-    let e0 = Vec3::new(c2 * c3, c1 * s3 + s1s2 * c3, s1 * s3 - c1s2 * c3);
-    let e1 = Vec3::new(-c2 * s3, c1 * c3 - s1s2 * s3, s1 * c3 + c1s2 * s3);
-    let e2 = Vec3::new(s2, -s1 * c2, c1 * c2);
-    let w1 = Vec3::new(
+    let e0 = V3::new(c2 * c3, c1 * s3 + s1s2 * c3, s1 * s3 - c1s2 * c3);
+    let e1 = V3::new(-c2 * s3, c1 * c3 - s1s2 * s3, s1 * c3 + c1s2 * s3);
+    let e2 = V3::new(s2, -s1 * c2, c1 * c2);
+    let w1 = V3::new(
         e1.x * c4 + e2.x * s4,
         e1.y * c4 + e2.y * s4,
         e1.z * c4 + e2.z * s4,
     );
-    let w2 = Vec3::new(
+    let w2 = V3::new(
         e2.x * c4 - e1.x * s4,
         e2.y * c4 - e1.y * s4,
         e2.z * c4 - e1.z * s4,
@@ -139,9 +143,9 @@ pub(crate) fn upper_frames(s: [f64; 4], c: [f64; 4]) -> [Vec3; 5] {
     [e0, e1, e2, w1, w2]
 }
 
-impl Links {
+impl<T: Real> Links<T> {
     #[inline(always)]
-    pub(crate) fn new(t: &Trig) -> Links {
+    pub(crate) fn new(t: &Trig<T>) -> Links<T> {
         let [s1, _, _, _, s5, s6, s7] = t.s;
         let [c1, _, _, _, c5, c6, c7] = t.c;
         let [e0, e1, e2, w1, w2] = upper_frames(
@@ -154,14 +158,14 @@ impl Links {
         let a0 = [c5 * c6, s5 * c6, -s6];
         let a1 = [c5 * s6s7 - s5 * c7, s5 * s6s7 + c5 * c7, c6 * s7];
         let a2 = [c5 * s6c7 + s5 * s7, s5 * s6c7 - c5 * s7, c6 * c7];
-        let turn = |a: [f64; 3]| {
-            Vec3::new(
+        let turn = |a: [T; 3]| {
+            V3::new(
                 e0.x * a[0] + w1.x * a[1] + w2.x * a[2],
                 e0.y * a[0] + w1.y * a[1] + w2.y * a[2],
                 e0.z * a[0] + w1.z * a[1] + w2.z * a[2],
             )
         };
-        let j6 = Vec3::new(
+        let j6 = V3::new(
             w1.x * c5 - e0.x * s5,
             w1.y * c5 - e0.y * s5,
             w1.z * c5 - e0.z * s5,
@@ -184,34 +188,20 @@ impl Links {
     /// Elbow, wrist and prehension points (Eqs 5-6): every link lies along
     /// `-z` of its own frame.
     #[inline(always)]
-    pub(crate) fn points(&self, lengths: &[f64; 3]) -> (Vec3, Vec3, Vec3) {
-        let [l1, l2, l3] = *lengths;
-        let pe = Vec3::new(-l1 * self.e2.x, -l1 * self.e2.y, -l1 * self.e2.z);
-        let pw = Vec3::new(
+    pub(crate) fn points(&self, lengths: &[f64; 3]) -> (V3<T>, V3<T>, V3<T>) {
+        let [l1, l2, l3] = lengths.map(T::splat);
+        let pe = V3::new(-l1 * self.e2.x, -l1 * self.e2.y, -l1 * self.e2.z);
+        let pw = V3::new(
             pe.x - l2 * self.w2.x,
             pe.y - l2 * self.w2.y,
             pe.z - l2 * self.w2.z,
         );
-        let ph = Vec3::new(
+        let ph = V3::new(
             pw.x - l3 * self.h2.x,
             pw.y - l3 * self.h2.y,
             pw.z - l3 * self.h2.z,
         );
         (pe, pw, ph)
-    }
-
-    /// The seven joint axes (right arm).
-    #[inline(always)]
-    pub(crate) fn axes(&self) -> [Vec3; 7] {
-        [
-            Vec3::x(),
-            Vec3::new(0.0, self.c1, self.s1),
-            self.e2,
-            self.e0,
-            self.w2,
-            self.j6,
-            self.h0,
-        ]
     }
 
     /// The left arm's columns from the right arm's: `M C M` negates the x
@@ -220,9 +210,9 @@ impl Links {
     /// (Mirroring here, before the pose is built, keeps `fk` to one
     /// construction of its 216-byte result instead of a build and a copy.)
     #[inline(always)]
-    fn mirrored(&self) -> Links {
-        let col0 = |v: &Vec3| Vec3::new(v.x, -v.y, -v.z);
-        let col12 = |v: &Vec3| Vec3::new(-v.x, v.y, v.z);
+    pub(crate) fn mirrored(&self) -> Links<T> {
+        let col0 = |v: &V3<T>| V3::new(v.x, -v.y, -v.z);
+        let col12 = |v: &V3<T>| V3::new(-v.x, v.y, v.z);
         Links {
             e0: col0(&self.e0),
             e1: col12(&self.e1),
@@ -237,6 +227,49 @@ impl Links {
             c1: self.c1,
             s1: self.s1,
         }
+    }
+
+    /// The numbers of [`Links::pose`] as one flat row: elbow, wrist and
+    /// hand points, then `C_e`, `C_w` and `C_h`, each row-major (the layout
+    /// of [`crate::batch::fk_into`]). The same values as the pose's, read
+    /// from the same columns.
+    #[inline(always)]
+    pub(crate) fn pose_row(&self, lengths: &[f64; 3]) -> [T; 36] {
+        let (pe, pw, ph) = self.points(lengths);
+        let z = T::splat(0.0);
+        let mut r = [z; 36];
+        for i in 0..3 {
+            r[i] = pe[i];
+            r[3 + i] = pw[i];
+            r[6 + i] = ph[i];
+            let frames = [
+                [self.e0, self.e1, self.e2],
+                [self.e0, self.w1, self.w2],
+                [self.h0, self.h1, self.h2],
+            ];
+            for (k, cols) in frames.iter().enumerate() {
+                for (j, col) in cols.iter().enumerate() {
+                    r[9 + 9 * k + 3 * i + j] = col[i];
+                }
+            }
+        }
+        r
+    }
+}
+
+impl Links {
+    /// The seven joint axes (right arm).
+    #[inline(always)]
+    pub(crate) fn axes(&self) -> [Vec3; 7] {
+        [
+            Vec3::x(),
+            Vec3::new(0.0, self.c1, self.s1),
+            self.e2,
+            self.e0,
+            self.w2,
+            self.j6,
+            self.h0,
+        ]
     }
 
     /// The pose these columns describe (right arm, or left after

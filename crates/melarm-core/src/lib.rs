@@ -39,12 +39,18 @@
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 
+// `std` brings the compiler's square root (see `math::sqrt`) and, later,
+// run-time detection of the SIMD level.
+#[cfg(all(feature = "std", not(test)))]
+extern crate std;
+
 pub mod batch;
 mod error;
 mod ik;
 mod kinematics;
 mod math;
 mod model;
+pub mod simd;
 mod statics;
 mod swivel;
 pub mod transfer;

@@ -5,6 +5,7 @@
 // published minimax fits; the last few round away, which is harmless.
 #![allow(clippy::excessive_precision)]
 
+use crate::simd::Lanes;
 use crate::{Mat3, Vec3};
 
 // Fast scalar trigonometry. The chain, IK and statics spend most of their
@@ -19,7 +20,7 @@ const PIO2_2: f64 = 6.077_100_506_303_965_976_60e-11;
 const PIO2_3: f64 = 2.022_266_248_795_950_631_54e-21;
 const TWO_OVER_PI: f64 = core::f64::consts::FRAC_2_PI;
 /// Beyond this the fast reduction loses bits; libm's exact reduction takes over.
-const FAST_REDUCTION_LIMIT: f64 = 1.0e5;
+pub(crate) const FAST_REDUCTION_LIMIT: f64 = 1.0e5;
 
 const S1: f64 = -1.666_666_666_666_663_243_48e-01;
 const S2: f64 = 8.333_333_333_322_489_461_24e-03;
@@ -78,6 +79,18 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// [`sin_cos`] of `N` angles (one per posture) known to be in the fast
+/// range: one elementwise pass, which the compiler makes a vector loop.
+#[inline(always)]
+pub(crate) fn sin_cos_lanes<const N: usize>(x: Lanes<N>) -> (Lanes<N>, Lanes<N>) {
+    let mut s = [0.0; N];
+    let mut c = [0.0; N];
+    for i in 0..N {
+        (s[i], c[i]) = sin_cos_fast(x.0[i]);
+    }
+    (Lanes(s), Lanes(c))
+}
+
 /// Whether every angle of `x` is in the fast kernel's range (false for a
 /// NaN or an infinity, so this doubles as a finiteness test on the fast
 /// path).
@@ -116,9 +129,25 @@ pub(crate) fn sin_cos_n<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
     }
 }
 
+/// Square root, correctly rounded.
+///
+/// With `std`, the compiler's own square root (`vsqrtsd`, or `vsqrtpd` in a
+/// vectorised loop). Without it, `libm`'s, which on x86-64 is an inline-asm
+/// `sqrtsd`: opaque to the vectoriser, and in its legacy-SSE encoding.
+/// That encoding is what made `-C target-cpu=native` builds 2.6x slower in
+/// `estimate_force` (four `sqrtsd` took three quarters of its time): mixed
+/// into AVX-512 code that leaves the upper register halves dirty, each one
+/// waits on a merge with the whole register it writes.
 #[inline(always)]
 pub(crate) fn sqrt(x: f64) -> f64 {
-    libm::sqrt(x)
+    #[cfg(feature = "std")]
+    {
+        x.sqrt()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::sqrt(x)
+    }
 }
 
 const AT: [f64; 11] = [

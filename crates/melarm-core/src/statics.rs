@@ -8,8 +8,9 @@
 //! the "generalized gravity" `g(q)` of rigid-body libraries.
 
 use crate::error::{Error, Result, Singularity};
-use crate::kinematics::{Chain, Links, Trig};
+use crate::kinematics::{Chain, Links, Trig, V3};
 use crate::math::{atan2, finite_joints, finite3, mirror_vector, sin_cos, sqrt};
+use crate::simd::Real;
 
 const SQRT_3: f64 = 1.732_050_807_568_877_2;
 use crate::model::{Arm, Side};
@@ -26,21 +27,21 @@ use crate::{Jacobian, Joints, Vec3};
 /// `C = l3 lambda3 W3`, `B = l2 (lambda2 W2 + W3)`,
 /// `A = l1 (lambda1 W1 + W2 + W3)`. Then `T_i = j_i . m = j_x v_y - j_y v_x`.
 #[inline(always)]
-pub(crate) fn gravity_right(arm: &Arm, l: &Links) -> Joints {
+pub(crate) fn gravity_right<T: Real>(arm: &Arm, l: &Links<T>) -> [T; 7] {
     let [m1, m2, m3] = arm.masses();
     let [k1, k2, k3] = arm.com_ratios();
     let [l1, l2, l3] = arm.lengths();
     let g = arm.gravity();
     let (w1, w2, w3) = (m1 * g, m2 * g, m3 * g);
-    let ca = l1 * (k1 * w1 + w2 + w3);
-    let cb = l2 * (k2 * w2 + w3);
-    let cc = l3 * (k3 * w3);
+    let ca = T::splat(l1 * (k1 * w1 + w2 + w3));
+    let cb = T::splat(l2 * (k2 * w2 + w3));
+    let cc = T::splat(l3 * (k3 * w3));
     let v3 = [cc * l.h2.x, cc * l.h2.y];
     let v2 = [v3[0] + cb * l.w2.x, v3[1] + cb * l.w2.y];
     let v1 = [v2[0] + ca * l.e2.x, v2[1] + ca * l.e2.y];
     // j x v, z component.
-    let t = |j: &Vec3, v: &[f64; 2]| j.x * v[1] - j.y * v[0];
-    Joints::from([
+    let t = |j: &V3<T>, v: &[T; 2]| j.x * v[1] - j.y * v[0];
+    [
         v1[1],
         -l.c1 * v1[0],
         t(&l.e2, &v1),
@@ -48,13 +49,12 @@ pub(crate) fn gravity_right(arm: &Arm, l: &Links) -> Joints {
         t(&l.w2, &v3),
         t(&l.j6, &v3),
         t(&l.h0, &v3),
-    ])
+    ]
 }
 
-/// `j x d`, written out.
 #[inline(always)]
-fn cross(j: &Vec3, d: &Vec3) -> Vec3 {
-    Vec3::new(
+fn cross<T: Real>(j: &V3<T>, d: &V3<T>) -> V3<T> {
+    V3::new(
         j.y * d.z - j.z * d.y,
         j.z * d.x - j.x * d.z,
         j.x * d.y - j.y * d.x,
@@ -65,28 +65,47 @@ fn cross(j: &Vec3, d: &Vec3) -> Vec3 {
 /// 1-3), E (joint 4) and W (joints 5-7), with the links along `-e2`, `-w2`,
 /// `-h2` (Eqs 5-6).
 #[inline(always)]
-fn levers(lengths: &[f64; 3], l: &Links) -> (Vec3, Vec3, Vec3) {
-    let [l1, l2, l3] = *lengths;
-    let dw = Vec3::new(-l3 * l.h2.x, -l3 * l.h2.y, -l3 * l.h2.z);
-    let de = Vec3::new(dw.x - l2 * l.w2.x, dw.y - l2 * l.w2.y, dw.z - l2 * l.w2.z);
-    let ds = Vec3::new(de.x - l1 * l.e2.x, de.y - l1 * l.e2.y, de.z - l1 * l.e2.z);
+fn levers<T: Real>(lengths: &[f64; 3], l: &Links<T>) -> (V3<T>, V3<T>, V3<T>) {
+    let [l1, l2, l3] = lengths.map(T::splat);
+    let dw = V3::new(-l3 * l.h2.x, -l3 * l.h2.y, -l3 * l.h2.z);
+    let de = V3::new(dw.x - l2 * l.w2.x, dw.y - l2 * l.w2.y, dw.z - l2 * l.w2.z);
+    let ds = V3::new(de.x - l1 * l.e2.x, de.y - l1 * l.e2.y, de.z - l1 * l.e2.z);
     (ds, de, dw)
 }
 
 /// Columns `j_i x (P_h - p_i)` of the right arm's Jacobian.
 #[inline(always)]
-fn jacobian_columns(lengths: &[f64; 3], l: &Links) -> [Vec3; 7] {
+fn jacobian_columns<T: Real>(lengths: &[f64; 3], l: &Links<T>) -> [V3<T>; 7] {
     let (ds, de, dw) = levers(lengths, l);
     [
         // j1 = i: i x d = (0, -d_z, d_y).
-        Vec3::new(0.0, -ds.z, ds.y),
+        V3::new(T::splat(0.0), -ds.z, ds.y),
         // j2 = (0, c1, s1).
-        Vec3::new(l.c1 * ds.z - l.s1 * ds.y, l.s1 * ds.x, -l.c1 * ds.x),
+        V3::new(l.c1 * ds.z - l.s1 * ds.y, l.s1 * ds.x, -l.c1 * ds.x),
         cross(&l.e2, &ds),
         cross(&l.e0, &de),
         cross(&l.w2, &dw),
         cross(&l.j6, &dw),
         cross(&l.h0, &dw),
+    ]
+}
+
+/// External-force torques of the right arm (the left arm's with its force
+/// mirrored): `T_i = j_i . (d_i x F)`, one cross product per lever arm, then
+/// dots.
+#[inline(always)]
+pub(crate) fn external_right<T: Real>(lengths: &[f64; 3], l: &Links<T>, f: &V3<T>) -> [T; 7] {
+    let (ds, de, dw) = levers(lengths, l);
+    let (gs, ge, gw) = (cross(&ds, f), cross(&de, f), cross(&dw, f));
+    let dot = |a: &V3<T>, b: &V3<T>| a.x * b.x + a.y * b.y + a.z * b.z;
+    [
+        gs.x,
+        l.c1 * gs.y + l.s1 * gs.z,
+        dot(&l.e2, &gs),
+        dot(&l.e0, &ge),
+        dot(&l.w2, &gw),
+        dot(&l.j6, &gw),
+        dot(&l.h0, &gw),
     ]
 }
 
@@ -99,7 +118,7 @@ fn jacobian_right(lengths: &[f64; 3], l: &Links) -> Jacobian {
 /// The right arm's Jacobian as row-major `3 x 7` values (the flat batch
 /// layout), the same numbers as [`jacobian_right`].
 #[inline(always)]
-pub(crate) fn jacobian_rows_right(lengths: &[f64; 3], l: &Links) -> [f64; 21] {
+pub(crate) fn jacobian_rows_right<T: Real>(lengths: &[f64; 3], l: &Links<T>) -> [T; 21] {
     let [c0, c1, c2, c3, c4, c5, c6] = jacobian_columns(lengths, l);
     [
         c0.x, c1.x, c2.x, c3.x, c4.x, c5.x, c6.x, //
@@ -128,7 +147,7 @@ pub(crate) fn jacobian_rows_right(lengths: &[f64; 3], l: &Links) -> [f64; 21] {
 /// ```
 #[inline]
 pub fn gravity_torques(arm: &Arm, q: &Joints) -> Result<Joints> {
-    Ok(gravity_right(arm, &Links::new(&Trig::checked(q)?)))
+    Ok(gravity_right(arm, &Links::new(&Trig::checked(q)?)).into())
 }
 
 /// Potential energy of the three links' weights relative to the shoulder
@@ -191,19 +210,7 @@ pub fn external_torques(arm: &Arm, q: &Joints, force: &Vec3) -> Result<Joints> {
         Side::Right => *force,
         Side::Left => mirror_vector(force),
     };
-    // T_i = j_i . (d_i x F): one cross product per lever arm, then dots.
-    let (ds, de, dw) = levers(&arm.lengths(), &l);
-    let (gs, ge, gw) = (cross(&ds, &f), cross(&de, &f), cross(&dw, &f));
-    let dot = |a: &Vec3, b: &Vec3| a.x * b.x + a.y * b.y + a.z * b.z;
-    let tau = Joints::from([
-        gs.x,
-        l.c1 * gs.y + l.s1 * gs.z,
-        dot(&l.e2, &gs),
-        dot(&l.e0, &ge),
-        dot(&l.w2, &gw),
-        dot(&l.j6, &gw),
-        dot(&l.h0, &gw),
-    ]);
+    let tau = Joints::from(external_right(&arm.lengths(), &l, &f));
     if !tau.iter().all(|t| t.is_finite()) {
         return Err(Error::InvalidParameter {
             name: "force",

@@ -1,0 +1,286 @@
+//! SIMD levels, chosen at run time, and the lane type of the batch kernels.
+//!
+//! The batch kernels ([`crate::batch`]) put several postures in one vector:
+//! every quantity of the closed-form chain (Eqs 1-6), the gravity torques
+//! (Eqs 12-18), the external torques (Eqs 19-25) and the Jacobian is a
+//! [`Lanes`] value holding one number per posture, and every operation on it
+//! is one elementwise loop the compiler turns into a vector instruction. The
+//! same generic code, instantiated with `f64`, is the single call, so a
+//! batch result equals the single call's bit for bit by construction
+//! (IEEE arithmetic is the same in every lane, and nothing is fused).
+//!
+//! Which instructions those loops become is chosen once per process:
+//! - [`SimdLevel::Avx512`]: AVX-512 (F, VL, DQ, BW, CD), 8 postures a vector;
+//! - [`SimdLevel::Avx2`]: AVX2 and FMA, 4 postures a vector;
+//! - [`SimdLevel::Portable`]: the build's own target (SSE2 on a baseline
+//!   x86-64), 4 postures in pairs of vectors.
+//!
+//! The detection and the switch into code compiled for a level are the
+//! `pulp` crate's (`V3`/`V4::try_new`, `vectorize`): it keeps the one
+//! `unsafe` this needs (calling a `#[target_feature]` function after
+//! checking the CPU has the feature) in a crate made and audited for it,
+//! so this crate still forbids unsafe code. Its generic vector API is not
+//! used: the kernels stay plain arithmetic on arrays, which is what lets the
+//! single call and the batch share them. Detection needs `std`; without it
+//! only the portable level exists (compile with `-C target-feature` or
+//! `-C target-cpu` to make that level wider).
+//!
+//! `MELARM_SIMD=portable|avx2|avx512|auto` forces a level for tests and
+//! comparisons (read once, at the first batch call). A level the CPU lacks
+//! falls back to the best one it has below it; an unknown value is ignored
+//! (with a warning on stderr), as is an unset or `auto` one.
+
+use core::ops::{Add, Div, Mul, Neg, Sub};
+
+/// A real number type of the shared kernels: `f64` for one posture,
+/// [`Lanes`] for several.
+pub(crate) trait Real:
+    Copy
+    + core::fmt::Debug
+    + PartialEq
+    + 'static
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// The same value in every lane.
+    fn splat(v: f64) -> Self;
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn splat(v: f64) -> f64 {
+        v
+    }
+}
+
+/// `N` numbers, one per posture, with elementwise arithmetic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Lanes<const N: usize>(pub [f64; N]);
+
+macro_rules! lanewise {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl<const N: usize> $tr for Lanes<N> {
+            type Output = Lanes<N>;
+            #[inline(always)]
+            fn $f(self, o: Lanes<N>) -> Lanes<N> {
+                let mut r = [0.0; N];
+                for i in 0..N {
+                    r[i] = self.0[i] $op o.0[i];
+                }
+                Lanes(r)
+            }
+        }
+    };
+}
+lanewise!(Add, add, +);
+lanewise!(Sub, sub, -);
+lanewise!(Mul, mul, *);
+lanewise!(Div, div, /);
+
+impl<const N: usize> Neg for Lanes<N> {
+    type Output = Lanes<N>;
+    #[inline(always)]
+    fn neg(self) -> Lanes<N> {
+        let mut r = [0.0; N];
+        for i in 0..N {
+            r[i] = -self.0[i];
+        }
+        Lanes(r)
+    }
+}
+
+impl<const N: usize> Real for Lanes<N> {
+    #[inline(always)]
+    fn splat(v: f64) -> Lanes<N> {
+        Lanes([v; N])
+    }
+}
+
+/// An instruction-set level for the batch kernels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SimdLevel {
+    /// What the build targets (SSE2 for a baseline x86-64 build).
+    Portable,
+    /// AVX2 with FMA (x86-64-v3). FMA is never used to fuse: results equal
+    /// the portable level's bit for bit.
+    Avx2,
+    /// AVX-512 F, VL, DQ, BW and CD (x86-64-v4).
+    Avx512,
+}
+
+impl SimdLevel {
+    /// Every level, narrowest first.
+    pub const ALL: [SimdLevel; 3] = [SimdLevel::Portable, SimdLevel::Avx2, SimdLevel::Avx512];
+
+    /// The level's name, as `MELARM_SIMD` spells it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SimdLevel::Portable => "portable",
+            SimdLevel::Avx2 => "avx2",
+            SimdLevel::Avx512 => "avx512",
+        }
+    }
+
+    /// The level named `name` (`"portable"`, `"avx2"`, `"avx512"`), if any.
+    pub fn from_name(name: &str) -> Option<SimdLevel> {
+        SimdLevel::ALL.into_iter().find(|l| l.name() == name)
+    }
+
+    /// Whether this CPU (and this build) can run the level. The portable
+    /// level always can; the others need `std` (run-time detection) on
+    /// x86-64.
+    pub fn is_available(self) -> bool {
+        match self {
+            SimdLevel::Portable => true,
+            #[cfg(all(feature = "std", target_arch = "x86_64"))]
+            SimdLevel::Avx2 => pulp::x86::V3::is_available(),
+            #[cfg(all(feature = "std", target_arch = "x86_64"))]
+            SimdLevel::Avx512 => pulp::x86::V4::is_available(),
+            #[allow(unreachable_patterns)]
+            _ => false,
+        }
+    }
+
+    /// The widest level this CPU can run.
+    pub fn best() -> SimdLevel {
+        SimdLevel::best_up_to(SimdLevel::Avx512)
+    }
+
+    /// The widest available level not wider than `self`.
+    pub fn best_up_to(self) -> SimdLevel {
+        SimdLevel::ALL
+            .into_iter()
+            .rev()
+            .find(|l| *l as u8 <= self as u8 && l.is_available())
+            .unwrap_or(SimdLevel::Portable)
+    }
+
+    /// The level the batch functions use: `MELARM_SIMD` if set (see the
+    /// module docs), else [`SimdLevel::best`]. Decided at the first call and
+    /// kept for the life of the process.
+    pub fn current() -> SimdLevel {
+        current_level()
+    }
+
+    /// How many postures one kernel call of this level processes.
+    pub const fn lanes(self) -> usize {
+        match self {
+            SimdLevel::Portable | SimdLevel::Avx2 => 4,
+            SimdLevel::Avx512 => 8,
+        }
+    }
+}
+
+impl core::fmt::Display for SimdLevel {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(feature = "std")]
+fn current_level() -> SimdLevel {
+    static LEVEL: std::sync::OnceLock<SimdLevel> = std::sync::OnceLock::new();
+    *LEVEL.get_or_init(|| {
+        let forced = std::env::var("MELARM_SIMD").ok();
+        match forced.as_deref().map(str::trim) {
+            None | Some("") | Some("auto") => SimdLevel::best(),
+            Some(name) => match SimdLevel::from_name(name) {
+                Some(l) => l.best_up_to(),
+                None => {
+                    std::eprintln!(
+                        "melarm: MELARM_SIMD={name:?} is not one of portable, avx2, avx512, auto; \
+                         using {}",
+                        SimdLevel::best()
+                    );
+                    SimdLevel::best()
+                }
+            },
+        }
+    })
+}
+
+#[cfg(not(feature = "std"))]
+fn current_level() -> SimdLevel {
+    SimdLevel::Portable
+}
+
+/// Runs `$body` compiled for `$level`, with the const `$n` set to that
+/// level's lane count. A level the CPU lacks runs the portable code (the
+/// public entry points only pass available levels; this keeps the match
+/// total and safe).
+macro_rules! dispatch {
+    ($level:expr, $n:ident => $body:expr) => {{
+        #[allow(unreachable_patterns)]
+        match $level {
+            #[cfg(all(feature = "std", target_arch = "x86_64"))]
+            $crate::simd::SimdLevel::Avx512 => match pulp::x86::V4::try_new() {
+                Some(s) => s.vectorize(
+                    #[inline(always)]
+                    || {
+                        const $n: usize = 8;
+                        $body
+                    },
+                ),
+                None => {
+                    const $n: usize = 4;
+                    $body
+                }
+            },
+            #[cfg(all(feature = "std", target_arch = "x86_64"))]
+            $crate::simd::SimdLevel::Avx2 => match pulp::x86::V3::try_new() {
+                Some(s) => s.vectorize(
+                    #[inline(always)]
+                    || {
+                        const $n: usize = 4;
+                        $body
+                    },
+                ),
+                None => {
+                    const $n: usize = 4;
+                    $body
+                }
+            },
+            _ => {
+                const $n: usize = 4;
+                $body
+            }
+        }
+    }};
+}
+pub(crate) use dispatch;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for l in SimdLevel::ALL {
+            assert_eq!(SimdLevel::from_name(l.name()), Some(l));
+        }
+        assert_eq!(SimdLevel::from_name("sse9"), None);
+    }
+
+    #[test]
+    fn fallback_stays_at_or_below_the_request() {
+        for l in SimdLevel::ALL {
+            let b = l.best_up_to();
+            assert!(b as u8 <= l as u8 && b.is_available());
+        }
+        assert!(SimdLevel::Portable.is_available());
+    }
+
+    #[test]
+    fn lanes_match_elementwise_f64() {
+        let a = Lanes([1.0, -2.5, 3.0e-300, f64::MAX]);
+        let b = Lanes([3.0, 0.5, 7.0, 2.0]);
+        let r = (a * b + a) / b - -a;
+        for i in 0..4 {
+            let (x, y) = (a.0[i], b.0[i]);
+            assert_eq!(r.0[i].to_bits(), ((x * y + x) / y - -x).to_bits());
+        }
+    }
+}

@@ -1,0 +1,180 @@
+//! Every SIMD level of the batch kernels gives the portable level's bits and
+//! the single calls' bits, item by item, over random postures and forces
+//! (in and beyond the joint ranges, both arms), with NaN, infinities and
+//! huge angles mixed in so that the fallback paths run too.
+//!
+//! `MELARM_SIMD_DRAWS` sets the number of postures (default 200,000; CI runs
+//! 1,000,000). Levels the CPU lacks are reported and skipped; `scripts/test`
+//! also runs the whole core suite once per level the machine has, through
+//! `MELARM_SIMD`.
+
+mod common;
+
+use common::Rng;
+use melarm::batch::{
+    POSE_ROW, external_torques_into_at, fk_into_at, gravity_torques_into_at, jacobian_into_at,
+};
+use melarm::simd::SimdLevel;
+use melarm::{Arm, JointLimits, Joints, Side, Vec3};
+
+fn draws() -> usize {
+    std::env::var("MELARM_SIMD_DRAWS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(200_000)
+}
+
+/// Postures and forces: mostly within the limits, some anywhere in
+/// (-4 pi, 4 pi), and one in 1,000 poisoned (NaN, an infinity, an angle
+/// beyond the fast range, or a force of 1e300).
+fn inputs(n: usize, seed: u64) -> (Vec<[f64; 7]>, Vec<[f64; 3]>) {
+    let mut rng = Rng::new(seed);
+    let lim = JointLimits::MELARM;
+    let mut q = Vec::with_capacity(n);
+    let mut f = Vec::with_capacity(n);
+    for k in 0..n {
+        let mut row: [f64; 7] = if k % 4 == 0 {
+            rng.joints_any().into()
+        } else {
+            rng.joints_in(&lim).into()
+        };
+        let mut force = [
+            rng.range(-200.0, 200.0),
+            rng.range(-200.0, 200.0),
+            rng.range(-200.0, 200.0),
+        ];
+        if k % 1000 == 999 {
+            match (k / 1000) % 5 {
+                0 => row[k % 7] = f64::NAN,
+                1 => row[k % 7] = f64::NEG_INFINITY,
+                2 => row[k % 7] = 3.0e5,
+                3 => force[k % 3] = 1e300,
+                _ => force[k % 3] = f64::NAN,
+            }
+        }
+        q.push(row);
+        f.push(force);
+    }
+    (q, f)
+}
+
+fn bits<const W: usize>(rows: &[[f64; W]]) -> Vec<[u64; W]> {
+    rows.iter().map(|r| r.map(f64::to_bits)).collect()
+}
+
+/// Runs `f` at every available level and checks each against the portable
+/// level, bit for bit, including the reported first failure.
+fn same_at_every_level<const W: usize, E: PartialEq + std::fmt::Debug>(
+    name: &str,
+    n: usize,
+    f: impl Fn(SimdLevel, &mut [[f64; W]]) -> E,
+) -> Vec<[f64; W]> {
+    let mut reference = vec![[0.0; W]; n];
+    let first = f(SimdLevel::Portable, &mut reference);
+    for level in SimdLevel::ALL {
+        if !level.is_available() {
+            println!("{name}: {level} not available on this CPU, skipped");
+            continue;
+        }
+        let mut out = vec![[0.0; W]; n];
+        assert_eq!(
+            f(level, &mut out),
+            first,
+            "{name} at {level}: first failure"
+        );
+        let (a, b) = (bits(&out), bits(&reference));
+        if let Some(i) = (0..n).find(|&i| a[i] != b[i]) {
+            panic!(
+                "{name} at {level}, item {i}: {:?} != portable {:?}",
+                out[i], reference[i]
+            );
+        }
+        // Run to run: the same bits again.
+        let mut again = vec![[0.0; W]; n];
+        f(level, &mut again);
+        assert!(bits(&again) == a, "{name} at {level}: not repeatable");
+        println!("{name}: {level} equals portable over {n} items");
+    }
+    reference
+}
+
+fn same_bits_or_both_fail<const W: usize>(
+    name: &str,
+    i: usize,
+    row: &[f64; W],
+    single: Option<[f64; W]>,
+) {
+    match single {
+        Some(s) => assert!(
+            row.map(f64::to_bits) == s.map(f64::to_bits),
+            "{name} item {i}: batch {row:?} != single {s:?}"
+        ),
+        None => assert!(row.iter().all(|v| v.is_nan()), "{name} item {i}: {row:?}"),
+    }
+}
+
+#[test]
+fn every_level_equals_portable_and_the_single_calls() {
+    let n = draws();
+    for (side, seed) in [(Side::Right, 1), (Side::Left, 2)] {
+        let arm = Arm::melarm(side);
+        let (q, f) = inputs(n, seed);
+        let g = same_at_every_level("gravity", n, |l, o| {
+            gravity_torques_into_at(l, &arm, &q, o).err()
+        });
+        let j = same_at_every_level("jacobian", n, |l, o| jacobian_into_at(l, &arm, &q, o).err());
+        let e = same_at_every_level("external", n, |l, o| {
+            external_torques_into_at(l, &arm, &q, &f, o).err()
+        });
+        let p =
+            same_at_every_level::<POSE_ROW, _>("fk", n, |l, o| fk_into_at(l, &arm, &q, o).err());
+        // The portable batch equals the single calls (so every level does).
+        for i in 0..n {
+            let qi = Joints::from(q[i]);
+            let s = melarm::gravity_torques(&arm, &qi).ok().map(Into::into);
+            same_bits_or_both_fail("gravity", i, &g[i], s);
+            let s = melarm::jacobian(&arm, &qi).ok().map(|m| {
+                let mut r = [0.0; 21];
+                for (k, v) in r.iter_mut().enumerate() {
+                    *v = m[(k / 7, k % 7)];
+                }
+                r
+            });
+            same_bits_or_both_fail("jacobian", i, &j[i], s);
+            let s = melarm::external_torques(&arm, &qi, &Vec3::from(f[i]))
+                .ok()
+                .map(Into::into);
+            same_bits_or_both_fail("external", i, &e[i], s);
+            let s = melarm::fk(&arm, &qi).ok().map(|p| {
+                let mut r = [0.0; POSE_ROW];
+                r[0..3].copy_from_slice(p.elbow.as_slice());
+                r[3..6].copy_from_slice(p.wrist.as_slice());
+                r[6..9].copy_from_slice(p.hand.as_slice());
+                for (k, m) in [p.elbow_rotation, p.wrist_rotation, p.hand_rotation]
+                    .iter()
+                    .enumerate()
+                {
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            r[9 + 9 * k + 3 * a + b] = m[(a, b)];
+                        }
+                    }
+                }
+                r
+            });
+            same_bits_or_both_fail("fk", i, &p[i], s);
+        }
+    }
+}
+
+#[test]
+fn the_current_level_is_available_and_obeys_melarm_simd() {
+    let current = SimdLevel::current();
+    assert!(current.is_available());
+    match std::env::var("MELARM_SIMD").ok().as_deref() {
+        Some(name) if SimdLevel::from_name(name).is_some() => {
+            assert_eq!(current, SimdLevel::from_name(name).unwrap().best_up_to())
+        }
+        _ => assert_eq!(current, SimdLevel::best()),
+    }
+}
