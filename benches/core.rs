@@ -4,7 +4,11 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use melarm::batch::{gravity_torques_batch, gravity_torques_into, ik_batch, jacobian_into};
+use melarm::batch::{
+    POSE_ROW, external_torques_into_at, fk_into_at, gravity_torques_batch, gravity_torques_into,
+    gravity_torques_into_at, ik_batch, ik_into_at, jacobian_into, jacobian_into_at,
+};
+use melarm::simd::SimdLevel;
 use melarm::{
     Arm, Error, IkSolution, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3, estimate_force,
     external_torques, feasible_swivels, fk, gravity_torques, ik, ik_all, ik_wrist, jacobian,
@@ -181,6 +185,48 @@ fn benches(c: &mut Criterion) {
         b.iter(|| jacobian_into(&arm, black_box(&flat), &mut j21))
     });
     g.finish();
+
+    // The flat kernels at each SIMD level this CPU has (the level the
+    // functions above use is SimdLevel::current(), the best one unless
+    // MELARM_SIMD says otherwise).
+    let forces: Vec<[f64; 3]> = (0..m).map(|k| d.force[k % N].into()).collect();
+    let pos3: Vec<[f64; 3]> = pos.iter().map(|p| (*p).into()).collect();
+    let rot9: Vec<[f64; 9]> = rot
+        .iter()
+        .map(|r| core::array::from_fn(|k| r[(k / 3, k % 3)]))
+        .collect();
+    let mut p36 = vec![[0.0; POSE_ROW]; m];
+    let mut q7 = vec![[0.0; 7]; m];
+    for level in SimdLevel::ALL.into_iter().filter(|l| l.is_available()) {
+        let mut g = c.benchmark_group(format!("batch_{level}"));
+        g.throughput(Throughput::Elements(m as u64));
+        g.bench_function("fk_into_10000", |b| {
+            b.iter(|| fk_into_at(level, &arm, black_box(&flat), &mut p36))
+        });
+        g.bench_function("gravity_torques_into_10000", |b| {
+            b.iter(|| gravity_torques_into_at(level, &arm, black_box(&flat), &mut g7))
+        });
+        g.bench_function("external_torques_into_10000", |b| {
+            b.iter(|| external_torques_into_at(level, &arm, black_box(&flat), &forces, &mut g7))
+        });
+        g.bench_function("jacobian_into_10000", |b| {
+            b.iter(|| jacobian_into_at(level, &arm, black_box(&flat), &mut j21))
+        });
+        g.bench_function("ik_into_10000", |b| {
+            b.iter(|| {
+                ik_into_at(
+                    level,
+                    &free,
+                    Target::Hand,
+                    black_box(&pos3),
+                    &rot9,
+                    Swivel::Lowest,
+                    &mut q7,
+                )
+            })
+        });
+        g.finish();
+    }
 }
 
 criterion_group!(core, benches);

@@ -427,6 +427,31 @@ pub fn ik_into(
     swivel: Swivel,
     out: &mut [[f64; 7]],
 ) -> core::result::Result<(), BatchError> {
+    ik_into_at(
+        SimdLevel::current(),
+        arm,
+        target,
+        positions,
+        rotations,
+        swivel,
+        out,
+    )
+}
+
+/// [`ik_into`] at a given SIMD level.
+///
+/// # Errors
+/// As [`ik_into`].
+pub fn ik_into_at(
+    level: SimdLevel,
+    arm: &Arm,
+    target: Target,
+    positions: &[[f64; 3]],
+    rotations: &[[f64; 9]],
+    swivel: Swivel,
+    out: &mut [[f64; 7]],
+) -> core::result::Result<(), BatchError> {
+    let _ = level;
     same_len("rotations", positions.len(), rotations.len()).map_err(|error| BatchError {
         index: positions.len().min(rotations.len()),
         error,

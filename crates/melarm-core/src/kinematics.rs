@@ -143,6 +143,16 @@ pub(crate) fn upper_frames<T: Real>(s: [T; 4], c: [T; 4]) -> [V3<T>; 5] {
     [e0, e1, e2, w1, w2]
 }
 
+/// `C_w a` for a column `a` of the wrist's turn, from the columns of `C_w`.
+#[inline(always)]
+fn turn<T: Real>(e0: &V3<T>, w1: &V3<T>, w2: &V3<T>, a: [T; 3]) -> V3<T> {
+    V3::new(
+        e0.x * a[0] + w1.x * a[1] + w2.x * a[2],
+        e0.y * a[0] + w1.y * a[1] + w2.y * a[2],
+        e0.z * a[0] + w1.z * a[1] + w2.z * a[2],
+    )
+}
+
 impl<T: Real> Links<T> {
     #[inline(always)]
     pub(crate) fn new(t: &Trig<T>) -> Links<T> {
@@ -158,13 +168,9 @@ impl<T: Real> Links<T> {
         let a0 = [c5 * c6, s5 * c6, -s6];
         let a1 = [c5 * s6s7 - s5 * c7, s5 * s6s7 + c5 * c7, c6 * s7];
         let a2 = [c5 * s6c7 + s5 * s7, s5 * s6c7 - c5 * s7, c6 * c7];
-        let turn = |a: [T; 3]| {
-            V3::new(
-                e0.x * a[0] + w1.x * a[1] + w2.x * a[2],
-                e0.y * a[0] + w1.y * a[1] + w2.y * a[2],
-                e0.z * a[0] + w1.z * a[1] + w2.z * a[2],
-            )
-        };
+        // `turn` is a function, not a closure: closures are not always
+        // inlined into the SIMD kernels, and a call there passes every lane
+        // through memory.
         let j6 = V3::new(
             w1.x * c5 - e0.x * s5,
             w1.y * c5 - e0.y * s5,
@@ -176,9 +182,9 @@ impl<T: Real> Links<T> {
             e2,
             w1,
             w2,
-            h0: turn(a0),
-            h1: turn(a1),
-            h2: turn(a2),
+            h0: turn(&e0, &w1, &w2, a0),
+            h1: turn(&e0, &w1, &w2, a1),
+            h2: turn(&e0, &w1, &w2, a2),
             j6,
             c1,
             s1,

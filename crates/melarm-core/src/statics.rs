@@ -39,17 +39,28 @@ pub(crate) fn gravity_right<T: Real>(arm: &Arm, l: &Links<T>) -> [T; 7] {
     let v3 = [cc * l.h2.x, cc * l.h2.y];
     let v2 = [v3[0] + cb * l.w2.x, v3[1] + cb * l.w2.y];
     let v1 = [v2[0] + ca * l.e2.x, v2[1] + ca * l.e2.y];
-    // j x v, z component.
-    let t = |j: &V3<T>, v: &[T; 2]| j.x * v[1] - j.y * v[0];
     [
         v1[1],
         -l.c1 * v1[0],
-        t(&l.e2, &v1),
-        t(&l.e0, &v2),
-        t(&l.w2, &v3),
-        t(&l.j6, &v3),
-        t(&l.h0, &v3),
+        cross_z(&l.e2, &v1),
+        cross_z(&l.e0, &v2),
+        cross_z(&l.w2, &v3),
+        cross_z(&l.j6, &v3),
+        cross_z(&l.h0, &v3),
     ]
+}
+
+/// `(j x v)_z` for a horizontal `v = (v0, v1, 0)`. (Functions, not
+/// closures, throughout the kernels: a closure is not always inlined into
+/// the SIMD code, and a call there passes every lane through memory.)
+#[inline(always)]
+fn cross_z<T: Real>(j: &V3<T>, v: &[T; 2]) -> T {
+    j.x * v[1] - j.y * v[0]
+}
+
+#[inline(always)]
+fn dot<T: Real>(a: &V3<T>, b: &V3<T>) -> T {
+    a.x * b.x + a.y * b.y + a.z * b.z
 }
 
 #[inline(always)]
@@ -97,7 +108,6 @@ fn jacobian_columns<T: Real>(lengths: &[f64; 3], l: &Links<T>) -> [V3<T>; 7] {
 pub(crate) fn external_right<T: Real>(lengths: &[f64; 3], l: &Links<T>, f: &V3<T>) -> [T; 7] {
     let (ds, de, dw) = levers(lengths, l);
     let (gs, ge, gw) = (cross(&ds, f), cross(&de, f), cross(&dw, f));
-    let dot = |a: &V3<T>, b: &V3<T>| a.x * b.x + a.y * b.y + a.z * b.z;
     [
         gs.x,
         l.c1 * gs.y + l.s1 * gs.z,
