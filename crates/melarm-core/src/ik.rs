@@ -9,7 +9,8 @@
 use core::f64::consts::PI;
 
 use crate::error::{Error, Result, Singularity};
-use crate::kinematics::upper_frames;
+use crate::kinematics::{V3, upper_frames};
+use crate::simd::Real;
 use crate::math::{
     atan2_n, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt, wrap_angle,
 };
@@ -210,70 +211,99 @@ pub(crate) fn right_circle(lengths: &[f64; 3], p: &Vec3) -> Result<ElbowCircle> 
             kind: Singularity::WristAtShoulder,
         });
     }
-    // delta = (R^2 + l1^2 - l2^2) / 2; D = sqrt(R^2 l1^2 - delta^2), written
-    // as a product of four factors so that it stays accurate at the boundary.
-    let delta = 0.5 * (big_r2 + l1 * l1 - l2 * l2);
-    let d2 = 0.25
-        * (max - big_r).max(0.0)
-        * (big_r + l2 - l1).max(0.0)
-        * (big_r + l1 - l2).max(0.0)
-        * (big_r + max);
-    let d = sqrt(d2);
-    let r = sqrt(r2);
-    // Horizontal direction of the wrist. On the shoulder vertical (r = 0) the
-    // plane of Eq 7 is undefined: take the forward (+j) plane, the limit of
-    // wrists approaching from the front.
-    let (hx, hy) = if r > big_r * DEGENERATE {
-        (p.x / r, p.y / r)
-    } else {
-        (0.0, 1.0)
-    };
-    let axis = p / big_r;
-    let lowest = Vec3::new(p.z * hx / big_r, p.z * hy / big_r, -r / big_r);
-    let binormal = axis.cross(&lowest);
+    let [center, axis, lowest, binormal, radius] = circle_parts(lengths, p, r2, big_r2, big_r);
     Ok(ElbowCircle {
-        center: axis * (delta / big_r),
-        radius: d / big_r,
+        center,
+        radius: radius.x,
         axis,
         lowest,
         binormal,
     })
 }
 
+/// The right arm's elbow circle once the reach checks have passed, from the
+/// wrist `p`, `r2 = p_x^2 + p_y^2`, `R^2` and `R`: `[center, axis, lowest,
+/// binormal, (radius, 0, 0)]`. Shared, generic, by the single solver and the
+/// SIMD batch kernel, so both give the same bits.
+#[inline(always)]
+pub(crate) fn circle_parts<T: Real>(
+    lengths: &[f64; 3],
+    p: &V3<T>,
+    r2: T,
+    big_r2: T,
+    big_r: T,
+) -> [V3<T>; 5] {
+    let [l1, l2, _] = *lengths;
+    let max = l1 + l2;
+    let (l1t, l2t, maxt, zero) = (T::splat(l1), T::splat(l2), T::splat(max), T::splat(0.0));
+    // delta = (R^2 + l1^2 - l2^2) / 2; D = sqrt(R^2 l1^2 - delta^2), written
+    // as a product of four factors so that it stays accurate at the boundary.
+    let delta = T::splat(0.5) * (big_r2 + T::splat(l1 * l1) - T::splat(l2 * l2));
+    let d2 = T::splat(0.25)
+        * (maxt - big_r).max(zero)
+        * (big_r + l2t - l1t).max(zero)
+        * (big_r + l1t - l2t).max(zero)
+        * (big_r + maxt);
+    let d = d2.sqrt();
+    let r = r2.sqrt();
+    // Horizontal direction of the wrist. On the shoulder vertical (r = 0) the
+    // plane of Eq 7 is undefined: take the forward (+j) plane, the limit of
+    // wrists approaching from the front.
+    let horizontal = r.gt(big_r * T::splat(DEGENERATE));
+    let hx = T::select(horizontal, p.x / r, zero);
+    let hy = T::select(horizontal, p.y / r, T::splat(1.0));
+    let axis = V3::new(p.x / big_r, p.y / big_r, p.z / big_r);
+    let lowest = V3::new(p.z * hx / big_r, p.z * hy / big_r, -r / big_r);
+    let binormal = V3::new(
+        axis.y * lowest.z - axis.z * lowest.y,
+        axis.z * lowest.x - axis.x * lowest.z,
+        axis.x * lowest.y - axis.y * lowest.x,
+    );
+    let c = delta / big_r;
+    [
+        V3::new(axis.x * c, axis.y * c, axis.z * c),
+        axis,
+        lowest,
+        binormal,
+        V3::new(d / big_r, zero, zero),
+    ]
+}
+
 /// Sines and cosines of t1..t4 (branch `t4 >= 0`) putting the right arm's
 /// elbow at `e` and wrist at `p` (Eq 8, every quadrant kept).
 #[inline]
 fn arm_angles(e: &Vec3, p: &Vec3) -> ArmSinCos {
+    let (s, c) = arm_sin_cos(e, p);
+    ArmSinCos { s, c }
+}
+
+/// [`arm_angles`], generic (the single solver and the SIMD batch kernel).
+#[inline(always)]
+pub(crate) fn arm_sin_cos<T: Real>(e: &V3<T>, p: &V3<T>) -> ([T; 4], [T; 4]) {
+    let (zero, one, tiny) = (T::splat(0.0), T::splat(1.0), T::splat(DEGENERATE));
     // P_e = l1 (-s2, s1 c2, -c1 c2).
-    let rho = sqrt(e.y * e.y + e.z * e.z);
-    let n = sqrt(rho * rho + e.x * e.x);
+    let rho = (e.y * e.y + e.z * e.z).sqrt();
+    let n = (rho * rho + e.x * e.x).sqrt();
     let (s2, c2) = (-e.x / n, rho / n);
     // Upper arm horizontal and sideways (t2 = +/-90 deg): t1 is free; take 0.
-    let (s1, c1) = if rho > n * DEGENERATE {
-        (e.y / rho, -e.z / rho)
-    } else {
-        (0.0, 1.0)
-    };
+    let tilted = rho.gt(n * tiny);
+    let s1 = T::select(tilted, e.y / rho, zero);
+    let c1 = T::select(tilted, -e.z / rho, one);
     // The forearm direction in the frame Cx(t1) Cy(t2) is Cz(t3) (0, s4, -c4).
-    let u = p - e;
+    let u = V3::new(p.x - e.x, p.y - e.y, p.z - e.z);
     let a1 = c1 * u.y + s1 * u.z;
     let a2 = c1 * u.z - s1 * u.y;
     let v0 = c2 * u.x - s2 * a2;
     let v1 = a1;
     let v2 = s2 * u.x + c2 * a2;
-    let h = sqrt(v0 * v0 + v1 * v1);
-    let m = sqrt(h * h + v2 * v2);
+    let h = (v0 * v0 + v1 * v1).sqrt();
+    let m = (h * h + v2 * v2).sqrt();
     let (s4, c4) = (h / m, -v2 / m);
     // Straight or folded elbow: t3 is free; take 0.
-    let (s3, c3) = if h > m * DEGENERATE {
-        (-v0 / h, v1 / h)
-    } else {
-        (0.0, 1.0)
-    };
-    ArmSinCos {
-        s: [s1, s2, s3, s4],
-        c: [c1, c2, c3, c4],
-    }
+    let bent = h.gt(m * tiny);
+    let s3 = T::select(bent, -v0 / h, zero);
+    let c3 = T::select(bent, v1 / h, one);
+    ([s1, s2, s3, s4], [c1, c2, c3, c4])
 }
 
 /// t5..t7 from `A = C_w^T K = Cz(t5) Cy(t6) Cx(t7)` (Eqs 10-11 with the
@@ -302,16 +332,28 @@ fn hand_atan2_args(cw: &Mat3, k: &Mat3) -> ([f64; 3], [f64; 3]) {
 /// shuffled as a whole by the vectoriser, for no gain).
 #[inline(always)]
 fn hand_atan2_args_cols(cw: &[Vec3; 3], k: &Mat3) -> ([f64; 3], [f64; 3]) {
-    let a = |i: usize, j: usize| cw[i].x * k[(0, j)] + cw[i].y * k[(1, j)] + cw[i].z * k[(2, j)];
+    let k: [[f64; 3]; 3] = core::array::from_fn(|r| core::array::from_fn(|j| k[(r, j)]));
+    hand_args(cw, &k)
+}
+
+/// Entry `(i, j)` of `A = C_w^T K`. (A function: closures are not always
+/// inlined into the SIMD kernels.)
+#[inline(always)]
+fn entry<T: Real>(cw: &[V3<T>; 3], k: &[[T; 3]; 3], i: usize, j: usize) -> T {
+    cw[i].x * k[0][j] + cw[i].y * k[1][j] + cw[i].z * k[2][j]
+}
+
+/// [`hand_atan2_args_cols`], generic, with `K` as rows (`k[r][j]`).
+#[inline(always)]
+pub(crate) fn hand_args<T: Real>(cw: &[V3<T>; 3], k: &[[T; 3]; 3]) -> ([T; 3], [T; 3]) {
+    let a = |i: usize, j: usize| entry(cw, k, i, j);
     let (a20, a21, a22) = (a(2, 0), a(2, 1), a(2, 2));
-    let c6 = sqrt(a21 * a21 + a22 * a22);
-    let m = sqrt(c6 * c6 + a20 * a20);
+    let c6 = (a21 * a21 + a22 * a22).sqrt();
+    let m = (c6 * c6 + a20 * a20).sqrt();
     let (s6, c6n) = (-a20 / m, c6 / m);
-    let (s7, c7) = if c6 > DEGENERATE {
-        (a21 / c6, a22 / c6)
-    } else {
-        (0.0, 1.0)
-    };
+    let off_gimbal = c6.gt(T::splat(DEGENERATE));
+    let s7 = T::select(off_gimbal, a21 / c6, T::splat(0.0));
+    let c7 = T::select(off_gimbal, a22 / c6, T::splat(1.0));
     let x = a(0, 0) * c6n + (a(0, 1) * s7 + a(0, 2) * c7) * s6;
     let y = a(1, 0) * c6n + (a(1, 1) * s7 + a(1, 2) * c7) * s6;
     ([y, s6, s7], [x, c6n, c7])

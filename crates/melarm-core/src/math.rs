@@ -214,7 +214,7 @@ pub(crate) fn atan2_n<const N: usize>(y: &[f64; N], x: &[f64; N]) -> [f64; N] {
 }
 
 /// Wraps an angle into `(-pi, pi]`.
-#[inline]
+#[inline(always)]
 pub(crate) fn wrap_angle(a: f64) -> f64 {
     use core::f64::consts::{PI, TAU};
     if a > PI {

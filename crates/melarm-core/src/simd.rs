@@ -45,14 +45,53 @@ pub(crate) trait Real:
     + Div<Output = Self>
     + Neg<Output = Self>
 {
+    /// A per-lane condition.
+    type Mask: Copy;
     /// The same value in every lane.
     fn splat(v: f64) -> Self;
+    /// `self > o`, lane by lane (false for NaN).
+    fn gt(self, o: Self) -> Self::Mask;
+    /// `if m { a } else { b }`, lane by lane.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// The correctly rounded square root ([`crate::math`]'s).
+    fn sqrt(self) -> Self;
+    /// `f64::max`, lane by lane (a NaN operand gives the other one).
+    fn max(self, o: Self) -> Self;
+    /// [`crate::math`]'s `atan2`, lane by lane.
+    fn atan2(self, x: Self) -> Self;
+    /// [`crate::math`]'s `wrap_angle`, lane by lane.
+    fn wrap_angle(self) -> Self;
 }
 
 impl Real for f64 {
+    type Mask = bool;
     #[inline(always)]
     fn splat(v: f64) -> f64 {
         v
+    }
+    #[inline(always)]
+    fn gt(self, o: f64) -> bool {
+        self > o
+    }
+    #[inline(always)]
+    fn select(m: bool, a: f64, b: f64) -> f64 {
+        if m { a } else { b }
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        crate::math::sqrt(self)
+    }
+    #[inline(always)]
+    fn max(self, o: f64) -> f64 {
+        f64::max(self, o)
+    }
+    #[inline(always)]
+    fn atan2(self, x: f64) -> f64 {
+        crate::math::atan2(self, x)
+    }
+    #[inline(always)]
+    fn wrap_angle(self) -> f64 {
+        crate::math::wrap_angle(self)
     }
 }
 
@@ -92,10 +131,61 @@ impl<const N: usize> Neg for Lanes<N> {
     }
 }
 
+/// Applies a scalar function lane by lane (one vectorisable loop).
+#[inline(always)]
+fn map<const N: usize>(a: Lanes<N>, f: impl Fn(f64) -> f64) -> Lanes<N> {
+    let mut r = [0.0; N];
+    for i in 0..N {
+        r[i] = f(a.0[i]);
+    }
+    Lanes(r)
+}
+
 impl<const N: usize> Real for Lanes<N> {
+    type Mask = [bool; N];
     #[inline(always)]
     fn splat(v: f64) -> Lanes<N> {
         Lanes([v; N])
+    }
+    #[inline(always)]
+    fn gt(self, o: Lanes<N>) -> [bool; N] {
+        let mut m = [false; N];
+        for i in 0..N {
+            m[i] = self.0[i] > o.0[i];
+        }
+        m
+    }
+    #[inline(always)]
+    fn select(m: [bool; N], a: Lanes<N>, b: Lanes<N>) -> Lanes<N> {
+        let mut r = [0.0; N];
+        for i in 0..N {
+            r[i] = if m[i] { a.0[i] } else { b.0[i] };
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Lanes<N> {
+        map(self, crate::math::sqrt)
+    }
+    #[inline(always)]
+    fn max(self, o: Lanes<N>) -> Lanes<N> {
+        let mut r = [0.0; N];
+        for i in 0..N {
+            r[i] = f64::max(self.0[i], o.0[i]);
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
+    fn atan2(self, x: Lanes<N>) -> Lanes<N> {
+        let mut r = [0.0; N];
+        for i in 0..N {
+            r[i] = crate::math::atan2(self.0[i], x.0[i]);
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
+    fn wrap_angle(self) -> Lanes<N> {
+        map(self, crate::math::wrap_angle)
     }
 }
 
