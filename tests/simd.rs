@@ -12,10 +12,11 @@ mod common;
 
 use common::Rng;
 use melarm::batch::{
-    POSE_ROW, external_torques_into_at, fk_into_at, gravity_torques_into_at, jacobian_into_at,
+    POSE_ROW, external_torques_into_at, fk_into_at, gravity_torques_into_at, ik_into_at,
+    jacobian_into_at,
 };
 use melarm::simd::SimdLevel;
-use melarm::{Arm, JointLimits, Joints, Side, Vec3};
+use melarm::{Arm, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3};
 
 fn draws() -> usize {
     std::env::var("MELARM_SIMD_DRAWS")
@@ -176,5 +177,62 @@ fn the_current_level_is_available_and_obeys_melarm_simd() {
             assert_eq!(current, SimdLevel::from_name(name).unwrap().best_up_to())
         }
         _ => assert_eq!(current, SimdLevel::best()),
+    }
+}
+
+/// Hand (or wrist) targets from FK of the postures, with one in 50 spoiled:
+/// out of reach, at the shoulder, a matrix off a rotation, a NaN.
+fn targets(arm: &Arm, q: &[[f64; 7]], target: Target) -> (Vec<[f64; 3]>, Vec<[f64; 9]>) {
+    let mut pos = Vec::with_capacity(q.len());
+    let mut rot = Vec::with_capacity(q.len());
+    for (k, qk) in q.iter().enumerate() {
+        let (mut p, mut r) = match melarm::fk(arm, &Joints::from(*qk)) {
+            Ok(pose) => {
+                let p = match target {
+                    Target::Hand => pose.hand,
+                    Target::Wrist => pose.wrist,
+                };
+                (p, pose.hand_rotation)
+            }
+            Err(_) => (Vec3::new(f64::NAN, 0.0, 0.0), Mat3::identity()),
+        };
+        if k % 50 == 49 {
+            match (k / 50) % 5 {
+                0 => p *= 3.0,
+                1 => p = Vec3::zeros(),
+                2 => r[(0, 0)] += 1e-3,
+                3 => r[(2, 1)] = f64::NAN,
+                _ => p = Vec3::new(1e-300, -1e-300, 0.0),
+            }
+        }
+        pos.push(p.into());
+        rot.push(core::array::from_fn(|i| r[(i / 3, i % 3)]));
+    }
+    (pos, rot)
+}
+
+#[test]
+fn ik_at_every_level_equals_the_single_calls() {
+    let n = draws() / 4;
+    for (side, seed) in [(Side::Right, 3), (Side::Left, 4)] {
+        for arm in [Arm::melarm(side), Arm::melarm(side).without_limits()] {
+            let (q, _) = inputs(n, seed);
+            for target in [Target::Hand, Target::Wrist] {
+                let (pos, rot) = targets(&arm, &q, target);
+                for swivel in [Swivel::Lowest, Swivel::Angle(0.3), Swivel::Angle(-2.0)] {
+                    let name = format!("ik {side:?} {target:?} {swivel:?}");
+                    let r = same_at_every_level(&name, n, |l, o| {
+                        ik_into_at(l, &arm, target, &pos, &rot, swivel, o).err()
+                    });
+                    for i in 0..n {
+                        let m = Mat3::from_row_slice(&rot[i]);
+                        let s = melarm::ik(&arm, target, &Vec3::from(pos[i]), &m, swivel)
+                            .ok()
+                            .map(|s| s.q.into());
+                        same_bits_or_both_fail(&name, i, &r[i], s);
+                    }
+                }
+            }
+        }
     }
 }

@@ -440,6 +440,14 @@ pub fn ik_into(
 
 /// [`ik_into`] at a given SIMD level.
 ///
+/// [`Swivel::Lowest`] and [`Swivel::Angle`] run several targets a SIMD
+/// vector: the elbow circle, the arm angles, the hand angles and all seven
+/// `atan2` in lanes, then the branch rule per item. Any item the vector code
+/// does not settle exactly (a non-finite input, a matrix that is not a
+/// rotation, a target out of reach or at the shoulder, no branch within
+/// the limits, a non-finite result) is solved by the single call, which
+/// gives its exact result or error. The other swivel rules go item by item.
+///
 /// # Errors
 /// As [`ik_into`].
 pub fn ik_into_at(
@@ -451,24 +459,193 @@ pub fn ik_into_at(
     swivel: Swivel,
     out: &mut [[f64; 7]],
 ) -> core::result::Result<(), BatchError> {
-    let _ = level;
     same_len("rotations", positions.len(), rotations.len()).map_err(|error| BatchError {
         index: positions.len().min(rotations.len()),
         error,
     })?;
     flat_len(positions.len(), out.len())?;
     let mut first = None;
-    for (i, ((p, r), row)) in positions
-        .iter()
-        .zip(rotations)
-        .zip(out.iter_mut())
-        .enumerate()
-    {
-        let rot = Mat3::from_row_slice(r);
-        let s = crate::ik(arm, target, &Vec3::from(*p), &rot, swivel);
-        put_row(&mut first, i, row, s.map(|s| s.q.into()));
+    let single = |i: usize| {
+        let rot = Mat3::from_row_slice(&rotations[i]);
+        crate::ik(arm, target, &Vec3::from(positions[i]), &rot, swivel).map(|s| s.q.into())
+    };
+    let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
+    let phi = match swivel {
+        Swivel::Lowest => Some(0.0),
+        Swivel::Angle(phi) if crate::ik::check_swivel(phi).is_ok() => Some(phi),
+        _ => None,
+    };
+    match phi {
+        Some(phi) => {
+            let n = positions.len();
+            dispatch!(level, N => ik_lanes::<N>(arm, target, phi, n, positions, rotations, &single, &mut put));
+        }
+        None => {
+            for i in 0..positions.len() {
+                put(i, single(i));
+            }
+        }
     }
     first.map_or(Ok(()), Err)
+}
+
+/// The SIMD loop of [`ik_into_at`] for a fixed swivel `phi`.
+// Index loops on purpose: the lane index addresses the structure-of-arrays
+// buffers.
+#[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+#[inline(always)]
+fn ik_lanes<const N: usize>(
+    arm: &Arm,
+    target: Target,
+    phi: f64,
+    n: usize,
+    positions: &[[f64; 3]],
+    rotations: &[[f64; 9]],
+    single: &impl Fn(usize) -> Result<[f64; 7]>,
+    put: &mut impl FnMut(usize, Result<[f64; 7]>),
+) {
+    let limits = arm.limits();
+    let groups = n / N;
+    for g in 0..groups {
+        let base = g * N;
+        let mut p = [Lanes([0.0; N]); 3];
+        let mut k = [[Lanes([0.0; N]); 3]; 3];
+        for l in 0..N {
+            for i in 0..3 {
+                p[i].0[l] = positions[base + l][i];
+                for j in 0..3 {
+                    k[i][j].0[l] = rotations[base + l][3 * i + j];
+                }
+            }
+        }
+        let (q, ok) = ik_kernel(arm, target, phi, &p, &k);
+        for l in 0..N {
+            let i = base + l;
+            if !ok[l] {
+                put(i, single(i));
+                continue;
+            }
+            let qa: [f64; 7] = core::array::from_fn(|j| q[0][j].0[l]);
+            let qb: [f64; 7] = core::array::from_fn(|j| q[1][j].0[l]);
+            match crate::ik::select_branch(qa, qb, 7, limits) {
+                Ok(v) if v.iter().all(|x| x.is_finite()) => put(i, Ok(v)),
+                _ => put(i, single(i)),
+            }
+        }
+    }
+    for i in groups * N..n {
+        put(i, single(i));
+    }
+}
+
+/// The vector part of full IK at swivel `phi` for `N` targets: both elbow
+/// branches' angles, and per lane whether the vector code settles it (the
+/// checks of [`crate::ik`] before any geometry: finite inputs, a proper
+/// rotation, a reachable wrist away from the shoulder). The same generic
+/// steps as the single solver, so the same bits.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn ik_kernel<const N: usize>(
+    arm: &Arm,
+    target: Target,
+    phi: f64,
+    p: &[Lanes<N>; 3],
+    k: &[[Lanes<N>; 3]; 3],
+) -> ([[Lanes<N>; 7]; 2], [bool; N]) {
+    use crate::ik::{DEGENERATE, REACH_TOL, arm_sin_cos, circle_parts, hand_args};
+    use crate::kinematics::upper_frames;
+    use crate::simd::Real;
+    type L<const N: usize> = Lanes<N>;
+    let lengths = arm.lengths();
+    let [l1, l2, l3] = lengths;
+    // The checks, lane by lane, as crate::ik and check_rotation make them.
+    let mut ok = [true; N];
+    for l in 0..N {
+        let mut finite = true;
+        for i in 0..3 {
+            finite &= p[i].0[l].is_finite();
+            for j in 0..3 {
+                finite &= k[i][j].0[l].is_finite();
+            }
+        }
+        let c = |j: usize| [k[0][j].0[l], k[1][j].0[l], k[2][j].0[l]];
+        let (c0, c1, c2) = (c(0), c(1), c(2));
+        let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let orth = (dot(&c0, &c0) - 1.0)
+            .abs()
+            .max((dot(&c1, &c1) - 1.0).abs())
+            .max((dot(&c2, &c2) - 1.0).abs())
+            .max(dot(&c0, &c1).abs())
+            .max(dot(&c0, &c2).abs())
+            .max(dot(&c1, &c2).abs());
+        let cross = [
+            c1[1] * c2[2] - c1[2] * c2[1],
+            c1[2] * c2[0] - c1[0] * c2[2],
+            c1[0] * c2[1] - c1[1] * c2[0],
+        ];
+        let det = dot(&c0, &cross);
+        let tol = crate::ROTATION_TOLERANCE;
+        ok[l] = finite & (orth <= tol) & ((det - 1.0).abs() <= tol);
+    }
+    // The wrist (Target::Hand: P_h + l3 k3), mirrored for the left arm.
+    let mut w = match target {
+        Target::Hand => [
+            p[0] + k[0][2] * L::<N>::splat(l3),
+            p[1] + k[1][2] * L::<N>::splat(l3),
+            p[2] + k[2][2] * L::<N>::splat(l3),
+        ],
+        Target::Wrist => *p,
+    };
+    let mut km = *k;
+    if arm.side() == Side::Left {
+        w[0] = -w[0];
+        km[0][1] = -km[0][1];
+        km[0][2] = -km[0][2];
+        km[1][0] = -km[1][0];
+        km[2][0] = -km[2][0];
+    }
+    let w = V3::new(w[0], w[1], w[2]);
+    let r2 = w.x * w.x + w.y * w.y;
+    let big_r2 = r2 + w.z * w.z;
+    let big_r = big_r2.sqrt();
+    let (min, max) = ((l1 - l2).abs(), l1 + l2);
+    for l in 0..N {
+        let b = big_r.0[l];
+        // right_circle's refusals, negated (b is finite here, so no NaN).
+        ok[l] &= b.is_finite()
+            & (b <= max * (1.0 + REACH_TOL))
+            & (b >= min - max * REACH_TOL)
+            & (b > max * DEGENERATE);
+    }
+    let [center, _, lowest, binormal, radius] = circle_parts(&lengths, &w, r2, big_r2, big_r);
+    let radius = radius.x;
+    let elbow = if phi == 0.0 {
+        V3::new(
+            center.x + lowest.x * radius,
+            center.y + lowest.y * radius,
+            center.z + lowest.z * radius,
+        )
+    } else {
+        let (s, c) = crate::math::sin_cos(phi);
+        let (s, c) = (L::<N>::splat(s), L::<N>::splat(c));
+        V3::new(
+            center.x + (lowest.x * c + binormal.x * s) * radius,
+            center.y + (lowest.y * c + binormal.y * s) * radius,
+            center.z + (lowest.z * c + binormal.z * s) * radius,
+        )
+    };
+    let (s, c) = arm_sin_cos(&elbow, &w);
+    let [e0, _, _, w1, w2] = upper_frames(s, c);
+    let (hy, hx) = hand_args(&[e0, w1, w2], &km);
+    let y = [s[0], s[1], s[2], s[3], hy[0], hy[1], hy[2]];
+    let x = [c[0], c[1], c[2], c[3], hx[0], hx[1], hx[2]];
+    let qa: [L<N>; 7] = core::array::from_fn(|j| y[j].atan2(x[j]));
+    let mut qb = qa;
+    let pi = L::<N>::splat(core::f64::consts::PI);
+    qb[2] = (qa[2] + pi).wrap_angle();
+    qb[3] = -qa[3];
+    qb[4] = (qa[4] + pi).wrap_angle();
+    ([qa, qb], ok)
 }
 
 #[inline]

@@ -10,20 +10,20 @@ use core::f64::consts::PI;
 
 use crate::error::{Error, Result, Singularity};
 use crate::kinematics::{V3, upper_frames};
-use crate::simd::Real;
 use crate::math::{
     atan2_n, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt, wrap_angle,
 };
 use crate::model::{Arm, JointLimits, Side};
+use crate::simd::Real;
 use crate::swivel::{Prepared, SwivelMap, nearest, prepare_right, shrink};
 use crate::{Joints, Mat3, Vec3, Vec4};
 
 /// Relative tolerance for "exactly on the workspace boundary": a wrist this
 /// close outside the reachable shell is treated as on it.
-const REACH_TOL: f64 = 1e-12;
+pub(crate) const REACH_TOL: f64 = 1e-12;
 /// Below this relative size a direction is treated as undefined and the
 /// documented convention is used instead.
-const DEGENERATE: f64 = 1e-12;
+pub(crate) const DEGENERATE: f64 = 1e-12;
 /// Tolerance of the rotation-matrix check on `K`.
 pub const ROTATION_TOLERANCE: f64 = 1e-6;
 /// Largest `|phi|` of a swivel angle, radians ([`Swivel::Angle`],
@@ -455,8 +455,20 @@ impl Candidates {
         &self,
         limits: Option<&JointLimits>,
     ) -> core::result::Result<[f64; 7], (Error, f64)> {
-        let [mut qa, mut qb] = self.q;
-        let n = self.n;
+        let [qa, qb] = self.q;
+        select_branch(qa, qb, self.n, limits)
+    }
+}
+
+/// [`Candidates::select`] on the two branches' angles (`n` joints solved).
+#[inline]
+pub(crate) fn select_branch(
+    mut qa: [f64; 7],
+    mut qb: [f64; 7],
+    n: usize,
+    limits: Option<&JointLimits>,
+) -> core::result::Result<[f64; 7], (Error, f64)> {
+    {
         let Some(lim) = limits else {
             return Ok(qa);
         };

@@ -30,6 +30,10 @@
 //! falls back to the best one it has below it; an unknown value is ignored
 //! (with a warning on stderr), as is an unset or `auto` one.
 
+// Index loops on purpose: the elementwise loops over the lanes are what
+// the vectoriser turns into single instructions.
+#![allow(clippy::needless_range_loop)]
+
 use core::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A real number type of the shared kernels: `f64` for one posture,
@@ -297,6 +301,14 @@ fn current_level() -> SimdLevel {
     SimdLevel::Portable
 }
 
+/// A value a closure can only consume: capturing it makes the closure
+/// `FnOnce` only, so that calling it by value runs the closure body itself,
+/// which is `#[inline(always)]`, and not the compiler's `call_once` shim,
+/// which is not. (Through the shim, LLVM declined to inline the large IK
+/// kernel into the code built for AVX2/AVX-512, and that kernel ran as
+/// SSE2 code at every level.)
+pub(crate) struct Once;
+
 /// Runs `$body` compiled for `$level`, with the const `$n` set to that
 /// level's lane count. A level the CPU lacks runs the portable code (the
 /// public entry points only pass available levels; this keeps the match
@@ -307,13 +319,17 @@ macro_rules! dispatch {
         match $level {
             #[cfg(all(feature = "std", target_arch = "x86_64"))]
             $crate::simd::SimdLevel::Avx512 => match pulp::x86::V4::try_new() {
-                Some(s) => s.vectorize(
-                    #[inline(always)]
-                    || {
-                        const $n: usize = 8;
-                        $body
-                    },
-                ),
+                Some(s) => {
+                    let once = $crate::simd::Once;
+                    s.vectorize(
+                        #[inline(always)]
+                        move || {
+                            let _once = once;
+                            const $n: usize = 8;
+                            $body
+                        },
+                    )
+                }
                 None => {
                     const $n: usize = 4;
                     $body
@@ -321,13 +337,17 @@ macro_rules! dispatch {
             },
             #[cfg(all(feature = "std", target_arch = "x86_64"))]
             $crate::simd::SimdLevel::Avx2 => match pulp::x86::V3::try_new() {
-                Some(s) => s.vectorize(
-                    #[inline(always)]
-                    || {
-                        const $n: usize = 4;
-                        $body
-                    },
-                ),
+                Some(s) => {
+                    let once = $crate::simd::Once;
+                    s.vectorize(
+                        #[inline(always)]
+                        move || {
+                            let _once = once;
+                            const $n: usize = 4;
+                            $body
+                        },
+                    )
+                }
                 None => {
                     const $n: usize = 4;
                     $body
