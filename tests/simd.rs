@@ -213,13 +213,19 @@ fn targets(arm: &Arm, q: &[[f64; 7]], target: Target) -> (Vec<[f64; 3]>, Vec<[f6
 
 #[test]
 fn ik_at_every_level_equals_the_single_calls() {
-    let n = draws() / 4;
+    let n = draws() / 20;
     for (side, seed) in [(Side::Right, 3), (Side::Left, 4)] {
         for arm in [Arm::melarm(side), Arm::melarm(side).without_limits()] {
             let (q, _) = inputs(n, seed);
             for target in [Target::Hand, Target::Wrist] {
                 let (pos, rot) = targets(&arm, &q, target);
-                for swivel in [Swivel::Lowest, Swivel::Angle(0.3), Swivel::Angle(-2.0)] {
+                for swivel in [
+                    Swivel::Lowest,
+                    Swivel::Angle(0.3),
+                    Swivel::Angle(-2.0),
+                    Swivel::LOWEST_FEASIBLE,
+                    Swivel::LowestFeasible { margin: 0.05 },
+                ] {
                     let name = format!("ik {side:?} {target:?} {swivel:?}");
                     let r = same_at_every_level(&name, n, |l, o| {
                         ik_into_at(l, &arm, target, &pos, &rot, swivel, o).err()

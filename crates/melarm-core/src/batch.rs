@@ -440,9 +440,10 @@ pub fn ik_into(
 
 /// [`ik_into`] at a given SIMD level.
 ///
-/// [`Swivel::Lowest`] and [`Swivel::Angle`] run several targets a SIMD
-/// vector: the elbow circle, the arm angles, the hand angles and all seven
-/// `atan2` in lanes, then the branch rule per item. Any item the vector code
+/// [`Swivel::Lowest`], [`Swivel::Angle`] and [`Swivel::LowestFeasible`]
+/// run several targets a SIMD vector: the elbow circle, the arm angles, the
+/// hand angles and all seven `atan2` in lanes, then the branch rule per item
+/// (for the lowest feasible elbow: the lowest elbow, if it keeps the margin). Any item the vector code
 /// does not settle exactly (a non-finite input, a matrix that is not a
 /// rotation, a target out of reach or at the shoulder, no branch within
 /// the limits, a non-finite result) is solved by the single call, which
@@ -470,15 +471,23 @@ pub fn ik_into_at(
         crate::ik(arm, target, &Vec3::from(positions[i]), &rot, swivel).map(|s| s.q.into())
     };
     let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
-    let phi = match swivel {
-        Swivel::Lowest => Some(0.0),
-        Swivel::Angle(phi) if crate::ik::check_swivel(phi).is_ok() => Some(phi),
+    // The swivel, and the limits the branch rule applies. The lowest
+    // feasible elbow is the lowest one whenever that keeps the margin (the
+    // single solver's first step); the others fall back to it.
+    let limits = arm.limits().copied();
+    let plan = match swivel {
+        Swivel::Lowest => Some((0.0, limits)),
+        Swivel::Angle(phi) if crate::ik::check_swivel(phi).is_ok() => Some((phi, limits)),
+        Swivel::LowestFeasible { margin } if margin.is_finite() && margin >= 0.0 => {
+            Some((0.0, limits.map(|l| crate::swivel::shrink(&l, margin))))
+        }
         _ => None,
     };
-    match phi {
-        Some(phi) => {
+    match plan {
+        Some((phi, limits)) => {
             let n = positions.len();
-            dispatch!(level, N => ik_lanes::<N>(arm, target, phi, n, positions, rotations, &single, &mut put));
+            let limits = limits.as_ref();
+            dispatch!(level, N => ik_lanes::<N>(arm, target, phi, limits, n, positions, rotations, &single, &mut put));
         }
         None => {
             for i in 0..positions.len() {
@@ -489,7 +498,8 @@ pub fn ik_into_at(
     first.map_or(Ok(()), Err)
 }
 
-/// The SIMD loop of [`ik_into_at`] for a fixed swivel `phi`.
+/// The SIMD loop of [`ik_into_at`] for a fixed swivel `phi`, the branch
+/// rule applied with `limits`.
 // Index loops on purpose: the lane index addresses the structure-of-arrays
 // buffers.
 #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
@@ -498,13 +508,13 @@ fn ik_lanes<const N: usize>(
     arm: &Arm,
     target: Target,
     phi: f64,
+    limits: Option<&crate::JointLimits>,
     n: usize,
     positions: &[[f64; 3]],
     rotations: &[[f64; 9]],
     single: &impl Fn(usize) -> Result<[f64; 7]>,
     put: &mut impl FnMut(usize, Result<[f64; 7]>),
 ) {
-    let limits = arm.limits();
     let groups = n / N;
     for g in 0..groups {
         let base = g * N;

@@ -307,6 +307,7 @@ fn current_level() -> SimdLevel {
 /// which is not. (Through the shim, LLVM declined to inline the large IK
 /// kernel into the code built for AVX2/AVX-512, and that kernel ran as
 /// SSE2 code at every level.)
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
 pub(crate) struct Once;
 
 /// Runs `$body` compiled for `$level`, with the const `$n` set to that
