@@ -14,7 +14,7 @@ use crate::math::{
     atan2_n, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt, wrap_angle,
 };
 use crate::model::{Arm, JointLimits, Side};
-use crate::simd::Real;
+use crate::simd::{Real, SimdLevel, dispatch};
 use crate::swivel::{Prepared, SwivelMap, nearest, prepare_right, shrink};
 use crate::{Joints, Mat3, Vec3, Vec4};
 
@@ -190,6 +190,7 @@ impl ArmSinCos {
 
 /// The right arm's elbow circle for wrist point `p` (Eq 7, corrected forms
 /// of the reading notes).
+#[inline(always)]
 pub(crate) fn right_circle(lengths: &[f64; 3], p: &Vec3) -> Result<ElbowCircle> {
     let [l1, l2, _] = *lengths;
     let r2 = p.x * p.x + p.y * p.y;
@@ -271,7 +272,7 @@ pub(crate) fn circle_parts<T: Real>(
 
 /// Sines and cosines of t1..t4 (branch `t4 >= 0`) putting the right arm's
 /// elbow at `e` and wrist at `p` (Eq 8, every quadrant kept).
-#[inline]
+#[inline(always)]
 fn arm_angles(e: &Vec3, p: &Vec3) -> ArmSinCos {
     let (s, c) = arm_sin_cos(e, p);
     ArmSinCos { s, c }
@@ -407,7 +408,7 @@ pub(crate) struct Candidates {
 }
 
 impl Candidates {
-    #[inline]
+    #[inline(always)]
     pub(crate) fn at(circle: &ElbowCircle, wrist: &Vec3, phi: f64, k: Option<&Mat3>) -> Candidates {
         // The lowest elbow (phi = 0, the common case) needs no sine: the
         // kernel gives exactly (0, 1) there anyway.
@@ -665,7 +666,9 @@ pub(crate) fn prepare(
 }
 
 /// The shared solver: right-arm frame inside, mirrored at the boundary.
-/// Returns (joints, elbow, swivel).
+/// Returns (joints, elbow, swivel). Inlined into each SIMD level's copy of
+/// [`ik`] and [`ik_wrist`].
+#[inline(always)]
 fn solve(
     arm: &Arm,
     wrist: &Vec3,
@@ -778,6 +781,13 @@ fn solve(
 /// assert!((sol.elbow.norm() - 0.630).abs() < 1e-12);
 /// ```
 pub fn ik_wrist(arm: &Arm, wrist: &Vec3, swivel: Swivel) -> Result<WristSolution> {
+    // The same code built for each SIMD level (see crate::simd); every
+    // level gives the same bits.
+    dispatch!(SimdLevel::current(), _N => ik_wrist_impl(arm, wrist, swivel))
+}
+
+#[inline(always)]
+fn ik_wrist_impl(arm: &Arm, wrist: &Vec3, swivel: Swivel) -> Result<WristSolution> {
     let (q, elbow, swivel) = solve(arm, wrist, None, swivel)?;
     Ok(WristSolution {
         angles: Vec4::new(q[0], q[1], q[2], q[3]),
@@ -818,6 +828,19 @@ pub fn lowest_elbow(arm: &Arm, wrist: &Vec3) -> Result<WristSolution> {
 /// assert!((pose.hand - p).norm() < 1e-12);
 /// ```
 pub fn ik(
+    arm: &Arm,
+    target: Target,
+    position: &Vec3,
+    rotation: &Mat3,
+    swivel: Swivel,
+) -> Result<IkSolution> {
+    // The same code built for each SIMD level (see crate::simd); every
+    // level gives the same bits.
+    dispatch!(SimdLevel::current(), _N => ik_impl(arm, target, position, rotation, swivel))
+}
+
+#[inline(always)]
+fn ik_impl(
     arm: &Arm,
     target: Target,
     position: &Vec3,

@@ -4,7 +4,7 @@ use crate::math::{
     fast_range, finite_joints, mirror_rotation, mirror_vector, sin_cos_fast_n, sin_cos_n,
 };
 use crate::model::{Arm, Side};
-use crate::simd::Real;
+use crate::simd::{Real, SimdLevel, dispatch};
 use crate::{Joints, Mat3, Result, Vec3};
 
 /// A 3-vector of a kernel number type (`f64`, or one number per posture).
@@ -361,8 +361,14 @@ impl Pose {
 /// let pose = fk(&arm, &Joints::zeros()).unwrap();
 /// assert!((pose.hand.z + 0.630 + 0.550 + 0.300).abs() < 1e-12);
 /// ```
-#[inline]
 pub fn fk(arm: &Arm, q: &Joints) -> Result<Pose> {
+    // The same code built for each SIMD level (see crate::simd); every
+    // level gives the same bits.
+    dispatch!(SimdLevel::current(), _N => fk_impl(arm, q))
+}
+
+#[inline(always)]
+fn fk_impl(arm: &Arm, q: &Joints) -> Result<Pose> {
     let l = Links::new(&Trig::checked(q)?);
     let l = match arm.side() {
         Side::Right => l,

@@ -10,7 +10,7 @@
 use crate::error::{Error, Result, Singularity};
 use crate::kinematics::{Chain, Links, Trig, V3};
 use crate::math::{atan2, finite_joints, finite3, mirror_vector, sin_cos, sqrt};
-use crate::simd::Real;
+use crate::simd::{Real, SimdLevel, dispatch};
 
 const SQRT_3: f64 = 1.732_050_807_568_877_2;
 use crate::model::{Arm, Side};
@@ -155,8 +155,14 @@ pub(crate) fn jacobian_rows_right<T: Real>(lengths: &[f64; 3], l: &Links<T>) -> 
 /// let t = gravity_torques(&arm, &Joints::zeros()).unwrap();
 /// assert!(t.norm() < 1e-12);
 /// ```
-#[inline]
 pub fn gravity_torques(arm: &Arm, q: &Joints) -> Result<Joints> {
+    // The same code built for each SIMD level (see crate::simd); every
+    // level gives the same bits.
+    dispatch!(SimdLevel::current(), _N => gravity_torques_impl(arm, q))
+}
+
+#[inline(always)]
+fn gravity_torques_impl(arm: &Arm, q: &Joints) -> Result<Joints> {
     Ok(gravity_right(arm, &Links::new(&Trig::checked(q)?)).into())
 }
 
@@ -183,8 +189,14 @@ pub fn potential_energy(arm: &Arm, q: &Joints) -> Result<f64> {
 ///
 /// # Errors
 /// [`Error::NonFinite`] if `q` holds a NaN or an infinity.
-#[inline]
 pub fn jacobian(arm: &Arm, q: &Joints) -> Result<Jacobian> {
+    // The same code built for each SIMD level (see crate::simd); every
+    // level gives the same bits.
+    dispatch!(SimdLevel::current(), _N => jacobian_impl(arm, q))
+}
+
+#[inline(always)]
+fn jacobian_impl(arm: &Arm, q: &Joints) -> Result<Jacobian> {
     let mut j = jacobian_right(&arm.lengths(), &Links::new(&Trig::checked(q)?));
     if arm.side() == Side::Left {
         j.row_mut(0).neg_mut();
@@ -212,8 +224,14 @@ pub fn jacobian(arm: &Arm, q: &Joints) -> Result<Jacobian> {
 /// let jt = jacobian(&arm, &q).unwrap().transpose() * f;
 /// assert!((t - jt).norm() < 1e-12);
 /// ```
-#[inline]
 pub fn external_torques(arm: &Arm, q: &Joints, force: &Vec3) -> Result<Joints> {
+    // The same code built for each SIMD level (see crate::simd); every
+    // level gives the same bits.
+    dispatch!(SimdLevel::current(), _N => external_torques_impl(arm, q, force))
+}
+
+#[inline(always)]
+fn external_torques_impl(arm: &Arm, q: &Joints, force: &Vec3) -> Result<Joints> {
     let l = Links::new(&Trig::checked(q)?);
     finite3(force, "force")?;
     let f = match arm.side() {
@@ -251,6 +269,7 @@ pub struct ForceEstimate {
 /// Largest and smallest eigenvalue of a symmetric positive semi-definite 3x3
 /// matrix, in closed form (trigonometric method); the smallest through the
 /// determinant so that it keeps its relative accuracy when tiny.
+#[inline(always)]
 fn sym3_extreme_eigenvalues(a: &nalgebra::Matrix3<f64>) -> (f64, f64) {
     let p1 = a[(0, 1)] * a[(0, 1)] + a[(0, 2)] * a[(0, 2)] + a[(1, 2)] * a[(1, 2)];
     let q = (a[(0, 0)] + a[(1, 1)] + a[(2, 2)]) / 3.0;
@@ -297,6 +316,13 @@ pub const MAX_FORCE_CONDITION: f64 = 1e12;
 /// (`"measured torques"`) for torques so large (about 1e290 N m) that the
 /// estimate would overflow.
 pub fn estimate_force(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceEstimate> {
+    // The same code built for each SIMD level (see crate::simd); every
+    // level gives the same bits.
+    dispatch!(SimdLevel::current(), _N => estimate_force_impl(arm, q, measured))
+}
+
+#[inline(always)]
+fn estimate_force_impl(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceEstimate> {
     let l = Links::new(&Trig::checked(q)?);
     finite_joints(measured, "measured torques")?;
     // One chain serves the gravity torques and the Jacobian; the normal
