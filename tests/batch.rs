@@ -102,3 +102,23 @@ fn length_mismatch_is_an_error() {
         Err(Error::LengthMismatch { what: "forces", .. })
     ));
 }
+
+/// Regression (adversarial harness): `ik_path` subdivides a large step
+/// through interpolated poses, and an interpolated pose outside the reach
+/// (or the limits) failed the item with the midpoint's error, though the
+/// item itself solves: here the straight line from one side of the
+/// shoulder to the other passes through the unreachable hole around it.
+#[test]
+fn a_path_item_survives_an_unreachable_midpoint() {
+    let arm = Arm::melarm(Side::Right).without_limits();
+    let p = [Vec3::new(0.1, 0.0, -0.05), Vec3::new(-0.1, 0.0, -0.05)];
+    let k = [Mat3::identity(); 2];
+    let mut out = vec![Err(Error::NonFinite { what: "" }); 2];
+    melarm::batch::ik_path(&arm, Target::Wrist, &p, &k, &Joints::zeros(), &mut out).unwrap();
+    let first = out[0].unwrap_or_else(|e| panic!("{e}"));
+    let second = out[1].unwrap_or_else(|e| panic!("the second item failed: {e}"));
+    assert!(second.split, "the jump is reported");
+    let single = melarm::ik(&arm, Target::Wrist, &p[1], &k[1], Swivel::nearest(first.q)).unwrap();
+    assert_eq!(second.q, single.q);
+    assert!((melarm::fk(&arm, &second.q).unwrap().wrist - p[1]).norm() < 1e-12);
+}

@@ -513,3 +513,96 @@ fn table1_reach_band() {
     let e = ik_wrist(&arm, &Vec3::new(0.0, 0.3, -0.8), Swivel::Lowest).unwrap_err();
     assert!(matches!(e, Error::JointLimit { joint: 4, .. }), "{e:?}");
 }
+
+/// Regression (adversarial harness): a matrix of finite but huge entries
+/// made the rotation check's determinant `inf - inf = NaN`, a NaN field in
+/// `NotARotation`; it is now a number or an infinity.
+#[test]
+fn a_huge_matrix_is_not_a_rotation_with_a_determinant_not_nan() {
+    let arm = Arm::melarm(Side::Right);
+    let r = melarm::rot_x(0.3) * melarm::rot_y(0.4) * melarm::rot_z(0.5);
+    for huge in [r * 1e300, -r * 1e300, r * f64::MAX] {
+        let w = Vec3::new(0.1, 0.5, -0.8);
+        for res in [
+            hand_angles(&arm, &huge, &r).map(|_| ()),
+            hand_angles(&arm, &r, &huge).map(|_| ()),
+            ik(&arm, Target::Wrist, &w, &huge, Swivel::Lowest).map(|_| ()),
+        ] {
+            match res {
+                Err(Error::NotARotation {
+                    orthogonality_error,
+                    determinant,
+                    ..
+                }) => assert!(
+                    !orthogonality_error.is_nan() && !determinant.is_nan(),
+                    "{orthogonality_error} {determinant}"
+                ),
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+}
+
+/// Regression (adversarial harness): `lowest_feasible_swivel` did not check
+/// its hand rotation, so a NaN or non-orthogonal matrix gave an answer (or
+/// a `JointLimit` with nonsense values) instead of the documented errors
+/// of `hand_angles`.
+#[test]
+fn lowest_feasible_swivel_checks_the_hand_rotation() {
+    let w = Vec3::new(0.1, 0.6, -0.9);
+    for arm in [
+        Arm::melarm(Side::Right),
+        Arm::melarm(Side::Left).without_limits(),
+    ] {
+        let nan = Mat3::from_element(f64::NAN);
+        assert_eq!(
+            lowest_feasible_swivel(&arm, &w, Some(&nan), 0.0),
+            Err(Error::NonFinite { what: "rotation" })
+        );
+        for bad in [Mat3::identity() * 2.0, -Mat3::identity(), Mat3::zeros()] {
+            assert!(matches!(
+                lowest_feasible_swivel(&arm, &w, Some(&bad), 0.0),
+                Err(Error::NotARotation { .. })
+            ));
+        }
+        assert!(lowest_feasible_swivel(&arm, &w, Some(&Mat3::identity()), 0.0).is_ok());
+    }
+}
+
+/// Regression (adversarial harness): with equal (or nearly equal) links the
+/// elbow circle of a wrist next to the shoulder lost `R` against `l1`
+/// (`(R + l2) - l1`, `(R^2 + l1^2) - l2^2`): for R = 1e-12 m its radius was
+/// off by 1e-5 m, and IK missed the wrist by that much without an error.
+#[test]
+fn equal_links_wrist_next_to_the_shoulder_is_exact() {
+    for side in [Side::Right, Side::Left] {
+        let arm = Arm::new(ArmParams {
+            lengths: [0.5, 0.5, 0.2],
+            limits: None,
+            ..ArmParams::melarm(side)
+        })
+        .unwrap();
+        for w in [
+            Vec3::new(0.0, 0.0, -1.0000000000000004e-12),
+            Vec3::new(
+                -3.272380474379887e-13,
+                -7.587959614467519e-13,
+                5.631553508589557e-13,
+            ),
+            Vec3::new(2e-10, -1e-9, 3e-10),
+            Vec3::new(0.0, 3e-8, 0.0),
+        ] {
+            let c = elbow_circle(&arm, &w).unwrap();
+            for phi in [0.0, 1.0, -2.5] {
+                let e = c.point(phi);
+                assert!((e.norm() - 0.5).abs() < 1e-15, "{w:?}: |e| = {}", e.norm());
+                assert!(((w - e).norm() - 0.5).abs() < 1e-15, "{w:?}");
+            }
+            let sol = ik_wrist(&arm, &w, Swivel::Angle(0.7)).unwrap();
+            let a = sol.angles;
+            let q = Joints::from([a[0], a[1], a[2], a[3], 0.0, 0.0, 0.0]);
+            let err = (fk(&arm, &q).unwrap().wrist - w).norm();
+            assert!(err < 1e-15, "{w:?}: the wrist missed by {err:e}");
+        }
+    }
+}

@@ -376,3 +376,34 @@ fn forces_and_torques_whose_results_overflow_are_refused() {
     // Large but representable: answered.
     assert!(external_torques(&arm, &q, &Vec3::new(1e300, 0.0, 0.0)).is_ok());
 }
+
+/// Regression (adversarial harness): the least-squares residual summed the
+/// squares directly, which overflow for torques beyond about 1e154 N m, so
+/// `estimate_force` refused measured torques far below the documented
+/// bound (about 1e290 N m) as "so large that the estimate overflows".
+#[test]
+fn measured_torques_far_beyond_1e154_are_estimated() {
+    let arm = Arm::melarm(Side::Right);
+    let q = Joints::from([0.3, -0.2, 0.1, 0.5, 0.2, 0.1, -0.1]);
+    for m in [1e160, 1e200, -1e250, 1e280] {
+        let mut measured = Joints::zeros();
+        measured[2] = m;
+        let est =
+            estimate_force(&arm, &q, &measured).unwrap_or_else(|e| panic!("measured {m:e}: {e}"));
+        assert!(est.force.iter().all(|f| f.is_finite()), "{est:?}");
+        assert!(est.residual.is_finite() && est.residual > 0.0, "{est:?}");
+        // Linear in the torques, apart from the tiny gravity.
+        let scaled = estimate_force(&arm, &q, &(measured / m)).unwrap();
+        let g = estimate_force(&arm, &q, &Joints::zeros()).unwrap();
+        let want = (scaled.force - g.force) * m;
+        assert!((est.force - want).norm() <= 1e-12 * want.norm(), "{m:e}");
+    }
+    // Beyond the bound the refusal remains.
+    assert!(matches!(
+        estimate_force(&arm, &q, &Joints::repeat(1e308)),
+        Err(Error::InvalidParameter {
+            name: "measured torques",
+            ..
+        })
+    ));
+}

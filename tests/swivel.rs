@@ -6,7 +6,7 @@
 
 mod common;
 
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_PI_2, PI};
 
 use common::{DEG, Rng, rot_err};
 use melarm::{
@@ -585,5 +585,295 @@ fn edge_cases_behave() {
             ik_all(&arm, Target::Hand, &h, &p.hand_rotation, f64::INFINITY),
             Err(Error::NonFinite { .. })
         ));
+    }
+}
+
+/// An arm with joints 3 and 7 locked (zero-width ranges: t3 = 0, t7 = 0.1).
+fn locked_arm() -> Arm {
+    let mut lim = JointLimits::MELARM;
+    lim.lower[2] = 0.0;
+    lim.upper[2] = 0.0;
+    lim.lower[6] = 0.1;
+    lim.upper[6] = 0.1;
+    Arm::new(melarm::ArmParams {
+        limits: Some(lim),
+        ..melarm::ArmParams::melarm(Side::Right)
+    })
+    .unwrap()
+}
+
+/// The solver's two branches at `phi` before the limit check: `t4 >= 0`
+/// (what it returns without limits) and its flip.
+fn both_branches(arm: &Arm, p: &Vec3, k: &Mat3, phi: f64) -> [Joints; 2] {
+    let wrap = |a: f64| if a > PI { a - 2.0 * PI } else { a };
+    let a = ik(
+        &arm.without_limits(),
+        Target::Hand,
+        p,
+        k,
+        Swivel::Angle(phi),
+    )
+    .unwrap()
+    .q;
+    let mut b = a;
+    b[2] = wrap(a[2] + PI);
+    b[3] = -a[3];
+    b[4] = wrap(a[4] + PI);
+    [a, b]
+}
+
+/// Regressions (adversarial harness) for locked joints: the limit test of
+/// a tangent joint also accepted the opposite direction (t = L + pi) when
+/// the range had zero width, and the map counted up to sqrt(2) (tangent
+/// joints) or 1/cos(L) (sine joints) times `LIMIT_SNAP` as inside where the
+/// solver counts `LIMIT_SNAP`, so the sets held arcs on which the joint is
+/// at L + pi or just beyond the snap; and the binding limit named a locked
+/// joint whose value at swivel 0 is on its (zero-width) range.
+#[test]
+fn locked_joints_give_sets_that_solve_and_a_true_binding_limit() {
+    let arm = locked_arm();
+    let lim = *arm.limits().unwrap();
+    let mut rng = Rng::new(91);
+    let mut arcs = 0;
+    for _ in 0..3000 {
+        let mut q = rng.joints_in(&JointLimits::MELARM);
+        q[2] = 0.0;
+        q[6] = 0.1;
+        let p = fk(&arm, &q).unwrap();
+        let (h, k) = (p.hand, p.hand_rotation);
+        let fs = feasible_swivels(&arm, Target::Hand, &h, Some(&k), 0.0).unwrap();
+        for (b, set) in fs.branches.iter().enumerate() {
+            for a in set.arcs() {
+                arcs += 1;
+                let v = both_branches(&arm, &h, &k, 0.5 * (a.start + a.end))[b];
+                assert!(
+                    (0..7).all(|j| lim.lower[j] - 1e-9 <= v[j] && v[j] <= lim.upper[j] + 1e-9),
+                    "branch {b} arc {a:?}: {v:?}"
+                );
+            }
+        }
+    }
+    assert!(arcs > 1000, "{arcs} arcs");
+    // Wrists on the shoulder vertical and axes (t3 = 0 there by convention)
+    // and anywhere: a JointLimit names a value outside its range.
+    for i in 0..4000 {
+        let dir = match i % 4 {
+            0 => Vec3::new(0.0, 0.0, -1.0),
+            1 => Vec3::new(-1.0, 0.0, 0.0),
+            2 => Vec3::new(0.0, 1.0, 0.0),
+            _ => Vec3::new(
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+                rng.range(-1.0, 1.0),
+            ),
+        };
+        let w = dir / dir.norm() * rng.range(0.08, 1.18);
+        let k = rng.rotation();
+        for sw in [Swivel::LOWEST_FEASIBLE, Swivel::nearest(Joints::zeros())] {
+            for r in [
+                melarm::ik_wrist(&arm, &w, sw).map(|_| ()),
+                ik(&arm, Target::Wrist, &w, &k, sw).map(|_| ()),
+            ] {
+                if let Err(
+                    e @ Error::JointLimit {
+                        value, min, max, ..
+                    },
+                ) = r
+                {
+                    assert!(!(min <= value && value <= max), "{e:?} for {w:?}");
+                }
+            }
+        }
+    }
+}
+
+/// Regression (adversarial harness): with a straight (or folded) elbow the
+/// solver takes t3 = 0 at every swivel, but the swivel map turned t3 and t5
+/// with the swivel, so the set held arcs on which ik gives the same,
+/// infeasible, posture (and the searches on them failed with a `JointLimit`
+/// naming joint 0).
+#[test]
+fn a_straight_elbow_is_feasible_everywhere_or_nowhere() {
+    let arm = Arm::melarm(Side::Right);
+    let full = melarm::SwivelSet::full();
+    let down = Vec3::new(0.0, 0.0, -arm.wrist_reach().1);
+    let fs = feasible_swivels(&arm, Target::Wrist, &down, None, 0.0).unwrap();
+    assert_eq!(fs.branches[0], full);
+    assert!(fs.branches[1].is_empty(), "{:?}", fs.branches[1].arcs());
+    // Stretched towards the side with the hand turned: the postures are
+    // the same at every swivel, so are the sets.
+    let side = Vec3::new(-arm.wrist_reach().1, 0.0, 0.0);
+    let k = melarm::rot_y(-FRAC_PI_2) * melarm::rot_z(0.4);
+    let fs = feasible_swivels(&arm, Target::Wrist, &side, Some(&k), 0.0).unwrap();
+    for set in fs.branches.iter().chain([&fs.union]) {
+        assert!(set.is_empty() || *set == full, "{:?}", set.arcs());
+    }
+    for phi in [0.0, 1.0, -2.0, 3.0] {
+        let r = ik(&arm, Target::Wrist, &side, &k, Swivel::Angle(phi));
+        assert_eq!(r.is_ok(), !fs.union.is_empty(), "{r:?}");
+    }
+}
+
+/// Regressions (adversarial harness): inputs on which the feasible swivel
+/// set and the solver disagreed.
+#[test]
+fn feasible_sets_and_the_solver_agree_at_the_edges() {
+    let col = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+        Mat3::from_columns(&[Vec3::from(a), Vec3::from(b), Vec3::from(c)])
+    };
+    let params = melarm::ArmParams::melarm(Side::Right);
+    let equal = Arm::new(melarm::ArmParams {
+        lengths: [0.5, 0.5, 0.2],
+        ..params
+    })
+    .unwrap();
+    // A sine limit at +/-90 degrees (t6 of an arm without limits, or
+    // Table 1's upper t6) bounded the sine at 1, which a hand rotation
+    // within the rotation tolerance exceeds: the whole set was empty, and
+    // nearest failed with a JointLimit naming joint 0.
+    let free = Arm::melarm(Side::Right).without_limits();
+    let p = Vec3::new(
+        -1.1800000000000002,
+        0.24545320444809535,
+        -0.17248978064268475,
+    );
+    let k = col(
+        [
+            -1.0000000000200713,
+            -1.519423814686234e-11,
+            2.4472974407224497e-11,
+        ],
+        [
+            -3.7035095962840806e-11,
+            -0.574965935439647,
+            -0.8181773481332505,
+        ],
+        [
+            6.155698871616473e-11,
+            -0.8181773481731657,
+            0.5749659354830118,
+        ],
+    );
+    for kk in [k, k.transpose()] {
+        let sol = ik(
+            &free,
+            Target::Hand,
+            &p,
+            &kk,
+            Swivel::nearest(Joints::zeros()),
+        );
+        assert!(sol.is_ok(), "{sol:?}");
+    }
+    // A sliver (an arc of 3e-15 rad the solver cannot land on) nearest to
+    // 0 hid the wide arc: lowest feasible, and nearest, gave up.
+    let p = Vec3::new(
+        -0.36561628059651585,
+        -0.5813455980699602,
+        -0.6941464794926397,
+    );
+    let k = col(
+        [
+            -0.49141522326861226,
+            -0.6772821818980101,
+            -0.5475398838653953,
+        ],
+        [-0.29242607637068274, -0.463876029140265, 0.8362451909861772],
+        [
+            -0.8203645946762377,
+            0.5710585571309925,
+            0.029900771380710404,
+        ],
+    );
+    let sol = ik(&equal, Target::Wrist, &p, &k, Swivel::LOWEST_FEASIBLE).unwrap();
+    assert!(melarm::within_limits(&equal, &sol.q));
+    let p = Vec3::new(0.2709624201342571, 0.5443308977946455, -0.6820269617274076);
+    let k = col(
+        [
+            0.44488642151194985,
+            0.22672348053218097,
+            -0.8664136052311653,
+        ],
+        [
+            0.36685353553696826,
+            -0.9286724894913504,
+            -0.05464330449345137,
+        ],
+        [
+            -0.8170033998817374,
+            -0.2935368301207047,
+            -0.49632809102887826,
+        ],
+    );
+    let seed = Joints::from([
+        1.0471975511960976,
+        -0.0971913607032614,
+        0.5398549898163909,
+        -0.8369174214777423,
+        2.6179938779934946,
+        FRAC_PI_2,
+        -0.6387203136867698,
+    ]);
+    let sol = ik(&equal, Target::Wrist, &p, &k, Swivel::nearest(seed)).unwrap();
+    assert!(melarm::within_limits(&equal, &sol.q));
+    // A hand rotation 1.4e-8 off orthonormal moves the solver's t6 bound
+    // 2e-5 rad from the map's: the search from the arc's end now reaches
+    // that far in.
+    let left = Arm::melarm(Side::Left);
+    let p = Vec3::new(0.3, -0.22173913895967431, -1.1333207270254446);
+    let k = col(
+        [
+            -7.851097497236954e-9,
+            0.4031620506691315,
+            0.9151285993343256,
+        ],
+        [
+            9.488031120950386e-9,
+            0.9151285719244151,
+            -0.40316204876468387,
+        ],
+        [
+            -1.000000014428413,
+            1.9349956585897733e-8,
+            -1.7061675874642413e-8,
+        ],
+    );
+    let margin = 0.0006478827273195931;
+    let sol = ik(
+        &left,
+        Target::Hand,
+        &p,
+        &k,
+        Swivel::LowestFeasible { margin },
+    )
+    .unwrap();
+    assert!(melarm::within_limits(&left, &sol.q));
+    // A first limit root at exactly -pi left a zero-length arc [-pi, -pi],
+    // a point at which (limits past +/-pi) the solver's t3 = pi is outside.
+    let wide = Arm::new(melarm::ArmParams {
+        side: Side::Left,
+        limits: Some(JointLimits {
+            lower: [-PI, -2.0, -3.5, -PI, -3.0, -1.0, -PI],
+            upper: [PI, 2.5, 0.5, PI, 3.0, 2.0, 3.5],
+        }),
+        ..melarm::ArmParams::melarm(Side::Left)
+    })
+    .unwrap();
+    let p = Vec3::new(
+        -1.1799999999999998e-300,
+        1.1799999999999998e-300,
+        -1.1799999999999997,
+    );
+    let k = col(
+        [0.3821393228527877, -0.6708666031463937, -0.6355372048215839],
+        [0.7893251373448886, -0.1206800922074861, 0.6019984575563838],
+        [
+            -0.48055734879937634,
+            -0.7316927744126026,
+            0.48341526495064535,
+        ],
+    );
+    let fs = feasible_swivels(&wide, Target::Wrist, &p, Some(&k), 0.0).unwrap();
+    for set in fs.branches.iter().chain([&fs.union]) {
+        assert!(set.arcs().iter().all(|a| a.end > -PI), "{:?}", set.arcs());
     }
 }

@@ -378,8 +378,15 @@ fn follow(
         &nalgebra::Rotation3::from_matrix_unchecked(*to.1),
     );
     let mid_r = q_a.slerp(&q_b, 0.5).to_rotation_matrix().into_inner();
-    let (half, j1) = follow(arm, target, q0, from, (&mid_p, &mid_r), depth + 1)?;
-    let (end, j2) = follow(arm, target, &half.q, (&mid_p, &mid_r), to, depth + 1)?;
+    // An interpolated pose that fails (outside the reach or the limits)
+    // means the path leaves the feasible set between the two poses: a
+    // jump, not a failure of this item, whose own solution is `sol`.
+    let Ok((half, j1)) = follow(arm, target, q0, from, (&mid_p, &mid_r), depth + 1) else {
+        return Ok((sol, true));
+    };
+    let Ok((end, j2)) = follow(arm, target, &half.q, (&mid_p, &mid_r), to, depth + 1) else {
+        return Ok((sol, true));
+    };
     Ok((end, j1 || j2))
 }
 

@@ -13,7 +13,7 @@ use crate::kinematics::upper_frames;
 use crate::math::{
     atan2_n, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt, wrap_angle,
 };
-use crate::model::{Arm, JointLimits, Side};
+use crate::model::{Arm, JointLimits, LIMIT_SNAP, Side};
 use crate::swivel::{Prepared, SwivelMap, nearest, prepare_right, shrink};
 use crate::{Joints, Mat3, Vec3, Vec4};
 
@@ -22,7 +22,7 @@ use crate::{Joints, Mat3, Vec3, Vec4};
 const REACH_TOL: f64 = 1e-12;
 /// Below this relative size a direction is treated as undefined and the
 /// documented convention is used instead.
-const DEGENERATE: f64 = 1e-12;
+pub(crate) const DEGENERATE: f64 = 1e-12;
 /// Tolerance of the rotation-matrix check on `K`.
 pub const ROTATION_TOLERANCE: f64 = 1e-6;
 /// Largest `|phi|` of a swivel angle, radians ([`Swivel::Angle`],
@@ -212,11 +212,13 @@ pub(crate) fn right_circle(lengths: &[f64; 3], p: &Vec3) -> Result<ElbowCircle> 
     }
     // delta = (R^2 + l1^2 - l2^2) / 2; D = sqrt(R^2 l1^2 - delta^2), written
     // as a product of four factors so that it stays accurate at the boundary.
-    let delta = 0.5 * (big_r2 + l1 * l1 - l2 * l2);
+    // (l1 - l2) grouped first: with equal or nearly equal links and the
+    // wrist near the shoulder, R^2 and R must not be lost against l^2, l.
+    let delta = 0.5 * (big_r2 + (l1 - l2) * (l1 + l2));
     let d2 = 0.25
         * (max - big_r).max(0.0)
-        * (big_r + l2 - l1).max(0.0)
-        * (big_r + l1 - l2).max(0.0)
+        * (big_r + (l2 - l1)).max(0.0)
+        * (big_r + (l1 - l2)).max(0.0)
         * (big_r + max);
     let d = sqrt(d2);
     let r = sqrt(r2);
@@ -457,13 +459,36 @@ fn lowest_feasible(
     let Some((phi, arc)) = sets.union.nearest_to_zero() else {
         return Err(binding_limit(&map, circle, wrist, k, &lim));
     };
-    settle(circle, wrist, k, &lim, phi, &arc, None)
+    if let Some(found) = settle(circle, wrist, k, &lim, phi, &arc, None) {
+        return Ok(found);
+    }
+    // A sliver of an arc that rounding makes infeasible (at a tangency or
+    // the wrist gimbal) must not hide the others: try them, nearest first.
+    let mut rest = [(0.0f64, crate::swivel::Arc::default()); crate::swivel::MAX_ARCS];
+    let mut n = 0;
+    for a in sets.union.arcs().iter().filter(|a| **a != arc) {
+        let p = if a.contains(0.0) {
+            0.0
+        } else if a.start > 0.0 {
+            a.start
+        } else {
+            a.end
+        };
+        rest[n] = (p, *a);
+        n += 1;
+    }
+    rest[..n].sort_unstable_by(|x, y| x.0.abs().total_cmp(&y.0.abs()));
+    rest[..n]
+        .iter()
+        .find_map(|(p, a)| settle(circle, wrist, k, &lim, *p, a, None))
         .ok_or_else(|| binding_limit(&map, circle, wrist, k, &lim))
 }
 
 /// The solver's answer at `phi` on `arc`, or a hair inside the arc when
-/// rounding puts the boundary itself a hair outside a limit. `branch`
-/// forces one elbow branch.
+/// rounding puts the boundary itself a hair outside a limit (or further
+/// inside, up to the arc's other end, when a hand rotation off orthonormal
+/// within the tolerance moves the solver's boundary from the map's).
+/// `branch` forces one elbow branch.
 fn settle(
     circle: &ElbowCircle,
     wrist: &Vec3,
@@ -479,7 +504,8 @@ fn settle(
         -1.0
     };
     let mut step = 0.0;
-    for _ in 0..16 {
+    // Steps 1e-14 * 4^k: the last ones reach across any arc.
+    for _ in 0..26 {
         let p = (phi + inward * step).clamp(arc.start, arc.end);
         let c = Candidates::at(circle, wrist, p, k);
         let q = match branch {
@@ -517,7 +543,10 @@ fn binding_limit(
         };
         alone.lower[j] = lim.lower[j];
         alone.upper[j] = lim.upper[j];
-        if map.sets(&alone).union.is_empty() {
+        // Out of range at every swivel means out of range at 0 too (an
+        // isolated feasible swivel, as a zero-width range has, is not an arc).
+        let out = |v: f64| !(lim.lower[j] - LIMIT_SNAP <= v && v <= lim.upper[j] + LIMIT_SNAP);
+        if out(c0.q[0][j]) && out(c0.q[1][j]) && map.sets(&alone).union.is_empty() {
             // Report the value of the branch that misses by less at phi = 0.
             let v = [c0.q[0][j], c0.q[1][j]]
                 .into_iter()
@@ -582,6 +611,10 @@ pub fn lowest_feasible_swivel(
     hand_rotation: Option<&Mat3>,
     margin: f64,
 ) -> Result<f64> {
+    finite3(wrist, "wrist")?;
+    if let Some(r) = hand_rotation {
+        check_rotation(r, ROTATION_TOLERANCE)?;
+    }
     let sol = solve(arm, wrist, hand_rotation, Swivel::LowestFeasible { margin })?;
     Ok(sol.2)
 }
@@ -677,12 +710,19 @@ fn solve(
             };
             let lim = limits.copied().unwrap_or(none);
             let map = p.map();
-            let sets = map.sets(&lim);
-            let Some((phi, branch, arc)) = nearest(&p, &sets, &seed, &weights) else {
-                return Err(binding_limit(&map, &circle, &w, km.as_ref(), &lim));
-            };
-            settle(&circle, &w, km.as_ref(), &lim, phi, &arc, Some(branch))
-                .ok_or_else(|| binding_limit(&map, &circle, &w, km.as_ref(), &lim))?
+            let mut sets = map.sets(&lim);
+            loop {
+                let Some((phi, branch, arc)) = nearest(&p, &sets, &seed, &weights) else {
+                    return Err(binding_limit(&map, &circle, &w, km.as_ref(), &lim));
+                };
+                if let Some(found) = settle(&circle, &w, km.as_ref(), &lim, phi, &arc, Some(branch))
+                {
+                    break found;
+                }
+                // A sliver that rounding makes infeasible (at a tangency or
+                // the wrist gimbal): the nearest on the other arcs.
+                sets.branches[branch] = sets.branches[branch].without(&arc);
+            }
         }
     };
     let elbow = if left {

@@ -260,7 +260,21 @@ pub(crate) fn check_rotation(r: &Mat3, tol: f64) -> crate::Result<()> {
         c1[2] * c2[0] - c1[0] * c2[2],
         c1[0] * c2[1] - c1[1] * c2[0],
     ];
-    let det = dot(&c0, &cross);
+    let mut det = dot(&c0, &cross);
+    if det.is_nan() {
+        // Entries so large that the products overflow (inf - inf): the
+        // determinant of the matrix scaled to unit size, scaled back (so
+        // the error reports a number, or an infinity, never NaN).
+        let m = r.amax();
+        let s = |j: usize| c(j).map(|v| v / m);
+        let (s0, s1, s2) = (s(0), s(1), s(2));
+        let sx = [
+            s1[1] * s2[2] - s1[2] * s2[1],
+            s1[2] * s2[0] - s1[0] * s2[2],
+            s1[0] * s2[1] - s1[1] * s2[0],
+        ];
+        det = dot(&s0, &sx) * m * m * m;
+    }
     if !(orth <= tol && (det - 1.0).abs() <= tol) {
         return Err(crate::Error::NotARotation {
             orthogonality_error: orth,

@@ -331,11 +331,18 @@ pub fn estimate_force(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceE
         (m02 * r[0] + m12 * r[1] + m22 * r[2]) * inv_det,
     );
     let mut rr = 0.0;
-    for (ci, bi) in c.iter().zip(b) {
-        let e = bi - (ci.x * f.x + ci.y * f.y + ci.z * f.z);
-        rr += e * e;
+    let mut e = [0.0; 7];
+    for ((ci, bi), ei) in c.iter().zip(b).zip(&mut e) {
+        *ei = bi - (ci.x * f.x + ci.y * f.y + ci.z * f.z);
+        rr += *ei * *ei;
     }
-    let residual = sqrt(rr);
+    let mut residual = sqrt(rr);
+    if residual == f64::INFINITY {
+        // The squares overflow (residuals beyond about 1e154 N m): sum
+        // them scaled by the largest.
+        let m = e.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        residual = m * sqrt(e.iter().map(|v| (v / m) * (v / m)).sum::<f64>());
+    }
     if !(f.iter().all(|v| v.is_finite()) && residual.is_finite()) {
         return Err(Error::InvalidParameter {
             name: "measured torques",

@@ -31,7 +31,7 @@
 use core::f64::consts::PI;
 
 use crate::error::{Error, Result};
-use crate::ik::{Candidates, ElbowCircle, Target, prepare};
+use crate::ik::{Candidates, DEGENERATE, ElbowCircle, Target, prepare};
 use crate::kinematics::upper_frames;
 use crate::math::{atan2, atan2_n, sin_cos, wrap_angle};
 use crate::model::{Arm, JointLimits, LIMIT_SNAP, Side};
@@ -182,6 +182,15 @@ impl SwivelSet {
         }
     }
 
+    /// The set without the arc `a`.
+    pub(crate) fn without(&self, a: &Arc) -> SwivelSet {
+        let mut out = SwivelSet::EMPTY;
+        for b in self.arcs().iter().filter(|b| *b != a) {
+            out.push(*b);
+        }
+        out
+    }
+
     /// The union of two sets.
     pub fn union(&self, other: &SwivelSet) -> SwivelSet {
         // Merge the two sorted lists, then fuse overlapping arcs.
@@ -310,6 +319,13 @@ pub(crate) struct SwivelMap {
     f: [Form; 10],
     t4: f64,
     n: usize,
+    /// The elbow is straight or folded: the solver takes `t3 = 0` at every
+    /// swivel (the elbow stays on the axis), so the swivel does not move
+    /// its posture, while these forms would turn t3 (and t5) with it.
+    straight: bool,
+    /// The solver's two branches at swivel 0 (what a straight elbow gives
+    /// at every swivel).
+    q0: [[f64; 7]; 2],
 }
 
 /// One joint's limit test, precomputed.
@@ -325,6 +341,10 @@ struct Test {
     /// For sine joints: the sines of the clamped limits.
     s_lo: f64,
     s_hi: f64,
+    /// For sine joints: how far beyond `s_lo`, `s_hi` a sine still counts
+    /// as inside: [`LIMIT_SNAP`] in angle, as the solver counts it.
+    s_lo_tol: f64,
+    s_hi_tol: f64,
 }
 
 impl Test {
@@ -344,20 +364,31 @@ impl Test {
             } else {
                 1
             };
-            // Sine joints live in [-pi/2, pi/2]: clamp the limits there.
+            // Sine joints live in [-pi/2, pi/2]: clamp the limits there. A
+            // limit at or beyond +/-pi/2 bounds nothing (and a sine of a
+            // hand rotation within the rotation tolerance may exceed 1).
             let s_lo = if lo > PI / 2.0 {
                 2.0
-            } else if lo < -PI / 2.0 {
-                -1.0
+            } else if lo <= -PI / 2.0 {
+                f64::NEG_INFINITY
             } else {
                 s[i]
             };
             let s_hi = if hi < -PI / 2.0 {
                 -2.0
-            } else if hi > PI / 2.0 {
-                1.0
+            } else if hi >= PI / 2.0 {
+                f64::INFINITY
             } else {
                 s[8 + i]
+            };
+            // In sine terms the angle tolerance is scaled by cos(limit) (a
+            // clamped limit bounds nothing or everything).
+            let s_tol = |l: f64, c: f64| {
+                if l.abs() < PI / 2.0 {
+                    LIMIT_SNAP * c
+                } else {
+                    LIMIT_SNAP
+                }
             };
             Test {
                 lo,
@@ -367,6 +398,8 @@ impl Test {
                 kind,
                 s_lo,
                 s_hi,
+                s_lo_tol: s_tol(lo, c[i]),
+                s_hi_tol: s_tol(hi, c[8 + i]),
             }
         })
     }
@@ -378,13 +411,20 @@ impl Test {
         if self.lo > self.hi {
             return false;
         }
-        let tol = (n.abs() + d.abs()) * LIMIT_SNAP;
+        // Within LIMIT_SNAP in angle, as the solver counts it: a cross
+        // product with v is |v| sin(angle), so `x >= -|v| LIMIT_SNAP`,
+        // squared to spare the root.
+        let tol2 = (n * n + d * d) * (LIMIT_SNAP * LIMIT_SNAP);
+        let inside = |x: f64| x >= 0.0 || x * x <= tol2;
         // cross(L, v) for v = (d, n): |v| sin(angle from L to v).
         let from_lo = self.lo_cs.0 * n - self.lo_cs.1 * d;
         let to_hi = d * self.hi_cs.1 - n * self.hi_cs.0;
+        // Towards the middle of the range: a range of (almost) zero width
+        // must not also accept the opposite direction.
+        let inward = d * (self.lo_cs.0 + self.hi_cs.0) + n * (self.lo_cs.1 + self.hi_cs.1);
         match self.kind {
-            0 => from_lo >= -tol && to_hi >= -tol,
-            1 => !(to_hi < -tol && from_lo < -tol),
+            0 => inside(from_lo) && inside(to_hi) && inside(inward),
+            1 => inside(to_hi) || inside(from_lo),
             _ => {
                 let t = atan2(n, d);
                 self.lo - LIMIT_SNAP <= t && t <= self.hi + LIMIT_SNAP
@@ -394,12 +434,12 @@ impl Test {
 
     #[inline]
     fn sine(&self, s: f64) -> bool {
-        self.s_lo - LIMIT_SNAP <= s && s <= self.s_hi + LIMIT_SNAP && self.lo <= self.hi
+        self.s_lo - self.s_lo_tol <= s && s <= self.s_hi + self.s_hi_tol && self.lo <= self.hi
     }
 
     #[inline]
     fn constant(&self, v: f64) -> bool {
-        self.lo - LIMIT_SNAP <= v && v <= self.hi + LIMIT_SNAP
+        self.lo - LIMIT_SNAP <= v && v <= self.hi + LIMIT_SNAP && self.lo <= self.hi
     }
 }
 
@@ -435,6 +475,8 @@ impl SwivelMap {
             f,
             t4: atan2(s[3], c[3]),
             n,
+            straight: s[3] <= 2.0 * DEGENERATE && s[2] == 0.0 && c[2] == 1.0,
+            q0: cand0.q,
         }
     }
 
@@ -480,6 +522,26 @@ impl SwivelMap {
 
     /// Both branches and the union.
     pub(crate) fn sets(&self, lim: &JointLimits) -> FeasibleSwivels {
+        if self.straight {
+            // The same posture at every swivel: the whole circle or nothing,
+            // by the solver's own rule (snap, then check).
+            let pick = |q: &[f64; 7]| {
+                let ok = (0..self.n).all(|j| {
+                    let (lo, hi) = (lim.lower[j], lim.upper[j]);
+                    lo <= hi && lo - LIMIT_SNAP <= q[j] && q[j] <= hi + LIMIT_SNAP
+                });
+                if ok {
+                    SwivelSet::full()
+                } else {
+                    SwivelSet::EMPTY
+                }
+            };
+            let (a, b) = (pick(&self.q0[0]), pick(&self.q0[1]));
+            return FeasibleSwivels {
+                branches: [a, b],
+                union: a.union(&b),
+            };
+        }
         let tests = Test::all(lim);
         // Every limit's roots as points (cos, sin) on the unit circle,
         // tagged with the joint and side; one atan2 pass gives the angles.
@@ -599,7 +661,9 @@ fn assemble(roots: &[(f64, Bound)], ok: &[[bool; 2]], branch: usize) -> SwivelSe
     let wrap = Bound::default();
     let mut out = SwivelSet::EMPTY;
     let wrap_ok = ok[m - 1][branch];
-    if wrap_ok {
+    // A first root at -pi leaves no wrap piece before it (the point is pi,
+    // on the last piece), as a last root at pi leaves none after it.
+    if wrap_ok && roots[0].0 > -PI {
         out.push(Arc {
             start: -PI,
             end: roots[0].0,
