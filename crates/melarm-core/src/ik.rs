@@ -13,7 +13,7 @@ use crate::kinematics::{V3, upper_frames};
 use crate::math::{
     atan2_n, check_rotation, finite3, mirror_rotation, mirror_vector, sin_cos, sqrt, wrap_angle,
 };
-use crate::model::{Arm, JointLimits, Side};
+use crate::model::{Arm, JointLimits, LIMIT_SNAP, Side};
 use crate::simd::{Real, SimdLevel, dispatch};
 use crate::swivel::{Prepared, SwivelMap, nearest, prepare_right, shrink};
 use crate::{Joints, Mat3, Vec3, Vec4};
@@ -236,14 +236,17 @@ pub(crate) fn circle_parts<T: Real>(
 ) -> [V3<T>; 5] {
     let [l1, l2, _] = *lengths;
     let max = l1 + l2;
-    let (l1t, l2t, maxt, zero) = (T::splat(l1), T::splat(l2), T::splat(max), T::splat(0.0));
+    let (maxt, zero) = (T::splat(max), T::splat(0.0));
     // delta = (R^2 + l1^2 - l2^2) / 2; D = sqrt(R^2 l1^2 - delta^2), written
     // as a product of four factors so that it stays accurate at the boundary.
-    let delta = T::splat(0.5) * (big_r2 + T::splat(l1 * l1) - T::splat(l2 * l2));
+    // (l1 - l2) grouped first: with equal or nearly equal links and the
+    // wrist near the shoulder, R^2 and R must not be lost against l^2, l.
+    let (diff, neg_diff) = (T::splat(l1 - l2), T::splat(l2 - l1));
+    let delta = T::splat(0.5) * (big_r2 + diff * T::splat(l1 + l2));
     let d2 = T::splat(0.25)
         * (maxt - big_r).max(zero)
-        * (big_r + l2t - l1t).max(zero)
-        * (big_r + l1t - l2t).max(zero)
+        * (big_r + neg_diff).max(zero)
+        * (big_r + diff).max(zero)
         * (big_r + maxt);
     let d = d2.sqrt();
     let r = r2.sqrt();
@@ -512,13 +515,36 @@ fn lowest_feasible(
     let Some((phi, arc)) = sets.union.nearest_to_zero() else {
         return Err(binding_limit(&map, circle, wrist, k, &lim));
     };
-    settle(circle, wrist, k, &lim, phi, &arc, None)
+    if let Some(found) = settle(circle, wrist, k, &lim, phi, &arc, None) {
+        return Ok(found);
+    }
+    // A sliver of an arc that rounding makes infeasible (at a tangency or
+    // the wrist gimbal) must not hide the others: try them, nearest first.
+    let mut rest = [(0.0f64, crate::swivel::Arc::default()); crate::swivel::MAX_ARCS];
+    let mut n = 0;
+    for a in sets.union.arcs().iter().filter(|a| **a != arc) {
+        let p = if a.contains(0.0) {
+            0.0
+        } else if a.start > 0.0 {
+            a.start
+        } else {
+            a.end
+        };
+        rest[n] = (p, *a);
+        n += 1;
+    }
+    rest[..n].sort_unstable_by(|x, y| x.0.abs().total_cmp(&y.0.abs()));
+    rest[..n]
+        .iter()
+        .find_map(|(p, a)| settle(circle, wrist, k, &lim, *p, a, None))
         .ok_or_else(|| binding_limit(&map, circle, wrist, k, &lim))
 }
 
 /// The solver's answer at `phi` on `arc`, or a hair inside the arc when
-/// rounding puts the boundary itself a hair outside a limit. `branch`
-/// forces one elbow branch.
+/// rounding puts the boundary itself a hair outside a limit (or further
+/// inside, up to the arc's other end, when a hand rotation off orthonormal
+/// within the tolerance moves the solver's boundary from the map's).
+/// `branch` forces one elbow branch.
 fn settle(
     circle: &ElbowCircle,
     wrist: &Vec3,
@@ -534,7 +560,8 @@ fn settle(
         -1.0
     };
     let mut step = 0.0;
-    for _ in 0..16 {
+    // Steps 1e-14 * 4^k: the last ones reach across any arc.
+    for _ in 0..26 {
         let p = (phi + inward * step).clamp(arc.start, arc.end);
         let c = Candidates::at(circle, wrist, p, k);
         let q = match branch {
@@ -572,7 +599,10 @@ fn binding_limit(
         };
         alone.lower[j] = lim.lower[j];
         alone.upper[j] = lim.upper[j];
-        if map.sets(&alone).union.is_empty() {
+        // Out of range at every swivel means out of range at 0 too (an
+        // isolated feasible swivel, as a zero-width range has, is not an arc).
+        let out = |v: f64| !(lim.lower[j] - LIMIT_SNAP <= v && v <= lim.upper[j] + LIMIT_SNAP);
+        if out(c0.q[0][j]) && out(c0.q[1][j]) && map.sets(&alone).union.is_empty() {
             // Report the value of the branch that misses by less at phi = 0.
             let v = [c0.q[0][j], c0.q[1][j]]
                 .into_iter()
@@ -637,6 +667,10 @@ pub fn lowest_feasible_swivel(
     hand_rotation: Option<&Mat3>,
     margin: f64,
 ) -> Result<f64> {
+    finite3(wrist, "wrist")?;
+    if let Some(r) = hand_rotation {
+        check_rotation(r, ROTATION_TOLERANCE)?;
+    }
     let sol = solve(arm, wrist, hand_rotation, Swivel::LowestFeasible { margin })?;
     Ok(sol.2)
 }
@@ -734,12 +768,19 @@ fn solve(
             };
             let lim = limits.copied().unwrap_or(none);
             let map = p.map();
-            let sets = map.sets(&lim);
-            let Some((phi, branch, arc)) = nearest(&p, &sets, &seed, &weights) else {
-                return Err(binding_limit(&map, &circle, &w, km.as_ref(), &lim));
-            };
-            settle(&circle, &w, km.as_ref(), &lim, phi, &arc, Some(branch))
-                .ok_or_else(|| binding_limit(&map, &circle, &w, km.as_ref(), &lim))?
+            let mut sets = map.sets(&lim);
+            loop {
+                let Some((phi, branch, arc)) = nearest(&p, &sets, &seed, &weights) else {
+                    return Err(binding_limit(&map, &circle, &w, km.as_ref(), &lim));
+                };
+                if let Some(found) = settle(&circle, &w, km.as_ref(), &lim, phi, &arc, Some(branch))
+                {
+                    break found;
+                }
+                // A sliver that rounding makes infeasible (at a tangency or
+                // the wrist gimbal): the nearest on the other arcs.
+                sets.branches[branch] = sets.branches[branch].without(&arc);
+            }
         }
     };
     let elbow = if left {
