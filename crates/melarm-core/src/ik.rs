@@ -822,9 +822,10 @@ fn solve(
 /// assert!((sol.elbow.norm() - 0.630).abs() < 1e-12);
 /// ```
 pub fn ik_wrist(arm: &Arm, wrist: &Vec3, swivel: Swivel) -> Result<WristSolution> {
-    // The same code built for each SIMD level (see crate::simd); every
-    // level gives the same bits.
-    dispatch!(SimdLevel::current(), _N => ik_wrist_impl(arm, wrist, swivel))
+    // The same code built for each SIMD level (see crate::simd), at most
+    // AVX2 for one posture (SimdLevel::single); every level gives the same
+    // bits.
+    dispatch!(SimdLevel::single(), _N => ik_wrist_impl(arm, wrist, swivel))
 }
 
 #[inline(always)]
@@ -875,9 +876,10 @@ pub fn ik(
     rotation: &Mat3,
     swivel: Swivel,
 ) -> Result<IkSolution> {
-    // The same code built for each SIMD level (see crate::simd); every
-    // level gives the same bits.
-    dispatch!(SimdLevel::current(), _N => ik_impl(arm, target, position, rotation, swivel))
+    // The same code built for each SIMD level (see crate::simd), at most
+    // AVX2 for one posture (SimdLevel::single); every level gives the same
+    // bits.
+    dispatch!(SimdLevel::single(), _N => ik_impl(arm, target, position, rotation, swivel))
 }
 
 #[inline(always)]

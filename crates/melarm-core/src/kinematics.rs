@@ -362,9 +362,10 @@ impl Pose {
 /// assert!((pose.hand.z + 0.630 + 0.550 + 0.300).abs() < 1e-12);
 /// ```
 pub fn fk(arm: &Arm, q: &Joints) -> Result<Pose> {
-    // The same code built for each SIMD level (see crate::simd); every
-    // level gives the same bits.
-    dispatch!(SimdLevel::current(), _N => fk_impl(arm, q))
+    // The same code built for each SIMD level (see crate::simd), at most
+    // AVX2 for one posture (SimdLevel::single); every level gives the same
+    // bits.
+    dispatch!(SimdLevel::single(), _N => fk_impl(arm, q))
 }
 
 #[inline(always)]

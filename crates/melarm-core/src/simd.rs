@@ -259,6 +259,19 @@ impl SimdLevel {
         current_level()
     }
 
+    /// The level single calls (one posture) use: [`SimdLevel::current`],
+    /// but never AVX-512. One posture fills at most one 8-lane vector (the
+    /// seven joints' sines and cosines), and measured on this project's
+    /// machine AVX-512 made single calls slower than AVX2 (external torques
+    /// 87 ns against 47, full IK 166 against 142), while it makes the
+    /// batches faster (8 postures a vector).
+    pub fn single() -> SimdLevel {
+        match SimdLevel::current() {
+            SimdLevel::Avx512 => SimdLevel::Avx2.best_up_to(),
+            l => l,
+        }
+    }
+
     /// How many postures one kernel call of this level processes.
     pub const fn lanes(self) -> usize {
         match self {

@@ -156,9 +156,10 @@ pub(crate) fn jacobian_rows_right<T: Real>(lengths: &[f64; 3], l: &Links<T>) -> 
 /// assert!(t.norm() < 1e-12);
 /// ```
 pub fn gravity_torques(arm: &Arm, q: &Joints) -> Result<Joints> {
-    // The same code built for each SIMD level (see crate::simd); every
-    // level gives the same bits.
-    dispatch!(SimdLevel::current(), _N => gravity_torques_impl(arm, q))
+    // The same code built for each SIMD level (see crate::simd), at most
+    // AVX2 for one posture (SimdLevel::single); every level gives the same
+    // bits.
+    dispatch!(SimdLevel::single(), _N => gravity_torques_impl(arm, q))
 }
 
 #[inline(always)]
@@ -190,9 +191,10 @@ pub fn potential_energy(arm: &Arm, q: &Joints) -> Result<f64> {
 /// # Errors
 /// [`Error::NonFinite`] if `q` holds a NaN or an infinity.
 pub fn jacobian(arm: &Arm, q: &Joints) -> Result<Jacobian> {
-    // The same code built for each SIMD level (see crate::simd); every
-    // level gives the same bits.
-    dispatch!(SimdLevel::current(), _N => jacobian_impl(arm, q))
+    // The same code built for each SIMD level (see crate::simd), at most
+    // AVX2 for one posture (SimdLevel::single); every level gives the same
+    // bits.
+    dispatch!(SimdLevel::single(), _N => jacobian_impl(arm, q))
 }
 
 #[inline(always)]
@@ -225,9 +227,10 @@ fn jacobian_impl(arm: &Arm, q: &Joints) -> Result<Jacobian> {
 /// assert!((t - jt).norm() < 1e-12);
 /// ```
 pub fn external_torques(arm: &Arm, q: &Joints, force: &Vec3) -> Result<Joints> {
-    // The same code built for each SIMD level (see crate::simd); every
-    // level gives the same bits.
-    dispatch!(SimdLevel::current(), _N => external_torques_impl(arm, q, force))
+    // The same code built for each SIMD level (see crate::simd), at most
+    // AVX2 for one posture (SimdLevel::single); every level gives the same
+    // bits.
+    dispatch!(SimdLevel::single(), _N => external_torques_impl(arm, q, force))
 }
 
 #[inline(always)]
@@ -316,9 +319,10 @@ pub const MAX_FORCE_CONDITION: f64 = 1e12;
 /// (`"measured torques"`) for torques so large (about 1e290 N m) that the
 /// estimate would overflow.
 pub fn estimate_force(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceEstimate> {
-    // The same code built for each SIMD level (see crate::simd); every
-    // level gives the same bits.
-    dispatch!(SimdLevel::current(), _N => estimate_force_impl(arm, q, measured))
+    // The same code built for each SIMD level (see crate::simd), at most
+    // AVX2 for one posture (SimdLevel::single); every level gives the same
+    // bits.
+    dispatch!(SimdLevel::single(), _N => estimate_force_impl(arm, q, measured))
 }
 
 #[inline(always)]
