@@ -1,16 +1,27 @@
 #!/usr/bin/env python3
-"""melarm's batch calls against what a Python user reaches for otherwise.
+"""melarm from Python against what a Python user reaches for otherwise.
 
-Not a test: a script that prints timings and ratios, on one machine, in one
-run, on the same inputs.
+Not a test: a script that prints timings and ratios (markdown tables), on one
+machine, in one run, on the same inputs.
 
-- gravity torques and hand Jacobians on N postures (default 100,000):
-  one melarm batch call vs a Python loop over Pinocchio
-  (``computeGeneralizedGravity``, ``computeFrameJacobian``), and vs a Python
-  loop over melarm's own single-item calls (the per-call overhead);
+- single calls (one posture, one target): melarm's ``fk``, ``gravity_torques``,
+  ``jacobian``, ``external_torques``, ``estimate_force`` and ``ik`` against
+  the Pinocchio call (or the shortest Pinocchio + numpy composition) that
+  computes the same thing, and melarm's overhead above its own Rust code
+  (what the single call runs, timed inside Rust by ``_kernel_seconds``);
+- batches of N items (default 100,000): one melarm batch call against a
+  Python loop over the Pinocchio call, the ratio (goal: gravity >= 50x), and
+  melarm's overhead per item above its Rust batch kernel (the flat
+  ``melarm_core::batch::*_into`` function over the same thread split, timed
+  inside Rust);
 - full 7-joint IK (hand position and rotation): one melarm batch call vs
   Pinocchio's damped-least-squares Jacobian IK (the CLIK loop of Pinocchio's
   documentation, written here) and, if installed, ikpy.
+
+Single calls are timed in interleaved rounds (melarm, then Pinocchio, again
+and again; the best round of each kept), so that a machine busy with other
+work slows both alike. ``OPENBLAS_NUM_THREADS=1`` is set before numpy is
+imported (the idle BLAS threads otherwise spin on a small machine).
 
 Usage::
 
@@ -21,15 +32,24 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
-import sys
-import time
-from pathlib import Path
-from typing import Any, Callable
+import os
 
-import numpy as np
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import melarm
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+from typing import Any, Callable  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import melarm  # noqa: E402
+
+try:  # the Rust-side timer (absent from melarm builds before issue 14)
+    from melarm._melarm import _kernel_seconds  # noqa: E402
+except ImportError:
+    _kernel_seconds = None  # type: ignore[assignment]
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "python" / "tests"))
 import pin_model  # noqa: E402  (the Pinocchio chain shared with the tests)
@@ -45,12 +65,43 @@ def best_of(f: Callable[[], Any], repeat: int) -> float:
     return best
 
 
-def report(name: str, n: int, rows: list[tuple[str, float]]) -> None:
-    base = rows[0][1]
-    print(f"\n{name} ({n:,} items)")
-    for label, t in rows:
-        ratio = "" if t == base else f"  {t / base:8.1f}x slower than melarm batch"
-        print(f"  {label:38s} {t * 1e3:10.2f} ms  {t / n * 1e9:10.1f} ns/item{ratio}")
+def calls_of(f: Callable[[], Any], number: int) -> Callable[[], float]:
+    """A timer: ``number`` calls of ``f``, seconds per call."""
+
+    def timer() -> float:
+        t = time.perf_counter()
+        for _ in range(number):
+            f()
+        return (time.perf_counter() - t) / number
+
+    return timer
+
+
+def interleaved(timers: list[Callable[[], float]], rounds: int) -> list[float]:
+    """Best result of each timer over ``rounds`` rounds that run them one
+    after the other (a busy machine slows them alike)."""
+    best = [float("inf")] * len(timers)
+    for _ in range(rounds):
+        for k, timer in enumerate(timers):
+            best[k] = min(best[k], timer())
+    return best
+
+
+def ns(t: float | None) -> str:
+    return "-" if t is None else f"{t * 1e9:,.0f}"
+
+
+def ns1(t: float | None) -> str:
+    return "-" if t is None else f"{t * 1e9:,.1f}"
+
+
+def ratio(a: float | None, b: float | None) -> str:
+    return "-" if a is None or b is None else f"{a / b:,.1f}x"
+
+
+def fk_fields(p: melarm.Pose) -> list[np.ndarray]:
+    """All six arrays of a pose."""
+    return [p.elbow, p.wrist, p.hand, p.elbow_rotation, p.wrist_rotation, p.hand_rotation]
 
 
 def pinocchio_dls_ik(
@@ -104,75 +155,184 @@ def ikpy_chain(arm: melarm.Arm) -> Any:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--n", type=int, default=100_000, help="postures for gravity and Jacobians")
+    ap.add_argument("--n", type=int, default=100_000, help="items of each batch")
+    ap.add_argument("--calls", type=int, default=20_000, help="single calls per timing round")
+    ap.add_argument("--rounds", type=int, default=15, help="interleaved rounds of single calls (best kept)")
     ap.add_argument("--ik-n", type=int, default=2_000, help="targets for the Pinocchio IK")
     ap.add_argument("--ikpy-n", type=int, default=200, help="targets for ikpy (0 to skip)")
-    ap.add_argument("--repeat", type=int, default=5, help="runs of each batch call (best kept)")
+    ap.add_argument("--repeat", type=int, default=7, help="runs of each batch call (best kept)")
     args = ap.parse_args()
 
     import pinocchio as pin
 
     print(f"melarm {melarm.__version__}, pinocchio {pin.__version__}, numpy {np.__version__}")
-    import os
-
-    print(
-        f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs, "
-        f"MELARM_NUM_THREADS={os.environ.get('MELARM_NUM_THREADS', '<unset: all CPUs>')}"
-    )
+    threads = os.environ.get("MELARM_NUM_THREADS", "<unset: all CPUs>")
+    print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs, MELARM_NUM_THREADS={threads}")
     rng = np.random.default_rng(1974)
     arm = melarm.Arm("right")
     lim = arm.limits
     assert lim is not None
-    q = rng.uniform(lim[:, 0], lim[:, 1], size=(args.n, 7))
+    n = args.n
+    q = rng.uniform(lim[:, 0], lim[:, 1], size=(n, 7))
+    force = rng.normal(scale=30.0, size=(n, 3))
+    tau = arm.gravity_torques(q) + arm.external_torques(q, force)
+    pose = arm.fk(q)
     model, data, hand = pin_model.build(arm)
-
-    # --- gravity torques -------------------------------------------------
-    t_batch = best_of(lambda: arm.gravity_torques(q), args.repeat)
-    out = np.empty((args.n, 7))
-
-    def pin_gravity() -> None:
-        for i, qi in enumerate(q):
-            out[i] = pin.computeGeneralizedGravity(model, data, qi)
-
-    t_pin = best_of(pin_gravity, 2)
-    assert np.allclose(out, -arm.gravity_torques(q), atol=1e-9)
-    t_loop = best_of(lambda: [arm.gravity_torques(qi) for qi in q], 2)
-    report(
-        "gravity torques",
-        args.n,
-        [
-            ("melarm arm.gravity_torques(q) batch", t_batch),
-            ("Pinocchio loop computeGeneralizedGravity", t_pin),
-            ("melarm loop of single calls", t_loop),
-        ],
-    )
-    gravity_ratio = t_pin / t_batch
-
-    # --- Jacobians -------------------------------------------------------
-    t_batch = best_of(lambda: arm.jacobian(q), args.repeat)
-    jout = np.empty((args.n, 3, 7))
     world = pin.LOCAL_WORLD_ALIGNED
 
-    def pin_jac() -> None:
-        for i, qi in enumerate(q):
-            jout[i] = pin.computeFrameJacobian(model, data, qi, hand, world)[:3]
+    # --- single calls ----------------------------------------------------
+    q1, f1, t1 = q[0].copy(), force[0].copy(), tau[0].copy()
+    h1, r1 = pose.hand[0].copy(), pose.hand_rotation[0].copy()
+    q0 = (lim[:, 0] + lim[:, 1]) / 2
+    q0[3] = 0.5  # off the straight-arm singularity
 
-    t_pin = best_of(pin_jac, 2)
-    assert np.allclose(jout, arm.jacobian(q), atol=1e-9)
-    t_loop = best_of(lambda: [arm.jacobian(qi) for qi in q], 2)
-    report(
-        "hand Jacobian (3x7)",
-        args.n,
-        [
-            ("melarm arm.jacobian(q) batch", t_batch),
-            ("Pinocchio loop computeFrameJacobian", t_pin),
-            ("melarm loop of single calls", t_loop),
-        ],
-    )
-    jac_ratio = t_pin / t_batch
+    def pin_fk() -> None:
+        pin.framesForwardKinematics(model, data, q1)
+
+    def pin_gravity() -> None:
+        pin.computeGeneralizedGravity(model, data, q1)
+
+    def pin_jacobian() -> None:
+        pin.computeFrameJacobian(model, data, q1, hand, world)
+
+    def pin_external() -> None:
+        pin.computeFrameJacobian(model, data, q1, hand, world)[:3].T @ f1
+
+    def pin_estimate() -> None:
+        j = pin.computeFrameJacobian(model, data, q1, hand, world)[:3]
+        g = pin.computeGeneralizedGravity(model, data, q1)
+        np.linalg.lstsq(j.T, t1 + g, rcond=None)
+
+    # Cross-checks of the compositions (paper sign: melarm = -g(q)).
+    pin.framesForwardKinematics(model, data, q1)
+    assert np.allclose(data.oMf[hand].translation, arm.fk(q1).hand, atol=1e-12)
+    j = pin.computeFrameJacobian(model, data, q1, hand, world)[:3]
+    assert np.allclose(j.T @ f1, arm.external_torques(q1, f1), atol=1e-9)
+    g = pin.computeGeneralizedGravity(model, data, q1)
+    est = np.linalg.lstsq(j.T, t1 + g, rcond=None)[0]
+    assert np.allclose(est, arm.estimate_force(q1, t1), atol=1e-6)
+
+    singles: list[tuple[str, Callable[[], Any], str, tuple[Any, ...], str, Callable[[], Any] | None]] = [
+        ("fk", lambda: arm.fk(q1), "fk", (q, None), "framesForwardKinematics", pin_fk),
+        ("gravity_torques", lambda: arm.gravity_torques(q1), "gravity_torques", (q, None),
+         "computeGeneralizedGravity", pin_gravity),
+        ("jacobian", lambda: arm.jacobian(q1), "jacobian", (q, None),
+         "computeFrameJacobian", pin_jacobian),
+        ("external_torques", lambda: arm.external_torques(q1, f1), "external_torques", (q, force),
+         "computeFrameJacobian[:3].T @ f", pin_external),
+        ("estimate_force", lambda: arm.estimate_force(q1, t1), "estimate_force", (q, tau),
+         "gravity + Jacobian + numpy lstsq", pin_estimate),
+        ("ik (swivel 0)", lambda: arm.ik(h1, r1), "ik", (pose.hand, pose.hand_rotation),
+         "DLS IK (iterative, below)", None),
+        ("ik (lowest-feasible)", lambda: arm.ik(h1, r1, swivel="lowest-feasible"), "ik",
+         (pose.hand, pose.hand_rotation, "lowest-feasible"), "DLS IK (iterative, below)", None),
+    ]
+    m = min(n, 20_000)
+    print(f"\n### Single calls (one item; Rust: what the call runs on that item, timed in Rust, mean of {m:,} runs)\n")
+    print("| call | melarm ns | Rust ns | overhead ns | Pinocchio equivalent | Pinocchio ns | melarm vs Pinocchio |")
+    print("|---|---:|---:|---:|---|---:|---:|")
+    single_fk: tuple[float, float] | None = None
+    for label, call, method, ins, pin_label, pin_call in singles:
+        # The Rust side on the same item (the first), m times: the same work.
+        a = np.repeat(ins[0][:1], m, axis=0)
+        b = None if ins[1] is None else np.repeat(ins[1][:1], m, axis=0)
+        sw = ins[2] if len(ins) > 2 else 0.0
+        timers = [calls_of(call, args.calls)]
+        if _kernel_seconds is not None:
+            timers.append(lambda: _kernel_seconds(arm, method, a, b, swivel=sw, repeat=1, single=True) / m)  # type: ignore[arg-type]
+        if pin_call is not None:
+            timers.append(calls_of(pin_call, args.calls))
+        times = interleaved(timers, args.rounds)
+        rust = times[1] if _kernel_seconds is not None else None
+        tp = times[-1] if pin_call is not None else None
+        faster = "-" if tp is None else (f"{tp / times[0]:.2f}x faster" if tp > times[0] else f"{times[0] / tp:.2f}x slower")
+        print(
+            f"| `{label}` | {ns(times[0])} | {ns(rust)} | {ns(None if rust is None else times[0] - rust)} "
+            f"| {pin_label} | {ns(tp)} | {faster} |"
+        )
+        if method == "fk" and tp is not None:
+            single_fk = (times[0], tp)
+
+    # --- batches ---------------------------------------------------------
+    out7 = np.empty((n, 7))
+    out21 = np.empty((n, 3, 7))
+    out3 = np.empty((n, 3))
+    hand_pos = np.empty((n, 3))
+
+    def loop_fk() -> None:
+        for i, qi in enumerate(q):
+            pin.framesForwardKinematics(model, data, qi)
+            hand_pos[i] = data.oMf[hand].translation
+
+    def loop_gravity() -> None:
+        for i, qi in enumerate(q):
+            out7[i] = pin.computeGeneralizedGravity(model, data, qi)
+
+    def loop_jacobian() -> None:
+        for i, qi in enumerate(q):
+            out21[i] = pin.computeFrameJacobian(model, data, qi, hand, world)[:3]
+
+    def loop_external() -> None:
+        for i, qi in enumerate(q):
+            out7[i] = pin.computeFrameJacobian(model, data, qi, hand, world)[:3].T @ force[i]
+
+    # The slowest loop runs on every 10th item only (the same per-item cost).
+    q_est, tau_est = q[::10], tau[::10]
+
+    def loop_estimate() -> None:
+        for i, qi in enumerate(q_est):
+            jt = pin.computeFrameJacobian(model, data, qi, hand, world)[:3].T
+            g = pin.computeGeneralizedGravity(model, data, qi)
+            out3[i] = np.linalg.lstsq(jt, tau_est[i] + g, rcond=None)[0]
+
+    batches: list[tuple[str, Callable[[], Any], str, tuple[Any, ...], str, Callable[[], None] | None, int]] = [
+        ("fk(q)", lambda: arm.fk(q), "fk", (q, None), "framesForwardKinematics + oMf[hand]", loop_fk, n),
+        ("fk(q) + read all six fields", lambda: fk_fields(arm.fk(q)), "fk", (q, None), "", None, n),
+        ("gravity_torques(q)", lambda: arm.gravity_torques(q), "gravity_torques", (q, None),
+         "computeGeneralizedGravity", loop_gravity, n),
+        ("jacobian(q)", lambda: arm.jacobian(q), "jacobian", (q, None), "computeFrameJacobian", loop_jacobian, n),
+        ("external_torques(q, f)", lambda: arm.external_torques(q, force), "external_torques", (q, force),
+         "computeFrameJacobian[:3].T @ f", loop_external, n),
+        ("external_torques(q, f[0]) (broadcast)", lambda: arm.external_torques(q, force[0]),
+         "external_torques", (q, np.repeat(force[:1], n, axis=0)), "", None, n),
+        ("estimate_force(q, tau)", lambda: arm.estimate_force(q, tau), "estimate_force", (q, tau),
+         "gravity + Jacobian + numpy lstsq", loop_estimate, len(q_est)),
+        ("ik(p, R) (swivel 0)", lambda: arm.ik(pose.hand, pose.hand_rotation, errors="nan"), "ik",
+         (pose.hand, pose.hand_rotation), "DLS IK (below)", None, n),
+        ("ik(p, R, 'lowest-feasible')",
+         lambda: arm.ik(pose.hand, pose.hand_rotation, swivel="lowest-feasible", errors="nan"), "ik",
+         (pose.hand, pose.hand_rotation, "lowest-feasible"), "DLS IK (below)", None, n),
+    ]
+    print(f"\n### Batches of {n:,} items (Rust: the batch kernel over the same threads, timed in Rust)\n")
+    print("| batch call | melarm ns/item | Rust ns/item | overhead ns/item | Python loop over Pinocchio | Pinocchio ns/item | speed-up |")
+    print("|---|---:|---:|---:|---|---:|---:|")
+    ratios: dict[str, float] = {}
+    for label, call, method, ins, pin_label, loop, loop_items in batches:
+        sw = ins[2] if len(ins) > 2 else 0.0
+        # Whole best-of runs, interleaved only twice: the Rust timer allocates
+        # its output once per run, which would disturb each next Python call.
+        timers = [lambda: best_of(call, args.repeat) / n]
+        if _kernel_seconds is not None:
+            timers.append(lambda: _kernel_seconds(arm, method, ins[0], ins[1], swivel=sw, repeat=args.repeat) / n)  # type: ignore[arg-type]
+        times = interleaved(timers, 2)
+        t_batch = times[0]
+        rust = times[1] if _kernel_seconds is not None else None
+        t_pin = None if loop is None else best_of(loop, 2) / loop_items
+        if loop is loop_gravity:
+            assert np.allclose(out7, -arm.gravity_torques(q), atol=1e-9)
+            ratios["gravity"] = t_pin / t_batch  # type: ignore[operator]
+        if loop is loop_jacobian:
+            assert np.allclose(out21, arm.jacobian(q), atol=1e-9)
+            ratios["jacobian"] = t_pin / t_batch  # type: ignore[operator]
+        if loop is loop_fk:
+            assert np.allclose(hand_pos, pose.hand, atol=1e-12)
+            ratios["fk"] = t_pin / t_batch  # type: ignore[operator]
+        print(
+            f"| `{label}` | {t_batch * 1e9:,.1f} | {ns1(rust)} | {ns1(None if rust is None else t_batch - rust)} "
+            f"| {pin_label or '-'} | {ns(t_pin)} | {ratio(t_pin, t_batch)} |"
+        )
 
     # --- full 7-joint IK -------------------------------------------------
-    pose = arm.fk(q)
     t_ik = best_of(
         lambda: arm.ik(pose.hand, pose.hand_rotation, swivel="lowest-feasible", errors="nan"),
         args.repeat,
@@ -182,87 +342,73 @@ def main() -> None:
     back = arm.fk(sol[ok])
     err = np.abs(back.hand - pose.hand[ok]).max()
     t_ik0 = best_of(lambda: arm.ik(pose.hand, pose.hand_rotation, errors="nan"), args.repeat)
-    print(f"\nfull 7-joint IK (hand position + rotation), targets = FK of the postures above")
-    print(
-        f"  melarm ik(swivel='lowest-feasible') batch: {t_ik * 1e3:9.2f} ms for {args.n:,} "
-        f"= {t_ik / args.n * 1e6:7.3f} us/target; solved {ok.mean():.1%} within all "
-        f"7 limits, max |P_h error| {err:.1e} m"
-    )
-    print(
-        f"  melarm ik(swivel=0, lowest elbow) batch:   {t_ik0 * 1e3:9.2f} ms "
-        f"= {t_ik0 / args.n * 1e6:7.3f} us/target"
-    )
-    per_melarm = t_ik / args.n
-
-    m = min(args.ik_n, args.n)
-    q0 = (lim[:, 0] + lim[:, 1]) / 2
-    q0[3] = 0.5  # off the straight-arm singularity
-    targets = [pin.SE3(pose.hand_rotation[i], pose.hand[i]) for i in range(m)]
+    per_melarm = t_ik / n
+    k = min(args.ik_n, n)
+    targets = [pin.SE3(pose.hand_rotation[i], pose.hand[i]) for i in range(k)]
     iters = []
     conv = 0
     worst = 0.0
     t = time.perf_counter()
-    for i in range(m):
+    for i in range(k):
         qs, good, it = pinocchio_dls_ik(model, data, hand, targets[i], q0, 1e-10, 200)
         conv += good
         iters.append(it)
     t_pin_ik = time.perf_counter() - t
-    for i in range(min(m, 200)):
+    for i in range(min(k, 200)):
         qs, good, _ = pinocchio_dls_ik(model, data, hand, targets[i], q0, 1e-10, 200)
         if good:
             worst = max(worst, float(np.abs(arm.fk(qs).hand - pose.hand[i]).max()))
-    per_pin = t_pin_ik / m
+    per_pin = t_pin_ik / k
+    print("\n### Full 7-joint IK (hand position + rotation; targets: FK of the postures above)\n")
+    print("| solver | us/target | solved | max abs(P_h error) m | Pinocchio DLS / this |")
+    print("|---|---:|---|---:|---:|")
     print(
-        f"  Pinocchio DLS IK (Python loop, eps 1e-10, <=200 its): {per_pin * 1e6:9.1f} us/target "
-        f"on {m:,}; converged {conv / m:.1%}, mean {np.mean(iters):.1f} iterations, "
-        f"max |P_h error| {worst:.1e} m; joint limits not enforced"
+        f"| melarm `ik(swivel='lowest-feasible')` batch | {per_melarm * 1e6:.3f} | {ok.mean():.1%} within "
+        f"all 7 limits | {err:.1e} | {per_pin / per_melarm:,.0f}x |"
     )
+    print(f"| melarm `ik(swivel=0)` batch (lowest elbow) | {t_ik0 / n * 1e6:.3f} | - | - | {per_pin / (t_ik0 / n):,.0f}x |")
     print(
-        f"  ratio Pinocchio DLS / melarm batch: {per_pin / per_melarm:,.0f}x (lowest feasible), "
-        f"{per_pin / (t_ik0 / args.n):,.0f}x (lowest elbow, no limit search)"
+        f"| Pinocchio DLS IK, Python loop (eps 1e-10, <=200 its) | {per_pin * 1e6:.1f} | {conv / k:.1%} converged "
+        f"(mean {np.mean(iters):.1f} its; limits not enforced) | {worst:.1e} | 1x |"
     )
-    ikpy_ratio = None
     if args.ikpy_n > 0:
         try:
             import ikpy  # noqa: F401
         except ImportError:
-            print("  ikpy: not installed (pip install ikpy), skipped")
+            print("| ikpy | not installed (pip install ikpy) | | | |")
         else:
             chain = ikpy_chain(arm)
-            k = min(args.ikpy_n, args.n)
+            kk = min(args.ikpy_n, n)
             init = np.concatenate([[0.0], q0, [0.0]])
             worst = 0.0
             t = time.perf_counter()
-            sols = []
-            for i in range(k):
-                sols.append(
-                    chain.inverse_kinematics(
-                        pose.hand[i],
-                        pose.hand_rotation[i],
-                        orientation_mode="all",
-                        initial_position=init,
-                    )
+            sols = [
+                chain.inverse_kinematics(
+                    pose.hand[i], pose.hand_rotation[i], orientation_mode="all", initial_position=init
                 )
+                for i in range(kk)
+            ]
             t_ikpy = time.perf_counter() - t
             for i, s in enumerate(sols):
                 worst = max(worst, float(np.abs(arm.fk(s[1:8]).hand - pose.hand[i]).max()))
-            per = t_ikpy / k
-            ikpy_ratio = per / per_melarm
-            print(
-                f"  ikpy inverse_kinematics (orientation_mode='all'): {per * 1e6:9.1f} us/target "
-                f"on {k:,}; max |P_h error| {worst:.1e} m"
-            )
-            print(f"  ratio ikpy / melarm batch: {ikpy_ratio:,.0f}x")
+            per = t_ikpy / kk
+            print(f"| ikpy `inverse_kinematics(orientation_mode='all')` | {per * 1e6:.1f} | - | {worst:.1e} | {per_pin / per:.2f}x |")
 
-    print("\nsummary")
-    print(f"  gravity torques: melarm batch is {gravity_ratio:.1f}x faster than the Pinocchio loop (goal >= 50x)")
-    print(f"  Jacobians:       melarm batch is {jac_ratio:.1f}x faster than the Pinocchio loop")
+    print("\n### Summary\n")
+    if single_fk is not None:
+        t_me, t_pin1 = single_fk
+        verdict = "faster" if t_me < t_pin1 else "slower"
+        print(
+            f"- single `fk`: melarm {t_me * 1e9:,.0f} ns vs Pinocchio framesForwardKinematics "
+            f"{t_pin1 * 1e9:,.0f} ns ({verdict})"
+        )
+    print(f"- gravity torques: melarm batch is {ratios['gravity']:.1f}x faster than the Pinocchio loop (goal >= 50x)")
+    print(f"- Jacobians: melarm batch is {ratios['jacobian']:.1f}x faster than the Pinocchio loop")
+    print(f"- FK: melarm batch is {ratios['fk']:.1f}x faster than the Pinocchio loop")
     print(
-        f"  full IK:         melarm batch is {per_pin / per_melarm:,.0f}x faster than Pinocchio DLS IK "
-        f"({per_pin / (t_ik0 / args.n):,.0f}x with swivel=0)"
+        f"- full IK: melarm batch is {per_pin / per_melarm:,.0f}x faster than Pinocchio DLS IK "
+        f"({per_pin / (t_ik0 / n):,.0f}x with swivel=0)"
     )
-    if ikpy_ratio is not None:
-        print(f"                   and {ikpy_ratio:,.0f}x faster than ikpy")
 
 
 if __name__ == "__main__":

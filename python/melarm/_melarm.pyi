@@ -35,6 +35,7 @@ __all__ = [
     "Pose",
     "ForceEstimate",
     "_arm_from_state",
+    "_kernel_seconds",
     "MelarmError",
     "UnreachableError",
     "JointLimitError",
@@ -139,7 +140,14 @@ class SimulationError(MelarmError):
 
 @final
 class Pose:
-    """The result of ``Arm.fk``: points (..., 3) and rotations (..., 3, 3)."""
+    """The result of ``Arm.fk``: points (..., 3) and rotations (..., 3, 3).
+
+    Each attribute is a C-contiguous, writable float64 array, not a view of
+    the input nor of another attribute (no two share an element); reading
+    it twice gives the same array. A single pose makes each array when it
+    is first read. A batch's six arrays are the six parts of one allocation
+    (each a view of its own part), freed when none of them is referenced:
+    to keep one alone, copy it (``pose.hand.copy()``)."""
 
     @property
     def elbow(self) -> _F64: ...
@@ -271,6 +279,21 @@ def _arm_from_state(
     rates: npt.ArrayLike,
     gravity: float,
 ) -> Arm: ...
+def _kernel_seconds(
+    arm: Arm,
+    method: Literal[
+        "fk", "gravity_torques", "jacobian", "external_torques", "estimate_force", "ik"
+    ],
+    a: npt.ArrayLike,
+    b: npt.ArrayLike | None = None,
+    *,
+    swivel: _Swivel = 0.0,
+    repeat: int = 5,
+    single: bool = False,
+) -> float:
+    """Benchmark support, not API: the best time (s) of the Rust code behind
+    ``Arm.<method>`` alone on a batch's items (the batch kernel, or with
+    ``single=True`` what single calls run), without the Python side."""
 
 @final
 class TransferResult:

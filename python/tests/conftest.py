@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import gc
 import sys
+import threading
+import time
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pytest
@@ -65,3 +69,56 @@ def quat_to_rot(v: np.ndarray) -> np.ndarray:
             [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
         ]
     )
+
+
+def python_runs_during(call: Callable[[], object], attempts: int = 50) -> bool:
+    """Whether a pure-Python loop in another thread makes progress while
+    ``call()`` runs in this one: the test that ``call`` releases the GIL,
+    decided by the interpreter's switching rules, not by timing.
+
+    A counting thread increments a counter and gives up the GIL after every
+    increment (``time.sleep(0)``). This thread reads the counter just before
+    and just after ``call()``. The switch interval is raised to an hour
+    meanwhile, so the interpreter never takes the GIL from a thread that
+    holds it: the counting thread can only run when this thread gives the
+    GIL up, and between the two reads (pure bytecode and ``call``) it gives
+    it up only if ``call`` releases it. So if ``call`` holds the GIL, the
+    counter cannot move between the reads, however loaded the machine (the
+    answer is then ``False`` after every attempt). If ``call`` releases it,
+    the counting thread, waiting for the GIL, runs as soon as the operating
+    system schedules it; ``call`` is retried up to ``attempts`` times until
+    that happens within one call, so a slow scheduler only costs retries.
+    The cyclic garbage collector is off meanwhile: a collection inside the
+    window could run a finalizer that releases the GIL (closing a file).
+    """
+    count = [0]
+    counting = threading.Event()
+    stop = threading.Event()
+
+    def counter() -> None:
+        counting.set()
+        while not stop.is_set():
+            count[0] += 1
+            time.sleep(0)  # gives up the GIL: the only point of switching
+
+    old = sys.getswitchinterval()
+    collecting = gc.isenabled()
+    gc.collect()
+    gc.disable()
+    sys.setswitchinterval(3600.0)
+    th = threading.Thread(target=counter, daemon=True)
+    try:
+        th.start()
+        counting.wait()
+        for _ in range(attempts):
+            before = count[0]
+            call()
+            if count[0] > before:
+                return True
+        return False
+    finally:
+        stop.set()
+        th.join()
+        sys.setswitchinterval(old)
+        if collecting:
+            gc.enable()

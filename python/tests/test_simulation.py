@@ -14,13 +14,12 @@ import os
 import shutil
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from conftest import python_runs_during
 
 import melarm
 
@@ -280,25 +279,8 @@ def test_bad_arguments_raise_value_error(kwargs: dict[str, Any], words: str) -> 
 
 
 def test_simulation_releases_the_gil() -> None:
-    ticks: list[float] = []
-    done = threading.Event()
-    took: list[float] = []
-
-    def work() -> None:
-        t0 = time.perf_counter()
-        melarm.simulate_transfer(duration=3.0)
-        took.append(time.perf_counter() - t0)
-        done.set()
-
-    th = threading.Thread(target=work)
-    th.start()
-    while not done.is_set():
-        ticks.append(time.perf_counter())
-        time.sleep(0.001)
-    th.join()
-    # Holding the GIL, the call would have stalled this loop throughout.
-    assert len(ticks) > 5, (len(ticks), took)
-    assert np.diff(ticks).max() < 0.6 * took[0], (np.diff(ticks).max(), took)
+    # Deterministic, not a timing: see conftest.python_runs_during.
+    assert python_runs_during(lambda: melarm.simulate_transfer(duration=0.5), attempts=20)
 
 
 def test_load_run_accepts_a_transfer_result(default: melarm.TransferResult) -> None:

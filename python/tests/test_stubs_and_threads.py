@@ -1,16 +1,15 @@
 """The type stubs match the module (mypy.stubtest), and batches release the
-GIL."""
+GIL (checked by the interpreter's switching rules, not by timing)."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
-import threading
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import python_runs_during
 
 import melarm
 import melarm._melarm as ext
@@ -40,30 +39,46 @@ def test_package_reexports_the_extension() -> None:
     assert public <= set(melarm.__all__)
 
 
-def test_batches_release_the_gil() -> None:
+@pytest.mark.parametrize(
+    "method",
+    ["fk", "gravity_torques", "jacobian", "external_torques", "ik", "ik_nearest", "estimate_force"],
+)
+def test_batches_release_the_gil(method: str) -> None:
+    # Flat core kernels (fk, gravity, Jacobian, external torques, ik) and
+    # item-by-item batches (ik "nearest", estimate_force) alike. See
+    # python_runs_during: deterministic, not a timing.
     arm = melarm.Arm()
-    q = np.random.default_rng(0).uniform(-1, 1, (400_000, 7))
-    t0 = time.perf_counter()
-    arm.jacobian(q)
-    call = time.perf_counter() - t0
-    ticks: list[float] = []
-    done = threading.Event()
+    q = np.random.default_rng(0).uniform(-1, 1, (100_000, 7))
+    pose = arm.fk(q[:20_000])
+    calls = {
+        "fk": lambda: arm.fk(q),
+        "gravity_torques": lambda: arm.gravity_torques(q),
+        "jacobian": lambda: arm.jacobian(q),
+        "external_torques": lambda: arm.external_torques(q, [0.0, 0.0, -10.0]),
+        "ik": lambda: arm.ik(pose.hand, pose.hand_rotation, swivel="lowest-feasible", errors="nan"),
+        "ik_nearest": lambda: arm.ik(
+            pose.hand[:2_000], pose.hand_rotation[:2_000], swivel="nearest", seed=q[:2_000], errors="nan"
+        ),
+        "estimate_force": lambda: arm.estimate_force(q, np.zeros(7)),
+    }
+    assert python_runs_during(calls[method])
 
-    def work() -> None:
-        arm.jacobian(q)
-        done.set()
 
-    th = threading.Thread(target=work)
-    th.start()
-    while not done.is_set():
-        ticks.append(time.perf_counter())
-        time.sleep(0.0005)
-    th.join()
-    gaps = np.diff(ticks)
-    # Had the call held the GIL, this loop would have stalled for the whole
-    # call (switch interval 5 ms does not apply inside a C call).
-    assert len(ticks) > 3, (len(ticks), call)
-    assert gaps.max() < 0.6 * call, (gaps.max(), call)
+def test_the_gil_probe_sees_a_call_that_holds_the_gil() -> None:
+    # The same probe on calls that hold the GIL throughout (pure Python, and
+    # a single-item call, which does not release it): never any progress.
+    if not getattr(sys, "_is_gil_enabled", lambda: True)():
+        pytest.skip("no GIL to hold (free-threaded build)")
+
+    def spin() -> None:
+        x = 0
+        for i in range(20_000):
+            x += i
+
+    arm = melarm.Arm()
+    q = np.zeros(7)
+    assert not python_runs_during(spin, attempts=20)
+    assert not python_runs_during(lambda: [arm.jacobian(q) for _ in range(200)], attempts=20)
 
 
 def test_large_batches_split_over_threads_give_the_serial_results() -> None:

@@ -1,16 +1,20 @@
 //! `melarm.Arm`, `melarm.Pose` and `melarm.ForceEstimate`.
 
 use melarm_core as core;
-use melarm_core::{ArmParams, Error, JointLimits, Side, Swivel, Target};
+use melarm_core::batch::{self, BatchError, POSE_ROW};
+use melarm_core::{ArmParams, Error, JointLimits, Joints, Side, Swivel, Target, Vec3};
 use numpy::PyArrayDyn;
 use numpy::prelude::*;
 use pyo3::exceptions::PyValueError;
+use pyo3::intern;
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PySlice, PyString, PyTuple};
 
 use crate::convert::{
-    Mode, broadcast, drive_flat, drive_rows, fixed, items, joints, mat3, mode, one_item, out_array,
-    put3, put7, put33, vec3,
+    BLOCK, Input, Mode, ModeArg, blocks, broadcast, drive_flat, drive_rows, fixed, input, items,
+    joints, kernel_split, mat3, new_array, one_item, one_result, out_array, out_one, put3, put7,
+    rows_mut, vec3, which_word,
 };
 use crate::errors::{self, At};
 
@@ -41,13 +45,23 @@ impl<'a, 'py> FromPyObject<'a, 'py> for SwivelArg {
     fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
         const WHAT: &str =
             "swivel must be a float (radians), \"lowest\", \"lowest-feasible\" or \"nearest\"";
-        if let Ok(s) = obj.extract::<String>() {
-            return match s.as_str() {
-                "lowest-feasible" => Ok(SwivelArg(Swivel::LOWEST_FEASIBLE)),
-                "lowest" => Ok(SwivelArg(Swivel::Lowest)),
-                "nearest" => Ok(SwivelArg(Swivel::nearest(core::Joints::zeros()))),
-                other => Err(PyValueError::new_err(format!("{WHAT}, got {other:?}"))),
-            };
+        let py = obj.py();
+        let words = [
+            intern!(py, "lowest-feasible"),
+            intern!(py, "lowest"),
+            intern!(py, "nearest"),
+        ];
+        match which_word(&obj, words)? {
+            Some(0) => return Ok(SwivelArg(Swivel::LOWEST_FEASIBLE)),
+            Some(1) => return Ok(SwivelArg(Swivel::Lowest)),
+            Some(_) => return Ok(SwivelArg(Swivel::nearest(core::Joints::zeros()))),
+            None => {}
+        }
+        if let Ok(s) = obj.cast::<PyString>() {
+            return Err(PyValueError::new_err(format!(
+                "{WHAT}, got {:?}",
+                s.to_cow()?
+            )));
         }
         let phi: f64 = obj.extract().map_err(|_| {
             PyValueError::new_err(format!(
@@ -95,6 +109,23 @@ fn parse_target(target: &str) -> PyResult<Target> {
         other => Err(PyValueError::new_err(format!(
             "target must be \"hand\" or \"wrist\", got {other:?}"
         ))),
+    }
+}
+
+/// The `target=` argument of `Arm.ik`, parsed by `parse_target` (through
+/// `which_word`: no string conversion).
+pub(crate) struct TargetArg(Target);
+
+impl<'a, 'py> FromPyObject<'a, 'py> for TargetArg {
+    type Error = PyErr;
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let py = obj.py();
+        match which_word(&obj, [intern!(py, "hand"), intern!(py, "wrist")])? {
+            Some(0) => Ok(TargetArg(Target::Hand)),
+            Some(_) => Ok(TargetArg(Target::Wrist)),
+            // Not a word: the error of `parse_target` (or a TypeError).
+            None => Ok(TargetArg(parse_target(&obj.cast::<PyString>()?.to_cow()?)?)),
+        }
     }
 }
 
@@ -174,44 +205,156 @@ pub(crate) struct PyArm {
 ///     wrist_rotation: C_w = C_e Cx(t4), the forearm's frame.
 ///     hand_rotation: C_h = C_w Cz(t5) Cy(t6) Cx(t7), the hand's frame K
 ///         (columns: the hand's x, y, z axes).
+///
+/// Each attribute is a C-contiguous, writable float64 array, not a view of
+/// the input nor of another attribute (no two share an element); reading
+/// it twice gives the same array. A single pose makes each array when it
+/// is first read, so that ``arm.fk(q)`` itself only computes. A batch's six
+/// arrays are the six parts of one allocation (each array a view of its
+/// own part), freed when none of them is referenced any more: to keep one
+/// of them alone, copy it (``pose.hand.copy()``).
 #[pyclass(frozen, module = "melarm", name = "Pose")]
 pub(crate) struct PyPose {
-    /// The elbow point P_e, (..., 3), metres.
-    #[pyo3(get)]
-    elbow: Py<PyArrayDyn<f64>>,
-    /// The wrist point P_w, (..., 3), metres.
-    #[pyo3(get)]
-    wrist: Py<PyArrayDyn<f64>>,
-    /// The prehension point P_h, (..., 3), metres.
-    #[pyo3(get)]
-    hand: Py<PyArrayDyn<f64>>,
-    /// C_e, (..., 3, 3).
-    #[pyo3(get)]
-    elbow_rotation: Py<PyArrayDyn<f64>>,
-    /// C_w, (..., 3, 3).
-    #[pyo3(get)]
-    wrist_rotation: Py<PyArrayDyn<f64>>,
-    /// C_h (the hand rotation K), (..., 3, 3).
-    #[pyo3(get)]
-    hand_rotation: Py<PyArrayDyn<f64>>,
+    /// The numbers the arrays are made from.
+    data: PoseData,
+    /// elbow, wrist, hand, C_e, C_w, C_h: each array made once and then
+    /// kept (a field read twice is the same array, and writing to it
+    /// sticks).
+    fields: [PyOnceLock<Py<PyArrayDyn<f64>>>; 6],
+}
+
+/// What a [`PyPose`]'s arrays are made from.
+// The single pose inline on purpose: a single `fk` allocates nothing but
+// the Python object.
+#[allow(clippy::large_enum_variant)]
+enum PoseData {
+    /// One pose, as the core computed it.
+    One(core::Pose),
+    /// A batch of leading shape `lead`, whose six arrays (views of the six
+    /// parts of one buffer) are made with it.
+    Many { lead: Vec<usize> },
+}
+
+/// Values `AT..AT + W` of each row into `dst`.
+#[inline(always)]
+fn column<const W: usize, const AT: usize>(dst: &mut [[f64; W]], rows: &[[f64; POSE_ROW]]) {
+    for (d, row) in dst.iter_mut().zip(rows) {
+        *d = std::array::from_fn(|k| row[AT + k]);
+    }
+}
+
+impl PyPose {
+    /// One pose; its arrays come when read.
+    fn one(pose: core::Pose) -> Self {
+        PyPose {
+            data: PoseData::One(pose),
+            fields: std::array::from_fn(|_| PyOnceLock::new()),
+        }
+    }
+
+    /// A batch of poses from its six arrays (field order).
+    fn many(py: Python<'_>, lead: Vec<usize>, arrays: [Bound<'_, PyArrayDyn<f64>>; 6]) -> Self {
+        let fields: [PyOnceLock<Py<PyArrayDyn<f64>>>; 6] =
+            std::array::from_fn(|_| PyOnceLock::new());
+        for (f, a) in fields.iter().zip(arrays) {
+            // Fresh cells: `set` cannot fail.
+            let _ = f.set(py, a.unbind());
+        }
+        PyPose {
+            data: PoseData::Many { lead },
+            fields,
+        }
+    }
+
+    /// Field `k` (elbow, wrist, hand, C_e, C_w, C_h), made on first read.
+    fn field<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let item: &[usize] = if k < 3 { &[3] } else { &[3, 3] };
+        let a = self.fields[k].get_or_try_init(py, || {
+            let a = match &self.data {
+                PoseData::One(p) => match k {
+                    0 => out_one(py, item, p.elbow.as_slice()),
+                    1 => out_one(py, item, p.wrist.as_slice()),
+                    2 => out_one(py, item, p.hand.as_slice()),
+                    _ => {
+                        let m = [&p.elbow_rotation, &p.wrist_rotation, &p.hand_rotation][k - 3];
+                        // Row-major, as numpy lays out (3, 3) (nalgebra
+                        // stores columns).
+                        let v: [f64; 9] = std::array::from_fn(|i| m[(i / 3, i % 3)]);
+                        out_one(py, item, &v)
+                    }
+                },
+                // A batch is made with all six arrays.
+                PoseData::Many { .. } => Err(PyValueError::new_err(
+                    "internal error: a pose without its arrays",
+                )),
+            };
+            Ok::<_, PyErr>(a?.unbind())
+        })?;
+        Ok(a.bind(py).clone())
+    }
+}
+
+/// A pose of NaN (a failed single `fk` under `errors="nan"`).
+fn nan_pose() -> core::Pose {
+    let v = Vec3::repeat(f64::NAN);
+    let m = core::Mat3::repeat(f64::NAN);
+    core::Pose {
+        elbow_rotation: m,
+        wrist_rotation: m,
+        hand_rotation: m,
+        elbow: v,
+        wrist: v,
+        hand: v,
+    }
 }
 
 #[pymethods]
 impl PyPose {
+    /// The elbow point P_e, (..., 3), metres.
+    #[getter]
+    fn elbow<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.field(py, 0)
+    }
+
+    /// The wrist point P_w, (..., 3), metres.
+    #[getter]
+    fn wrist<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.field(py, 1)
+    }
+
+    /// The prehension point P_h, (..., 3), metres.
+    #[getter]
+    fn hand<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.field(py, 2)
+    }
+
+    /// C_e, (..., 3, 3).
+    #[getter]
+    fn elbow_rotation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.field(py, 3)
+    }
+
+    /// C_w, (..., 3, 3).
+    #[getter]
+    fn wrist_rotation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.field(py, 4)
+    }
+
+    /// C_h (the hand rotation K), (..., 3, 3).
+    #[getter]
+    fn hand_rotation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        self.field(py, 5)
+    }
+
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        let h = self.hand.bind(py);
-        if h.ndim() == 1 {
-            Ok(format!(
+        match &self.data {
+            PoseData::One(_) => Ok(format!(
                 "Pose(elbow={}, wrist={}, hand={}, ...)",
-                self.elbow.bind(py).repr()?,
-                self.wrist.bind(py).repr()?,
-                h.repr()?
-            ))
-        } else {
-            Ok(format!(
-                "Pose(<batch of shape {:?}>)",
-                &h.shape()[..h.ndim() - 1]
-            ))
+                self.field(py, 0)?.repr()?,
+                self.field(py, 1)?.repr()?,
+                self.field(py, 2)?.repr()?
+            )),
+            PoseData::Many { lead, .. } => Ok(format!("Pose(<batch of shape {lead:?}>)")),
         }
     }
 }
@@ -263,8 +406,9 @@ fn out_scalars<'py>(
 }
 
 impl PyArm {
-    fn q_items<'py>(q: &Bound<'py, PyAny>) -> PyResult<crate::convert::Items<'py>> {
-        items(q, "q", &[7])
+    /// The `q` argument: one posture or a batch.
+    fn q_input<'py>(q: &Bound<'py, PyAny>) -> PyResult<Input<'py, 7>> {
+        input::<7>(q, "q", &[7])
     }
 }
 
@@ -439,44 +583,85 @@ impl PyArm {
     ///
     /// Raises:
     ///     NonFiniteError: ``q`` holds NaN or infinity (``errors="raise"``).
-    #[pyo3(signature = (q, *, errors = "raise"))]
-    fn fk(&self, py: Python<'_>, q: &Bound<'_, PyAny>, errors: &str) -> PyResult<PyPose> {
-        let m = mode(errors)?;
-        let q = Self::q_items(q)?;
-        let n = q.n;
-        // Each output is written once, in place, into the buffer that
-        // becomes its numpy array.
-        let (mut e, mut w, mut h) = (vec![0.0; 3 * n], vec![0.0; 3 * n], vec![0.0; 3 * n]);
-        let (mut ce, mut cw, mut ch) = (vec![0.0; 9 * n], vec![0.0; 9 * n], vec![0.0; 9 * n]);
-        {
-            let rows = q.rows();
-            let arm = &self.arm;
-            drive_rows(
-                py,
-                &q.lead,
-                m,
-                [&mut e, &mut w, &mut h, &mut ce, &mut cw, &mut ch],
-                [3, 3, 3, 9, 9, 9],
-                |i| core::fk(arm, &joints(rows.get(i))),
-                |r: Option<&core::Pose>, o| {
-                    put3(o[0], 0, r.map(|p| &p.elbow));
-                    put3(o[1], 0, r.map(|p| &p.wrist));
-                    put3(o[2], 0, r.map(|p| &p.hand));
-                    put33(o[3], 0, r.map(|p| &p.elbow_rotation));
-                    put33(o[4], 0, r.map(|p| &p.wrist_rotation));
-                    put33(o[5], 0, r.map(|p| &p.hand_rotation));
-                },
-            )?;
+    #[pyo3(
+        signature = (q, *, errors = ModeArg::RAISE),
+        text_signature = "($self, q, *, errors=\"raise\")"
+    )]
+    fn fk(&self, py: Python<'_>, q: &Bound<'_, PyAny>, errors: ModeArg) -> PyResult<PyPose> {
+        let m = errors.0;
+        let q = Self::q_input(q)?;
+        let arm = &self.arm;
+        if let Input::One(q) = q {
+            // The numbers of `fk_into` (its row is this call's pose).
+            return match core::fk(arm, &Joints::from(q)) {
+                Ok(p) => Ok(PyPose::one(p)),
+                Err(_) if m == Mode::Nan => Ok(PyPose::one(nan_pose())),
+                Err(e) => Err(errors::to_pyerr(py, e, At::SINGLE)),
+            };
         }
-        let l = &q.lead;
-        Ok(PyPose {
-            elbow: out_array(py, l, &[3], e)?.unbind(),
-            wrist: out_array(py, l, &[3], w)?.unbind(),
-            hand: out_array(py, l, &[3], h)?.unbind(),
-            elbow_rotation: out_array(py, l, &[3, 3], ce)?.unbind(),
-            wrist_rotation: out_array(py, l, &[3, 3], cw)?.unbind(),
-            hand_rotation: out_array(py, l, &[3, 3], ch)?.unbind(),
-        })
+        let (lead, qf) = (q.lead(), q.flat());
+        let n: usize = lead.iter().product();
+        // The six arrays laid end to end in one buffer (one allocation,
+        // nothing zeroed first), each array a view of its own part. The core
+        // writes BLOCK rows on the stack, scattered from there into the six
+        // parts: each value is written once, in place.
+        let buffer = new_array(py, &[POSE_ROW * n], &[], |buf| {
+            let (e, rest) = buf.split_at_mut(3 * n);
+            let (w, rest) = rest.split_at_mut(3 * n);
+            let (h, rest) = rest.split_at_mut(3 * n);
+            let (ce, rest) = rest.split_at_mut(9 * n);
+            let (cw, ch) = rest.split_at_mut(9 * n);
+            drive_flat(
+                py,
+                lead,
+                m,
+                [e, w, h, ce, cw, ch],
+                [3, 3, 3, 9, 9, 9],
+                |base, [e, w, h, ce, cw, ch]| {
+                    let (e, w, h) = (rows_mut::<3>(e), rows_mut::<3>(w), rows_mut::<3>(h));
+                    let (ce, cw, ch) = (rows_mut::<9>(ce), rows_mut::<9>(cw), rows_mut::<9>(ch));
+                    let mut rows = [[0.0; POSE_ROW]; BLOCK];
+                    let mut first: Option<BatchError> = None;
+                    for start in (0..e.len()).step_by(BLOCK) {
+                        let len = BLOCK.min(e.len() - start);
+                        let r = batch::fk_into(arm, qf.range(base + start, len), &mut rows[..len]);
+                        if let Err(err) = r
+                            && first.is_none()
+                        {
+                            first = Some(BatchError {
+                                index: start + err.index,
+                                error: err.error,
+                            });
+                        }
+                        // Field by field: six sequential streams out of L1.
+                        let (rows, at) = (&rows[..len], start..start + len);
+                        column::<3, 0>(&mut e[at.clone()], rows);
+                        column::<3, 3>(&mut w[at.clone()], rows);
+                        column::<3, 6>(&mut h[at.clone()], rows);
+                        column::<9, 9>(&mut ce[at.clone()], rows);
+                        column::<9, 18>(&mut cw[at.clone()], rows);
+                        column::<9, 27>(&mut ch[at], rows);
+                    }
+                    first.map_or(Ok(()), Err)
+                },
+            )
+        })?;
+        let part = |k: usize| -> PyResult<Bound<'_, PyArrayDyn<f64>>> {
+            let (at, item): (usize, &[usize]) = if k < 3 {
+                (3 * k, &[3])
+            } else {
+                (9 * k - 18, &[3, 3])
+            };
+            let width: usize = item.iter().product();
+            let shape: Vec<usize> = lead.iter().chain(item).copied().collect();
+            let slice = PySlice::new(py, (at * n) as isize, ((at + width) * n) as isize, 1);
+            Ok(buffer
+                .get_item(slice)?
+                .call_method1(intern!(py, "reshape"), (PyTuple::new(py, shape)?,))?
+                .cast_into::<PyArrayDyn<f64>>()?)
+        };
+        let arrays = [part(0)?, part(1)?, part(2)?, part(3)?, part(4)?, part(5)?];
+        Ok(PyPose::many(py, lead.to_vec(), arrays))
     }
 
     /// Joints t1..t4 that put the wrist at ``wrist`` ((3,) or (..., 3), m),
@@ -498,7 +683,7 @@ impl PyArm {
     ///     NonFiniteError: ``wrist`` or ``swivel`` holds NaN or infinity.
     ///     InvalidParameterError: ``abs(swivel) > 1e6``.
     #[pyo3(
-        signature = (wrist, swivel = SwivelArg(Swivel::Lowest), *, errors = "raise"),
+        signature = (wrist, swivel = SwivelArg(Swivel::Lowest), *, errors = ModeArg::RAISE),
         text_signature = "($self, wrist, swivel=0.0, *, errors=\"raise\")"
     )]
     fn ik_wrist<'py>(
@@ -506,35 +691,40 @@ impl PyArm {
         py: Python<'py>,
         wrist: &Bound<'py, PyAny>,
         swivel: SwivelArg,
-        errors: &str,
+        errors: ModeArg,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let m = mode(errors)?;
+        let m = errors.0;
         let sw = swivel.0;
         if matches!(sw, Swivel::Nearest { .. }) {
             return Err(PyValueError::new_err(
                 "swivel=\"nearest\" needs a hand rotation and a seed: use Arm.ik(..., swivel=\"nearest\", seed=q)",
             ));
         }
-        let w = items(wrist, "wrist", &[3])?;
-        let n = w.n;
-        let mut out = vec![0.0; 4 * n];
-        {
-            let rows = w.rows();
-            let arm = &self.arm;
+        let w = input::<3>(wrist, "wrist", &[3])?;
+        let arm = &self.arm;
+        if let Input::One(w) = w {
+            let r = core::ik_wrist(arm, &Vec3::from(w), sw);
+            return match r {
+                Ok(s) => out_one(py, &[4], s.angles.as_slice()),
+                Err(_) if m == Mode::Nan => out_one(py, &[4], &[f64::NAN; 4]),
+                Err(e) => Err(errors::to_pyerr(py, e, At::SINGLE)),
+            };
+        }
+        let (lead, rows) = (w.lead(), w.rows());
+        new_array(py, lead, &[4], |out| {
             drive_rows(
                 py,
-                &w.lead,
+                lead,
                 m,
-                [&mut out],
+                [out],
                 [4],
                 |i| core::ik_wrist(arm, &vec3(rows.get(i)), sw),
                 |r: Option<&core::WristSolution>, o| match r {
                     Some(r) => o[0].copy_from_slice(r.angles.as_slice()),
                     None => o[0].fill(f64::NAN),
                 },
-            )?;
-        }
-        out_array(py, &w.lead, &[4], out)
+            )
+        })
     }
 
     /// All seven joints, (..., 7) radians, for the prehension point (or,
@@ -555,7 +745,7 @@ impl PyArm {
     ///     ValueError: ``"nearest"`` without a seed, a seed with ``swivel``
     ///         other than ``"nearest"``, a negative margin.
     #[pyo3(
-        signature = (position, rotation, target = "hand", swivel = SwivelArg(Swivel::Lowest), *, seed = None, margin = 0.0, errors = "raise"),
+        signature = (position, rotation, target = TargetArg(Target::Hand), swivel = SwivelArg(Swivel::Lowest), *, seed = None, margin = 0.0, errors = ModeArg::RAISE),
         text_signature = "($self, position, rotation, target=\"hand\", swivel=0.0, *, seed=None, margin=0.0, errors=\"raise\")"
     )]
     #[allow(clippy::too_many_arguments)]
@@ -564,14 +754,14 @@ impl PyArm {
         py: Python<'py>,
         position: &Bound<'py, PyAny>,
         rotation: &Bound<'py, PyAny>,
-        target: &str,
+        target: TargetArg,
         swivel: SwivelArg,
         seed: Option<&Bound<'py, PyAny>>,
         margin: f64,
-        errors: &str,
+        errors: ModeArg,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let m = mode(errors)?;
-        let t = parse_target(target)?;
+        let m = errors.0;
+        let t = target.0;
         let mut sw = swivel.0;
         check_margin(margin)?;
         if margin > 0.0 {
@@ -585,20 +775,22 @@ impl PyArm {
             }
         }
         let nearest = matches!(sw, Swivel::Nearest { .. });
-        let p = items(position, "position", &[3])?;
-        let r = items(rotation, "rotation", &[3, 3])?;
-        let mut lead = broadcast(&p, "position", &r, "rotation")?;
+        let p = input::<3>(position, "position", &[3])?;
+        let r = input::<9>(rotation, "rotation", &[3, 3])?;
+        let mut lead = broadcast(p.lead(), "position", r.lead(), "rotation")?.to_vec();
         let s = match (nearest, seed) {
             (true, Some(q)) => {
-                let s = items(q, "seed", &[7])?;
-                if !(s.single() || s.lead == lead || p.single() && r.single()) {
+                let s = input::<7>(q, "seed", &[7])?;
+                let targets_single = lead.is_empty();
+                if !(s.lead().is_empty() || s.lead() == lead.as_slice() || targets_single) {
                     return Err(PyValueError::new_err(format!(
                         "seed has batch shape {:?}, the targets {:?}: they must match, or one be a single item",
-                        s.lead, lead
+                        s.lead(),
+                        lead
                     )));
                 }
-                if !s.single() && p.single() && r.single() {
-                    lead = s.lead.clone();
+                if targets_single {
+                    lead = s.lead().to_vec();
                 }
                 Some(s)
             }
@@ -612,29 +804,70 @@ impl PyArm {
             }
             (false, None) => None,
         };
-        let n: usize = lead.iter().product();
-        let mut out = vec![0.0; 7 * n];
-        {
-            let (pr, rr) = (p.rows(), r.rows());
-            let sr = s.as_ref().map(|s| s.rows());
-            let arm = &self.arm;
-            drive_rows(
-                py,
-                &lead,
-                m,
-                [&mut out],
-                [7],
-                |i| {
-                    let sw = match &sr {
-                        Some(rows) => Swivel::nearest(joints(rows.get(i))),
-                        None => sw,
+        let arm = &self.arm;
+        if lead.is_empty() {
+            // One target (and seed): the core directly.
+            let (Input::One(pv), Input::One(rv)) = (&p, &r) else {
+                unreachable!("an empty batch shape means single items")
+            };
+            let mut o = [[0.0; 7]];
+            match &s {
+                Some(s) => {
+                    let seed = match s {
+                        Input::One(v) => Joints::from(*v),
+                        Input::Many(_) => unreachable!("a batch seed makes a batch"),
                     };
-                    core::ik(arm, t, &vec3(pr.get(i)), &mat3(rr.get(i)), sw)
-                },
-                |s: Option<&core::IkSolution>, o| put7(o[0], 0, s.map(|s| &s.q)),
-            )?;
+                    let sol = core::ik(arm, t, &Vec3::from(*pv), &mat3(rv), Swivel::nearest(seed));
+                    match sol {
+                        Ok(sol) => o[0] = sol.q.into(),
+                        Err(_) if m == Mode::Nan => o[0] = [f64::NAN; 7],
+                        Err(e) => return Err(errors::to_pyerr(py, e, At::SINGLE)),
+                    }
+                }
+                None => one_result(py, m, batch::ik_into(arm, t, &[*pv], &[*rv], sw, &mut o))?,
+            }
+            return out_one(py, &[7], &o[0]);
         }
-        out_array(py, &lead, &[7], out)
+        new_array(py, &lead, &[7], |out| match &s {
+            // The seed changes per item: item by item.
+            Some(s) => {
+                let (pr, rr, sr) = (p.rows(), r.rows(), s.rows());
+                drive_rows(
+                    py,
+                    &lead,
+                    m,
+                    [out],
+                    [7],
+                    |i| {
+                        let sw = Swivel::nearest(joints(sr.get(i)));
+                        core::ik(arm, t, &vec3(pr.get(i)), &mat3(rr.get(i)), sw)
+                    },
+                    |s: Option<&core::IkSolution>, o| put7(o[0], 0, s.map(|s| &s.q)),
+                )
+            }
+            None => {
+                let (pf, rf) = (p.flat(), r.flat());
+                drive_flat(py, &lead, m, [out], [7], |base, [o]| {
+                    if !pf.single() && !rf.single() {
+                        let o = rows_mut::<7>(o);
+                        let len = o.len();
+                        return batch::ik_into(
+                            arm,
+                            t,
+                            pf.range(base, len),
+                            rf.range(base, len),
+                            sw,
+                            o,
+                        );
+                    }
+                    let (pb, rb) = (pf.buffer(), rf.buffer());
+                    blocks::<7>(base, o, |i, o| {
+                        let len = o.len();
+                        batch::ik_into(arm, t, pf.block(&pb, i, len), rf.block(&rb, i, len), sw, o)
+                    })
+                })
+            }
+        })
     }
 
     /// The exact set of swivel angles (radians) at which all seven joints
@@ -718,22 +951,31 @@ impl PyArm {
     ///
     /// Raises:
     ///     NonFiniteError: ``q`` holds NaN or infinity.
-    #[pyo3(signature = (q, *, errors = "raise"))]
+    #[pyo3(
+        signature = (q, *, errors = ModeArg::RAISE),
+        text_signature = "($self, q, *, errors=\"raise\")"
+    )]
     fn gravity_torques<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        errors: &str,
+        errors: ModeArg,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let m = mode(errors)?;
-        let q = Self::q_items(q)?;
-        let n = q.n;
-        let mut out = vec![0.0; 7 * n];
+        let m = errors.0;
+        let q = Self::q_input(q)?;
         let arm = &self.arm;
-        drive_flat(py, &q.lead, m, q.data(), &mut out, |q, o| {
-            core::batch::gravity_torques_into(arm, q, o)
-        })?;
-        out_array(py, &q.lead, &[7], out)
+        if let Input::One(q) = q {
+            let mut o = [[0.0; 7]];
+            one_result(py, m, batch::gravity_torques_into(arm, &[q], &mut o))?;
+            return out_one(py, &[7], &o[0]);
+        }
+        let (lead, qf) = (q.lead(), q.flat());
+        new_array(py, lead, &[7], |o| {
+            drive_flat(py, lead, m, [o], [7], |base, [o]| {
+                let o = rows_mut::<7>(o);
+                batch::gravity_torques_into(arm, qf.range(base, o.len()), o)
+            })
+        })
     }
 
     /// Potential energy of the links' weights relative to the shoulder
@@ -742,31 +984,40 @@ impl PyArm {
     ///
     /// Raises:
     ///     NonFiniteError: ``q`` holds NaN or infinity.
-    #[pyo3(signature = (q, *, errors = "raise"))]
+    #[pyo3(
+        signature = (q, *, errors = ModeArg::RAISE),
+        text_signature = "($self, q, *, errors=\"raise\")"
+    )]
     fn potential_energy<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        errors: &str,
+        errors: ModeArg,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let m = mode(errors)?;
-        let q = Self::q_items(q)?;
-        let n = q.n;
-        let mut out = vec![0.0; n];
-        {
-            let rows = q.rows();
-            let arm = &self.arm;
+        let m = errors.0;
+        let q = Self::q_input(q)?;
+        let arm = &self.arm;
+        if let Input::One(q) = q {
+            let v = match core::potential_energy(arm, &Joints::from(q)) {
+                Ok(v) => v,
+                Err(_) if m == Mode::Nan => f64::NAN,
+                Err(e) => return Err(errors::to_pyerr(py, e, At::SINGLE)),
+            };
+            return Ok(v.into_pyobject(py)?.into_any());
+        }
+        let (lead, rows) = (q.lead(), q.rows());
+        let out = new_array(py, lead, &[], |out| {
             drive_rows(
                 py,
-                &q.lead,
+                lead,
                 m,
-                [&mut out],
+                [out],
                 [1],
                 |i| core::potential_energy(arm, &joints(rows.get(i))),
                 |v: Option<&f64>, o| o[0][0] = v.copied().unwrap_or(f64::NAN),
-            )?;
-        }
-        out_scalars(py, &q.lead, out)
+            )
+        })?;
+        Ok(out.into_any())
     }
 
     /// Torques on the seven joints from ``force`` ((3,) or (..., 3), N, in
@@ -775,34 +1026,57 @@ impl PyArm {
     ///
     /// Raises:
     ///     NonFiniteError: ``q`` or ``force`` holds NaN or infinity.
-    #[pyo3(signature = (q, force, *, errors = "raise"))]
+    #[pyo3(
+        signature = (q, force, *, errors = ModeArg::RAISE),
+        text_signature = "($self, q, force, *, errors=\"raise\")"
+    )]
     fn external_torques<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         force: &Bound<'py, PyAny>,
-        errors: &str,
+        errors: ModeArg,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let m = mode(errors)?;
-        let q = Self::q_items(q)?;
-        let f = items(force, "force", &[3])?;
-        let lead = broadcast(&q, "q", &f, "force")?;
-        let n: usize = lead.iter().product();
-        let mut out = vec![0.0; 7 * n];
-        {
-            let (qr, fr) = (q.rows(), f.rows());
-            let arm = &self.arm;
-            drive_rows(
+        let m = errors.0;
+        let q = Self::q_input(q)?;
+        let f = input::<3>(force, "force", &[3])?;
+        let arm = &self.arm;
+        if let (Input::One(qv), Input::One(fv)) = (&q, &f) {
+            let mut o = [[0.0; 7]];
+            one_result(
                 py,
-                &lead,
                 m,
-                [&mut out],
-                [7],
-                |i| core::external_torques(arm, &joints(qr.get(i)), &vec3(fr.get(i))),
-                |t: Option<&core::Joints>, o| put7(o[0], 0, t),
+                batch::external_torques_into(arm, &[*qv], &[*fv], &mut o),
             )?;
+            return out_one(py, &[7], &o[0]);
         }
-        out_array(py, &lead, &[7], out)
+        let lead = broadcast(q.lead(), "q", f.lead(), "force")?;
+        let (qf, ff) = (q.flat(), f.flat());
+        new_array(py, lead, &[7], |o| {
+            drive_flat(py, lead, m, [o], [7], |base, [o]| {
+                if !qf.single() && !ff.single() {
+                    let o = rows_mut::<7>(o);
+                    let len = o.len();
+                    return batch::external_torques_into(
+                        arm,
+                        qf.range(base, len),
+                        ff.range(base, len),
+                        o,
+                    );
+                }
+                // One side is a single item: repeated BLOCK rows at a time.
+                let (qb, fb) = (qf.buffer(), ff.buffer());
+                blocks::<7>(base, o, |i, o| {
+                    let len = o.len();
+                    batch::external_torques_into(
+                        arm,
+                        qf.block(&qb, i, len),
+                        ff.block(&fb, i, len),
+                        o,
+                    )
+                })
+            })
+        })
     }
 
     /// The linear Jacobian of the prehension point, ``dP_h/dq``, (..., 3, 7),
@@ -810,22 +1084,31 @@ impl PyArm {
     ///
     /// Raises:
     ///     NonFiniteError: ``q`` holds NaN or infinity.
-    #[pyo3(signature = (q, *, errors = "raise"))]
+    #[pyo3(
+        signature = (q, *, errors = ModeArg::RAISE),
+        text_signature = "($self, q, *, errors=\"raise\")"
+    )]
     fn jacobian<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
-        errors: &str,
+        errors: ModeArg,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-        let m = mode(errors)?;
-        let q = Self::q_items(q)?;
-        let n = q.n;
-        let mut out = vec![0.0; 21 * n];
+        let m = errors.0;
+        let q = Self::q_input(q)?;
         let arm = &self.arm;
-        drive_flat(py, &q.lead, m, q.data(), &mut out, |q, o| {
-            core::batch::jacobian_into(arm, q, o)
-        })?;
-        out_array(py, &q.lead, &[3, 7], out)
+        if let Input::One(q) = q {
+            let mut o = [[0.0; 21]];
+            one_result(py, m, batch::jacobian_into(arm, &[q], &mut o))?;
+            return out_one(py, &[3, 7], &o[0]);
+        }
+        let (lead, qf) = (q.lead(), q.flat());
+        new_array(py, lead, &[3, 7], |o| {
+            drive_flat(py, lead, m, [o], [21], |base, [o]| {
+                let o = rows_mut::<21>(o);
+                batch::jacobian_into(arm, qf.range(base, o.len()), o)
+            })
+        })
     }
 
     /// The force on the hand, (..., 3) N in the shoulder frame, from measured
@@ -840,34 +1123,54 @@ impl PyArm {
     ///     SingularityError: the Jacobian is rank deficient (condition number
     ///         above 1e12): the torques do not determine the force.
     ///     NonFiniteError: an input holds NaN or infinity.
-    #[pyo3(signature = (q, measured_torques, *, return_info = false, errors = "raise"))]
+    #[pyo3(
+        signature = (q, measured_torques, *, return_info = false, errors = ModeArg::RAISE),
+        text_signature = "($self, q, measured_torques, *, return_info=False, errors=\"raise\")"
+    )]
     fn estimate_force<'py>(
         &self,
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
         measured_torques: &Bound<'py, PyAny>,
         return_info: bool,
-        errors: &str,
+        errors: ModeArg,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let m = mode(errors)?;
-        let q = Self::q_items(q)?;
-        let t = items(measured_torques, "measured_torques", &[7])?;
-        let lead = broadcast(&q, "q", &t, "measured_torques")?;
+        let m = errors.0;
+        let q = Self::q_input(q)?;
+        let t = input::<7>(measured_torques, "measured_torques", &[7])?;
+        let arm = &self.arm;
+        if let (Input::One(qv), Input::One(tv)) = (&q, &t) {
+            let (force, cond, res) =
+                match core::estimate_force(arm, &Joints::from(*qv), &Joints::from(*tv)) {
+                    Ok(r) => (r.force.into(), r.condition, r.residual),
+                    Err(_) if m == Mode::Nan => ([f64::NAN; 3], f64::NAN, f64::NAN),
+                    Err(e) => return Err(errors::to_pyerr(py, e, At::SINGLE)),
+                };
+            let f = out_one(py, &[3], &force)?;
+            if !return_info {
+                return Ok(f.into_any());
+            }
+            let info = PyForceEstimate {
+                force: f.unbind(),
+                condition: cond.into_pyobject(py)?.into_any().unbind(),
+                residual: res.into_pyobject(py)?.into_any().unbind(),
+            };
+            return Ok(Bound::new(py, info)?.into_any());
+        }
+        let lead = broadcast(q.lead(), "q", t.lead(), "measured_torques")?;
         let n: usize = lead.iter().product();
-        let mut force = vec![0.0; 3 * n];
         let mut cond = vec![0.0; if return_info { n } else { 0 }];
         let mut res = vec![0.0; if return_info { n } else { 0 }];
-        {
-            let (qr, tr) = (q.rows(), t.rows());
-            let arm = &self.arm;
+        let (qr, tr) = (q.rows(), t.rows());
+        let f = new_array(py, lead, &[3], |force| {
             // Without return_info the condition and residual are not
             // kept: their buffers are empty and get no rows.
             let w = usize::from(return_info);
             drive_rows(
                 py,
-                &lead,
+                lead,
                 m,
-                [&mut force, &mut cond, &mut res],
+                [force, &mut cond, &mut res],
                 [3, w, w],
                 |i| core::estimate_force(arm, &joints(qr.get(i)), &joints(tr.get(i))),
                 |r: Option<&core::ForceEstimate>, o| {
@@ -877,16 +1180,15 @@ impl PyArm {
                         o[2][0] = r.map_or(f64::NAN, |r| r.residual);
                     }
                 },
-            )?;
-        }
-        let f = out_array(py, &lead, &[3], force)?;
+            )
+        })?;
         if !return_info {
             return Ok(f.into_any());
         }
         let info = PyForceEstimate {
             force: f.unbind(),
-            condition: out_scalars(py, &lead, cond)?.unbind(),
-            residual: out_scalars(py, &lead, res)?.unbind(),
+            condition: out_scalars(py, lead, cond)?.unbind(),
+            residual: out_scalars(py, lead, res)?.unbind(),
         };
         Ok(Bound::new(py, info)?.into_any())
     }
@@ -899,15 +1201,19 @@ impl PyArm {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let q = Self::q_items(q)?;
-        let n = q.n;
-        let mut out = vec![false; n];
+        let q = Self::q_input(q)?;
+        let arm = &self.arm;
+        if let Input::One(q) = q {
+            let b = core::within_limits(arm, &Joints::from(q));
+            return Ok(pyo3::types::PyBool::new(py, b).to_owned().into_any());
+        }
+        let lead = q.lead();
+        let mut out = vec![false; lead.iter().product()];
         {
             let rows = q.rows();
-            let arm = &self.arm;
             drive_rows(
                 py,
-                &q.lead,
+                lead,
                 Mode::Raise,
                 [&mut out],
                 [1],
@@ -915,10 +1221,7 @@ impl PyArm {
                 |b: Option<&bool>, o| o[0][0] = b.copied().unwrap_or(false),
             )?;
         }
-        if q.lead.is_empty() {
-            return Ok(pyo3::types::PyBool::new(py, out[0]).to_owned().into_any());
-        }
-        let a = numpy::ndarray::Array::from_shape_vec(numpy::IxDyn(&q.lead), out)
+        let a = numpy::ndarray::Array::from_shape_vec(numpy::IxDyn(lead), out)
             .map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
         Ok(a.into_pyarray(py).into_any())
     }
@@ -947,4 +1250,158 @@ pub(crate) fn _arm_from_state(
         Some(rates),
         Some(gravity),
     )
+}
+
+/// Benchmark support (``benches/python_compare.py``), not part of the API:
+/// the best of ``repeat`` wall times, in seconds, of the Rust code behind
+/// ``Arm.<method>`` alone on the items of a batch, GIL released, outputs
+/// allocated once outside the timing. By default the batch's kernel (the
+/// flat ``melarm_core::batch::*_into`` function; ``estimate_force``: the
+/// core function item by item) over the method's thread split: the method's
+/// batch time minus this is its Python overhead. With ``single=True``, what
+/// a single call runs, once per item in one thread: the method's single
+/// time minus this per item is its call overhead. ``method`` is ``"fk"``,
+/// ``"gravity_torques"``, ``"jacobian"``, ``"external_torques"`` (``b``: the
+/// forces), ``"estimate_force"`` (``b``: the torques) or ``"ik"`` (``a`` the
+/// positions, ``b`` the rotations, ``swivel`` as for ``Arm.ik``, hand
+/// target); ``a`` and ``b`` are batches of equal shape.
+///
+/// Raises:
+///     ValueError: an unknown method, shapes that do not fit it,
+///         ``swivel="nearest"``.
+#[pyfunction]
+#[pyo3(
+    signature = (arm, method, a, b = None, *, swivel = SwivelArg(Swivel::Lowest), repeat = 5, single = false),
+    text_signature = "(arm, method, a, b=None, *, swivel=0.0, repeat=5, single=False)"
+)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn _kernel_seconds(
+    py: Python<'_>,
+    arm: &Bound<'_, PyArm>,
+    method: &str,
+    a: &Bound<'_, PyAny>,
+    b: Option<&Bound<'_, PyAny>>,
+    swivel: SwivelArg,
+    repeat: usize,
+    single: bool,
+) -> PyResult<f64> {
+    let arm = &arm.get().arm;
+    let (aw, bw): (&[usize], Option<&[usize]>) = match method {
+        "fk" | "gravity_torques" | "jacobian" => (&[7], None),
+        "external_torques" => (&[7], Some(&[3])),
+        "estimate_force" => (&[7], Some(&[7])),
+        "ik" => (&[3], Some(&[3, 3])),
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "no kernel for method {other:?}"
+            )));
+        }
+    };
+    let x = items(a, "a", aw)?;
+    let y = match (bw, b) {
+        (Some(w), Some(b)) => Some(items(b, "b", w)?),
+        (None, None) => None,
+        _ => {
+            return Err(PyValueError::new_err(format!(
+                "method {method:?} takes {} array(s)",
+                1 + usize::from(bw.is_some())
+            )));
+        }
+    };
+    if x.single() || y.as_ref().is_some_and(|y| y.lead != x.lead) {
+        return Err(PyValueError::new_err(
+            "a (and b) must be batches of the same leading shape",
+        ));
+    }
+    if matches!(swivel.0, Swivel::Nearest { .. }) {
+        return Err(PyValueError::new_err(
+            "swivel=\"nearest\" has no flat kernel",
+        ));
+    }
+    let sw = swivel.0;
+    let n = x.n;
+    let xd = x.data();
+    let yd = y.as_ref().map_or(&[][..], |y| y.data());
+    let width = match method {
+        "fk" => POSE_ROW,
+        "jacobian" => 21,
+        "estimate_force" => 3,
+        _ => 7,
+    };
+    let mut out = vec![0.0; width * n];
+    let run = |out: &mut [f64]| -> Option<(usize, Error)> {
+        match method {
+            "fk" if single => {
+                let q = xd.as_chunks::<7>().0;
+                for qi in q {
+                    let _ = std::hint::black_box(core::fk(arm, &Joints::from(*qi)));
+                }
+                None
+            }
+            "fk" => timed::<POSE_ROW>(n, single, out, |s, o| {
+                batch::fk_into(arm, &xd.as_chunks::<7>().0[s..s + o.len()], o)
+            }),
+            "gravity_torques" => timed::<7>(n, single, out, |s, o| {
+                batch::gravity_torques_into(arm, &xd.as_chunks::<7>().0[s..s + o.len()], o)
+            }),
+            "jacobian" => timed::<21>(n, single, out, |s, o| {
+                batch::jacobian_into(arm, &xd.as_chunks::<7>().0[s..s + o.len()], o)
+            }),
+            "external_torques" => timed::<7>(n, single, out, |s, o| {
+                let r = s..s + o.len();
+                let (q, f) = (xd.as_chunks::<7>().0, yd.as_chunks::<3>().0);
+                batch::external_torques_into(arm, &q[r.clone()], &f[r], o)
+            }),
+            "estimate_force" => timed::<3>(n, single, out, |s, o| {
+                let (q, t) = (xd.as_chunks::<7>().0, yd.as_chunks::<7>().0);
+                let mut first = None;
+                for (k, row) in o.iter_mut().enumerate() {
+                    let i = s + k;
+                    match core::estimate_force(arm, &Joints::from(q[i]), &Joints::from(t[i])) {
+                        Ok(r) => *row = r.force.into(),
+                        Err(error) => {
+                            *row = [f64::NAN; 3];
+                            first.get_or_insert(BatchError { index: k, error });
+                        }
+                    }
+                }
+                first.map_or(Ok(()), Err)
+            }),
+            _ => timed::<7>(n, single, out, |s, o| {
+                let r = s..s + o.len();
+                let (p, rot) = (xd.as_chunks::<3>().0, yd.as_chunks::<9>().0);
+                batch::ik_into(arm, Target::Hand, &p[r.clone()], &rot[r], sw, o)
+            }),
+        }
+    };
+    Ok(py.detach(|| {
+        (0..repeat.max(1))
+            .map(|_| {
+                let t0 = std::time::Instant::now();
+                std::hint::black_box(run(&mut out));
+                t0.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }))
+}
+
+/// `_kernel_seconds`' work: `kernel(start, rows)` over the batch's thread
+/// split, or (`single`) item by item, one row per call, in this thread.
+fn timed<const O: usize>(
+    n: usize,
+    single: bool,
+    out: &mut [f64],
+    kernel: impl Fn(usize, &mut [[f64; O]]) -> Result<(), BatchError> + Sync,
+) -> Option<(usize, Error)> {
+    let out = &mut out[..O * n];
+    if !single {
+        return kernel_split::<O>(n, out, kernel);
+    }
+    let mut first = None;
+    for (i, row) in rows_mut::<O>(out).iter_mut().enumerate() {
+        if let Err(e) = kernel(i, std::slice::from_mut(row)) {
+            first.get_or_insert((i, e.error));
+        }
+    }
+    first
 }

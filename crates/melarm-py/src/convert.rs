@@ -6,16 +6,24 @@
 //! (strided); anything else goes through `numpy.asarray` and must then have
 //! an integer or floating dtype, which is cast to float64. Complex, boolean,
 //! string and object data are refused with a `ValueError`.
+//!
+//! One item has a fast path ([`input`]): a float64 array of exactly the
+//! item's shape is read value by value, with no view, borrow or copy, and
+//! its result is written into a new array of the output's shape; a single
+//! call then costs little more than the computation. Batches go through
+//! [`drive_flat`] (the flat core kernels, `melarm_core::batch::*_into`) or
+//! [`drive_rows`] (item by item), with the GIL released and over threads.
 
 use melarm_core::Error;
 use melarm_core::batch::BatchError;
-use numpy::ndarray::{Array, IxDyn};
+use numpy::ndarray::{Array, ArrayView2, IxDyn};
 use numpy::prelude::*;
-use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArray};
+use numpy::{PyArray1, PyArray2, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArray};
 use pyo3::exceptions::PyValueError;
+use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::PyModule;
+use pyo3::types::{PyModule, PyString, PyTuple};
 
 use crate::errors::{self, At};
 
@@ -210,17 +218,126 @@ pub(crate) fn one_item(obj: &Bound<'_, PyAny>, name: &str, item: &[usize]) -> Py
     Ok(ro.as_array().iter().copied().collect())
 }
 
-/// The common leading shape of two inputs: equal, or one of them single.
-pub(crate) fn broadcast(a: &Items<'_>, an: &str, b: &Items<'_>, bn: &str) -> PyResult<Vec<usize>> {
-    if a.lead == b.lead || b.single() {
-        Ok(a.lead.clone())
-    } else if a.single() {
-        Ok(b.lead.clone())
+/// The fast path of one item: `obj` is an aligned float64 numpy array of
+/// exactly shape `item` (`(W,)`, or `(3, 3)` for `W == 9`), any strides,
+/// read in place. `None` for anything else, which [`items`] then converts
+/// or refuses; both give the same values.
+#[inline]
+fn exact<const W: usize>(obj: &Bound<'_, PyAny>, item: &[usize]) -> Option<[f64; W]> {
+    let mut v = [0.0; W];
+    match *item {
+        [w] if w == W => {
+            let a = obj.cast::<PyArray1<f64>>().ok()?;
+            if a.len() != W || !a.is_aligned() {
+                return None;
+            }
+            for (j, x) in v.iter_mut().enumerate() {
+                *x = a.get_owned(j)?;
+            }
+        }
+        [3, 3] if W == 9 => {
+            let a = obj.cast::<PyArray2<f64>>().ok()?;
+            if a.shape() != [3, 3] || !a.is_aligned() {
+                return None;
+            }
+            for (k, x) in v.iter_mut().enumerate() {
+                *x = a.get_owned([k / 3, k % 3])?;
+            }
+        }
+        _ => return None,
+    }
+    Some(v)
+}
+
+/// One input argument: a single item of `W` values, or a batch.
+pub(crate) enum Input<'py, const W: usize> {
+    /// One item (shape `item`), its values in C order.
+    One([f64; W]),
+    /// A batch (shape `(..., *item)` with at least one leading axis).
+    Many(Items<'py>),
+}
+
+/// Converts `obj` to one item or a batch of shape `item` (`W` values per
+/// item): a float64 array of exactly that shape is read directly, anything
+/// else goes through [`items`] (same values, same errors).
+///
+/// # Errors
+/// As [`items`].
+#[inline]
+pub(crate) fn input<'py, const W: usize>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    item: &[usize],
+) -> PyResult<Input<'py, W>> {
+    if let Some(v) = exact::<W>(obj, item) {
+        return Ok(Input::One(v));
+    }
+    let it = items(obj, name, item)?;
+    if it.single() {
+        let mut v = [0.0; W];
+        v.copy_from_slice(it.data());
+        Ok(Input::One(v))
+    } else {
+        Ok(Input::Many(it))
+    }
+}
+
+impl<const W: usize> Input<'_, W> {
+    /// Leading (batch) shape; empty for one item.
+    pub(crate) fn lead(&self) -> &[usize] {
+        match self {
+            Input::One(_) => &[],
+            Input::Many(it) => &it.lead,
+        }
+    }
+
+    /// A `Send` accessor of items by index; one item broadcasts.
+    pub(crate) fn rows(&self) -> Rows<'_> {
+        match self {
+            Input::One(v) => Rows {
+                data: v,
+                width: W,
+                step: 0,
+            },
+            Input::Many(it) => it.rows(),
+        }
+    }
+
+    /// The items as flat rows for a core `*_into` kernel; one item
+    /// broadcasts.
+    pub(crate) fn flat(&self) -> Flat<'_, W> {
+        match self {
+            Input::One(v) => Flat {
+                rows: core::slice::from_ref(v),
+                single: true,
+            },
+            Input::Many(it) => Flat {
+                rows: it.data().as_chunks::<W>().0,
+                single: false,
+            },
+        }
+    }
+}
+
+/// The common leading shape of two inputs: equal, or one of them a single
+/// item.
+pub(crate) fn broadcast<'a>(
+    a: &'a [usize],
+    an: &str,
+    b: &'a [usize],
+    bn: &str,
+) -> PyResult<&'a [usize]> {
+    // Emptiness first: comparing two empty slices calls memcmp on their
+    // dangling pointers, which costs tens of nanoseconds on CPUs whose
+    // masked loads trap on an unmapped page.
+    if b.is_empty() || a == b {
+        Ok(a)
+    } else if a.is_empty() {
+        Ok(b)
     } else {
         Err(PyValueError::new_err(format!(
-            "{an} and {bn} have different batch shapes {:?} and {:?} \
-             (they must be equal, or one of them a single item)",
-            a.lead, b.lead
+            "{an} and {bn} have different batch shapes {a:?} and {b:?} \
+             (they must be equal, or one of them a single item)"
         )))
     }
 }
@@ -236,6 +353,50 @@ pub(crate) fn out_array<'py>(
     let a = Array::from_shape_vec(IxDyn(&shape), data)
         .map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
     Ok(a.into_pyarray(py))
+}
+
+/// A new, uninitialised float64 numpy array of shape `lead + item`
+/// (`numpy.empty`: the batch kernels write every value, so nothing is
+/// zeroed first), with its values as a mutable C-order slice for `fill`.
+///
+/// # Errors
+/// numpy's own (out of memory), and `fill`'s.
+pub(crate) fn new_array<'py>(
+    py: Python<'py>,
+    lead: &[usize],
+    item: &[usize],
+    fill: impl FnOnce(&mut [f64]) -> PyResult<()>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let shape: Vec<usize> = lead.iter().chain(item).copied().collect();
+    let a = numpy_module(py)?
+        .getattr(intern!(py, "empty"))?
+        .call1((PyTuple::new(py, shape)?,))?
+        .cast_into::<PyArrayDyn<f64>>()?;
+    {
+        let internal =
+            |e: &dyn std::fmt::Display| PyValueError::new_err(format!("internal error: {e}"));
+        let mut rw = a.try_readwrite().map_err(|e| internal(&e))?;
+        fill(rw.as_slice_mut().map_err(|e| internal(&e))?)?;
+    }
+    Ok(a)
+}
+
+/// A new float64 numpy array of shape `item` (one or two axes) holding a
+/// copy of `data` (one item's output: one allocation, no intermediate).
+pub(crate) fn out_one<'py>(
+    py: Python<'py>,
+    item: &[usize],
+    data: &[f64],
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    match *item {
+        [_] => Ok(PyArray1::from_slice(py, data).to_dyn().clone()),
+        [r, c] => {
+            let v = ArrayView2::from_shape((r, c), data)
+                .map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
+            Ok(PyArray2::from_array(py, &v).to_dyn().clone())
+        }
+        _ => out_array(py, &[], item, data.to_vec()),
+    }
 }
 
 /// How a batch treats an item whose computation fails.
@@ -255,6 +416,64 @@ pub(crate) fn mode(errors: &str) -> PyResult<Mode> {
         other => Err(PyValueError::new_err(format!(
             "errors must be \"raise\" or \"nan\", got {other:?}"
         ))),
+    }
+}
+
+/// Which of `words` (interned strings) `obj` is: by identity first (Python
+/// interns a string literal spelled like an identifier, such as `"nan"`),
+/// then by value (a string compare, no conversion: under the 3.9 limited
+/// API a conversion to Rust makes a `bytes` object). `None` if it is none
+/// of them, or not a `str`.
+///
+/// # Errors
+/// The comparison's (none for strings).
+pub(crate) fn which_word<const N: usize>(
+    obj: &Borrowed<'_, '_, PyAny>,
+    words: [&Bound<'_, PyString>; N],
+) -> PyResult<Option<usize>> {
+    if let Some(k) = words.iter().position(|w| obj.is(*w)) {
+        return Ok(Some(k));
+    }
+    if !obj.is_instance_of::<PyString>() {
+        return Ok(None);
+    }
+    for (k, w) in words.iter().enumerate() {
+        if obj.eq(*w)? {
+            return Ok(Some(k));
+        }
+    }
+    Ok(None)
+}
+
+/// The `errors=` argument, parsed by [`mode`] (through [`which_word`], so
+/// a call that passes `errors` pays no string conversion).
+pub(crate) struct ModeArg(pub(crate) Mode);
+
+impl ModeArg {
+    /// The default, `errors="raise"`.
+    pub(crate) const RAISE: ModeArg = ModeArg(Mode::Raise);
+}
+
+impl<'a, 'py> FromPyObject<'a, 'py> for ModeArg {
+    type Error = PyErr;
+    fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
+        let py = obj.py();
+        match which_word(&obj, [intern!(py, "raise"), intern!(py, "nan")])? {
+            Some(0) => Ok(ModeArg(Mode::Raise)),
+            Some(_) => Ok(ModeArg(Mode::Nan)),
+            // Not a word: the error of `mode` (or a TypeError).
+            None => Ok(ModeArg(mode(&obj.cast::<PyString>()?.to_cow()?)?)),
+        }
+    }
+}
+
+/// The result of a core `*_into` kernel on one item (no batch): `Ok`, with
+/// NaN outputs for a failure under [`Mode::Nan`], or the item's error.
+pub(crate) fn one_result(py: Python<'_>, mode: Mode, r: Result<(), BatchError>) -> PyResult<()> {
+    match r {
+        Ok(()) => Ok(()),
+        Err(_) if mode == Mode::Nan => Ok(()),
+        Err(e) => Err(errors::to_pyerr(py, e.error, At::SINGLE)),
     }
 }
 
@@ -295,15 +514,107 @@ fn threads_for(n: usize) -> usize {
     max_threads().min(n / MIN_ITEMS_PER_THREAD).max(1)
 }
 
-/// Runs `item(i)` for every item and writes each result (or `None`, for
-/// the writer to fill NaN, for a failure under [`Mode::Nan`]) straight into
-/// `K` output buffers of `widths[k]` values of `T` per item: `write(r,
-/// rows)` gets the item's row of each buffer. Batches run with the GIL
-/// released and touch no Python object. Large batches split the buffers into contiguous chunks, one
-/// per thread, so nothing is buffered in between (a 5,000,000-posture `fk`
-/// needs its 1.44 GB of output and no more). GIL released for a batch; the
-/// first failure under [`Mode::Raise`] (smallest index, as a serial run
-/// finds it) becomes the Python exception.
+/// The first failure of a batch: its global item index and its error.
+type First = Option<(usize, Error)>;
+
+/// Runs `f` on every job, over up to `threads` threads (the caller's
+/// thread takes jobs too), and returns the results in job order. A queue of
+/// jobs that every thread takes from until it is empty: a thread that
+/// cannot be started leaves its jobs to the others. Touches no Python
+/// object (run it detached).
+fn run_parts<J: Send, R: Send>(jobs: Vec<J>, threads: usize, f: impl Fn(J) -> R + Sync) -> Vec<R> {
+    if threads <= 1 || jobs.len() <= 1 {
+        return jobs.into_iter().map(f).collect();
+    }
+    let count = jobs.len();
+    let queue = std::sync::Mutex::new(jobs.into_iter().enumerate().collect::<Vec<_>>());
+    let worker = || -> Vec<(usize, R)> {
+        let mut done = Vec::new();
+        loop {
+            let job = queue.lock().unwrap_or_else(|p| p.into_inner()).pop();
+            let Some((k, j)) = job else { break };
+            done.push((k, f(j)));
+        }
+        done
+    };
+    let mut slots: Vec<Option<R>> = (0..count).map(|_| None).collect();
+    std::thread::scope(|s| {
+        let handles: Vec<_> = (1..threads)
+            .filter_map(|_| std::thread::Builder::new().spawn_scoped(s, worker).ok())
+            .collect();
+        let mut all = worker();
+        for h in handles {
+            // Item code does not panic; if it ever did, pass it on.
+            all.extend(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        }
+        for (k, r) in all {
+            slots[k] = Some(r);
+        }
+    });
+    // Every job ran once: the queue is empty only when all were taken.
+    slots.into_iter().flatten().collect()
+}
+
+/// The thread split of every batch of `n` items: `(base, len)` of each
+/// contiguous part, one per thread ([`threads_for`]).
+fn split_ranges(n: usize) -> (Vec<(usize, usize)>, usize) {
+    let threads = threads_for(n);
+    let chunk = n.div_ceil(threads).max(1);
+    let ranges = (0..n)
+        .step_by(chunk)
+        .map(|base| (base, chunk.min(n - base)))
+        .collect();
+    (ranges, threads)
+}
+
+/// The thread split of every batch: `n` items whose outputs are `K`
+/// buffers of `widths[k]` values of `T` per item. Large batches split the
+/// buffers into contiguous parts, one per thread (the caller's thread
+/// takes one too), so every output is written once, in place, and nothing
+/// is buffered in between. `part(base, bufs)` computes items `base..base +
+/// len` into `bufs` and returns its first failure (global index). The
+/// result is the smallest index over the parts: the failure a serial run
+/// finds first. Touches no Python object (run it detached).
+fn split_run<T, const K: usize, P>(
+    n: usize,
+    outs: [&mut [T]; K],
+    widths: [usize; K],
+    part: P,
+) -> First
+where
+    T: Send,
+    P: Fn(usize, [&mut [T]; K]) -> First + Sync,
+{
+    let (ranges, threads) = split_ranges(n);
+    if ranges.len() <= 1 {
+        return part(0, outs);
+    }
+    let mut rest = outs;
+    let jobs: Vec<(usize, [&mut [T]; K])> = ranges
+        .iter()
+        .map(|&(base, len)| {
+            let p: [&mut [T]; K] = core::array::from_fn(|j| {
+                let (a, b) = std::mem::take(&mut rest[j]).split_at_mut(len * widths[j]);
+                rest[j] = b;
+                a
+            });
+            (base, p)
+        })
+        .collect();
+    run_parts(jobs, threads, |(base, p)| part(base, p))
+        .into_iter()
+        .flatten()
+        .min_by_key(|(i, _)| *i)
+}
+
+/// Runs `item(i)` for every one of the `n` items of a batch of shape `lead`
+/// and writes each result (or `None`, for the writer to fill NaN, for a
+/// failure under [`Mode::Nan`]) straight into `K` output buffers of
+/// `widths[k]` values of `T` per item: `write(r, rows)` gets the item's row
+/// of each buffer. GIL released for a batch, which touches no Python
+/// object; large batches split over threads ([`split_run`]); the first
+/// failure under [`Mode::Raise`] (smallest index, as a serial run finds
+/// it) becomes the Python exception.
 pub(crate) fn drive_rows<T, R, F, W, const K: usize>(
     py: Python<'_>,
     lead: &[usize],
@@ -318,21 +629,15 @@ where
     F: Fn(usize) -> Result<R, Error> + Sync,
     W: Fn(Option<&R>, &mut [&mut [T]; K]) + Sync,
 {
-    // The item count is the first buffer's rows (every buffer has as many).
-    let n = if K == 0 {
-        0
-    } else {
-        outs[0].len() / widths[0].max(1)
-    };
-    let threads = threads_for(n);
-    // One chunk: items base..base + len into the chunk's buffers.
-    let run_chunk = |base: usize, mut bufs: [&mut [T]; K]| -> Option<(usize, Error)> {
+    let n: usize = lead.iter().product();
+    // One part: items base..base + len into the part's buffers.
+    let part = |base: usize, bufs: [&mut [T]; K]| -> First {
         let len = if K == 0 {
             0
         } else {
             bufs[0].len() / widths[0].max(1)
         };
-        let mut rest = bufs.each_mut().map(std::mem::take);
+        let mut rest = bufs;
         for k in 0..len {
             let mut rows: [&mut [T]; K] = core::array::from_fn(|j| {
                 let (row, tail) = std::mem::take(&mut rest[j]).split_at_mut(widths[j]);
@@ -347,140 +652,161 @@ where
         }
         None
     };
-    let run = || -> Option<(usize, Error)> {
-        if threads <= 1 {
-            return run_chunk(0, outs);
-        }
-        let chunk = n.div_ceil(threads);
-        let mut rest = outs;
-        let mut parts: Vec<(usize, [&mut [T]; K])> = Vec::with_capacity(threads);
-        let mut base = 0;
-        while base < n {
-            let len = chunk.min(n - base);
-            let part: [&mut [T]; K] = core::array::from_fn(|j| {
-                let (a, b) = std::mem::take(&mut rest[j]).split_at_mut(len * widths[j]);
-                rest[j] = b;
-                a
-            });
-            parts.push((base, part));
-            base += len;
-        }
-        // A queue of chunks that every thread (the caller's too) takes from
-        // until it is empty: a thread that cannot be started leaves its
-        // chunks to the others.
-        let queue = std::sync::Mutex::new(parts);
-        let worker = || -> Option<(usize, Error)> {
-            let mut first: Option<(usize, Error)> = None;
-            loop {
-                let job = queue.lock().unwrap_or_else(|p| p.into_inner()).pop();
-                let Some((b, p)) = job else { break };
-                if let Some(e) = run_chunk(b, p)
-                    && first.as_ref().is_none_or(|f| e.0 < f.0)
-                {
-                    first = Some(e);
-                }
-            }
-            first
-        };
-        let mut firsts: Vec<Option<(usize, Error)>> = Vec::new();
-        std::thread::scope(|s| {
-            let handles: Vec<_> = (1..threads)
-                .filter_map(|_| std::thread::Builder::new().spawn_scoped(s, worker).ok())
-                .collect();
-            firsts.push(worker());
-            for h in handles {
-                firsts.push(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
-            }
-        });
-        firsts.into_iter().flatten().min_by_key(|(i, _)| *i)
+    let run = || split_run(n, outs, widths, part);
+    let res = if lead.is_empty() {
+        run()
+    } else {
+        py.detach(run)
     };
-    let batch = !lead.is_empty();
-    let res = if batch { py.detach(run) } else { run() };
     match res {
         None => Ok(()),
         Some((i, e)) => Err(item_error(py, lead, i, e)),
     }
 }
 
-/// Runs a flat core batch (`melarm_core::batch::*_into`: `I` values per
-/// input row, `O` per output row, NaN rows for failing items, the first
-/// failure returned) over `input` into `out`, with the same contract as
-/// [`drive_rows`]: GIL released for a batch, large batches split over threads
-/// (each chunk's first failure shifted to its global index, the smallest
-/// kept, so the error is the one a serial run reports), the first failure
+/// Items per call of a core `*_into` kernel when the batch goes through a
+/// stack buffer ([`blocks`]): an input that broadcasts, or an output that is
+/// scattered into several arrays. Small enough for the buffers to stay in
+/// L1, large enough to amortise the call and fill a kernel's SIMD lanes.
+pub(crate) const BLOCK: usize = 64;
+
+/// A batch through a flat core kernel (`melarm_core::batch::*_into`: rows
+/// in, rows out, NaN rows for failing items, the first failure returned
+/// after every row is written), with the contract of [`drive_rows`]: GIL
+/// released for a batch, large batches split over threads ([`split_run`]:
+/// each part is one kernel call, or [`blocks`] of them), the first failure
 /// raised under [`Mode::Raise`], NaN rows kept under [`Mode::Nan`].
 ///
-/// The core fills rows in place, so the batch needs no per-item `Result`
-/// buffer and vectorises across items.
-pub(crate) fn drive_flat<const I: usize, const O: usize, F>(
+/// `part(base, bufs)` computes items `base..base + len` into `K` output
+/// buffers of `widths[k]` values per item; its error's index is relative to
+/// `base`. The core fills rows in place, so the batch needs no per-item
+/// `Result` and the kernels vectorise across items.
+pub(crate) fn drive_flat<const K: usize, P>(
     py: Python<'_>,
     lead: &[usize],
     mode: Mode,
-    input: &[f64],
-    out: &mut [f64],
-    f: F,
+    outs: [&mut [f64]; K],
+    widths: [usize; K],
+    part: P,
 ) -> PyResult<()>
 where
-    F: Fn(&[[f64; I]], &mut [[f64; O]]) -> Result<(), BatchError> + Send + Sync,
+    P: Fn(usize, [&mut [f64]; K]) -> Result<(), BatchError> + Sync,
 {
-    let (rows_in, _) = input.as_chunks::<I>();
-    let (rows_out, _) = out.as_chunks_mut::<O>();
-    let n = rows_in.len();
-    let threads = threads_for(n);
-    let mut run = move || -> Result<(), BatchError> {
-        if threads <= 1 {
-            return f(rows_in, rows_out);
-        }
-        let chunk = n.div_ceil(threads);
-        let shifted = |c: usize, r: Result<(), BatchError>| {
-            r.err().map(|e| BatchError {
-                index: e.index + c * chunk,
-                error: e.error,
-            })
-        };
-        let f = &f;
-        let mut firsts: Vec<Option<BatchError>> = Vec::new();
-        let mut failed = Vec::new();
-        std::thread::scope(|s| {
-            let mut parts = rows_in
-                .chunks(chunk)
-                .zip(rows_out.chunks_mut(chunk))
-                .enumerate();
-            let first = parts.next();
-            let mut handles = Vec::new();
-            for (c, (qi, qo)) in parts {
-                match std::thread::Builder::new().spawn_scoped(s, move || shifted(c, f(qi, qo))) {
-                    Ok(h) => handles.push(h),
-                    // The chunk went down with the closure: redo it below.
-                    Err(_) => failed.push(c),
-                }
-            }
-            if let Some((c, (qi, qo))) = first {
-                firsts.push(shifted(c, f(qi, qo)));
-            }
-            for h in handles {
-                // The core does not panic; if it ever did, pass it on as
-                // `drive_rows` does (through the scope) rather than lose it.
-                firsts.push(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
-            }
-        });
-        for c in failed {
-            let end = ((c + 1) * chunk).min(n);
-            let r = f(&rows_in[c * chunk..end], &mut rows_out[c * chunk..end]);
-            firsts.push(shifted(c, r));
-        }
-        match firsts.into_iter().flatten().min_by_key(|e| e.index) {
-            Some(e) => Err(e),
-            None => Ok(()),
-        }
+    let n: usize = lead.iter().product();
+    let run = || {
+        split_run(n, outs, widths, |base, bufs| {
+            part(base, bufs).err().map(|e| (base + e.index, e.error))
+        })
     };
-    let batch = !lead.is_empty();
-    let res = if batch { py.detach(run) } else { run() };
+    let res = if lead.is_empty() {
+        run()
+    } else {
+        py.detach(run)
+    };
     match res {
-        Ok(()) => Ok(()),
-        Err(_) if mode == Mode::Nan => Ok(()),
-        Err(BatchError { index, error }) => Err(item_error(py, lead, index, error)),
+        None => Ok(()),
+        Some(_) if mode == Mode::Nan => Ok(()),
+        Some((i, e)) => Err(item_error(py, lead, i, e)),
     }
+}
+
+/// Flat rows of one input for a core `*_into` kernel; a single item
+/// broadcasts (see [`Flat::block`]).
+#[derive(Clone, Copy)]
+pub(crate) struct Flat<'a, const W: usize> {
+    rows: &'a [[f64; W]],
+    single: bool,
+}
+
+impl<'a, const W: usize> Flat<'a, W> {
+    /// Whether this is one item used for every item of the batch.
+    pub(crate) fn single(&self) -> bool {
+        self.single
+    }
+
+    /// Rows `start..start + len` of a batch input (not [`Flat::single`]).
+    #[inline(always)]
+    pub(crate) fn range(&self, start: usize, len: usize) -> &'a [[f64; W]] {
+        &self.rows[start..start + len]
+    }
+
+    /// A stack buffer for [`Flat::block`]: the single item in every row
+    /// (filled once per part), else unused.
+    #[inline(always)]
+    pub(crate) fn buffer(&self) -> [[f64; W]; BLOCK] {
+        if self.single {
+            [self.rows[0]; BLOCK]
+        } else {
+            [[0.0; W]; BLOCK]
+        }
+    }
+
+    /// Rows `start..start + len` (`len <= BLOCK`): the input's own rows, or
+    /// the single item repeated (from `buf`, made by [`Flat::buffer`]).
+    #[inline(always)]
+    pub(crate) fn block<'b>(
+        &self,
+        buf: &'b [[f64; W]; BLOCK],
+        start: usize,
+        len: usize,
+    ) -> &'b [[f64; W]]
+    where
+        'a: 'b,
+    {
+        if self.single {
+            &buf[..len]
+        } else {
+            &self.rows[start..start + len]
+        }
+    }
+}
+
+/// Runs `f(i, rows)` over `out` (items `base..`, `O` values each) in blocks
+/// of at most [`BLOCK`] rows, `i` the item index of a block's first row;
+/// returns the first failure with its index relative to `base`, as one
+/// kernel call over all of `out` would.
+#[inline(always)]
+pub(crate) fn blocks<const O: usize>(
+    base: usize,
+    out: &mut [f64],
+    mut f: impl FnMut(usize, &mut [[f64; O]]) -> Result<(), BatchError>,
+) -> Result<(), BatchError> {
+    let (rows, _) = out.as_chunks_mut::<O>();
+    let mut first: Option<BatchError> = None;
+    for (k, chunk) in rows.chunks_mut(BLOCK).enumerate() {
+        let start = k * BLOCK;
+        if let Err(e) = f(base + start, chunk)
+            && first.is_none()
+        {
+            first = Some(BatchError {
+                index: start + e.index,
+                error: e.error,
+            });
+        }
+    }
+    first.map_or(Ok(()), Err)
+}
+
+/// The thread split of [`drive_flat`] over one output buffer of `O` values
+/// per item, without the Python side: for timing a kernel alone
+/// (`_kernel_seconds`). `f(start, rows)` computes items `start..` into
+/// `rows`.
+pub(crate) fn kernel_split<const O: usize>(
+    n: usize,
+    out: &mut [f64],
+    f: impl Fn(usize, &mut [[f64; O]]) -> Result<(), BatchError> + Sync,
+) -> First {
+    split_run(n, [out], [O], |base, [o]| {
+        f(base, rows_mut::<O>(o))
+            .err()
+            .map(|e| (base + e.index, e.error))
+    })
+}
+
+/// Flat rows of an output buffer (`O` values per item).
+#[inline(always)]
+pub(crate) fn rows_mut<const O: usize>(out: &mut [f64]) -> &mut [[f64; O]] {
+    out.as_chunks_mut::<O>().0
 }
 
 /// Writes a 3-vector (or NaN) into row `i` of `out`.
