@@ -109,6 +109,7 @@ from melarm._melarm import (
     __version__,
     cli_main,
     goal_map,
+    simd_level,
     simulate_transfer,
 )
 
@@ -118,6 +119,7 @@ __all__ = [
     "Pose",
     "ForceEstimate",
     "STANDARD_GRAVITY",
+    "simd_level",
     # The simulated transfer.
     "simulate_transfer",
     "Transfer",

@@ -36,6 +36,7 @@ __all__ = [
     "ForceEstimate",
     "_arm_from_state",
     "_kernel_seconds",
+    "simd_level",
     "MelarmError",
     "UnreachableError",
     "JointLimitError",
@@ -279,6 +280,12 @@ def _arm_from_state(
     rates: npt.ArrayLike,
     gravity: float,
 ) -> Arm: ...
+def simd_level() -> Literal["portable", "avx2", "avx512"]:
+    """The SIMD level the batch calls use, chosen once per process from the
+    CPU or forced with ``MELARM_SIMD=portable|avx2|avx512|auto`` (a level
+    the CPU lacks falls back to the best one below it). Every level gives
+    the same bits; single calls use at most ``"avx2"``."""
+
 def _kernel_seconds(
     arm: Arm,
     method: Literal[

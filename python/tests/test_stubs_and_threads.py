@@ -104,3 +104,23 @@ def test_large_batches_split_over_threads_give_the_serial_results() -> None:
         [arm.ik(pose.hand[i : i + 1000], pose.hand_rotation[i : i + 1000], errors="nan") for i in range(0, 40_000, 1000)]
     )
     np.testing.assert_array_equal(sol, parts)
+
+
+def test_simd_level_names_the_level_and_obeys_melarm_simd() -> None:
+    import os
+
+    assert melarm.simd_level() in ("portable", "avx2", "avx512")
+    code = "import melarm; print(melarm.simd_level())"
+    env = dict(os.environ, MELARM_SIMD="portable")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == "portable", out
+    # Every level gives the same bits.
+    q = np.random.default_rng(5).uniform(-2, 2, (1000, 7))
+    here = melarm.Arm().gravity_torques(q)
+    code = (
+        "import numpy as np, melarm, sys; "
+        "q = np.random.default_rng(5).uniform(-2, 2, (1000, 7)); "
+        "sys.stdout.buffer.write(melarm.Arm().gravity_torques(q).tobytes())"
+    )
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True)
+    assert out.returncode == 0 and out.stdout == here.tobytes()

@@ -25,6 +25,16 @@ mod sim;
 mod slave_law;
 mod transfer;
 
+/// The SIMD level the batch calls use: ``"portable"``, ``"avx2"`` or
+/// ``"avx512"``, chosen once per process from the CPU, or forced with the
+/// environment variable ``MELARM_SIMD`` (``portable|avx2|avx512|auto``; a
+/// level the CPU lacks falls back to the best one below it). Every level
+/// gives the same bits. Single calls use at most ``"avx2"``.
+#[pyfunction]
+fn simd_level() -> &'static str {
+    melarm_core::simd::SimdLevel::current().name()
+}
+
 /// Closed-form kinematics and statics of the 1974 MELARM 7-joint arm, and
 /// the simulated box transfer.
 ///
@@ -42,6 +52,7 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::simulate_transfer, m)?)?;
     m.add_function(wrap_pyfunction!(sim::cli_main, m)?)?;
     m.add_function(wrap_pyfunction!(sim::goal_map, m)?)?;
+    m.add_function(wrap_pyfunction!(simd_level, m)?)?;
     m.add("MelarmError", py.get_type::<errors::MelarmError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     for t in errors::ALL {
