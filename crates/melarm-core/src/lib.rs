@@ -17,6 +17,7 @@
 //! | Conclusion 2 | hand force from joint torques | [`estimate_force`] |
 //! | Eq 26 | grasp geometry between the shoulders | [`transfer`] |
 //! | Eq 27 | secant path correction | [`transfer::secant_correction`] |
+//! | beyond | SIMD level chosen at run time; batches with postures in the vector lanes | [`simd::SimdLevel`], [`batch`] |
 //!
 //! ## Conventions
 //! SI units and radians. The right shoulder frame S has `i` to the robot's

@@ -3,7 +3,7 @@
 //! The batch kernels ([`crate::batch`]) put several postures in one vector:
 //! every quantity of the closed-form chain (Eqs 1-6), the gravity torques
 //! (Eqs 12-18), the external torques (Eqs 19-25) and the Jacobian is a
-//! [`Lanes`] value holding one number per posture, and every operation on it
+//! `Lanes` value holding one number per posture, and every operation on it
 //! is one elementwise loop the compiler turns into a vector instruction. The
 //! same generic code, instantiated with `f64`, is the single call, so a
 //! batch result equals the single call's bit for bit by construction
