@@ -579,21 +579,7 @@ fn ik_kernel<const N: usize>(
             }
         }
         let c = |j: usize| [k[0][j].0[l], k[1][j].0[l], k[2][j].0[l]];
-        let (c0, c1, c2) = (c(0), c(1), c(2));
-        let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-        let orth = (dot(&c0, &c0) - 1.0)
-            .abs()
-            .max((dot(&c1, &c1) - 1.0).abs())
-            .max((dot(&c2, &c2) - 1.0).abs())
-            .max(dot(&c0, &c1).abs())
-            .max(dot(&c0, &c2).abs())
-            .max(dot(&c1, &c2).abs());
-        let cross = [
-            c1[1] * c2[2] - c1[2] * c2[1],
-            c1[2] * c2[0] - c1[0] * c2[2],
-            c1[0] * c2[1] - c1[1] * c2[0],
-        ];
-        let det = dot(&c0, &cross);
+        let (orth, det) = crate::math::rotation_errors(&[c(0), c(1), c(2)]);
         let tol = crate::ROTATION_TOLERANCE;
         ok[l] = finite & (orth <= tol) & ((det - 1.0).abs() <= tol);
     }

@@ -263,6 +263,29 @@ pub fn mirror_rotation(r: &Mat3) -> Mat3 {
     m
 }
 
+/// The largest entry of `|R^T R - I|` and `det R`, from the columns of `R`
+/// (shared by [`check_rotation`] and the SIMD IK kernel's per-lane check).
+#[inline(always)]
+pub(crate) fn rotation_errors(c: &[[f64; 3]; 3]) -> (f64, f64) {
+    // R^T R - I has six distinct entries: the columns' norms and dot
+    // products, written out as scalars.
+    let [c0, c1, c2] = c;
+    let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let orth = (dot(c0, c0) - 1.0)
+        .abs()
+        .max((dot(c1, c1) - 1.0).abs())
+        .max((dot(c2, c2) - 1.0).abs())
+        .max(dot(c0, c1).abs())
+        .max(dot(c0, c2).abs())
+        .max(dot(c1, c2).abs());
+    let cross = [
+        c1[1] * c2[2] - c1[2] * c2[1],
+        c1[2] * c2[0] - c1[0] * c2[2],
+        c1[0] * c2[1] - c1[1] * c2[0],
+    ];
+    (orth, dot(c0, &cross))
+}
+
 /// Checks that `r` is a proper rotation within `tol` (entries of `R^T R - I`
 /// and `det R - 1`).
 #[inline]
@@ -272,24 +295,9 @@ pub(crate) fn check_rotation(r: &Mat3, tol: f64) -> crate::Result<()> {
     if nonfinite != 0.0 {
         return Err(crate::Error::NonFinite { what: "rotation" });
     }
-    // R^T R - I has six distinct entries: the columns' norms and dot
-    // products, written out as scalars.
     let c = |j: usize| [r[(0, j)], r[(1, j)], r[(2, j)]];
-    let (c0, c1, c2) = (c(0), c(1), c(2));
     let dot = |a: &[f64; 3], b: &[f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let orth = (dot(&c0, &c0) - 1.0)
-        .abs()
-        .max((dot(&c1, &c1) - 1.0).abs())
-        .max((dot(&c2, &c2) - 1.0).abs())
-        .max(dot(&c0, &c1).abs())
-        .max(dot(&c0, &c2).abs())
-        .max(dot(&c1, &c2).abs());
-    let cross = [
-        c1[1] * c2[2] - c1[2] * c2[1],
-        c1[2] * c2[0] - c1[0] * c2[2],
-        c1[0] * c2[1] - c1[1] * c2[0],
-    ];
-    let mut det = dot(&c0, &cross);
+    let (orth, mut det) = rotation_errors(&[c(0), c(1), c(2)]);
     if det.is_nan() {
         // Entries so large that the products overflow (inf - inf): the
         // determinant of the matrix scaled to unit size, scaled back (so

@@ -332,41 +332,13 @@ macro_rules! dispatch {
         #[allow(unreachable_patterns)]
         match $level {
             #[cfg(all(feature = "std", target_arch = "x86_64"))]
-            $crate::simd::SimdLevel::Avx512 => match pulp::x86::V4::try_new() {
-                Some(s) => {
-                    let once = $crate::simd::Once;
-                    s.vectorize(
-                        #[inline(always)]
-                        move || {
-                            let _once = once;
-                            const $n: usize = 8;
-                            $body
-                        },
-                    )
-                }
-                None => {
-                    const $n: usize = 4;
-                    $body
-                }
-            },
+            $crate::simd::SimdLevel::Avx512 => {
+                $crate::simd::on_level!(pulp::x86::V4, 8, $n => $body)
+            }
             #[cfg(all(feature = "std", target_arch = "x86_64"))]
-            $crate::simd::SimdLevel::Avx2 => match pulp::x86::V3::try_new() {
-                Some(s) => {
-                    let once = $crate::simd::Once;
-                    s.vectorize(
-                        #[inline(always)]
-                        move || {
-                            let _once = once;
-                            const $n: usize = 4;
-                            $body
-                        },
-                    )
-                }
-                None => {
-                    const $n: usize = 4;
-                    $body
-                }
-            },
+            $crate::simd::SimdLevel::Avx2 => {
+                $crate::simd::on_level!(pulp::x86::V3, 4, $n => $body)
+            }
             _ => {
                 const $n: usize = 4;
                 $body
@@ -374,7 +346,34 @@ macro_rules! dispatch {
         }
     }};
 }
+
+/// One arm of [`dispatch`]: `$body` inside `$token`'s `vectorize` with
+/// `$n = $lanes`, or the portable code if the CPU lacks the level.
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+macro_rules! on_level {
+    ($token:path, $lanes:literal, $n:ident => $body:expr) => {
+        match <$token>::try_new() {
+            Some(s) => {
+                let once = $crate::simd::Once;
+                s.vectorize(
+                    #[inline(always)]
+                    move || {
+                        let _once = once;
+                        const $n: usize = $lanes;
+                        $body
+                    },
+                )
+            }
+            None => {
+                const $n: usize = 4;
+                $body
+            }
+        }
+    };
+}
 pub(crate) use dispatch;
+#[cfg(all(feature = "std", target_arch = "x86_64"))]
+pub(crate) use on_level;
 
 #[cfg(test)]
 mod tests {
