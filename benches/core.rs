@@ -57,6 +57,7 @@ fn inputs(arm: &Arm) -> Inputs {
     }
 }
 
+/// One call of each hot function, cycling through the inputs.
 fn benches(c: &mut Criterion) {
     let arm = Arm::melarm(Side::Right);
     let free = arm.without_limits();
@@ -151,7 +152,14 @@ fn benches(c: &mut Criterion) {
             estimate_force(&arm, black_box(&d.q[k]), black_box(&d.tau[k]))
         })
     });
+}
 
+/// The batch forms over 10,000 items, then the flat kernels at each SIMD
+/// level this CPU has.
+fn batches(c: &mut Criterion) {
+    let arm = Arm::melarm(Side::Right);
+    let free = arm.without_limits();
+    let d = inputs(&arm);
     let m = 10_000;
     let pos: Vec<Vec3> = (0..m).map(|k| d.hand[k % N]).collect();
     let rot: Vec<Mat3> = (0..m).map(|k| d.rot[k % N]).collect();
@@ -229,5 +237,5 @@ fn benches(c: &mut Criterion) {
     }
 }
 
-criterion_group!(core, benches);
+criterion_group!(core, benches, batches);
 criterion_main!(core);

@@ -523,14 +523,7 @@ fn lowest_feasible(
     let mut rest = [(0.0f64, crate::swivel::Arc::default()); crate::swivel::MAX_ARCS];
     let mut n = 0;
     for a in sets.union.arcs().iter().filter(|a| **a != arc) {
-        let p = if a.contains(0.0) {
-            0.0
-        } else if a.start > 0.0 {
-            a.start
-        } else {
-            a.end
-        };
-        rest[n] = (p, *a);
+        rest[n] = (a.nearest_to_zero(), *a);
         n += 1;
     }
     rest[..n].sort_unstable_by(|x, y| x.0.abs().total_cmp(&y.0.abs()));

@@ -71,6 +71,17 @@ pub struct Arc {
 }
 
 impl Arc {
+    /// The angle of the arc closest to 0: 0 itself if the arc holds it,
+    /// else the nearer end.
+    pub(crate) fn nearest_to_zero(&self) -> f64 {
+        if self.contains(0.0) {
+            0.0
+        } else if self.start > 0.0 {
+            self.start
+        } else {
+            self.end
+        }
+    }
     /// Whether `phi` (radians, within `[-pi, pi]`) lies on the arc.
     pub fn contains(&self, phi: f64) -> bool {
         self.start <= phi && phi <= self.end
@@ -155,13 +166,7 @@ impl SwivelSet {
     pub fn nearest_to_zero(&self) -> Option<(f64, Arc)> {
         let mut best: Option<(f64, Arc)> = None;
         for a in self.arcs() {
-            let p = if a.contains(0.0) {
-                0.0
-            } else if a.start > 0.0 {
-                a.start
-            } else {
-                a.end
-            };
+            let p = a.nearest_to_zero();
             let better = match best {
                 None => true,
                 Some((b, _)) => p.abs() < b.abs() || (p.abs() == b.abs() && p > b),

@@ -652,15 +652,20 @@ where
         }
         None
     };
-    let run = || split_run(n, outs, widths, part);
-    let res = if lead.is_empty() {
-        run()
-    } else {
-        py.detach(run)
-    };
+    let res = released(py, lead, || split_run(n, outs, widths, part));
     match res {
         None => Ok(()),
         Some((i, e)) => Err(item_error(py, lead, i, e)),
+    }
+}
+
+/// Runs `run` with the GIL released for a batch (a non-empty `lead`); a
+/// single item runs as it is, where releasing would cost more than the call.
+fn released<R: Send>(py: Python<'_>, lead: &[usize], run: impl FnOnce() -> R + Send) -> R {
+    if lead.is_empty() {
+        run()
+    } else {
+        py.detach(run)
     }
 }
 
@@ -693,16 +698,11 @@ where
     P: Fn(usize, [&mut [f64]; K]) -> Result<(), BatchError> + Sync,
 {
     let n: usize = lead.iter().product();
-    let run = || {
+    let res = released(py, lead, || {
         split_run(n, outs, widths, |base, bufs| {
             part(base, bufs).err().map(|e| (base + e.index, e.error))
         })
-    };
-    let res = if lead.is_empty() {
-        run()
-    } else {
-        py.detach(run)
-    };
+    });
     match res {
         None => Ok(()),
         Some(_) if mode == Mode::Nan => Ok(()),
