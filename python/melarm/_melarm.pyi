@@ -286,6 +286,13 @@ def simd_level() -> Literal["portable", "avx2", "avx512"]:
     the CPU lacks falls back to the best one below it). Every level gives
     the same bits; single calls use at most ``"avx2"``."""
 
+def _export(
+    format: Literal["urdf", "mjcf"],
+    arm: Literal["right", "left", "both"] = "both",
+    *,
+    scene: bool = False,
+    model: Arm | None = None,
+) -> str: ...
 def _kernel_seconds(
     arm: Arm,
     method: Literal[

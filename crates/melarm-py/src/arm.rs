@@ -406,6 +406,11 @@ fn out_scalars<'py>(
 }
 
 impl PyArm {
+    /// The core model.
+    pub(crate) fn core(&self) -> core::Arm {
+        self.arm
+    }
+
     /// The `q` argument: one posture or a batch.
     fn q_input<'py>(q: &Bound<'py, PyAny>) -> PyResult<Input<'py, 7>> {
         input::<7>(q, "q", &[7])

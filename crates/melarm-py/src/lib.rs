@@ -21,6 +21,7 @@ use pyo3::prelude::*;
 mod arm;
 mod convert;
 mod errors;
+mod export;
 mod sim;
 mod slave_law;
 mod transfer;
@@ -53,6 +54,7 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::cli_main, m)?)?;
     m.add_function(wrap_pyfunction!(sim::goal_map, m)?)?;
     m.add_function(wrap_pyfunction!(simd_level, m)?)?;
+    m.add_function(wrap_pyfunction!(export::_export, m)?)?;
     m.add("MelarmError", py.get_type::<errors::MelarmError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     for t in errors::ALL {

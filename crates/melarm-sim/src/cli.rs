@@ -72,6 +72,41 @@ enum Command {
     /// DIR/compare.csv, DIR/tuning.csv, DIR/compare.json and
     /// DIR/compare.svg and prints a table.
     Compare(CompareArgs),
+    /// Export the arms as URDF or MJCF (robot frame R, Table 1's chain,
+    /// masses, centres of gravity, limits and rates; prehension frames
+    /// `right_hand` / `left_hand`), to FILE or stdout.
+    Export(ExportArgs),
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum FormatArg {
+    Urdf,
+    Mjcf,
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum ArmsArg {
+    Right,
+    Left,
+    Both,
+}
+
+#[derive(Debug, Args)]
+struct ExportArgs {
+    /// Output format.
+    #[arg(value_enum)]
+    format: FormatArg,
+    /// Which arms.
+    #[arg(long, value_enum, default_value = "both")]
+    arm: ArmsArg,
+    /// Add the table and the box (MJCF: free box, position actuators with
+    /// the simulator's servo gains and torque limits, keyframes `home` and
+    /// `approach`).
+    #[arg(long)]
+    scene: bool,
+    /// Write to FILE instead of stdout.
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
 }
 
 #[derive(Debug, Args)]
@@ -387,6 +422,7 @@ pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
         Command::Figures(a) => run_figures(&a),
         Command::Goals(a) => run_goals(&a),
         Command::Compare(a) => run_compare(&a),
+        Command::Export(a) => run_export(&a),
     };
     match result {
         Ok(code) => code,
@@ -755,6 +791,38 @@ fn v3(v: &Vec3) -> [f64; 3] {
 fn print_json<T: Serialize>(v: &T) -> Result<(), SimError> {
     println!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
+}
+
+fn run_export(a: &ExportArgs) -> Result<i32, SimError> {
+    use crate::export::{ArmSelection, ExportOptions};
+    let opts = ExportOptions {
+        arms: match a.arm {
+            ArmsArg::Right => ArmSelection::Right,
+            ArmsArg::Left => ArmSelection::Left,
+            ArmsArg::Both => ArmSelection::Both,
+        },
+        scene: a.scene,
+        ..ExportOptions::default()
+    };
+    let cfg = TransferConfig::default();
+    let text = match a.format {
+        FormatArg::Urdf => crate::export::urdf(&cfg, &opts)?,
+        FormatArg::Mjcf => crate::export::mjcf(&cfg, &opts)?,
+    };
+    match &a.output {
+        Some(path) => std::fs::write(path, text).map_err(io_err(path))?,
+        None => {
+            let mut out = std::io::stdout().lock();
+            match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+                // A reader that stops early (`| head`) is not an error.
+                Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+                    return Err(io_err(Path::new("<stdout>"))(e));
+                }
+                _ => {}
+            }
+        }
+    }
+    Ok(0)
 }
 
 fn run_fk(a: &FkArgs) -> Result<i32, SimError> {

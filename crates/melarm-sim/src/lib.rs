@@ -113,6 +113,7 @@ mod cli;
 pub mod compare;
 pub mod config;
 mod error;
+pub mod export;
 pub mod figures;
 pub mod goals;
 pub mod log;

@@ -87,18 +87,22 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal, StandardNormal};
 use rapier3d_f64::prelude::*;
 
-use crate::config::{GripConfig, TransferConfig};
+use crate::config::{GripConfig, Layout, TransferConfig};
 use crate::error::SimError;
 use crate::sensors::{Sensors, Truth};
 
 /// Radius of the links' capsules (and of their rod inertia), metres:
 /// upper arm, forearm, hand.
-const LINK_RADIUS: [f64; 3] = [0.08, 0.05, 0.03];
+pub(crate) const LINK_RADIUS: [f64; 3] = [0.08, 0.05, 0.03];
 /// The hand's capsule stops this far short of the prehension point, metres,
 /// so that it never reaches past the pad.
-const HAND_CAPSULE_SHORT: f64 = 0.06;
+pub(crate) const HAND_CAPSULE_SHORT: f64 = 0.06;
+/// Friction coefficient of the table's surface.
+pub(crate) const TABLE_FRICTION: f64 = 0.5;
+/// Friction coefficient of the box's faces against the table and links.
+pub(crate) const BOX_FRICTION: f64 = 0.5;
 /// Pad size: thickness (along the hand's x) and half side, metres.
-const PAD_THICKNESS: f64 = 0.02;
+pub(crate) const PAD_THICKNESS: f64 = 0.02;
 /// Half side of the square pads, metres.
 pub(crate) const PAD_HALF_SIDE: f64 = 0.05;
 /// Mechanical stops sit this far outside Table 1's ranges, radians, so that
@@ -289,9 +293,29 @@ pub(crate) fn arm_index(side: Side) -> usize {
     }
 }
 
-fn rod_inertia(mass: f64, length: f64, radius: f64) -> Vector {
+/// Principal moments of inertia of a solid cylinder along z (the links'
+/// rods), about its centre, kg m^2.
+pub(crate) fn rod_inertia(mass: f64, length: f64, radius: f64) -> Vector {
     let t = mass * (3.0 * radius * radius + length * length) / 12.0;
     Vector::new(t, t, 0.5 * mass * radius * radius)
+}
+
+/// Principal moments of inertia of a uniform box of `size` about its
+/// centre, kg m^2.
+pub(crate) fn box_inertia(mass: f64, size: &[f64; 3]) -> Vec3 {
+    let [x, y, z] = size.map(|s| s * s);
+    Vec3::new(mass * (y + z), mass * (x + z), mass * (x + y)) / 12.0
+}
+
+/// The table, a fixed slab under the box's start and goal: its centre and
+/// half extents in R, metres.
+pub(crate) fn table_slab(l: &Layout) -> (Vec3, Vec3) {
+    let (y0, y1) = (0.15, 1.0);
+    let half_thickness = 0.05;
+    (
+        Vec3::new(0.0, 0.5 * (y0 + y1), l.table_top - half_thickness),
+        Vec3::new(0.6, 0.5 * (y1 - y0), half_thickness),
+    )
 }
 
 fn quantise(v: f64, q: f64) -> f64 {
@@ -343,18 +367,13 @@ impl World {
             &mut rng_err,
         )?;
 
-        // Table: a fixed slab under the box's start and goal.
         let l = &cfg.layout;
-        let (ty0, ty1) = (0.15, 1.0);
-        let slab = 0.05;
-        let table_body = physics.insert_body(RigidBodyBuilder::fixed().translation(Vector::new(
-            0.0,
-            0.5 * (ty0 + ty1),
-            l.table_top - slab,
-        )));
+        let (table_centre, table_half) = table_slab(l);
+        let table_body =
+            physics.insert_body(RigidBodyBuilder::fixed().translation(gv(&table_centre)));
         let table = physics.insert_collider(
-            ColliderBuilder::cuboid(0.6, 0.5 * (ty1 - ty0), slab)
-                .friction(0.5)
+            ColliderBuilder::cuboid(table_half.x, table_half.y, table_half.z)
+                .friction(TABLE_FRICTION)
                 .collision_groups(InteractionGroups::new(
                     GROUP_TABLE,
                     GROUP_BOX | GROUP_RIGHT | GROUP_LEFT,
@@ -365,11 +384,7 @@ impl World {
 
         let [bx, by, bz] = l.box_size;
         let m = cfg.box_mass;
-        let box_inertia = Vector::new(
-            m * (by * by + bz * bz) / 12.0,
-            m * (bx * bx + bz * bz) / 12.0,
-            m * (bx * bx + by * by) / 12.0,
-        );
+        let box_inertia = gv(&box_inertia(m, &l.box_size));
         let (box_body, box_collider) = physics.insert(
             RigidBodyBuilder::dynamic()
                 .translation(Vector::new(l.box_start[0], l.box_start[1], l.resting_z()))
@@ -377,7 +392,7 @@ impl World {
                 .can_sleep(false),
             ColliderBuilder::cuboid(0.5 * bx, 0.5 * by, 0.5 * bz)
                 .density(0.0)
-                .friction(0.5)
+                .friction(BOX_FRICTION)
                 .collision_groups(InteractionGroups::new(
                     GROUP_BOX,
                     GROUP_PAD | GROUP_TABLE | GROUP_LINK,

@@ -673,3 +673,53 @@ fn a_closed_stdout_does_not_panic_the_report() {
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(out.join("summary.json").exists());
 }
+
+#[test]
+fn export_writes_the_library_text_to_a_file_or_stdout() {
+    use melarm_sim::TransferConfig;
+    use melarm_sim::export::{ArmSelection, ExportOptions, mjcf, urdf};
+    let cfg = TransferConfig::default();
+    let out = tmp("export");
+    std::fs::create_dir_all(&out).unwrap();
+    let file = out.join("melarm.urdf");
+    let f = file.to_str().unwrap();
+    assert_eq!(cli_main(args(&["export", "urdf", "--scene", "-o", f])), 0);
+    let opts = ExportOptions {
+        scene: true,
+        ..ExportOptions::default()
+    };
+    assert_eq!(
+        std::fs::read_to_string(&file).unwrap(),
+        urdf(&cfg, &opts).unwrap()
+    );
+    let (code, stdout, _) = run_bin(&["export", "mjcf", "--arm", "left"]);
+    assert_eq!(code, 0);
+    let opts = ExportOptions {
+        arms: ArmSelection::Left,
+        ..ExportOptions::default()
+    };
+    assert_eq!(stdout, mjcf(&cfg, &opts).unwrap());
+    // Bad usage, and a file that cannot be written.
+    assert_eq!(cli_main(args(&["export", "sdf"])), 2);
+    assert_eq!(cli_main(args(&["export", "urdf", "--arm", "middle"])), 2);
+    let missing = out.join("no-such-dir").join("x.urdf");
+    assert_eq!(
+        cli_main(args(&["export", "urdf", "-o", missing.to_str().unwrap()])),
+        3
+    );
+}
+
+#[test]
+fn export_to_a_closed_stdout_does_not_panic() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
+        .args(["export", "mjcf", "--scene"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(o.status.code(), Some(0), "{err}");
+}
