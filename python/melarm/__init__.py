@@ -68,6 +68,11 @@ its goal and returns numpy arrays ``x``, ``y``, ``z``, ``accepted`` and
 the binding ``joint``, ``arm`` and ``reason`` of each refused goal
 (``melarm goals`` on the command line; ``melarm.plot.goal_map`` draws it).
 
+Other tools: ``import melarm.export`` gives ``melarm.export.urdf()`` and
+``melarm.export.mjcf()``, the arms as URDF (Pinocchio, RViz, MoveIt,
+PyBullet) or MJCF (MuJoCo) text, with ``scene=True`` the table, the box and
+(MJCF) the servos (``melarm export urdf|mjcf`` on the command line).
+
 Reinforcement learning (optional extra ``pip install melarm[gym]``, not
 imported by ``import melarm``): ``import melarm.gym`` provides
 :class:`melarm.gym.TeleopTransferEnv`, a Gymnasium environment whose

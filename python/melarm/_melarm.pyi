@@ -35,6 +35,7 @@ __all__ = [
     "Pose",
     "ForceEstimate",
     "_arm_from_state",
+    "_export",
     "_kernel_seconds",
     "simd_level",
     "MelarmError",

@@ -131,8 +131,7 @@ def test_urdf_parses_with_yourdfpy() -> None:
         assert robot.validate(), robot.errors
         assert len(robot.actuated_joint_names) == 14
         assert {"right_hand", "left_hand"} <= set(robot.link_map)
-    if scene:
-        assert {"table", "box"} <= set(robot.link_map)
+        assert ({"table", "box"} <= set(robot.link_map)) == scene
 
 
 def test_custom_model_and_an_arm_without_limits() -> None:
@@ -208,8 +207,13 @@ def test_mujoco_matches_fk_gravity_and_ranges(which: str, capfd: pytest.CaptureF
     assert (worst < TOL).all(), f"FK, gravity errors {worst}"
 
 
-@pytest.mark.parametrize("which", ["both", "right", "left"])
-def test_mujoco_scene_holds_the_approach_posture(which: str, capfd: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(("which", "feed_forward"), [("both", True), ("right", True), ("left", True), ("both", False)])
+def test_mujoco_scene_holds_the_approach_posture(
+    which: str, feed_forward: bool, capfd: pytest.CaptureFixture[str]
+) -> None:
+    """The keyframe's controls carry the gravity feed-forward; without it
+    (controls = the posture) the servos sag by gravity over stiffness,
+    under 0.4 mrad, and still hold."""
     model = compile_mjcf(melarm.export.mjcf(which, scene=True), capfd)
     data = mujoco.MjData(model)
     sides = SIDES if which == "both" else (which,)
@@ -217,6 +221,8 @@ def test_mujoco_scene_holds_the_approach_posture(which: str, capfd: pytest.Captu
     mujoco.mj_resetDataKeyframe(model, data, model.key("approach").id)
     arm_q = slice(0, 7 * len(sides))
     q0 = data.qpos[arm_q].copy()
+    if not feed_forward:
+        data.ctrl[:] = q0
     drift = 0.0
     for _ in range(round(2.0 / model.opt.timestep)):
         mujoco.mj_step(model, data)

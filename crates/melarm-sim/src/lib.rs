@@ -24,6 +24,9 @@
 //! ([`SlaveMode::OpenLoop`], the baseline) or an admittance law
 //! ([`SlaveMode::Admittance`], beyond the paper).
 //!
+//! [`export`] writes the arms as URDF and MJCF (`melarm export`), for
+//! Pinocchio, RViz, MoveIt and MuJoCo.
+//!
 //! ## Modelling choices worth knowing
 //! - **Servo stiffness** (see [`config`]): hydraulic joints at 1e5 N m/rad,
 //!   electric ones at 2e4, gravity and expected load fed forward. Stiff, not
