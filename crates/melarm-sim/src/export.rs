@@ -416,6 +416,12 @@ enum Contact {
     Pad,
 }
 
+/// A `<geom>` with `attrs` and the collision bits of what it is.
+fn geom(x: &mut Xml, what: Contact, mut attrs: Vec<(&str, String)>) {
+    attrs.extend(contact_bits(what));
+    x.empty("geom", &attrs);
+}
+
 /// MuJoCo's `contype` and `conaffinity` of a geom, the simulator's
 /// collision groups: the table and the box touch each other and the links;
 /// the pads touch only the box; the hands touch the table and the other
@@ -559,40 +565,36 @@ fn mjcf_arm(x: &mut Xml, a: &ArmSpec) {
             ],
         );
         let (top, bottom) = a.capsule(k);
-        x.empty(
-            "geom",
-            &[
+        geom(
+            x,
+            if k == 2 {
+                Contact::Hand(a.side)
+            } else {
+                Contact::Link(a.side)
+            },
+            vec![
                 ("name", format!("{p}_link{link}")),
                 ("type", "capsule".into()),
                 ("fromto", format!("{} {}", vec3(&top), vec3(&bottom))),
                 ("size", num(LINK_RADIUS[k])),
                 ("rgba", "0.75 0.75 0.8 1".into()),
-            ]
-            .into_iter()
-            .chain(contact_bits(if k == 2 {
-                Contact::Hand(a.side)
-            } else {
-                Contact::Link(a.side)
-            }))
-            .collect::<Vec<_>>(),
+            ],
         );
         let site = ["shoulder", "elbow", "wrist"][k];
         x.empty("site", &[("name", format!("{p}_{site}"))]);
     }
     let half = Vec3::new(0.5 * PAD_THICKNESS, PAD_HALF_SIDE, PAD_HALF_SIDE);
-    x.empty(
-        "geom",
-        &[
+    geom(
+        x,
+        Contact::Pad,
+        vec![
             ("name", format!("{p}_pad")),
             ("type", "box".into()),
             ("pos", vec3(&a.pad_centre())),
             ("size", vec3(&half)),
             ("rgba", "0.2 0.2 0.2 1".into()),
             ("friction", "1".into()),
-        ]
-        .into_iter()
-        .chain(contact_bits(Contact::Pad))
-        .collect::<Vec<_>>(),
+        ],
     );
     x.empty(
         "site",
@@ -606,19 +608,17 @@ fn mjcf_arm(x: &mut Xml, a: &ArmSpec) {
 fn mjcf_scene(x: &mut Xml, cfg: &TransferConfig) {
     let l = &cfg.layout;
     let (centre, half) = table_slab(l);
-    x.empty(
-        "geom",
-        &[
+    geom(
+        x,
+        Contact::Table,
+        vec![
             ("name", "table".into()),
             ("type", "box".into()),
             ("pos", vec3(&centre)),
             ("size", vec3(&half)),
             ("friction", num(TABLE_FRICTION)),
             ("rgba", "0.55 0.4 0.25 1".into()),
-        ]
-        .into_iter()
-        .chain(contact_bits(Contact::Table))
-        .collect::<Vec<_>>(),
+        ],
     );
     let start = Vec3::new(l.box_start[0], l.box_start[1], l.resting_z());
     x.open("body", &[("name", "box".into()), ("pos", vec3(&start))]);
@@ -631,18 +631,16 @@ fn mjcf_scene(x: &mut Xml, cfg: &TransferConfig) {
             ("diaginertia", vec3(&box_inertia(cfg.box_mass, &l.box_size))),
         ],
     );
-    x.empty(
-        "geom",
-        &[
+    geom(
+        x,
+        Contact::Box,
+        vec![
             ("name", "box".into()),
             ("type", "box".into()),
             ("size", vec3(&(Vec3::from(l.box_size) * 0.5))),
             ("friction", num(BOX_FRICTION)),
             ("rgba", "0.8 0.6 0.3 1".into()),
-        ]
-        .into_iter()
-        .chain(contact_bits(Contact::Box))
-        .collect::<Vec<_>>(),
+        ],
     );
     x.close();
 }

@@ -658,20 +658,24 @@ fn a_closed_stdout_does_not_panic_the_report() {
     // Regression: `melarm transfer | head -1` panicked in the report's
     // println! once the pipe closed.
     let out = tmp("pipe");
+    exits_0_into_a_closed_pipe(&["transfer", "--out", out.to_str().unwrap()]);
+    assert!(out.join("summary.json").exists());
+}
+
+/// Runs the binary with its stdout's read end closed before it writes,
+/// and checks that it exits 0 without a panic.
+fn exits_0_into_a_closed_pipe(a: &[&str]) {
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
-        .args(["transfer", "--out"])
-        .arg(&out)
+        .args(a)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    // Close the read end before the report is written.
     drop(child.stdout.take());
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("panicked"), "{err}");
     assert_eq!(o.status.code(), Some(0), "{err}");
-    assert!(out.join("summary.json").exists());
 }
 
 #[test]
@@ -711,15 +715,5 @@ fn export_writes_the_library_text_to_a_file_or_stdout() {
 
 #[test]
 fn export_to_a_closed_stdout_does_not_panic() {
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
-        .args(["export", "mjcf", "--scene"])
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(o.status.code(), Some(0), "{err}");
+    exits_0_into_a_closed_pipe(&["export", "mjcf", "--scene"]);
 }
