@@ -1,6 +1,7 @@
 """Type stubs of the ``melarm._melarm`` extension module (checked by
 ``python -m mypy.stubtest melarm._melarm``)."""
 
+import os
 from typing import Any, Literal, Protocol, final, overload
 
 import numpy as np
@@ -35,6 +36,13 @@ __all__ = [
     "Pose",
     "ForceEstimate",
     "_arm_from_state",
+    "_campaign_append",
+    "_campaign_execute",
+    "_campaign_pending",
+    "_campaign_report",
+    "_campaign_run",
+    "_campaign_spec",
+    "_campaign_spec_file",
     "_export",
     "_kernel_seconds",
     "simd_level",
@@ -99,10 +107,11 @@ class NotARotationError(MelarmError, ValueError):
 
 class InvalidParameterError(MelarmError, ValueError):
     """A parameter passed to ``Arm`` or ``simulate_transfer`` is out of its
-    domain."""
+    domain, or a campaign spec is malformed (``name`` is then the spec's
+    dotted key, e.g. ``"grid.box_mass"``, and ``value`` is ``None``)."""
 
     name: str
-    value: float
+    value: float | None
     reason: str
 
 class GoalRefusedError(MelarmError, ValueError):
@@ -294,6 +303,15 @@ def _export(
     scene: bool = False,
     model: Arm | None = None,
 ) -> str: ...
+def _campaign_spec_file(path: str | os.PathLike[str]) -> str: ...
+def _campaign_spec(spec_json: str) -> str: ...
+def _campaign_run(
+    spec_json: str, out: str | os.PathLike[str], jobs: int = 0, progress: bool = False
+) -> tuple[int, int, int]: ...
+def _campaign_pending(spec_json: str, out: str | os.PathLike[str]) -> list[str]: ...
+def _campaign_execute(runs: list[str]) -> list[str]: ...
+def _campaign_append(spec_json: str, out: str | os.PathLike[str], lines: list[str]) -> None: ...
+def _campaign_report(spec_json: str, out: str | os.PathLike[str]) -> None: ...
 def _kernel_seconds(
     arm: Arm,
     method: Literal[

@@ -510,6 +510,16 @@ fn build_sim(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyResult<PyErr> {
         SimError::Core(cause) => {
             return simulation_error(py, msg, exit_code, Some(cause));
         }
+        // A malformed campaign spec: a bad parameter, named by its key.
+        SimError::CampaignSpec { key, reason } => {
+            let exc = INVALID_PARAMETER.get(py)?.call1((msg,))?;
+            exc.setattr("name", key)?;
+            exc.setattr("value", py.None())?;
+            exc.setattr("reason", reason)?;
+            exc.setattr("index", py.None())?;
+            exc.setattr("exit_code", exit_code)?;
+            return Ok(PyErr::from_value(exc));
+        }
         // A slave law's failure whose original exception is not at hand
         // (see `step_to_pyerr`), I/O, serialisation.
         SimError::SlaveLaw { .. } | SimError::Io { .. } | SimError::Json(_) => {

@@ -19,6 +19,7 @@
 use pyo3::prelude::*;
 
 mod arm;
+mod campaign;
 mod convert;
 mod errors;
 mod export;
@@ -55,6 +56,13 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::goal_map, m)?)?;
     m.add_function(wrap_pyfunction!(simd_level, m)?)?;
     m.add_function(wrap_pyfunction!(export::_export, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_spec_file, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_spec, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_run, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_pending, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_execute, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_append, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_report, m)?)?;
     m.add("MelarmError", py.get_type::<errors::MelarmError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     for t in errors::ALL {

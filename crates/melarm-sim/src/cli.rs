@@ -76,6 +76,26 @@ enum Command {
     /// masses, centres of gravity, limits and rates; prehension frames
     /// `right_hand` / `left_hand`), to FILE or stdout.
     Export(ExportArgs),
+    /// Run a campaign: every run of a spec (SPEC.toml or SPEC.json: base,
+    /// grid, random, seeds) on all cores, each result appended to
+    /// DIR/runs.jsonl as it finishes; rerun to resume. Writes
+    /// DIR/report.csv and DIR/campaign.svg.
+    Campaign(CampaignArgs),
+}
+
+#[derive(Debug, Args)]
+struct CampaignArgs {
+    /// The spec, TOML or JSON (by its extension).
+    spec: PathBuf,
+    /// Output directory (resumed when it holds the same campaign).
+    #[arg(long, default_value = "melarm-campaign")]
+    out: PathBuf,
+    /// Worker threads [default: every core].
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// No progress bar and no report on stdout.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -423,6 +443,7 @@ pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
         Command::Goals(a) => run_goals(&a),
         Command::Compare(a) => run_compare(&a),
         Command::Export(a) => run_export(&a),
+        Command::Campaign(a) => run_campaign(&a),
     };
     match result {
         Ok(code) => code,
@@ -661,11 +682,36 @@ fn report(
     );
 }
 
-fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
+/// The configuration `melarm transfer ARGS` runs. A campaign builds each
+/// run through it, so that every run replays as that very command.
+///
+/// # Errors
+/// [`SimError::CampaignSpec`] (key `command`) for arguments the command
+/// line refuses, and the errors of the options' checks.
+pub(crate) fn transfer_config(args: &[String]) -> Result<TransferConfig, SimError> {
+    let argv = ["melarm", "transfer"].map(String::from);
+    let refused = |reason: String| SimError::CampaignSpec {
+        key: "command".into(),
+        reason,
+    };
+    let cli = Cli::try_parse_from(argv.into_iter().chain(args.iter().cloned()))
+        .map_err(|e| refused(e.to_string().trim().to_string()))?;
+    let Command::Transfer(a) = cli.command else {
+        return Err(refused("not a transfer".into()));
+    };
+    transfer_args_config(&a)
+}
+
+fn transfer_args_config(a: &TransferArgs) -> Result<TransferConfig, SimError> {
     let mut cfg = run_config(&a.run, a.duration)?;
     if let Some(g) = a.goal {
         cfg.goal = [g.x, g.y, g.z];
     }
+    Ok(cfg)
+}
+
+fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
+    let cfg = transfer_args_config(a)?;
     // Refuse bad values and unreachable goals before touching the file system.
     let mut transfer = Transfer::new(&cfg)?;
     let mut log = LogWriter::create(&a.run.out, a.run.quiet, cfg.duration)?;
@@ -791,6 +837,51 @@ fn v3(v: &Vec3) -> [f64; 3] {
 fn print_json<T: Serialize>(v: &T) -> Result<(), SimError> {
     println!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
+}
+
+fn run_campaign(a: &CampaignArgs) -> Result<i32, SimError> {
+    use crate::campaign::{CampaignOptions, CampaignSpec};
+    let spec = CampaignSpec::from_path(&a.spec)?;
+    if a.jobs == Some(0) {
+        return Err(SimError::CampaignSpec {
+            key: "--jobs".into(),
+            reason: "must be at least 1".into(),
+        });
+    }
+    let opts = CampaignOptions {
+        jobs: a.jobs.unwrap_or(0),
+        progress: !a.quiet,
+    };
+    let done = crate::campaign::run_campaign(&spec, &a.out, opts)?;
+    if !a.quiet {
+        let mut o = std::io::stdout().lock();
+        let _ = writeln!(
+            o,
+            "{} runs: {} done before, {} now; wrote {}",
+            done.total,
+            done.skipped,
+            done.ran,
+            a.out.join("runs.jsonl").display()
+        );
+        let _ = writeln!(
+            o,
+            "{:<18} {:<14} {:<11} {:>5} {:>8} {:>12}",
+            "parameter", "value", "slave", "runs", "success", "median RMS N"
+        );
+        for r in &done.report {
+            let _ = writeln!(
+                o,
+                "{:<18} {:<14} {:<11} {:>5} {:>7.0}% {:>12.2}",
+                r.parameter,
+                r.value,
+                r.slave,
+                r.runs,
+                100.0 * r.success_rate(),
+                r.internal_rms_n[1]
+            );
+        }
+    }
+    Ok(0)
 }
 
 fn run_export(a: &ExportArgs) -> Result<i32, SimError> {

@@ -870,7 +870,7 @@ pub fn write_compare(report: &CompareReport, out: &Path) -> Result<Vec<PathBuf>,
 }
 
 /// The colour of a law (the same as in `melarm figures`).
-fn law_colour(law: SlaveMode) -> RGBColor {
+pub(crate) fn law_colour(law: SlaveMode) -> RGBColor {
     match law {
         SlaveMode::Secant => RGBColor(0x2e, 0x86, 0xde),
         SlaveMode::OpenLoop => RGBColor(0x88, 0x88, 0x88),

@@ -207,6 +207,14 @@ pub enum SimError {
     /// The summary could not be serialised.
     #[error("cannot serialise the summary: {0}")]
     Json(#[from] serde_json::Error),
+    /// A campaign spec is malformed; refused before any run starts.
+    #[error("campaign spec, {key}: {reason}")]
+    CampaignSpec {
+        /// The offending key, dotted (`grid.box_mass`, `seeds`).
+        key: String,
+        /// What is wrong with it.
+        reason: String,
+    },
 }
 
 impl SimError {
@@ -224,7 +232,8 @@ impl SimError {
             | SimError::PathDiscontinuous { .. }
             | SimError::StartUnreachable { .. }
             | SimError::SearchOutOfStroke { .. }
-            | SimError::TeleopInput { .. } => 2,
+            | SimError::TeleopInput { .. }
+            | SimError::CampaignSpec { .. } => 2,
             _ => 3,
         }
     }

@@ -112,6 +112,8 @@
 //! ```
 #![forbid(unsafe_code)]
 
+pub mod campaign;
+mod campaign_plot;
 mod cli;
 pub mod compare;
 pub mod config;

@@ -1,0 +1,238 @@
+"""Campaigns: thousands of transfers over a grid of parameters, random
+draws and seeds, on every local core or on a Ray cluster.
+
+A spec is a dict, or a TOML or JSON file (by its extension), with the keys
+``base`` (fixed parameters), ``grid`` (lists: every combination runs),
+``random`` (``{"box_mass": {"uniform": [5.0, 15.0]}}``: drawn for each run
+from its seed) and ``seeds`` (a count, or a list of seeds)::
+
+    spec = {
+        "base": {"sensor_noise": 0.5},
+        "grid": {"slave": ["secant", "open-loop"], "calibration_error": [0.0, 0.005]},
+        "random": {"box_mass": {"uniform": [5.0, 15.0]}},
+        "seeds": 3,
+    }
+    table = melarm.campaign.run(spec, out="campaign")  # 2 x 2 x 3 = 12 runs
+
+The parameters are the options of ``melarm transfer`` in snake case
+(``slave``, ``goal``, ``calibration_error``, ``sensor_noise``,
+``sensor_bias``, ``model_error``, ``physics_hz``, ``ideal``, ``box_mass``,
+``duration``, ``plan_margin``). Each run is exactly the ``melarm transfer``
+command stored with its result (``table["command"]``), so any run replays
+alone. A malformed spec raises :class:`melarm.InvalidParameterError` naming
+the key (``err.name``, e.g. ``"grid.box_mass"``) before anything runs or is
+written.
+
+``out`` receives ``runs.jsonl`` (one line per finished run, appended as it
+finishes), ``spec.json``, ``report.csv`` and ``campaign.svg``; running the
+same spec into the same ``out`` again skips what is there, so an
+interrupted campaign loses nothing that finished.
+
+Backends:
+
+- ``"local"`` (default): the Rust runner on ``jobs`` threads (every core by
+  default), the GIL released; the same as ``melarm campaign SPEC --out DIR``.
+- ``"ray"`` (``pip install "melarm[ray]"``): batches of runs as Ray tasks.
+  It uses the Ray already initialised in this process if there is one;
+  otherwise it calls ``ray.init(address=ray_address)``: a local Ray without
+  an address, the cluster at the address with one (``"auto"`` on a node of
+  the cluster, or ``"ray://head:10001"``), shut down again at the end. Every node
+  needs this very melarm installed. Results are written as each batch comes
+  back; a task whose worker dies is retried (``max_retries``); a failure
+  that outlives the retries is raised after everything finished so far is
+  written, and the next call resumes. The lines are the same, bit for bit,
+  as the local backend's (``wall_time_s`` aside).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Literal, Union
+
+import numpy as np
+
+from melarm import _melarm
+
+__all__ = ["run", "load", "spec_json", "SUMMARY_COLUMNS"]
+
+Spec = Union[Mapping[str, Any], str, "os.PathLike[str]"]
+
+#: The summary fields each table has a column of.
+SUMMARY_COLUMNS: tuple[str, ...] = (
+    "success",
+    "failure_reason",
+    "phase_reached",
+    "internal_force_rms_n",
+    "internal_force_peak_n",
+    "box_goal_error_m",
+    "box_final_error_m",
+    "box_tilt_max_deg",
+    "slave_load_share_mean",
+    "sim_time_s",
+)
+
+
+def spec_json(spec: Spec) -> str:
+    """The spec checked and normalised, as JSON text.
+
+    Raises:
+        InvalidParameterError: a malformed spec (``name`` is the key).
+        TypeError: ``spec`` is neither a mapping nor a path.
+    """
+    if isinstance(spec, Mapping):
+        try:
+            text = json.dumps(spec, allow_nan=False)
+        except (TypeError, ValueError) as e:
+            raise _melarm.InvalidParameterError(f"campaign spec, spec: not JSON data: {e}") from None
+        return _melarm._campaign_spec(text)
+    if isinstance(spec, (str, os.PathLike)):
+        return _melarm._campaign_spec_file(spec)
+    raise TypeError(f"spec must be a mapping or a path, got {type(spec).__name__}")
+
+
+def run(
+    spec: Spec,
+    out: str | os.PathLike[str],
+    *,
+    backend: Literal["local", "ray"] = "local",
+    ray_address: str | None = None,
+    jobs: int | None = None,
+    batch_size: int = 8,
+    max_retries: int = 3,
+    progress: bool = False,
+    dataframe: bool = False,
+) -> Any:
+    """Runs every run of ``spec`` not yet in ``out`` and returns the whole
+    campaign's table (see :func:`load`).
+
+    Args:
+        spec: a dict, or the path of a TOML or JSON spec.
+        out: the campaign's directory (created; resumed when it holds the
+            same campaign).
+        backend: ``"local"`` or ``"ray"``.
+        ray_address: the Ray cluster to join (``backend="ray"`` only).
+        jobs: local threads (default: every core).
+        batch_size: runs per Ray task.
+        max_retries: Ray retries of a task whose worker died.
+        progress: a progress bar on stderr (local backend, in a terminal).
+        dataframe: return a pandas DataFrame instead of a dict of arrays.
+
+    Raises:
+        InvalidParameterError: a malformed spec, or ``out`` holds another
+            campaign.
+        ValueError: an unknown backend, ``jobs`` or ``batch_size`` below 1,
+            ``ray_address`` without the Ray backend.
+    """
+    text = spec_json(spec)
+    if jobs is not None and jobs < 1:
+        raise ValueError(f"jobs must be at least 1, got {jobs}")
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be at least 1, got {batch_size}")
+    if backend == "local":
+        if ray_address is not None:
+            raise ValueError("ray_address needs backend='ray'")
+        _melarm._campaign_run(text, out, jobs or 0, progress)
+    elif backend == "ray":
+        _run_ray(text, out, ray_address, batch_size, max_retries)
+    else:
+        raise ValueError(f"backend must be 'local' or 'ray', got {backend!r}")
+    return load(out, dataframe=dataframe)
+
+
+def _execute(runs: list[str]) -> list[str]:
+    """A Ray task: runs executed by the Rust runner, their result lines."""
+    from melarm import _melarm as m
+
+    return m._campaign_execute(runs)
+
+
+def _run_ray(
+    text: str, out: str | os.PathLike[str], address: str | None, batch_size: int, max_retries: int
+) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise ImportError('backend="ray" needs Ray: pip install "melarm[ray]"') from None
+    # A Ray this process already runs is used as it is, and left running.
+    started = not ray.is_initialized()
+    if started:
+        ray.init(address=address)
+    try:
+        pending = _melarm._campaign_pending(text, out)
+        task = ray.remote(max_retries=max_retries)(_execute)
+        refs = [task.remote(pending[i : i + batch_size]) for i in range(0, len(pending), batch_size)]
+        failure: BaseException | None = None
+        while refs:
+            done, refs = ray.wait(refs, num_returns=1)
+            try:
+                lines = ray.get(done[0])
+            except Exception as e:  # noqa: BLE001 - keep the others' results
+                failure = failure or e
+                continue
+            _melarm._campaign_append(text, out, lines)
+        if failure is not None:
+            raise failure
+    finally:
+        if started:
+            ray.shutdown()
+    _melarm._campaign_report(text, out)
+
+
+def load(out: str | os.PathLike[str], *, dataframe: bool = False) -> Any:
+    """The table of a campaign directory's ``runs.jsonl``, one entry per
+    run, sorted by run index: a dict of 1-D numpy arrays (or a pandas
+    DataFrame with ``dataframe=True``).
+
+    Columns: ``id``, ``index``, ``seed``, ``command``, ``error`` (str: why a
+    run was refused before it started, or ``""``), ``wall_time_s``, one per
+    spec parameter (``slave`` as str, ``goal`` as ``goal_x``, ``goal_y``,
+    ``goal_z``, ``ideal`` as bool, numbers as float64), and the summary
+    fields of :data:`SUMMARY_COLUMNS` (NaN or ``""`` for a refused run).
+    """
+    path = Path(out) / "runs.jsonl"
+    records = []
+    if path.exists():
+        with path.open(encoding="utf-8") as f:
+            for line in f:
+                if line.endswith("\n"):  # a line cut short by a kill is not a result
+                    records.append(json.loads(line))
+    records.sort(key=lambda r: r["index"])
+    table: dict[str, np.ndarray] = {
+        "id": np.array([r["id"] for r in records], dtype=str),
+        "index": np.array([r["index"] for r in records], dtype=np.int64),
+        "seed": np.array([r["seed"] for r in records], dtype=np.uint64),
+        "command": np.array([r["command"] for r in records], dtype=str),
+        "error": np.array([r["error"] or "" for r in records], dtype=str),
+        "wall_time_s": np.array([r["wall_time_s"] for r in records], dtype=float),
+    }
+    names = sorted({k for r in records for k in r["params"]})
+    for name in names:
+        values = [r["params"].get(name) for r in records]
+        if name == "goal":
+            g = np.array([v if v is not None else [np.nan] * 3 for v in values], dtype=float)
+            for k, axis in enumerate("xyz"):
+                table[f"goal_{axis}"] = g[:, k] if len(g) else np.zeros(0)
+        elif name == "slave":
+            table[name] = np.array([v or "" for v in values], dtype=str)
+        elif name == "ideal":
+            table[name] = np.array([bool(v) for v in values], dtype=bool)
+        else:
+            table[name] = np.array([np.nan if v is None else v for v in values], dtype=float)
+    for col in SUMMARY_COLUMNS:
+        values = [(r["summary"] or {}).get(col) for r in records]
+        if col == "success":
+            table[col] = np.array([bool(v) for v in values], dtype=bool)
+        elif col in ("failure_reason", "phase_reached"):
+            table[col] = np.array([v or "" for v in values], dtype=str)
+        else:
+            table[col] = np.array([np.nan if v is None else v for v in values], dtype=float)
+    if dataframe:
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("dataframe=True needs pandas: pip install pandas") from None
+        return pd.DataFrame(table)
+    return table
