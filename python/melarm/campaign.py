@@ -153,7 +153,7 @@ def _run_ray(
     text: str, out: str | os.PathLike[str], address: str | None, batch_size: int, max_retries: int
 ) -> None:
     try:
-        import ray
+        import ray  # type: ignore[import-untyped, unused-ignore]
     except ImportError:
         raise ImportError('backend="ray" needs Ray: pip install "melarm[ray]"') from None
     # A Ray this process already runs is used as it is, and left running.
@@ -231,7 +231,7 @@ def load(out: str | os.PathLike[str], *, dataframe: bool = False) -> Any:
             table[col] = np.array([np.nan if v is None else v for v in values], dtype=float)
     if dataframe:
         try:
-            import pandas as pd
+            import pandas as pd  # type: ignore[import-untyped, unused-ignore]
         except ImportError:
             raise ImportError("dataframe=True needs pandas: pip install pandas") from None
         return pd.DataFrame(table)

@@ -64,7 +64,9 @@ pub(crate) fn _campaign_run(
                 interrupted = Some(e);
             }
         }
-        worker.join().unwrap_or_else(|p| std::panic::resume_unwind(p))
+        worker
+            .join()
+            .unwrap_or_else(|p| std::panic::resume_unwind(p))
     });
     if let Some(e) = interrupted {
         return Err(e);
@@ -112,7 +114,12 @@ pub(crate) fn _campaign_execute(py: Python<'_>, runs: Vec<String>) -> PyResult<V
 
 /// Appends result lines to ``out``'s ``runs.jsonl``, flushed.
 #[pyfunction]
-pub(crate) fn _campaign_append(py: Python<'_>, spec_json: &str, out: PathBuf, lines: Vec<String>) -> PyResult<()> {
+pub(crate) fn _campaign_append(
+    py: Python<'_>,
+    spec_json: &str,
+    out: PathBuf,
+    lines: Vec<String>,
+) -> PyResult<()> {
     let s = spec(py, spec_json)?;
     let dir = CampaignDir::open(&out, &s).map_err(|e| err(py, e))?;
     dir.append(&lines).map_err(|e| err(py, e))
@@ -123,5 +130,7 @@ pub(crate) fn _campaign_append(py: Python<'_>, spec_json: &str, out: PathBuf, li
 pub(crate) fn _campaign_report(py: Python<'_>, spec_json: &str, out: PathBuf) -> PyResult<()> {
     let s = spec(py, spec_json)?;
     let dir = CampaignDir::open(&out, &s).map_err(|e| err(py, e))?;
-    py.detach(|| dir.write_report(&s)).map(|_| ()).map_err(|e| err(py, e))
+    py.detach(|| dir.write_report(&s))
+        .map(|_| ())
+        .map_err(|e| err(py, e))
 }

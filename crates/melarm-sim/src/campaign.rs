@@ -70,14 +70,38 @@ const PARAMS: [(&str, Kind, &str); 11] = [
     ("slave", Kind::Law, "--slave"),
     ("goal", Kind::Point, "--goal"),
     ("ideal", Kind::Flag, "--ideal"),
-    ("calibration_error", Kind::Number { positive: false }, "--calibration-error"),
-    ("sensor_noise", Kind::Number { positive: false }, "--sensor-noise"),
-    ("sensor_bias", Kind::Number { positive: false }, "--sensor-bias"),
-    ("model_error", Kind::Number { positive: false }, "--model-error"),
-    ("physics_hz", Kind::Number { positive: true }, "--physics-hz"),
+    (
+        "calibration_error",
+        Kind::Number { positive: false },
+        "--calibration-error",
+    ),
+    (
+        "sensor_noise",
+        Kind::Number { positive: false },
+        "--sensor-noise",
+    ),
+    (
+        "sensor_bias",
+        Kind::Number { positive: false },
+        "--sensor-bias",
+    ),
+    (
+        "model_error",
+        Kind::Number { positive: false },
+        "--model-error",
+    ),
+    (
+        "physics_hz",
+        Kind::Number { positive: true },
+        "--physics-hz",
+    ),
     ("box_mass", Kind::Number { positive: true }, "--box-mass"),
     ("duration", Kind::Number { positive: true }, "--duration"),
-    ("plan_margin", Kind::Number { positive: false }, "--plan-margin"),
+    (
+        "plan_margin",
+        Kind::Number { positive: false },
+        "--plan-margin",
+    ),
 ];
 
 /// The slave laws by their command-line names.
@@ -121,10 +145,14 @@ pub struct UniformDraw {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CampaignSpec {
     /// Fixed parameters.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub base: BTreeMap<String, Value>,
-    /// Swept parameters: every combination of their values.
+    /// Swept parameters: every combination of their values (none: one
+    /// point, the base).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub grid: BTreeMap<String, Vec<Value>>,
     /// Parameters drawn for each run from its seed.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub random: BTreeMap<String, UniformDraw>,
     /// The seeds every grid point runs.
     pub seeds: Vec<u64>,
@@ -174,9 +202,10 @@ fn parse_value(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Value, Si
             .map(Value::Flag)
             .ok_or_else(|| spec_err(key, format!("must be true or false, got {v}"))),
         Kind::Point => {
-            let a = v.as_array().filter(|a| a.len() == 3).ok_or_else(|| {
-                spec_err(key, format!("must be [x, y, z] in metres, got {v}"))
-            })?;
+            let a = v
+                .as_array()
+                .filter(|a| a.len() == 3)
+                .ok_or_else(|| spec_err(key, format!("must be [x, y, z] in metres, got {v}")))?;
             Ok(Value::Point([
                 number(key, &a[0])?,
                 number(key, &a[1])?,
@@ -273,7 +302,10 @@ impl CampaignSpec {
             if seen.insert(name.to_string()) {
                 Ok(())
             } else {
-                Err(spec_err(key, "set in more than one of base, grid and random"))
+                Err(spec_err(
+                    key,
+                    "set in more than one of base, grid and random",
+                ))
             }
         };
         if let Some(b) = top.get("base") {
@@ -287,7 +319,10 @@ impl CampaignSpec {
         if let Some(g) = top.get("grid") {
             let g = table("grid", g)?;
             if g.is_empty() {
-                return Err(spec_err("grid", "empty (leave it out to run the base alone)"));
+                return Err(spec_err(
+                    "grid",
+                    "empty (leave it out to run the base alone)",
+                ));
             }
             for (name, v) in g {
                 let key = format!("grid.{name}");
@@ -323,7 +358,10 @@ impl CampaignSpec {
                     .and_then(|u| u.as_array())
                     .filter(|a| a.len() == 2 && v.as_object().is_some_and(|o| o.len() == 1))
                     .ok_or_else(|| {
-                        spec_err(&key, format!("must be {{ uniform = [low, high] }}, got {v}"))
+                        spec_err(
+                            &key,
+                            format!("must be {{ uniform = [low, high] }}, got {v}"),
+                        )
                     })?;
                 let mut lh = [0.0; 2];
                 for (i, b) in bounds.iter().enumerate() {
@@ -334,7 +372,10 @@ impl CampaignSpec {
                     lh[i] = x;
                 }
                 if lh[0] > lh[1] {
-                    return Err(spec_err(&key, format!("low {} above high {}", lh[0], lh[1])));
+                    return Err(spec_err(
+                        &key,
+                        format!("low {} above high {}", lh[0], lh[1]),
+                    ));
                 }
                 spec.random
                     .insert(name.clone(), UniformDraw { uniform: lh });
@@ -380,7 +421,10 @@ impl CampaignSpec {
     /// `melarm transfer` would refuse as invalid.
     pub fn run(&self, index: usize) -> Result<Run, SimError> {
         if index >= self.len() {
-            return Err(spec_err("index", format!("{index} past the {} runs", self.len())));
+            return Err(spec_err(
+                "index",
+                format!("{index} past the {} runs", self.len()),
+            ));
         }
         let k = index % self.seeds.len();
         let mut point = index / self.seeds.len();
@@ -434,14 +478,19 @@ impl CampaignSpec {
 fn parse_seeds(s: &serde_json::Value) -> Result<Vec<u64>, SimError> {
     if let Some(n) = s.as_u64() {
         if n == 0 || n > 100_000_000 {
-            return Err(spec_err("seeds", format!("must be 1 to 1e8 seeds, got {n}")));
+            return Err(spec_err(
+                "seeds",
+                format!("must be 1 to 1e8 seeds, got {n}"),
+            ));
         }
         return Ok((0..n).collect());
     }
-    let list = s
-        .as_array()
-        .filter(|a| !a.is_empty())
-        .ok_or_else(|| spec_err("seeds", format!("must be a count or a list of seeds, got {s}")))?;
+    let list = s.as_array().filter(|a| !a.is_empty()).ok_or_else(|| {
+        spec_err(
+            "seeds",
+            format!("must be a count or a list of seeds, got {s}"),
+        )
+    })?;
     let mut out = Vec::with_capacity(list.len());
     for (i, v) in list.iter().enumerate() {
         let seed = v
@@ -653,7 +702,10 @@ impl CampaignDir {
         };
         let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
         if keep < bytes.len() {
-            let f = OpenOptions::new().write(true).open(&path).map_err(io_err(&path))?;
+            let f = OpenOptions::new()
+                .write(true)
+                .open(&path)
+                .map_err(io_err(&path))?;
             f.set_len(keep as u64).map_err(io_err(&path))?;
         }
         Ok(())
@@ -673,7 +725,10 @@ impl CampaignDir {
         for (n, line) in BufReader::new(f).lines().enumerate() {
             let line = line.map_err(io_err(&path))?;
             let r = serde_json::from_str(&line).map_err(|e| {
-                spec_err("runs.jsonl", format!("line {} is not a run result: {e}", n + 1))
+                spec_err(
+                    "runs.jsonl",
+                    format!("line {} is not a run result: {e}", n + 1),
+                )
             })?;
             out.push(r);
         }
@@ -1041,7 +1096,10 @@ seeds  = 3
         assert_eq!(p(0, "slave"), Value::Text("secant".into()));
         assert_eq!(p(3, "slave"), Value::Text("open-loop".into()));
         assert_eq!(p(6, "calibration_error"), Value::Number(0.005));
-        assert_eq!(runs.iter().map(|r| r.seed).collect::<Vec<_>>()[..4], [0, 1, 2, 0]);
+        assert_eq!(
+            runs.iter().map(|r| r.seed).collect::<Vec<_>>()[..4],
+            [0, 1, 2, 0]
+        );
         let ids: HashSet<_> = runs.iter().map(|r| r.id.clone()).collect();
         assert_eq!(ids.len(), 12);
         for r in &runs {
@@ -1085,11 +1143,20 @@ seeds  = 3
         assert_eq!(json_err(r#"{"base": {"box_mas": 3}}"#), "base.box_mas");
         assert_eq!(json_err(r#"{"base": {"seed": 3}}"#), "base.seed");
         assert_eq!(json_err(r#"{"base": {"box_mass": -1}}"#), "base.box_mass");
-        assert_eq!(json_err(r#"{"grid": {"box_mass": [5, -1]}}"#), "grid.box_mass[1]");
+        assert_eq!(
+            json_err(r#"{"grid": {"box_mass": [5, -1]}}"#),
+            "grid.box_mass[1]"
+        );
         assert_eq!(json_err(r#"{"grid": {}}"#), "grid");
         assert_eq!(json_err(r#"{"grid": {"box_mass": []}}"#), "grid.box_mass");
-        assert_eq!(json_err(r#"{"grid": {"box_mass": [5, 5]}}"#), "grid.box_mass[1]");
-        assert_eq!(json_err(r#"{"grid": {"slave": ["secnat"]}}"#), "grid.slave[0]");
+        assert_eq!(
+            json_err(r#"{"grid": {"box_mass": [5, 5]}}"#),
+            "grid.box_mass[1]"
+        );
+        assert_eq!(
+            json_err(r#"{"grid": {"slave": ["secnat"]}}"#),
+            "grid.slave[0]"
+        );
         assert_eq!(json_err(r#"{"grid": {"goal": [[0, 1]]}}"#), "grid.goal[0]");
         assert_eq!(
             json_err(r#"{"random": {"box_mass": {"uniform": [-5, 5]}}}"#),
@@ -1099,7 +1166,10 @@ seeds  = 3
             json_err(r#"{"random": {"box_mass": {"uniform": [9, 5]}}}"#),
             "random.box_mass"
         );
-        assert_eq!(json_err(r#"{"random": {"slave": {"uniform": [0, 1]}}}"#), "random.slave");
+        assert_eq!(
+            json_err(r#"{"random": {"slave": {"uniform": [0, 1]}}}"#),
+            "random.slave"
+        );
         assert_eq!(
             json_err(r#"{"base": {"box_mass": 5}, "grid": {"box_mass": [6]}}"#),
             "grid.box_mass"
@@ -1109,11 +1179,21 @@ seeds  = 3
         assert_eq!(json_err(r#"{"base": {"ideal": 1}}"#), "base.ideal");
         // Checked as `melarm transfer` checks it: the planning margin's
         // bound is the command line's.
-        assert_eq!(json_err(r#"{"grid": {"plan_margin": [2, 50]}}"#), "grid.plan_margin");
+        assert_eq!(
+            json_err(r#"{"grid": {"plan_margin": [2, 50]}}"#),
+            "grid.plan_margin"
+        );
         assert_eq!(json_err("[1]"), "spec");
-        assert_eq!(key_of(CampaignSpec::from_toml("seeds = ").unwrap_err()), "file");
+        assert_eq!(
+            key_of(CampaignSpec::from_toml("seeds = ").unwrap_err()),
+            "file"
+        );
         // A spec with neither grid nor random is one run per seed.
-        assert_eq!(CampaignSpec::from_json(r#"{"seeds": 2}"#).unwrap().len(), 2);
+        let two = CampaignSpec::from_json(r#"{"seeds": 2}"#).unwrap();
+        assert_eq!(two.len(), 2);
+        // Regression: the normalised text of a spec without a grid wrote
+        // `"grid": {}`, which reads back as an empty grid.
+        assert_eq!(CampaignSpec::from_json(&two.to_json()).unwrap(), two);
     }
 
     #[test]
@@ -1133,10 +1213,15 @@ seeds  = 3
             error: Some("not run".into()),
             wall_time_s: 0.0,
         };
-        dir.append(&[fake(&runs[0]).to_line(), fake(&runs[5]).to_line()]).unwrap();
+        dir.append(&[fake(&runs[0]).to_line(), fake(&runs[5]).to_line()])
+            .unwrap();
         // A kill in the middle of the third line.
-        let mut f = OpenOptions::new().append(true).open(dir.runs_path()).unwrap();
-        f.write_all(&fake(&runs[7]).to_line().as_bytes()[..40]).unwrap();
+        let mut f = OpenOptions::new()
+            .append(true)
+            .open(dir.runs_path())
+            .unwrap();
+        f.write_all(&fake(&runs[7]).to_line().as_bytes()[..40])
+            .unwrap();
         drop(f);
         let dir = CampaignDir::open(&out, &spec).unwrap();
         let pending = dir.pending(&spec).unwrap();
@@ -1151,7 +1236,13 @@ seeds  = 3
     fn parallel_runs_hand_over_every_result_and_stop_when_told() {
         let items: Vec<usize> = (0..100).collect();
         let mut got = Vec::new();
-        for_each_parallel(&items, 3, &AtomicBool::new(false), |i| i * 2, |r| got.push(r));
+        for_each_parallel(
+            &items,
+            3,
+            &AtomicBool::new(false),
+            |i| i * 2,
+            |r| got.push(r),
+        );
         got.sort_unstable();
         assert_eq!(got, items.iter().map(|i| i * 2).collect::<Vec<_>>());
         let mut none = 0;
@@ -1188,8 +1279,14 @@ seeds  = 3
             .collect();
         assert_eq!(cal.len(), 4);
         // secant first, then open-loop; 0 before 0.005.
-        assert_eq!((cal[0].slave.as_str(), cal[0].value.as_str()), ("secant", "0"));
-        assert_eq!((cal[3].slave.as_str(), cal[3].value.as_str()), ("open-loop", "0.005"));
+        assert_eq!(
+            (cal[0].slave.as_str(), cal[0].value.as_str()),
+            ("secant", "0")
+        );
+        assert_eq!(
+            (cal[3].slave.as_str(), cal[3].value.as_str()),
+            ("open-loop", "0.005")
+        );
         for r in &cal {
             assert_eq!((r.runs, r.successes), (3, 2));
         }

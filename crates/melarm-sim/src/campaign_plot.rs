@@ -73,7 +73,9 @@ fn draw(area: &Panel<'_>, param: &str, rows: &[&ReportRow], success: bool) -> Dr
     let (x, labels) = xs(rows);
     let (lo, hi) = x
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
     let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 0.0) };
     let pad = if hi > lo { (hi - lo) * 0.08 } else { 0.5 };
     let top = if success {
@@ -149,12 +151,21 @@ fn draw(area: &Panel<'_>, param: &str, rows: &[&ReportRow], success: bool) -> Dr
         chart
             .draw_series(LineSeries::new(line.clone(), c.stroke_width(2)))?
             .label(law)
-            .legend(move |(px, py)| PathElement::new(vec![(px, py), (px + 18, py)], c.stroke_width(2)));
+            .legend(move |(px, py)| {
+                PathElement::new(vec![(px, py), (px + 18, py)], c.stroke_width(2))
+            });
         chart.draw_series(line.iter().map(|p| Circle::new(*p, 3, c.filled())))?;
         if !success {
-            chart.draw_series(pts.iter().filter(|(_, r)| r.internal_rms_n[0].is_finite()).map(
-                |(x, r)| PathElement::new(vec![(*x, r.internal_rms_n[0]), (*x, r.internal_rms_n[2])], c.stroke_width(1)),
-            ))?;
+            chart.draw_series(
+                pts.iter()
+                    .filter(|(_, r)| r.internal_rms_n[0].is_finite())
+                    .map(|(x, r)| {
+                        PathElement::new(
+                            vec![(*x, r.internal_rms_n[0]), (*x, r.internal_rms_n[2])],
+                            c.stroke_width(1),
+                        )
+                    }),
+            )?;
         }
     }
     chart

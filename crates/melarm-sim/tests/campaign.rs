@@ -40,12 +40,20 @@ fn a_malformed_spec_exits_2_naming_the_key_and_writes_nothing() {
         ("base = { box_mass = -5.0 }\n", "base.box_mass"),
         ("grid = {}\n", "grid"),
         ("grid = { box_mass = [] }\n", "grid.box_mass"),
-        ("random = { box_mass = { uniform = [-1.0, 5.0] } }\n", "random.box_mass"),
+        (
+            "random = { box_mass = { uniform = [-1.0, 5.0] } }\n",
+            "random.box_mass",
+        ),
     ] {
         let path = d.join("spec.toml");
         std::fs::write(&path, spec).unwrap();
         let out = d.join("out");
-        let (code, _, err) = melarm(&["campaign", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let (code, _, err) = melarm(&[
+            "campaign",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
         assert_eq!(code, 2, "{spec}: {err}");
         assert!(err.contains(key), "{spec}: {err}");
         assert!(!out.exists(), "{spec}: wrote {}", out.display());
@@ -81,9 +89,15 @@ fn a_campaign_resumes_and_its_runs_replay_alone() {
     let (code, stdout, _) = melarm(&["campaign", s, "--out", o]);
     assert_eq!(code, 0);
     assert!(stdout.contains("4 runs: 4 done before, 0 now"), "{stdout}");
-    assert_eq!(std::fs::read_to_string(out.join("runs.jsonl")).unwrap(), first);
+    assert_eq!(
+        std::fs::read_to_string(out.join("runs.jsonl")).unwrap(),
+        first
+    );
     let report = std::fs::read_to_string(out.join("report.csv")).unwrap();
-    assert!(report.starts_with("parameter,value,slave,runs,successes"), "{report}");
+    assert!(
+        report.starts_with("parameter,value,slave,runs,successes"),
+        "{report}"
+    );
     // Replay one run through its own command line.
     let r = runs.iter().find(|r| r.index == 3).unwrap();
     let replay = d.join("replay");
