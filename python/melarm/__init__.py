@@ -73,6 +73,12 @@ Other tools: ``import melarm.export`` gives ``melarm.export.urdf()`` and
 PyBullet) or MJCF (MuJoCo) text, with ``scene=True`` the table, the box and
 (MJCF) the servos (``melarm export urdf|mjcf`` on the command line).
 
+Campaigns: ``import melarm.campaign``; ``melarm.campaign.run(spec,
+out=DIR)`` runs a spec's grid of parameters, random draws and seeds on
+every core (or on Ray, ``backend="ray"``, extra ``melarm[ray]``), resumable,
+and returns a table of numpy columns (``melarm campaign SPEC --out DIR`` on
+the command line).
+
 Reinforcement learning (optional extra ``pip install melarm[gym]``, not
 imported by ``import melarm``): ``import melarm.gym`` provides
 :class:`melarm.gym.TeleopTransferEnv`, a Gymnasium environment whose

@@ -25,7 +25,9 @@
 //! ([`SlaveMode::Admittance`], beyond the paper).
 //!
 //! [`export`] writes the arms as URDF and MJCF (`melarm export`), for
-//! Pinocchio, RViz, MoveIt and MuJoCo.
+//! Pinocchio, RViz, MoveIt and MuJoCo. [`campaign`] runs thousands of
+//! transfers over a spec's grid, random draws and seeds (`melarm
+//! campaign`), resumable, each run replayable alone.
 //!
 //! ## Modelling choices worth knowing
 //! - **Servo stiffness** (see [`config`]): hydraulic joints at 1e5 N m/rad,
