@@ -212,15 +212,18 @@ fn parse_value(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Value, Si
                 number(key, &a[2])?,
             ]))
         }
-        Kind::Number { positive } => {
-            let x = number(key, v)?;
-            if x < 0.0 || (positive && x == 0.0) {
-                let what = if positive { "above 0" } else { "at least 0" };
-                return Err(spec_err(key, format!("must be {what}, got {x}")));
-            }
-            Ok(Value::Number(x))
-        }
+        Kind::Number { positive } => bounded(key, positive, v).map(Value::Number),
     }
+}
+
+/// A finite number at least 0 (above 0 when `positive`).
+fn bounded(key: &str, positive: bool, v: &serde_json::Value) -> Result<f64, SimError> {
+    let x = number(key, v)?;
+    if x < 0.0 || (positive && x == 0.0) {
+        let what = if positive { "above 0" } else { "at least 0" };
+        return Err(spec_err(key, format!("must be {what}, got {x}")));
+    }
+    Ok(x)
 }
 
 fn table<'a>(
@@ -328,21 +331,7 @@ impl CampaignSpec {
                 let key = format!("grid.{name}");
                 let (kind, _) = kind_of(&key, name)?;
                 once(&key, name)?;
-                let list = v
-                    .as_array()
-                    .ok_or_else(|| spec_err(&key, format!("must be a list of values, got {v}")))?;
-                if list.is_empty() {
-                    return Err(spec_err(&key, "empty list"));
-                }
-                let mut values = Vec::with_capacity(list.len());
-                for (i, item) in list.iter().enumerate() {
-                    let value = parse_value(&format!("{key}[{i}]"), kind, item)?;
-                    if values.contains(&value) {
-                        return Err(spec_err(format!("{key}[{i}]"), "repeats an earlier value"));
-                    }
-                    values.push(value);
-                }
-                spec.grid.insert(name.clone(), values);
+                spec.grid.insert(name.clone(), parse_list(&key, kind, v)?);
             }
         }
         if let Some(r) = top.get("random") {
@@ -350,35 +339,8 @@ impl CampaignSpec {
                 let key = format!("random.{name}");
                 let (kind, _) = kind_of(&key, name)?;
                 once(&key, name)?;
-                if !matches!(kind, Kind::Number { .. }) {
-                    return Err(spec_err(&key, "only numbers can be drawn"));
-                }
-                let bounds = v
-                    .get("uniform")
-                    .and_then(|u| u.as_array())
-                    .filter(|a| a.len() == 2 && v.as_object().is_some_and(|o| o.len() == 1))
-                    .ok_or_else(|| {
-                        spec_err(
-                            &key,
-                            format!("must be {{ uniform = [low, high] }}, got {v}"),
-                        )
-                    })?;
-                let mut lh = [0.0; 2];
-                for (i, b) in bounds.iter().enumerate() {
-                    let k = format!("{key}.uniform[{i}]");
-                    let Value::Number(x) = parse_value(&k, kind, b)? else {
-                        unreachable!("a number kind parses to a number")
-                    };
-                    lh[i] = x;
-                }
-                if lh[0] > lh[1] {
-                    return Err(spec_err(
-                        &key,
-                        format!("low {} above high {}", lh[0], lh[1]),
-                    ));
-                }
-                spec.random
-                    .insert(name.clone(), UniformDraw { uniform: lh });
+                let uniform = parse_uniform(&key, kind, v)?;
+                spec.random.insert(name.clone(), UniformDraw { uniform });
             }
         }
         if let Some(s) = top.get("seeds") {
@@ -473,6 +435,45 @@ impl CampaignSpec {
         };
         spec_err(key, format!("{e} (in `{}`)", run.command()))
     }
+}
+
+/// A grid list: values of `kind`, at least one, none twice.
+fn parse_list(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Vec<Value>, SimError> {
+    let list = v
+        .as_array()
+        .ok_or_else(|| spec_err(key, format!("must be a list of values, got {v}")))?;
+    if list.is_empty() {
+        return Err(spec_err(key, "empty list"));
+    }
+    let mut values = Vec::with_capacity(list.len());
+    for (i, item) in list.iter().enumerate() {
+        let value = parse_value(&format!("{key}[{i}]"), kind, item)?;
+        if values.contains(&value) {
+            return Err(spec_err(format!("{key}[{i}]"), "repeats an earlier value"));
+        }
+        values.push(value);
+    }
+    Ok(values)
+}
+
+/// `{ uniform = [low, high] }` of a number parameter, `low <= high`.
+fn parse_uniform(key: &str, kind: Kind, v: &serde_json::Value) -> Result<[f64; 2], SimError> {
+    let Kind::Number { positive } = kind else {
+        return Err(spec_err(key, "only numbers can be drawn"));
+    };
+    let bounds = v
+        .get("uniform")
+        .and_then(|u| u.as_array())
+        .filter(|a| a.len() == 2 && v.as_object().is_some_and(|o| o.len() == 1))
+        .ok_or_else(|| spec_err(key, format!("must be {{ uniform = [low, high] }}, got {v}")))?;
+    let mut lh = [0.0; 2];
+    for (i, b) in bounds.iter().enumerate() {
+        lh[i] = bounded(&format!("{key}.uniform[{i}]"), positive, b)?;
+    }
+    if lh[0] > lh[1] {
+        return Err(spec_err(key, format!("low {} above high {}", lh[0], lh[1])));
+    }
+    Ok(lh)
 }
 
 fn parse_seeds(s: &serde_json::Value) -> Result<Vec<u64>, SimError> {
@@ -952,21 +953,25 @@ impl ReportRow {
     }
 }
 
-/// The report's rows: for each swept parameter, each law and each value.
-pub fn report(spec: &CampaignSpec, results: &[RunResult]) -> Vec<ReportRow> {
-    let law = |r: &RunResult| match r.params.get("slave") {
+/// A swept parameter's label and number of a run, if the run has it.
+type SweptValue = Box<dyn Fn(&RunResult) -> Option<(String, f64)>>;
+
+/// The slave law of a run.
+fn law_of(r: &RunResult) -> String {
+    match r.params.get("slave") {
         Some(Value::Text(s)) => s.clone(),
         _ => "secant".to_string(),
-    };
-    let mut laws: Vec<String> = results.iter().map(law).collect();
-    laws.sort_by_key(|l| LAWS.iter().position(|k| k == l));
-    laws.dedup();
-    // (parameter, the value's label and number of a run)
-    type Key = Box<dyn Fn(&RunResult) -> Option<(String, f64)>>;
-    let mut swept: Vec<(String, Key)> = Vec::new();
+    }
+}
+
+/// The swept parameters of a spec: the grid's (the law aside) and the
+/// random ones (in five equal bins); a single unnamed one when only the
+/// law varies.
+fn swept(spec: &CampaignSpec) -> Vec<(String, SweptValue)> {
+    let mut out: Vec<(String, SweptValue)> = Vec::new();
     for name in spec.grid.keys().filter(|k| *k != "slave") {
         let n = name.clone();
-        swept.push((
+        out.push((
             name.clone(),
             Box::new(move |r| {
                 r.params.get(&n).map(|v| match v {
@@ -979,13 +984,13 @@ pub fn report(spec: &CampaignSpec, results: &[RunResult]) -> Vec<ReportRow> {
     }
     for (name, d) in &spec.random {
         let (n, [lo, hi]) = (name.clone(), d.uniform);
-        swept.push((
+        out.push((
             name.clone(),
             Box::new(move |r| match r.params.get(&n) {
                 Some(Value::Number(x)) => {
                     let w = (hi - lo) / 5.0;
                     let bin = if w > 0.0 {
-                        (((x - lo) / w).floor()).clamp(0.0, 4.0)
+                        ((x - lo) / w).floor().clamp(0.0, 4.0)
                     } else {
                         0.0
                     };
@@ -996,51 +1001,67 @@ pub fn report(spec: &CampaignSpec, results: &[RunResult]) -> Vec<ReportRow> {
             }),
         ));
     }
-    if swept.is_empty() {
-        swept.push((String::new(), Box::new(|_| Some((String::new(), f64::NAN)))));
+    if out.is_empty() {
+        out.push((String::new(), Box::new(|_| Some((String::new(), f64::NAN)))));
     }
+    out
+}
+
+/// The statistics of one group of runs.
+fn group_row(parameter: &str, value: (&str, f64), slave: &str, runs: &[&RunResult]) -> ReportRow {
+    let ok: Vec<&&RunResult> = runs.iter().filter(|r| r.success()).collect();
+    let finite = |key: &str| -> Vec<f64> {
+        ok.iter()
+            .map(|r| r.summary_f64(key))
+            .filter(|v| v.is_finite())
+            .collect()
+    };
+    let (rms, peak) = (
+        finite("internal_force_rms_n"),
+        finite("internal_force_peak_n"),
+    );
+    let q = |v: &[f64], p| {
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            crate::compare::percentile(v, p)
+        }
+    };
+    ReportRow {
+        parameter: parameter.to_string(),
+        value: value.0.to_string(),
+        x: value.1,
+        slave: slave.to_string(),
+        runs: runs.len(),
+        successes: ok.len(),
+        internal_rms_n: [q(&rms, 0.25), q(&rms, 0.5), q(&rms, 0.75)],
+        internal_peak_median_n: q(&peak, 0.5),
+    }
+}
+
+/// The report's rows: for each swept parameter, each law (in the order
+/// secant, open-loop, admittance) and each value (in increasing order).
+pub fn report(spec: &CampaignSpec, results: &[RunResult]) -> Vec<ReportRow> {
+    let mut laws: Vec<String> = results.iter().map(law_of).collect();
+    laws.sort_by_key(|l| LAWS.iter().position(|k| k == l));
+    laws.dedup();
     let mut rows = Vec::new();
-    for (param, key) in &swept {
-        let mut groups: BTreeMap<(String, u64, String), Vec<&RunResult>> = BTreeMap::new();
+    for (param, key) in &swept(spec) {
+        // (law, numeric order, label) -> (number, runs)
+        let mut groups: BTreeMap<(usize, u64, String), (f64, Vec<&RunResult>)> = BTreeMap::new();
         for r in results {
             if let Some((label, x)) = key(r) {
-                // Numbers sort by value (their bits, made monotonic), text
-                // by text.
+                let law = laws.iter().position(|l| *l == law_of(r)).unwrap_or(0);
                 let order = if x.is_nan() { 0 } else { monotonic(x) };
-                groups.entry((law(r), order, label)).or_default().push(r);
+                groups
+                    .entry((law, order, label))
+                    .or_insert((x, Vec::new()))
+                    .1
+                    .push(r);
             }
         }
-        for l in &laws {
-            for ((gl, _, label), runs) in groups.iter().filter(|((gl, _, _), _)| gl == l) {
-                let ok: Vec<&&RunResult> = runs.iter().filter(|r| r.success()).collect();
-                let rms: Vec<f64> = ok
-                    .iter()
-                    .map(|r| r.summary_f64("internal_force_rms_n"))
-                    .filter(|v| v.is_finite())
-                    .collect();
-                let peak: Vec<f64> = ok
-                    .iter()
-                    .map(|r| r.summary_f64("internal_force_peak_n"))
-                    .filter(|v| v.is_finite())
-                    .collect();
-                let q = |v: &[f64], p| {
-                    if v.is_empty() {
-                        f64::NAN
-                    } else {
-                        crate::compare::percentile(v, p)
-                    }
-                };
-                rows.push(ReportRow {
-                    parameter: param.clone(),
-                    value: label.clone(),
-                    x: key(runs[0]).map_or(f64::NAN, |k| k.1),
-                    slave: gl.clone(),
-                    runs: runs.len(),
-                    successes: ok.len(),
-                    internal_rms_n: [q(&rms, 0.25), q(&rms, 0.5), q(&rms, 0.75)],
-                    internal_peak_median_n: q(&peak, 0.5),
-                });
-            }
+        for ((law, _, label), (x, runs)) in &groups {
+            rows.push(group_row(param, (label, *x), &laws[*law], runs));
         }
     }
     rows

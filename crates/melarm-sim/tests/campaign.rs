@@ -5,23 +5,14 @@ use std::path::{Path, PathBuf};
 
 use melarm_sim::campaign::RunResult;
 
+mod common;
+use common::run_bin as melarm;
+
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("melarm-campaign-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
-}
-
-fn melarm(args: &[&str]) -> (i32, String, String) {
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
 }
 
 fn results(out: &Path) -> Vec<RunResult> {

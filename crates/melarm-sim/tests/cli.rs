@@ -4,6 +4,9 @@ use std::path::PathBuf;
 
 use melarm_sim::cli_main;
 
+mod common;
+use common::run_bin;
+
 fn args(v: &[&str]) -> Vec<String> {
     std::iter::once("melarm")
         .chain(v.iter().copied())
@@ -431,19 +434,6 @@ fn cli_fk_ik_and_torques_equal_the_library_for_both_arms_and_units() {
         cli_main(args(&["ik", "-0.2,0.45,-1.25", "--all", "--deg"])),
         0
     );
-}
-
-/// Runs the built `melarm` binary: (exit code, stdout, stderr).
-fn run_bin(a: &[&str]) -> (i32, String, String) {
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
-        .args(a)
-        .output()
-        .unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
 }
 
 /// Every number of a message has at most four significant digits (and
