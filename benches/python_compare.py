@@ -39,6 +39,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
 from pathlib import Path  # noqa: E402
 from typing import Any, Callable  # noqa: E402
 
@@ -153,16 +154,30 @@ def ikpy_chain(arm: melarm.Arm) -> Any:
     return Chain(links, active_links_mask=[False] + [True] * 7 + [False])
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--n", type=int, default=100_000, help="items of each batch")
-    ap.add_argument("--calls", type=int, default=20_000, help="single calls per timing round")
-    ap.add_argument("--rounds", type=int, default=15, help="interleaved rounds of single calls (best kept)")
-    ap.add_argument("--ik-n", type=int, default=2_000, help="targets for the Pinocchio IK")
-    ap.add_argument("--ikpy-n", type=int, default=200, help="targets for ikpy (0 to skip)")
-    ap.add_argument("--repeat", type=int, default=7, help="runs of each batch call (best kept)")
-    args = ap.parse_args()
+@dataclass
+class Bench:
+    """The inputs every section times on, made once."""
 
+    args: argparse.Namespace
+    arm: melarm.Arm
+    pin: Any
+    model: Any
+    data: Any
+    hand: int
+    world: Any
+    q: np.ndarray
+    force: np.ndarray
+    tau: np.ndarray
+    pose: Any
+    # The start posture of the iterative IKs.
+    q0: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return len(self.q)
+
+
+def setup(args: argparse.Namespace) -> Bench:
     import pinocchio as pin
 
     print(f"melarm {melarm.__version__}, pinocchio {pin.__version__}, numpy {np.__version__}")
@@ -176,15 +191,17 @@ def main() -> None:
     q = rng.uniform(lim[:, 0], lim[:, 1], size=(n, 7))
     force = rng.normal(scale=30.0, size=(n, 3))
     tau = arm.gravity_torques(q) + arm.external_torques(q, force)
-    pose = arm.fk(q)
     model, data, hand = pin_model.build(arm)
-    world = pin.LOCAL_WORLD_ALIGNED
-
-    # --- single calls ----------------------------------------------------
-    q1, f1, t1 = q[0].copy(), force[0].copy(), tau[0].copy()
-    h1, r1 = pose.hand[0].copy(), pose.hand_rotation[0].copy()
     q0 = (lim[:, 0] + lim[:, 1]) / 2
     q0[3] = 0.5  # off the straight-arm singularity
+    return Bench(args, arm, pin, model, data, hand, pin.LOCAL_WORLD_ALIGNED, q, force, tau, arm.fk(q), q0)
+
+
+def single_calls(b: Bench) -> tuple[float, float] | None:
+    """The single-call table; returns (melarm, Pinocchio) seconds of fk."""
+    args, arm, pin, model, data, hand, world, q, force, tau, pose, n = b.args, b.arm, b.pin, b.model, b.data, b.hand, b.world, b.q, b.force, b.tau, b.pose, b.n
+    q1, f1, t1 = q[0].copy(), force[0].copy(), tau[0].copy()
+    h1, r1 = pose.hand[0].copy(), pose.hand_rotation[0].copy()
 
     def pin_fk() -> None:
         pin.framesForwardKinematics(model, data, q1)
@@ -253,7 +270,12 @@ def main() -> None:
         if method == "fk" and tp is not None:
             single_fk = (times[0], tp)
 
-    # --- batches ---------------------------------------------------------
+    return single_fk
+
+
+def batch_calls(b: Bench) -> dict[str, float]:
+    """The batch table; returns the speed-ups over the Pinocchio loops."""
+    args, arm, pin, model, data, hand, world, q, force, tau, pose, n = b.args, b.arm, b.pin, b.model, b.data, b.hand, b.world, b.q, b.force, b.tau, b.pose, b.n
     out7 = np.empty((n, 7))
     out21 = np.empty((n, 3, 7))
     out3 = np.empty((n, 3))
@@ -332,7 +354,13 @@ def main() -> None:
             f"| {pin_label or '-'} | {ns(t_pin)} | {ratio(t_pin, t_batch)} |"
         )
 
-    # --- full 7-joint IK -------------------------------------------------
+    return ratios
+
+
+def full_ik(b: Bench) -> tuple[float, float, float]:
+    """The IK table; returns seconds per target: melarm lowest-feasible,
+    melarm swivel 0, Pinocchio DLS."""
+    args, arm, pin, model, data, hand, pose, q0, n = b.args, b.arm, b.pin, b.model, b.data, b.hand, b.pose, b.q0, b.n
     t_ik = best_of(
         lambda: arm.ik(pose.hand, pose.hand_rotation, swivel="lowest-feasible", errors="nan"),
         args.repeat,
@@ -372,28 +400,50 @@ def main() -> None:
         f"(mean {np.mean(iters):.1f} its; limits not enforced) | {worst:.1e} | 1x |"
     )
     if args.ikpy_n > 0:
-        try:
-            import ikpy  # noqa: F401
-        except ImportError:
-            print("| ikpy | not installed (pip install ikpy) | | | |")
-        else:
-            chain = ikpy_chain(arm)
-            kk = min(args.ikpy_n, n)
-            init = np.concatenate([[0.0], q0, [0.0]])
-            worst = 0.0
-            t = time.perf_counter()
-            sols = [
-                chain.inverse_kinematics(
-                    pose.hand[i], pose.hand_rotation[i], orientation_mode="all", initial_position=init
-                )
-                for i in range(kk)
-            ]
-            t_ikpy = time.perf_counter() - t
-            for i, s in enumerate(sols):
-                worst = max(worst, float(np.abs(arm.fk(s[1:8]).hand - pose.hand[i]).max()))
-            per = t_ikpy / kk
-            print(f"| ikpy `inverse_kinematics(orientation_mode='all')` | {per * 1e6:.1f} | - | {worst:.1e} | {per_pin / per:.2f}x |")
+        ikpy_row(b, per_pin)
+    return per_melarm, t_ik0 / n, per_pin
 
+
+def ikpy_row(b: Bench, per_pin: float) -> None:
+    """The ikpy row of the IK table, if ikpy is installed."""
+    args, arm, pose, q0, n = b.args, b.arm, b.pose, b.q0, b.n
+    try:
+        import ikpy  # noqa: F401
+    except ImportError:
+        print("| ikpy | not installed (pip install ikpy) | | | |")
+        return
+    chain = ikpy_chain(arm)
+    kk = min(args.ikpy_n, n)
+    init = np.concatenate([[0.0], q0, [0.0]])
+    worst = 0.0
+    t = time.perf_counter()
+    sols = [
+        chain.inverse_kinematics(
+            pose.hand[i], pose.hand_rotation[i], orientation_mode="all", initial_position=init
+        )
+        for i in range(kk)
+    ]
+    t_ikpy = time.perf_counter() - t
+    for i, s in enumerate(sols):
+        worst = max(worst, float(np.abs(arm.fk(s[1:8]).hand - pose.hand[i]).max()))
+    per = t_ikpy / kk
+    print(f"| ikpy `inverse_kinematics(orientation_mode='all')` | {per * 1e6:.1f} | - | {worst:.1e} | {per_pin / per:.2f}x |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--n", type=int, default=100_000, help="items of each batch")
+    ap.add_argument("--calls", type=int, default=20_000, help="single calls per timing round")
+    ap.add_argument("--rounds", type=int, default=15, help="interleaved rounds of single calls (best kept)")
+    ap.add_argument("--ik-n", type=int, default=2_000, help="targets for the Pinocchio IK")
+    ap.add_argument("--ikpy-n", type=int, default=200, help="targets for ikpy (0 to skip)")
+    ap.add_argument("--repeat", type=int, default=7, help="runs of each batch call (best kept)")
+    args = ap.parse_args()
+
+    b = setup(args)
+    single_fk = single_calls(b)
+    ratios = batch_calls(b)
+    per_melarm, per_melarm0, per_pin = full_ik(b)
     print("\n### Summary\n")
     if single_fk is not None:
         t_me, t_pin1 = single_fk
@@ -407,8 +457,10 @@ def main() -> None:
     print(f"- FK: melarm batch is {ratios['fk']:.1f}x faster than the Pinocchio loop")
     print(
         f"- full IK: melarm batch is {per_pin / per_melarm:,.0f}x faster than Pinocchio DLS IK "
-        f"({per_pin / (t_ik0 / n):,.0f}x with swivel=0)"
+        f"({per_pin / per_melarm0:,.0f}x with swivel=0)"
     )
+
+
 
 
 if __name__ == "__main__":

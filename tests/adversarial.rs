@@ -3238,10 +3238,20 @@ fn adv_ik_all() {
 
 // ----------------------------------------------------------------- batch
 
-#[test]
-fn adv_batch_fk_batch() {
-    let mut t = Tally::new("batch::fk_batch");
-    let mut g = G::new(21);
+/// A batch over postures alone (`fk_batch`, `gravity_torques_batch`,
+/// `jacobian_batch`): every item judged as the single call is, equal to
+/// it bit for bit, and an `out` of the wrong length refused.
+fn posture_batch<T: Clone + Debug>(
+    name: &'static str,
+    seed: u64,
+    call: impl Fn(&Arm, &[Joints], &mut [Result<T, Error>]) -> Result<(), Error>,
+    single: impl Fn(&Arm, &Joints) -> Result<T, Error>,
+    judge: impl Fn(&mut Tally, &Arm, &Joints, &Result<T, Error>),
+) where
+    Result<T, Error>: Bits,
+{
+    let mut t = Tally::new(name);
+    let mut g = G::new(seed);
     let mut done = 0;
     while done < count() {
         let arm = g.arm();
@@ -3251,18 +3261,23 @@ fn adv_batch_fk_batch() {
         let wrong = g.chance(0.1);
         t.run(&(arm, &q), |t| {
             let mut out = vec![Err(Error::NonFinite { what: "unset" }); n + usize::from(wrong)];
-            let r = batch::fk_batch(&arm, &q, &mut out);
+            let r = call(&arm, &q, &mut out);
             if length_refused(t, &r, wrong, "out", n) {
                 return;
             }
             for (i, o) in out.iter().enumerate() {
-                judge_fk(t, &arm, &q[i], o);
-                let single = melarm::fk(&arm, &q[i]);
-                check!(t, o.same(&single), "item {i}: {o:?} != {single:?}");
+                judge(t, &arm, &q[i], o);
+                let one = single(&arm, &q[i]);
+                check!(t, o.same(&one), "item {i}: {o:?} != {one:?}");
             }
         });
     }
     t.finish();
+}
+
+#[test]
+fn adv_batch_fk_batch() {
+    posture_batch("batch::fk_batch", 21, batch::fk_batch, melarm::fk, judge_fk);
 }
 
 /// For a call made with one slice too long: the refusal; otherwise that
@@ -3536,29 +3551,13 @@ fn check_path(
 
 #[test]
 fn adv_batch_gravity_torques_batch() {
-    let mut t = Tally::new("batch::gravity_torques_batch");
-    let mut g = G::new(25);
-    let mut done = 0;
-    while done < count() {
-        let arm = g.arm();
-        let n = g.batch_len();
-        done += n.max(1);
-        let q: Vec<Joints> = (0..n).map(|_| g.joints(&arm)).collect();
-        let wrong = g.chance(0.1);
-        t.run(&(arm, &q), |t| {
-            let mut out = vec![Err(Error::NonFinite { what: "unset" }); n + usize::from(wrong)];
-            let r = batch::gravity_torques_batch(&arm, &q, &mut out);
-            if length_refused(t, &r, wrong, "out", n) {
-                return;
-            }
-            for (i, o) in out.iter().enumerate() {
-                judge_gravity(t, &arm, &q[i], o);
-                let single = melarm::gravity_torques(&arm, &q[i]);
-                check!(t, o.same(&single), "item {i}: {o:?} != {single:?}");
-            }
-        });
-    }
-    t.finish();
+    posture_batch(
+        "batch::gravity_torques_batch",
+        25,
+        batch::gravity_torques_batch,
+        melarm::gravity_torques,
+        judge_gravity,
+    );
 }
 
 #[test]
@@ -3599,29 +3598,13 @@ fn adv_batch_external_torques_batch() {
 
 #[test]
 fn adv_batch_jacobian_batch() {
-    let mut t = Tally::new("batch::jacobian_batch");
-    let mut g = G::new(27);
-    let mut done = 0;
-    while done < count() {
-        let arm = g.arm();
-        let n = g.batch_len();
-        done += n.max(1);
-        let q: Vec<Joints> = (0..n).map(|_| g.joints(&arm)).collect();
-        let wrong = g.chance(0.1);
-        t.run(&(arm, &q), |t| {
-            let mut out = vec![Err(Error::NonFinite { what: "unset" }); n + usize::from(wrong)];
-            let r = batch::jacobian_batch(&arm, &q, &mut out);
-            if length_refused(t, &r, wrong, "out", n) {
-                return;
-            }
-            for (i, o) in out.iter().enumerate() {
-                judge_jacobian(t, &arm, &q[i], o);
-                let single = melarm::jacobian(&arm, &q[i]);
-                check!(t, o.same(&single), "item {i}: {o:?} != {single:?}");
-            }
-        });
-    }
-    t.finish();
+    posture_batch(
+        "batch::jacobian_batch",
+        27,
+        batch::jacobian_batch,
+        melarm::jacobian,
+        judge_jacobian,
+    );
 }
 
 #[test]
@@ -3734,10 +3717,21 @@ fn flat_rows(g: &mut G, arm: &Arm, n: usize) -> Vec<[f64; 7]> {
     (0..n).map(|_| g.joints(arm).into()).collect()
 }
 
-#[test]
-fn adv_batch_gravity_torques_into() {
-    let mut t = Tally::new("batch::gravity_torques_into");
-    let mut g = G::new(29);
+/// A flat batch over postures alone (`fk_into`, `gravity_torques_into`,
+/// `jacobian_into`): the same bits at every SIMD level, an `out` of the
+/// wrong length refused, and every row the single call's (judged as the
+/// single call is), laid out by `row`.
+fn posture_into<T, const W: usize>(
+    name: &'static str,
+    seed: u64,
+    call: impl Fn(&Arm, &[[f64; 7]], &mut [[f64; W]]) -> Result<(), BatchError>,
+    at: impl Fn(SimdLevel, &Arm, &[[f64; 7]], &mut [[f64; W]]) -> Result<(), BatchError>,
+    single: impl Fn(&Arm, &Joints) -> Result<T, Error>,
+    judge: impl Fn(&mut Tally, &Arm, &Joints, &Result<T, Error>),
+    row: impl Fn(&T) -> [f64; W],
+) {
+    let mut t = Tally::new(name);
+    let mut g = G::new(seed);
     let mut done = 0;
     while done < count() {
         let arm = g.arm();
@@ -3750,21 +3744,19 @@ fn adv_batch_gravity_torques_into() {
             _ => n,
         };
         t.run(&(arm, &q), |t| {
-            let mut out = vec![[12345.0; 7]; len];
-            let r = batch::gravity_torques_into(&arm, &q, &mut out);
-            check_levels(t, &r, &out, |l, o| {
-                batch::gravity_torques_into_at(l, &arm, &q, o)
-            });
+            let mut out = vec![[12345.0; W]; len];
+            let r = call(&arm, &q, &mut out);
+            check_levels(t, &r, &out, |l, o| at(l, &arm, &q, o));
             if len != n {
                 check_flat_mismatch(t, r, &out, n);
                 return;
             }
-            let singles: Vec<Result<[f64; 7], Error>> = q
+            let singles: Vec<Result<[f64; W], Error>> = q
                 .iter()
                 .map(|qi| {
-                    let r = melarm::gravity_torques(&arm, &Joints::from(*qi));
-                    judge_gravity(t, &arm, &Joints::from(*qi), &r);
-                    r.map(Into::into)
+                    let r = single(&arm, &Joints::from(*qi));
+                    judge(t, &arm, &Joints::from(*qi), &r);
+                    r.map(|v| row(&v))
                 })
                 .collect();
             check_flat(t, r, &out, &singles);
@@ -3774,40 +3766,29 @@ fn adv_batch_gravity_torques_into() {
 }
 
 #[test]
+fn adv_batch_gravity_torques_into() {
+    posture_into(
+        "batch::gravity_torques_into",
+        29,
+        batch::gravity_torques_into,
+        batch::gravity_torques_into_at,
+        melarm::gravity_torques,
+        judge_gravity,
+        |g: &Joints| (*g).into(),
+    );
+}
+
+#[test]
 fn adv_batch_jacobian_into() {
-    let mut t = Tally::new("batch::jacobian_into");
-    let mut g = G::new(30);
-    let mut done = 0;
-    while done < count() {
-        let arm = g.arm();
-        let n = g.batch_len();
-        done += n.max(1);
-        let q = flat_rows(&mut g, &arm, n);
-        let len = match g.below(10) {
-            0 if n > 0 => n - 1,
-            1 => n + 1,
-            _ => n,
-        };
-        t.run(&(arm, &q), |t| {
-            let mut out = vec![[12345.0; 21]; len];
-            let r = batch::jacobian_into(&arm, &q, &mut out);
-            check_levels(t, &r, &out, |l, o| batch::jacobian_into_at(l, &arm, &q, o));
-            if len != n {
-                check_flat_mismatch(t, r, &out, n);
-                return;
-            }
-            let singles: Vec<Result<[f64; 21], Error>> = q
-                .iter()
-                .map(|qi| {
-                    let r = melarm::jacobian(&arm, &Joints::from(*qi));
-                    judge_jacobian(t, &arm, &Joints::from(*qi), &r);
-                    r.map(|j| core::array::from_fn(|k| j[(k / 7, k % 7)]))
-                })
-                .collect();
-            check_flat(t, r, &out, &singles);
-        });
-    }
-    t.finish();
+    posture_into(
+        "batch::jacobian_into",
+        30,
+        batch::jacobian_into,
+        batch::jacobian_into_at,
+        melarm::jacobian,
+        judge_jacobian,
+        |j: &Jacobian| core::array::from_fn(|k| j[(k / 7, k % 7)]),
+    );
 }
 
 /// The flat call at every SIMD level this CPU has gives the bits and the
@@ -3861,39 +3842,15 @@ fn pose_row(p: &Pose) -> [f64; batch::POSE_ROW] {
 
 #[test]
 fn adv_batch_fk_into() {
-    let mut t = Tally::new("batch::fk_into");
-    let mut g = G::new(31);
-    let mut done = 0;
-    while done < count() {
-        let arm = g.arm();
-        let n = g.batch_len();
-        done += n.max(1);
-        let q = flat_rows(&mut g, &arm, n);
-        let len = match g.below(10) {
-            0 if n > 0 => n - 1,
-            1 => n + 1,
-            _ => n,
-        };
-        t.run(&(arm, &q), |t| {
-            let mut out = vec![[12345.0; batch::POSE_ROW]; len];
-            let r = batch::fk_into(&arm, &q, &mut out);
-            check_levels(t, &r, &out, |l, o| batch::fk_into_at(l, &arm, &q, o));
-            if len != n {
-                check_flat_mismatch(t, r, &out, n);
-                return;
-            }
-            let singles: Vec<Result<[f64; batch::POSE_ROW], Error>> = q
-                .iter()
-                .map(|qi| {
-                    let r = melarm::fk(&arm, &Joints::from(*qi));
-                    judge_fk(t, &arm, &Joints::from(*qi), &r);
-                    r.map(|p| pose_row(&p))
-                })
-                .collect();
-            check_flat(t, r, &out, &singles);
-        });
-    }
-    t.finish();
+    posture_into(
+        "batch::fk_into",
+        31,
+        batch::fk_into,
+        batch::fk_into_at,
+        melarm::fk,
+        judge_fk,
+        pose_row,
+    );
 }
 
 #[test]

@@ -18,6 +18,7 @@ use serde::Serialize;
 
 use crate::config::{SlaveMode, TransferConfig};
 use crate::error::SimError;
+use crate::figures::io_err;
 use crate::log::LogRow;
 use crate::summary::{FailureReason, TransferOutcome, TransferSummary};
 use crate::teleop::{TargetReader, TeleopEnd, drive};
@@ -512,13 +513,6 @@ fn run_config(a: &RunArgs, duration: f64) -> Result<TransferConfig, SimError> {
     cfg.duration = duration;
     cfg.plan_margin = plan_margin(a.plan_margin)?;
     Ok(cfg)
-}
-
-fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
-    move |source| SimError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
 }
 
 /// Writes the summary of an outcome as pretty JSON.

@@ -71,15 +71,6 @@ impl ArmSelection {
             ArmSelection::Both => &[Side::Right, Side::Left],
         }
     }
-
-    /// `"right"`, `"left"` or `"both"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            ArmSelection::Right => "right",
-            ArmSelection::Left => "left",
-            ArmSelection::Both => "both",
-        }
-    }
 }
 
 /// The two formats.
@@ -192,7 +183,6 @@ struct Spec {
     arms: Vec<ArmSpec>,
     scene: bool,
     cfg: TransferConfig,
-    gravity: f64,
 }
 
 impl Spec {
@@ -208,7 +198,6 @@ impl Spec {
             arms,
             scene: opts.scene,
             cfg: *cfg,
-            gravity: opts.model.gravity(),
         })
     }
 }
@@ -489,7 +478,10 @@ pub fn mjcf(cfg: &TransferConfig, opts: &ExportOptions) -> Result<String, SimErr
         "option",
         &[
             ("timestep", num(spec.cfg.physics.dt)),
-            ("gravity", vec3(&Vec3::new(0.0, 0.0, -spec.gravity))),
+            (
+                "gravity",
+                vec3(&Vec3::new(0.0, 0.0, -spec.arms[0].arm.gravity())),
+            ),
             ("integrator", "implicitfast".into()),
         ],
     );
