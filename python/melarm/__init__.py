@@ -36,7 +36,7 @@ The simulated box transfer of Section 4 (melarm-sim, rapier3d physics)::
     result.log["box_z"]                      # the columns of log.csv, numpy
 
 ``simulate_transfer`` takes the options of ``melarm transfer`` (the
-console script, the same Rust command line as ``cargo run -p melarm-sim``)
+console script, the same Rust command line as ``cargo run -p melarm-cli``)
 with the same defaults. A transfer that runs and fails returns with
 ``summary["success"] == False``; a goal refused before simulating raises
 :class:`GoalRefusedError`.

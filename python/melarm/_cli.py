@@ -1,6 +1,6 @@
 """The ``melarm`` console script: the Rust command line of melarm-sim, run
 through the extension so that ``melarm transfer ...`` (after ``pip install``)
-and ``cargo run --release -p melarm-sim -- transfer ...`` behave the same:
+and ``cargo run --release -p melarm-cli -- transfer ...`` behave the same:
 the same options, output, files and exit codes (0 success, 1 a transfer
 that ran and failed, 2 input refused, 3 other errors)."""
 

@@ -1,17 +1,17 @@
 //! `melarm.campaign`'s engine: specs checked, runs listed, executed and
-//! appended, and the report written, all by [`melarm_sim::campaign`], so
+//! appended, and the report written, all by [`melarm_cli::campaign`], so
 //! that the local and the Ray backends give the same lines bit for bit.
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use melarm_sim::SimError;
-use melarm_sim::campaign::{CampaignDir, CampaignOptions, CampaignSpec, Run, run_campaign_until};
+use melarm_cli::ToolError;
+use melarm_cli::campaign::{CampaignDir, CampaignOptions, CampaignSpec, Run, run_campaign_until};
 use pyo3::prelude::*;
 
-fn err(py: Python<'_>, e: SimError) -> PyErr {
-    crate::errors::sim_to_pyerr(py, e, [f64::NAN; 3])
+fn err(py: Python<'_>, e: ToolError) -> PyErr {
+    crate::errors::tool_to_pyerr(py, e, [f64::NAN; 3])
 }
 
 fn spec(py: Python<'_>, text: &str) -> PyResult<CampaignSpec> {
@@ -103,7 +103,7 @@ pub(crate) fn _campaign_execute(py: Python<'_>, runs: Vec<String>) -> PyResult<V
         .map_err(|e| {
             err(
                 py,
-                SimError::CampaignSpec {
+                ToolError::CampaignSpec {
                     key: "run".into(),
                     reason: format!("not a campaign run: {e}"),
                 },

@@ -31,6 +31,7 @@
 //! A transfer that runs and fails is not an error at all
 //! (`summary["success"]` is false).
 
+use melarm_cli::ToolError;
 use melarm_core::{Error, Short, Singularity};
 use melarm_sim::SimError;
 use pyo3::create_exception;
@@ -348,7 +349,13 @@ fn python_parameter_name(name: &'static str) -> &'static str {
 /// The one mapping from a simulator error to a Python exception. `goal` is
 /// the requested goal (some refusals do not carry all of it).
 pub(crate) fn sim_to_pyerr(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyErr {
-    match build_sim(py, e, goal) {
+    tool_to_pyerr(py, ToolError::Sim(e), goal)
+}
+
+/// The one mapping from a tool's error (the simulator's included) to a
+/// Python exception.
+pub(crate) fn tool_to_pyerr(py: Python<'_>, e: ToolError, goal: [f64; 3]) -> PyErr {
+    match build_tool(py, e, goal) {
         Ok(err) | Err(err) => err,
     }
 }
@@ -418,9 +425,32 @@ impl Refusal {
     }
 }
 
-fn build_sim(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyResult<PyErr> {
+fn build_tool(py: Python<'_>, e: ToolError, goal: [f64; 3]) -> PyResult<PyErr> {
     let msg = e.to_string();
     let exit_code = e.exit_code();
+    let e = match e {
+        ToolError::Sim(e) => e,
+        ToolError::TeleopInput { line, message } => {
+            let exc = TELEOP_INPUT.get(py)?.call1((msg,))?;
+            exc.setattr("line", line)?;
+            exc.setattr("message", message)?;
+            exc.setattr("exit_code", exit_code)?;
+            exc.setattr("index", py.None())?;
+            return Ok(PyErr::from_value(exc));
+        }
+        // A malformed campaign spec: a bad parameter, named by its key.
+        ToolError::CampaignSpec { key, reason } => {
+            let exc = INVALID_PARAMETER.get(py)?.call1((msg,))?;
+            exc.setattr("name", key)?;
+            exc.setattr("value", py.None())?;
+            exc.setattr("reason", reason)?;
+            exc.setattr("index", py.None())?;
+            exc.setattr("exit_code", exit_code)?;
+            return Ok(PyErr::from_value(exc));
+        }
+        // I/O, serialisation, an `ik` query (not reached from Python).
+        _ => return simulation_error(py, msg, exit_code, None),
+    };
     let refusal = match e {
         SimError::InvalidParameter {
             name,
@@ -499,32 +529,11 @@ fn build_sim(py: Python<'_>, e: SimError, goal: [f64; 3]) -> PyResult<PyErr> {
             arm: Some(arm),
             ..Refusal::new("search-out-of-stroke")
         },
-        SimError::TeleopInput { line, message } => {
-            let exc = TELEOP_INPUT.get(py)?.call1((msg,))?;
-            exc.setattr("line", line)?;
-            exc.setattr("message", message)?;
-            exc.setattr("exit_code", exit_code)?;
-            exc.setattr("index", py.None())?;
-            return Ok(PyErr::from_value(exc));
-        }
         SimError::Core(cause) => {
             return simulation_error(py, msg, exit_code, Some(cause));
         }
-        // A malformed campaign spec: a bad parameter, named by its key.
-        SimError::CampaignSpec { key, reason } => {
-            let exc = INVALID_PARAMETER.get(py)?.call1((msg,))?;
-            exc.setattr("name", key)?;
-            exc.setattr("value", py.None())?;
-            exc.setattr("reason", reason)?;
-            exc.setattr("index", py.None())?;
-            exc.setattr("exit_code", exit_code)?;
-            return Ok(PyErr::from_value(exc));
-        }
         // A slave law's failure whose original exception is not at hand
-        // (see `step_to_pyerr`), I/O, serialisation.
-        SimError::SlaveLaw { .. } | SimError::Io { .. } | SimError::Json(_) => {
-            return simulation_error(py, msg, exit_code, None);
-        }
+        // (see `step_to_pyerr`).
         _ => return simulation_error(py, msg, exit_code, None),
     };
     let exc = GOAL_REFUSED.get(py)?.call1((msg,))?;

@@ -30,7 +30,7 @@ use crate::transfer::PyTransfer;
 pub(crate) fn cli_main(py: Python<'_>, args: Vec<String>) -> i32 {
     // clap names the program after the first item: "melarm", as the
     // binary's, however the Python side was started.
-    py.detach(|| melarm_sim::cli_main(std::iter::once("melarm".to_string()).chain(args)))
+    py.detach(|| melarm_cli::cli_main(std::iter::once("melarm".to_string()).chain(args)))
 }
 
 /// The result of ``simulate_transfer`` or ``Transfer.result()``: one
@@ -298,8 +298,8 @@ pub(crate) fn goal_map<'py>(
     y_range: Option<(f64, f64)>,
     z_range: Option<(f64, f64)>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let d = melarm_sim::GoalMapConfig::default();
-    let cfg = melarm_sim::GoalMapConfig {
+    let d = melarm_cli::GoalMapConfig::default();
+    let cfg = melarm_cli::GoalMapConfig {
         step,
         x: x_range.map_or(d.x, |(a, b)| [a, b]),
         y: y_range.map_or(d.y, |(a, b)| [a, b]),
@@ -307,8 +307,8 @@ pub(crate) fn goal_map<'py>(
         ..d
     };
     let map = py
-        .detach(|| melarm_sim::goal_map(&cfg))
-        .map_err(|e| crate::errors::sim_to_pyerr(py, e, cfg.transfer.goal))?;
+        .detach(|| melarm_cli::goal_map(&cfg))
+        .map_err(|e| crate::errors::tool_to_pyerr(py, e, cfg.transfer.goal))?;
     let cells = &map.cells;
     let out = PyDict::new(py);
     for (k, name) in ["x", "y", "z"].into_iter().enumerate() {

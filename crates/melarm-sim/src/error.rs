@@ -1,7 +1,5 @@
 //! The crate's one error type.
 
-use std::path::PathBuf;
-
 use melarm_core::Short;
 
 /// Everything that can stop the simulation before or outside a transfer.
@@ -82,28 +80,6 @@ pub enum SimError {
         /// Distance of the goal from the left shoulder, metres.
         left_shoulder_m: f64,
     },
-    /// An inverse-kinematics query (`melarm ik`) has no answer: the point
-    /// is out of reach, or no swivel keeps the joints within their limits.
-    #[error("{}", ik_message(self))]
-    Ik {
-        /// `"right"` or `"left"`.
-        arm: &'static str,
-        /// The prehension point asked for, x (the arm's shoulder frame),
-        /// metres.
-        x: f64,
-        /// Same, y.
-        y: f64,
-        /// Same, z.
-        z: f64,
-        /// Why, from the inverse kinematics (for the lowest feasible elbow,
-        /// a [`melarm_core::Error::JointLimit`] names the binding limit).
-        cause: melarm_core::Error,
-        /// For a joint limit: the swivel (radians) at which the arm comes
-        /// closest to feasible, where the cause's joint value is taken, or
-        /// `None` when that joint is out of its range at every swivel (the
-        /// value is then the lowest elbow's).
-        swivel: Option<f64>,
-    },
     /// Along the path to the goal one arm's joint solution jumps (the
     /// lowest feasible elbow switches branch), so the arm could not follow
     /// the straight path. Refused before simulating.
@@ -179,14 +155,6 @@ pub enum SimError {
         /// overtravel, metres.
         stroke_m: f64,
     },
-    /// A teleoperation stream's line is not a valid target.
-    #[error("teleoperation input, line {line}: {message}")]
-    TeleopInput {
-        /// Line number, from 1.
-        line: usize,
-        /// What is wrong with it.
-        message: String,
-    },
     /// A user slave law failed (a Python law raised, for example).
     #[error("the slave law failed: {message}")]
     SlaveLaw {
@@ -196,51 +164,10 @@ pub enum SimError {
     /// A melarm-core call failed where the procedure does not expect it.
     #[error("kinematics: {0}")]
     Core(#[from] melarm_core::Error),
-    /// Writing the log or the summary failed.
-    #[error("cannot write {path}: {source}")]
-    Io {
-        /// The file or directory.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
-    /// The summary could not be serialised.
-    #[error("cannot serialise the summary: {0}")]
-    Json(#[from] serde_json::Error),
-    /// A campaign spec is malformed; refused before any run starts.
-    #[error("campaign spec, {key}: {reason}")]
-    CampaignSpec {
-        /// The offending key, dotted (`grid.box_mass`, `seeds`).
-        key: String,
-        /// What is wrong with it.
-        reason: String,
-    },
-}
-
-impl SimError {
-    /// The command-line exit code for this error: 2 for inputs the caller
-    /// must change (refused goals, IK queries without an answer, invalid
-    /// parameters), 3 for the rest
-    /// (I/O, internal errors).
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            SimError::InvalidParameter { .. }
-            | SimError::GoalUnreachable { .. }
-            | SimError::GoalOutOfReach { .. }
-            | SimError::Ik { .. }
-            | SimError::GoalBelowTable { .. }
-            | SimError::PathDiscontinuous { .. }
-            | SimError::StartUnreachable { .. }
-            | SimError::SearchOutOfStroke { .. }
-            | SimError::TeleopInput { .. }
-            | SimError::CampaignSpec { .. } => 2,
-            _ => 3,
-        }
-    }
 }
 
 /// What a joint limit's range means when the planning margin shrank it.
-pub(crate) fn margin_note(cause: &melarm_core::Error, margin_rad: f64) -> String {
+pub fn margin_note(cause: &melarm_core::Error, margin_rad: f64) -> String {
     match cause {
         melarm_core::Error::JointLimit { .. } if margin_rad > 0.0 => format!(
             " (Table 1's range less the {} deg planning margin)",
@@ -281,63 +208,5 @@ fn out_of_reach_message(e: &SimError) -> String {
         Short(right_shoulder_m),
         Short(left_shoulder_m),
         Short(distance_m),
-    )
-}
-
-/// The text of [`SimError::Ik`].
-fn ik_message(e: &SimError) -> String {
-    let SimError::Ik {
-        arm,
-        x,
-        y,
-        z,
-        cause,
-        swivel,
-    } = *e
-    else {
-        return String::new();
-    };
-    let deg = |v: f64| Short(v.to_degrees());
-    let why = match (cause, swivel) {
-        (melarm_core::Error::Unreachable { distance, max, .. }, _) if distance > max => format!(
-            "out of reach: with this hand direction the wrist would be {} m from the \
-             shoulder, but the arm reaches only {} m",
-            Short(distance),
-            Short(max)
-        ),
-        (melarm_core::Error::Unreachable { distance, min, .. }, _) => format!(
-            "too close: with this hand direction the wrist would be {} m from the \
-             shoulder, closer than the arm can fold ({} m)",
-            Short(distance),
-            Short(min)
-        ),
-        (
-            melarm_core::Error::JointLimit {
-                joint,
-                value,
-                min,
-                max,
-            },
-            None,
-        ) => format!(
-            "joint {joint} is outside its range [{}, {}] deg at every swivel of the elbow \
-             (at the lowest elbow it would be at {} deg)",
-            deg(min),
-            deg(max),
-            deg(value)
-        ),
-        (melarm_core::Error::JointLimit { .. }, Some(phi)) => format!(
-            "no swivel keeps all seven joints within their limits; the closest, at swivel \
-             {} rad ({} deg): {cause}",
-            Short(phi),
-            deg(phi)
-        ),
-        _ => cause.to_string(),
-    };
-    format!(
-        "no inverse kinematics for the {arm} arm's hand at ({}, {}, {}) m: {why}",
-        Short(x),
-        Short(y),
-        Short(z)
     )
 }

@@ -2,14 +2,15 @@
 //!
 //! A rapier3d (f64) physics simulation of the MELARM pair carrying a box,
 //! the cooperative transfer of Section 4 of Nakano, Ozaki, Ishida and Kato
-//! (4th ISIR, 1974), and the `melarm` command line.
+//! (4th ISIR, 1974), as a library.
 //!
 //! | paper | what | here |
 //! |---|---|---|
 //! | Table 1 | two 7-joint arms, servo rates and ranges | `world` (private: physics) |
 //! | Fig 4 | torsion-bar torque sensors | [`Sensors::tau`] |
+//! | Fig 8 | joint-4 torque reading against Eq 15 | [`joint4_sweep`] |
 //! | Section 4 | tactile search and vise grip | [`Phase::Search`], [`Sensors::tactile`] |
-//! | Section 2 | manual control by a master manipulator | [`Transfer::set_master_target`], `melarm teleop` |
+//! | Section 2 | manual control by a master manipulator | [`Transfer::set_master_target`] |
 //! | Eq 26 | the other hand's point through the box | the slave's nominal aim ([`slave`]) |
 //! | Eq 27 | guarded secant path correction | [`Secant`] |
 //! | Conclusion 2 | hand force from joint torques | [`ForceEstimator`], [`estimate_wrench`] |
@@ -24,10 +25,10 @@
 //! ([`SlaveMode::OpenLoop`], the baseline) or an admittance law
 //! ([`SlaveMode::Admittance`], beyond the paper).
 //!
-//! [`export`] writes the arms as URDF and MJCF (`melarm export`), for
-//! Pinocchio, RViz, MoveIt and MuJoCo. [`campaign`] runs thousands of
-//! transfers over a spec's grid, random draws and seeds (`melarm
-//! campaign`), resumable, each run replayable alone.
+//! [`export`] writes the arms as URDF and MJCF, for Pinocchio, RViz,
+//! MoveIt and MuJoCo. The tools built on the simulator (the `melarm`
+//! command line, campaigns, the slave-law comparison, the goal map, the
+//! paper's figures) are the crate `melarm-cli`.
 //!
 //! ## Modelling choices worth knowing
 //! - **Servo stiffness** (see [`config`]): hydraulic joints at 1e5 N m/rad,
@@ -92,14 +93,9 @@
 //! [`Transfer::new`] and [`Transfer::step`] run a transfer you can watch
 //! and steer; [`simulate_transfer`] runs one to the end
 //! ([`TransferOutcome`]: a serialisable [`TransferSummary`] and the
-//! [`TransferLog`] as columns); [`figures::write_figures`] recomputes the
-//! paper's figures (Figs 3, 5, 8, 11) as SVG and CSV; [`goal_map`] maps
-//! which box goals a transfer accepts; [`compare()`] compares the slave
-//! laws over many seeds, each tuned by the same procedure
-//! ([`mod@compare`]); [`cli_main`] is the command line
-//! (`transfer`, `teleop`, `fk`, `ik`, `torques`, `figures`, `goals`,
-//! `compare`),
-//! used by the `melarm` binary and by the Python package's console script.
+//! [`TransferLog`] as columns); [`check_goal`] says whether a goal would be
+//! accepted without running; [`joint4_sweep`] is Fig 8's rig (one arm in
+//! free space, its torque sensor against Eq 15).
 //!
 //! ```no_run
 //! use melarm_sim::{SlaveMode, Status, Transfer, TransferConfig};
@@ -114,15 +110,9 @@
 //! ```
 #![forbid(unsafe_code)]
 
-pub mod campaign;
-mod campaign_plot;
-mod cli;
-pub mod compare;
 pub mod config;
 mod error;
 pub mod export;
-pub mod figures;
-pub mod goals;
 pub mod log;
 pub mod master;
 mod metrics;
@@ -132,22 +122,16 @@ mod safety;
 mod sensors;
 pub mod slave;
 mod summary;
-mod teleop;
+mod sweep;
 mod transfer;
 mod world;
 
-pub use cli::{cli_main, write_summary};
-pub use compare::{
-    CompareOptions, CompareReport, LawReport, RUNS_CSV_HEADER, RunRecord, RunStats, SweepPoint,
-    compare, write_compare,
-};
 pub use config::{
     DEFAULT_PLAN_MARGIN, DEFAULT_TORQUE_LIMIT, DESIGN_PAYLOAD, Disturbances, ForceEstimator,
     GripConfig, Layout, MAX_PLAN_MARGIN, ModelError, PhysicsConfig, SafetyLimits, SensorConfig,
     ServoConfig, SlaveConfig, SlaveMode, TaskRates, TransferConfig,
 };
-pub use error::SimError;
-pub use goals::{GoalMap, GoalMapConfig, goal_map};
+pub use error::{SimError, margin_note};
 pub use log::{LogRow, TransferLog, log_columns};
 pub use master::{Event, TargetStatus};
 pub use metrics::Metrics;
@@ -159,6 +143,6 @@ pub use slave::{
     estimate_wrench,
 };
 pub use summary::{FailureReason, TransferOutcome, TransferSummary};
-pub use teleop::{TargetLine, TargetReader};
+pub use sweep::{Joint4Sweep, SweepConfig, joint4_sweep};
 pub use transfer::{Status, Transfer, simulate_transfer};
 pub use world::{CONTACT_BOX, CONTACT_OTHER_ARM, CONTACT_TABLE, believed_models, sim_arm_model};

@@ -611,7 +611,6 @@ mod tests {
         assert_eq!(arm, "left");
         assert!((gap_m - 0.075).abs() < 5e-4, "{gap_m}");
         assert!((stroke_m - 0.06).abs() < 1e-12);
-        assert_eq!(e.exit_code(), 2);
         let t = Transfer::new(&c).unwrap_err();
         assert_eq!(t.to_string(), e.to_string());
         // The search is checked last: its refusal says that the master

@@ -1,14 +1,12 @@
-//! The physics a roboticist would believe (issue 12), each claim a test
+//! The physics a roboticist would believe, each claim a test
 //! that can fail: the friction grip slips above its capacity and the slip
 //! sensors see it; an actuator below its load saturates; a goal below the
-//! table is refused before anything runs; the default run, with its
+//! table is refused before anything runs (the command line's exit code is
+//! tested with the binary, in melarm-cli); the default run, with its
 //! realistic disturbances, succeeds; and the results converge with the
 //! physics rate.
 //!
 //! Release-mode tests (each transfer is 0.2 to 1 s of wall time).
-
-use std::path::PathBuf;
-use std::process::Command;
 
 use melarm_sim::{
     FailureReason, SimError, SlaveMode, TransferConfig, TransferSummary, check_goal,
@@ -17,12 +15,6 @@ use melarm_sim::{
 
 fn summary(cfg: &TransferConfig) -> TransferSummary {
     simulate_transfer(cfg).expect("the run starts").summary
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("melarm-physics-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
 }
 
 #[test]
@@ -106,30 +98,6 @@ fn a_box_heavier_than_the_grip_holds_slips_and_the_slip_sensors_see_it() {
 }
 
 #[test]
-fn grip_slip_from_the_command_line_exits_1_and_keeps_the_log() {
-    let out = tmp("slip");
-    let o = Command::new(env!("CARGO_BIN_EXE_melarm"))
-        .args(["transfer", "--box-mass", "45", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
-    assert_eq!(summary["failure"]["kind"], "grip_slip");
-    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
-    let header = log.lines().next().unwrap();
-    assert!(header.contains("slip_left") && header.contains("sat_right_1"));
-    assert!(log.lines().count() > 100);
-    let _ = std::fs::remove_dir_all(&out);
-}
-
-#[test]
 fn an_actuator_below_its_load_saturates() {
     let mut cfg = TransferConfig::default();
     // The slave's elbow carries about 90 N m while it holds the box.
@@ -160,15 +128,6 @@ fn a_goal_through_the_table_is_refused_before_the_run() {
         simulate_transfer(&cfg),
         Err(SimError::GoalBelowTable { .. })
     ));
-    // And from the command line: exit 2, nothing written.
-    let out = tmp("table");
-    let o = Command::new(env!("CARGO_BIN_EXE_melarm"))
-        .args(["transfer", "--goal", "0,0.6,-1.40", "--quiet", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(!out.join("log.csv").exists() && !out.join("summary.json").exists());
 }
 
 /// Time-step convergence: the same seed and disturbances at 480 (the

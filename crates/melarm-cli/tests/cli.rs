@@ -1,8 +1,9 @@
 //! The command line: exit codes, refusal before simulating, a failed
 //! transfer that keeps its log, and the quick core queries.
 use std::path::PathBuf;
+use std::process::Command;
 
-use melarm_sim::cli_main;
+use melarm_cli::cli_main;
 
 mod common;
 use common::run_bin;
@@ -113,7 +114,7 @@ fn unreachable_goal_is_an_error_of_the_library_too() {
         matches!(e, melarm_sim::SimError::GoalOutOfReach { arm: "right", .. }),
         "{e}"
     );
-    assert_eq!(e.exit_code(), 2);
+    assert_eq!(melarm_cli::sim_exit_code(&e), 2);
     // Within reach, but a joint limit binds on the way (lifted 15 cm and
     // drawn in, the wrist comes too close to the shoulder for joint 4).
     let cfg = melarm_sim::TransferConfig {
@@ -131,7 +132,7 @@ fn unreachable_goal_is_an_error_of_the_library_too() {
         ),
         "{e}"
     );
-    assert_eq!(e.exit_code(), 2);
+    assert_eq!(melarm_cli::sim_exit_code(&e), 2);
 }
 
 #[test]
@@ -486,7 +487,7 @@ fn ik_reports_its_own_errors() {
     );
     assert_short_numbers(&err);
     // The library's variant carries the core's error and the swivel.
-    let e = melarm_sim::SimError::Ik {
+    let e = melarm_cli::ToolError::Ik {
         arm: "right",
         x: 10.0,
         y: 10.0,
@@ -706,4 +707,40 @@ fn export_writes_the_library_text_to_a_file_or_stdout() {
 #[test]
 fn export_to_a_closed_stdout_does_not_panic() {
     exits_0_into_a_closed_pipe(&["export", "mjcf", "--scene"]);
+}
+
+#[test]
+fn grip_slip_from_the_command_line_exits_1_and_keeps_the_log() {
+    let out = tmp("slip");
+    let o = Command::new(env!("CARGO_BIN_EXE_melarm"))
+        .args(["transfer", "--box-mass", "45", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["failure"]["kind"], "grip_slip");
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let header = log.lines().next().unwrap();
+    assert!(header.contains("slip_left") && header.contains("sat_right_1"));
+    assert!(log.lines().count() > 100);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn a_goal_through_the_table_exits_2_and_writes_nothing() {
+    let out = tmp("table");
+    let o = Command::new(env!("CARGO_BIN_EXE_melarm"))
+        .args(["transfer", "--goal", "0,0.6,-1.40", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.join("log.csv").exists() && !out.join("summary.json").exists());
 }

@@ -3,7 +3,7 @@
 //! number of threads, and refuses invalid options before running anything.
 use std::path::{Path, PathBuf};
 
-use melarm_sim::compare::{CompareOptions, RUNS_CSV_HEADER, compare, write_compare};
+use melarm_cli::compare::{CompareOptions, RUNS_CSV_HEADER, compare, write_compare};
 use melarm_sim::{SimError, SlaveMode};
 
 fn tmp(name: &str) -> PathBuf {
@@ -139,7 +139,7 @@ fn results_do_not_depend_on_the_thread_count() {
     };
     let a = compare(&opts(1)).unwrap();
     let b = compare(&opts(3)).unwrap();
-    let csv = |r: &melarm_sim::CompareReport| {
+    let csv = |r: &melarm_cli::CompareReport| {
         r.tuning_runs
             .iter()
             .chain(&r.held_out_runs)
@@ -156,7 +156,9 @@ fn results_do_not_depend_on_the_thread_count() {
 #[test]
 fn invalid_options_are_refused_before_anything_runs() {
     let refused = |o: CompareOptions, name: &str| match compare(&o) {
-        Err(SimError::InvalidParameter { name: n, .. }) => assert_eq!(n, name),
+        Err(melarm_cli::ToolError::Sim(SimError::InvalidParameter { name: n, .. })) => {
+            assert_eq!(n, name)
+        }
         other => panic!("{name}: {other:?}"),
     };
     refused(

@@ -22,18 +22,17 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use melarm_core::{
-    Arm, Joints, Side, Swivel, Vec3, elbow_circle, fk, gravity_torques, ik_wrist, mirror_vector,
-};
+use melarm_core::{Arm, Joints, Side, Swivel, Vec3, elbow_circle, fk, ik_wrist, mirror_vector};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::config::{SlaveMode, TransferConfig};
-use crate::error::SimError;
-use crate::phase::Phase;
-use crate::summary::TransferOutcome;
-use crate::transfer::simulate_transfer;
-use crate::world::{World, sim_arm_model};
+use crate::error::ToolError;
+use melarm_sim::Phase;
+use melarm_sim::SimError;
+use melarm_sim::TransferOutcome;
+use melarm_sim::simulate_transfer;
+use melarm_sim::{Joint4Sweep, SweepConfig, sim_arm_model};
+use melarm_sim::{SlaveMode, TransferConfig};
 
 /// Colours shared by every figure (the 3D viewer uses the same pair).
 const RIGHT_COLOUR: RGBColor = RGBColor(0xe4, 0x57, 0x2e);
@@ -279,22 +278,22 @@ impl WorkspaceSlice {
 /// [`melarm_core::ik_wrist`] with [`Swivel::LOWEST_FEASIBLE`].
 ///
 /// # Errors
-/// [`SimError::InvalidParameter`] for a step outside [0.002, 0.2] m or a
+/// [`ToolError::InvalidParameter`] for a step outside [0.002, 0.2] m or a
 /// separation that is not finite.
-pub fn workspace_slices(step: f64, separation: f64) -> Result<Vec<WorkspaceSlice>, SimError> {
+pub fn workspace_slices(step: f64, separation: f64) -> Result<Vec<WorkspaceSlice>, ToolError> {
     if !(step.is_finite() && (0.002..=0.2).contains(&step)) {
-        return Err(SimError::InvalidParameter {
+        return Err(ToolError::Sim(SimError::InvalidParameter {
             name: "workspace_grid",
             value: step,
             reason: "must lie in [0.002, 0.2] m",
-        });
+        }));
     }
     if !separation.is_finite() {
-        return Err(SimError::InvalidParameter {
+        return Err(ToolError::Sim(SimError::InvalidParameter {
             name: "shoulder_separation",
             value: separation,
             reason: "must be finite",
-        });
+        }));
     }
     let mut out = Vec::new();
     for (view, side) in [
@@ -375,8 +374,8 @@ pub const FIG5_WRISTS: [[f64; 3]; 5] = [
 /// Fig 5's data for the given wrist targets (right arm).
 ///
 /// # Errors
-/// [`SimError::Core`] for a target the arm cannot reach at all.
-pub fn lowest_elbow_cases(wrists: &[[f64; 3]]) -> Result<Vec<ElbowCase>, SimError> {
+/// [`ToolError::Core`] for a target the arm cannot reach at all.
+pub fn lowest_elbow_cases(wrists: &[[f64; 3]]) -> Result<Vec<ElbowCase>, ToolError> {
     let arm = sim_arm_model(Side::Right);
     wrists
         .iter()
@@ -403,106 +402,17 @@ pub fn lowest_elbow_cases(wrists: &[[f64; 3]]) -> Result<Vec<ElbowCase>, SimErro
         .collect()
 }
 
-/// Fig 8's data: joint 4 sweeping slowly, theory against the sensor.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Joint4Sweep {
-    /// Sample times, seconds.
-    pub t: Vec<f64>,
-    /// Measured t4, radians.
-    pub t4: Vec<f64>,
-    /// Eq 15's torque at the measured posture, N m (paper sign).
-    pub theory: Vec<f64>,
-    /// The simulated torsion-bar reading of joint 4, N m (noise on).
-    pub measured: Vec<f64>,
-}
-
-impl Joint4Sweep {
-    /// RMS of `measured - theory`, N m.
-    pub fn rms_difference(&self) -> f64 {
-        let n = self.theory.len().max(1) as f64;
-        (self
-            .theory
-            .iter()
-            .zip(&self.measured)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            / n)
-            .sqrt()
-    }
-    /// Range (max - min) of the theoretical torque, N m.
-    pub fn theory_range(&self) -> f64 {
-        let (lo, hi) = self
-            .theory
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
-                (lo.min(*v), hi.max(*v))
-            });
-        hi - lo
-    }
-}
-
-/// Runs the Fig 8 experiment in the simulator: the right arm hangs straight
-/// down, then joint 4 moves at `rate` from 0 to its upper limit, down to its
-/// lower limit and back to 0; every 0.05 s the joint-4 reading (with the
-/// configured noise) is compared with Eq 15 at the measured posture.
+/// Runs Fig 8's experiment ([`melarm_sim::joint4_sweep`]) with the
+/// figures' seed, sensor noise and sweep rate.
 ///
 /// # Errors
-/// Those of building the world ([`SimError::InvalidParameter`], [`SimError::Core`]).
-pub fn joint4_sweep(cfg: &FiguresConfig) -> Result<Joint4Sweep, SimError> {
-    let mut tc = TransferConfig {
+/// Those of [`melarm_sim::joint4_sweep`].
+pub fn joint4_sweep(cfg: &FiguresConfig) -> Result<Joint4Sweep, ToolError> {
+    Ok(melarm_sim::joint4_sweep(&SweepConfig {
         seed: cfg.seed,
-        ..TransferConfig::default()
-    };
-    tc.sensors.torque_noise = cfg.sensor_noise;
-    // The arm sweeps in free space, as in the paper's experiment: the
-    // table (and the box on it) out of its reach, or the forearm would hit
-    // the table's edge.
-    tc.layout.table_top = -3.0;
-    let mut world = World::new(&tc)?;
-    let model = sim_arm_model(Side::Right);
-    let (lo, hi) = model
-        .limits()
-        .map_or((-1.0, 1.0), |l| (l.lower[3], l.upper[3]));
-    let dt = tc.physics.dt;
-    let rate = cfg.sweep_rate.abs().max(1e-3);
-    // Triangle wave 0 -> hi -> lo -> 0, after one second at rest.
-    let legs = [hi, hi - lo, -lo];
-    let total = 1.0 + legs.iter().sum::<f64>() / rate;
-    let target_at = |t: f64| -> f64 {
-        let s = ((t - 1.0).max(0.0)) * rate;
-        if s < legs[0] {
-            s
-        } else if s < legs[0] + legs[1] {
-            hi - (s - legs[0])
-        } else {
-            (lo + (s - legs[0] - legs[1])).min(0.0)
-        }
-    };
-    let steps = (total / dt).ceil() as usize;
-    let every = ((0.05 / dt).round() as usize).max(1);
-    let mut out = Joint4Sweep {
-        t: Vec::new(),
-        t4: Vec::new(),
-        theory: Vec::new(),
-        measured: Vec::new(),
-    };
-    for k in 0..steps {
-        let t = k as f64 * dt;
-        let mut q = Joints::zeros();
-        q[3] = target_at(t);
-        world.set_target(Side::Right, &q);
-        world.set_target(Side::Left, &Joints::zeros());
-        world.step();
-        if k % every == 0 && t >= 0.5 {
-            let qm = world.joint_angles(Side::Right);
-            let reading = world.read_torques(Side::Right);
-            out.t.push(t);
-            out.t4.push(qm[3]);
-            out.theory.push(gravity_torques(&model, &qm)?[3]);
-            out.measured.push(reading[3]);
-        }
-    }
-    Ok(out)
+        sensor_noise: cfg.sensor_noise,
+        rate: cfg.sweep_rate,
+    })?)
 }
 
 /// The three slave modes on the same disturbance (Fig 11 and the
@@ -510,7 +420,7 @@ pub fn joint4_sweep(cfg: &FiguresConfig) -> Result<Joint4Sweep, SimError> {
 ///
 /// # Errors
 /// Those of [`simulate_transfer`].
-pub fn mode_runs(cfg: &FiguresConfig) -> Result<Vec<(SlaveMode, TransferOutcome)>, SimError> {
+pub fn mode_runs(cfg: &FiguresConfig) -> Result<Vec<(SlaveMode, TransferOutcome)>, ToolError> {
     [
         SlaveMode::Secant,
         SlaveMode::OpenLoop,
@@ -572,15 +482,15 @@ pub fn transfer_rows(out: &TransferOutcome) -> Vec<TransferRow> {
         .collect()
 }
 
-pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SimError + '_ {
-    move |source| SimError::Io {
+pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ToolError + '_ {
+    move |source| ToolError::Io {
         path: path.to_path_buf(),
         source,
     }
 }
 
-fn plot_err(path: &Path, e: impl std::fmt::Display) -> SimError {
-    SimError::Io {
+fn plot_err(path: &Path, e: impl std::fmt::Display) -> ToolError {
+    ToolError::Io {
         path: path.to_path_buf(),
         source: std::io::Error::other(e.to_string()),
     }
@@ -590,7 +500,7 @@ pub(crate) fn write_csv(
     path: &Path,
     header: &str,
     rows: impl Iterator<Item = String>,
-) -> Result<(), SimError> {
+) -> Result<(), ToolError> {
     let mut f = std::io::BufWriter::new(fs::File::create(path).map_err(io_err(path))?);
     writeln!(f, "{header}").map_err(io_err(path))?;
     for r in rows {
@@ -806,7 +716,7 @@ pub(crate) fn svg(
     path: &Path,
     size: (u32, u32),
     draw: impl FnOnce(&Panel<'_>) -> Result<(), Box<dyn std::error::Error>>,
-) -> Result<(), SimError> {
+) -> Result<(), ToolError> {
     {
         let root = SVGBackend::new(path, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| plot_err(path, e))?;
@@ -826,7 +736,7 @@ fn in_robot_frame(p: &Vec3, side: Side, separation: f64) -> Vec3 {
     }
 }
 
-fn fig3(cfg: &FiguresConfig, sep: f64) -> Result<FigureReport, SimError> {
+fn fig3(cfg: &FiguresConfig, sep: f64) -> Result<FigureReport, ToolError> {
     let ws = workspace(cfg.workspace_samples, cfg.seed);
     let csv = cfg.out.join("fig3_workspace.csv");
     let rows = ws
@@ -870,7 +780,7 @@ fn fig3(cfg: &FiguresConfig, sep: f64) -> Result<FigureReport, SimError> {
         }),
     )?;
     let path = cfg.out.join("fig3_workspace.svg");
-    let table_top = crate::config::Layout::default().table_top;
+    let table_top = melarm_sim::Layout::default().table_top;
     let region = |s: &WorkspaceSlice, colour: RGBColor, label: &'static str| {
         let fill: Vec<(f64, f64)> = s.fill_rects().into_iter().flatten().collect();
         let outline: Vec<(f64, f64)> = s.outline().into_iter().flatten().collect();
@@ -974,7 +884,7 @@ fn elbow_case_text(c: &ElbowCase) -> String {
     }
 }
 
-fn fig5(cfg: &FiguresConfig) -> Result<FigureReport, SimError> {
+fn fig5(cfg: &FiguresConfig) -> Result<FigureReport, ToolError> {
     let cases = lowest_elbow_cases(&FIG5_WRISTS)?;
     let csv = cfg.out.join("fig5_lowest_elbow.csv");
     let mut rows = Vec::new();
@@ -1111,7 +1021,7 @@ fn fig5(cfg: &FiguresConfig) -> Result<FigureReport, SimError> {
     })
 }
 
-fn fig8(cfg: &FiguresConfig) -> Result<FigureReport, SimError> {
+fn fig8(cfg: &FiguresConfig) -> Result<FigureReport, ToolError> {
     let s = joint4_sweep(cfg)?;
     let csv = cfg.out.join("fig8_joint4_sensor.csv");
     write_csv(
@@ -1167,7 +1077,7 @@ fn mode_name(m: SlaveMode) -> &'static str {
     m.name()
 }
 
-fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError> {
+fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, ToolError> {
     let runs = mode_runs(cfg)?;
     let rows: Vec<(SlaveMode, Vec<TransferRow>)> =
         runs.iter().map(|(m, o)| (*m, transfer_rows(o))).collect();
@@ -1312,11 +1222,11 @@ fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError
 /// Writes every figure into `cfg.out` and returns one report per figure.
 ///
 /// # Errors
-/// [`SimError::Io`] when a file cannot be written; the errors of the data
+/// [`ToolError::Io`] when a file cannot be written; the errors of the data
 /// functions.
-pub fn write_figures(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError> {
+pub fn write_figures(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, ToolError> {
     fs::create_dir_all(&cfg.out).map_err(io_err(&cfg.out))?;
-    let sep = crate::config::Layout::default().shoulder_separation;
+    let sep = melarm_sim::Layout::default().shoulder_separation;
     let mut reports = vec![fig3(cfg, sep)?, fig5(cfg)?, fig8(cfg)?];
     reports.extend(fig11_and_internal(cfg)?);
     Ok(reports)
@@ -1325,8 +1235,8 @@ pub fn write_figures(cfg: &FiguresConfig) -> Result<Vec<FigureReport>, SimError>
 /// FK of a Fig 3 sample's angles (t5..t7 = 0): its wrist point.
 ///
 /// # Errors
-/// [`SimError::Core`] for non-finite angles.
-pub fn wrist_of(side: Side, q: &[f64; 4]) -> Result<Vec3, SimError> {
+/// [`ToolError::Core`] for non-finite angles.
+pub fn wrist_of(side: Side, q: &[f64; 4]) -> Result<Vec3, ToolError> {
     let arm: Arm = sim_arm_model(side);
     let j = Joints::from([q[0], q[1], q[2], q[3], 0.0, 0.0, 0.0]);
     Ok(fk(&arm, &j)?.wrist)

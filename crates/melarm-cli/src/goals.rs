@@ -19,11 +19,12 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use crate::config::{Layout, TransferConfig};
-use crate::error::SimError;
+use crate::error::ToolError;
 use crate::figures::{Panel, io_err, svg, tick, write_csv};
-use crate::plan::check_goal;
 use melarm_core::Short;
+use melarm_sim::SimError;
+use melarm_sim::check_goal;
+use melarm_sim::{Layout, TransferConfig};
 
 /// Largest number of grid points [`goal_map`] accepts.
 pub const MAX_GOAL_CELLS: usize = 200_000;
@@ -117,8 +118,8 @@ impl GoalVerdict {
     ///
     /// # Errors
     /// The errors that are not a refusal of the goal itself
-    /// ([`SimError::InvalidParameter`], I/O, internal), unchanged.
-    pub fn from_check(result: Result<(), SimError>) -> Result<GoalVerdict, SimError> {
+    /// ([`SimError::InvalidParameter`], internal), unchanged.
+    pub fn from_check(result: Result<(), SimError>) -> Result<GoalVerdict, ToolError> {
         use melarm_core::Error as E;
         Ok(match result {
             Ok(()) => GoalVerdict::Accepted,
@@ -142,7 +143,7 @@ impl GoalVerdict {
             Err(SimError::SearchOutOfStroke { arm, .. }) => {
                 GoalVerdict::StartUnreachable { arm, joint: None }
             }
-            Err(e) => return Err(e),
+            Err(e) => return Err(e.into()),
         })
     }
 
@@ -313,21 +314,21 @@ impl GoalMap {
 
 /// The grid values `low, low + step, ...` up to `high` (inclusive, to
 /// within a millionth of a step).
-fn grid(name: &'static str, r: [f64; 2], step: f64) -> Result<Vec<f64>, SimError> {
+fn grid(name: &'static str, r: [f64; 2], step: f64) -> Result<Vec<f64>, ToolError> {
     if !(r[0].is_finite() && r[1].is_finite() && r[1] >= r[0]) {
-        return Err(SimError::InvalidParameter {
+        return Err(ToolError::Sim(SimError::InvalidParameter {
             name,
             value: if r[0].is_finite() { r[1] } else { r[0] },
             reason: "the range must be finite, low <= high",
-        });
+        }));
     }
     let n = ((r[1] - r[0]) / step + 1e-6).floor() as usize + 1;
     if n > MAX_GOAL_CELLS {
-        return Err(SimError::InvalidParameter {
+        return Err(ToolError::Sim(SimError::InvalidParameter {
             name: "step",
             value: step,
             reason: "gives more than 200,000 grid goals",
-        });
+        }));
     }
     Ok((0..n)
         .map(|i| ((r[0] + i as f64 * step) * 1e9).round() / 1e9)
@@ -343,17 +344,17 @@ fn grid(name: &'static str, r: [f64; 2], step: f64) -> Result<Vec<f64>, SimError
 /// 2,448 goals takes about 0.1 s in a release build.
 ///
 /// # Errors
-/// [`SimError::InvalidParameter`] for a step that is not finite and
+/// [`ToolError::InvalidParameter`] for a step that is not finite and
 /// positive, a range that is not finite or has low > high, a grid of more
 /// than [`MAX_GOAL_CELLS`] goals, or an invalid `cfg.transfer`.
-pub fn goal_map(cfg: &GoalMapConfig) -> Result<GoalMap, SimError> {
+pub fn goal_map(cfg: &GoalMapConfig) -> Result<GoalMap, ToolError> {
     let step = cfg.step;
     if !(step.is_finite() && step > 0.0) {
-        return Err(SimError::InvalidParameter {
+        return Err(ToolError::Sim(SimError::InvalidParameter {
             name: "step",
             value: step,
             reason: "must be finite and positive",
-        });
+        }));
     }
     cfg.transfer.validate()?;
     let layout = cfg.transfer.layout;
@@ -365,11 +366,11 @@ pub fn goal_map(cfg: &GoalMapConfig) -> Result<GoalMap, SimError> {
     );
     let n = xs.len() * ys.len() * zs.len();
     if n > MAX_GOAL_CELLS {
-        return Err(SimError::InvalidParameter {
+        return Err(ToolError::Sim(SimError::InvalidParameter {
             name: "step",
             value: step,
             reason: "gives more than 200,000 grid goals",
-        });
+        }));
     }
     let mut cells = Vec::with_capacity(n);
     let mut tc = cfg.transfer;
@@ -426,8 +427,8 @@ fn cell_colour(v: &GoalVerdict) -> RGBColor {
 /// paths (SVG first).
 ///
 /// # Errors
-/// [`SimError::Io`] when a file cannot be written.
-pub fn write_goal_map(map: &GoalMap, out: &Path) -> Result<Vec<PathBuf>, SimError> {
+/// [`ToolError::Io`] when a file cannot be written.
+pub fn write_goal_map(map: &GoalMap, out: &Path) -> Result<Vec<PathBuf>, ToolError> {
     fs::create_dir_all(out).map_err(io_err(out))?;
     let csv = out.join("goals.csv");
     write_csv(
@@ -458,7 +459,7 @@ type DrawResult = Result<(), Box<dyn std::error::Error>>;
 /// carries the branch-jump dot, and the text.
 type LegendEntry = (RGBColor, f64, bool, String);
 
-fn draw_goal_map(map: &GoalMap, path: &Path) -> Result<(), SimError> {
+fn draw_goal_map(map: &GoalMap, path: &Path) -> Result<(), ToolError> {
     let cols = 4usize;
     let rows = map.zs.len().div_ceil(cols).max(1);
     let (pw, ph) = (300u32, 330u32);

@@ -1,8 +1,9 @@
 //! `melarm goals`: the map of accepted box goals agrees with `check_goal`
 //! cell by cell, and its files say what it found.
 
-use melarm_sim::goals::{GoalMapConfig, GoalVerdict, goal_map, write_goal_map};
-use melarm_sim::{SimError, TransferConfig, check_goal, cli_main};
+use melarm_cli::cli_main;
+use melarm_cli::goals::{GoalMapConfig, GoalVerdict, goal_map, write_goal_map};
+use melarm_sim::{SimError, TransferConfig, check_goal};
 
 fn tmp(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("melarm-goals-{name}-{}", std::process::id()));
@@ -103,7 +104,12 @@ fn bad_grids_are_refused() {
             ..GoalMapConfig::default()
         };
         assert!(
-            matches!(goal_map(&cfg), Err(SimError::InvalidParameter { .. })),
+            matches!(
+                goal_map(&cfg),
+                Err(melarm_cli::ToolError::Sim(
+                    SimError::InvalidParameter { .. }
+                ))
+            ),
             "step {step}"
         );
     }
@@ -113,7 +119,10 @@ fn bad_grids_are_refused() {
     };
     assert!(matches!(
         goal_map(&cfg),
-        Err(SimError::InvalidParameter { name: "x", .. })
+        Err(melarm_cli::ToolError::Sim(SimError::InvalidParameter {
+            name: "x",
+            ..
+        }))
     ));
 }
 

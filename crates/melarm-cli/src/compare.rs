@@ -85,11 +85,12 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use serde::Serialize;
 
-use crate::config::{SlaveMode, TransferConfig};
-use crate::error::SimError;
+use crate::error::ToolError;
 use crate::figures::{Panel, io_err, svg, tick, write_csv};
-use crate::summary::TransferSummary;
-use crate::transfer::Transfer;
+use melarm_sim::SimError;
+use melarm_sim::Transfer;
+use melarm_sim::TransferSummary;
+use melarm_sim::{SlaveMode, TransferConfig};
 
 /// Default calibration error of [`CompareOptions::base`], metres.
 pub const DEFAULT_CALIBRATION_ERROR: f64 = 0.005;
@@ -375,19 +376,19 @@ pub fn sweep_factors(n: usize, octaves: f64) -> Vec<f64> {
         .collect()
 }
 
-fn invalid(name: &'static str, value: f64, reason: &'static str) -> SimError {
-    SimError::InvalidParameter {
+fn invalid(name: &'static str, value: f64, reason: &'static str) -> ToolError {
+    ToolError::Sim(SimError::InvalidParameter {
         name,
         value,
         reason,
-    }
+    })
 }
 
 impl CompareOptions {
     /// Checks the options (and [`TransferConfig::validate`] on the base).
     ///
     /// # Errors
-    /// [`SimError::InvalidParameter`] naming the first offending option:
+    /// [`ToolError::InvalidParameter`] naming the first offending option:
     /// `seeds`, `tuning_seeds`, `sweep` (each from 1, at most
     /// [`MAX_SEEDS`] seeds and [`MAX_SWEEP_POINTS`] points),
     /// `sweep_octaves` (0 to [`MAX_SWEEP_OCTAVES`]), `first_seed` (below
@@ -395,7 +396,7 @@ impl CompareOptions {
     /// (above [`MAX_THREADS`]), `laws` (empty, `user`, or a law twice), or
     /// the base configuration's own parameter (`calibration_error`,
     /// `sensors.torque_noise`, `box_mass`, ...).
-    pub fn validate(&self) -> Result<(), SimError> {
+    pub fn validate(&self) -> Result<(), ToolError> {
         for (name, v, max) in [
             ("seeds", self.seeds, MAX_SEEDS),
             ("tuning_seeds", self.tuning_seeds, MAX_SEEDS),
@@ -454,7 +455,7 @@ impl CompareOptions {
                 return Err(invalid("laws", k as f64, "names a law twice"));
             }
         }
-        self.base.validate()
+        Ok(self.base.validate()?)
     }
 }
 
@@ -546,7 +547,7 @@ fn run_one(base: &TransferConfig, job: &Job) -> RunRecord {
         }
         Err(e) => {
             r.failure = Some(
-                if e.exit_code() == 2 {
+                if crate::error::sim_exit_code(&e) == 2 {
                     "refused"
                 } else {
                     "error"
@@ -627,11 +628,11 @@ fn select(points: &[SweepPoint]) -> usize {
 /// [`write_compare`].
 ///
 /// # Errors
-/// [`SimError::InvalidParameter`] for invalid options
+/// [`ToolError::InvalidParameter`] for invalid options
 /// ([`CompareOptions::validate`]), before anything runs. A transfer that
 /// fails or is refused on a seed is not an error: it is a [`RunRecord`]
 /// with `success: false`.
-pub fn compare(opts: &CompareOptions) -> Result<CompareReport, SimError> {
+pub fn compare(opts: &CompareOptions) -> Result<CompareReport, ToolError> {
     opts.validate()?;
     let wall = Instant::now();
     let factors = sweep_factors(opts.sweep, opts.sweep_octaves);
@@ -833,16 +834,16 @@ fn format_factor(f: f64) -> String {
 /// Writes `runs` as CSV to `path`, with [`RUNS_CSV_HEADER`].
 ///
 /// # Errors
-/// [`SimError::Io`] when the file cannot be written.
-pub fn write_runs_csv(runs: &[RunRecord], path: &Path) -> Result<(), SimError> {
+/// [`ToolError::Io`] when the file cannot be written.
+pub fn write_runs_csv(runs: &[RunRecord], path: &Path) -> Result<(), ToolError> {
     write_csv(path, RUNS_CSV_HEADER, runs.iter().map(RunRecord::csv_row))
 }
 
 /// Writes the report (without the run lists) as pretty JSON to `path`.
 ///
 /// # Errors
-/// [`SimError::Io`] or [`SimError::Json`].
-pub fn write_compare_json(report: &CompareReport, path: &Path) -> Result<(), SimError> {
+/// [`ToolError::Io`] or [`ToolError::Json`].
+pub fn write_compare_json(report: &CompareReport, path: &Path) -> Result<(), ToolError> {
     let text = serde_json::to_string_pretty(report)?;
     std::fs::write(path, text + "\n").map_err(io_err(path))
 }
@@ -852,9 +853,9 @@ pub fn write_compare_json(report: &CompareReport, path: &Path) -> Result<(), Sim
 /// their paths in that order.
 ///
 /// # Errors
-/// [`SimError::Io`] when a directory or file cannot be written;
-/// [`SimError::Json`].
-pub fn write_compare(report: &CompareReport, out: &Path) -> Result<Vec<PathBuf>, SimError> {
+/// [`ToolError::Io`] when a directory or file cannot be written;
+/// [`ToolError::Json`].
+pub fn write_compare(report: &CompareReport, out: &Path) -> Result<Vec<PathBuf>, ToolError> {
     std::fs::create_dir_all(out).map_err(io_err(out))?;
     let files = [
         out.join("compare.csv"),
@@ -889,8 +890,8 @@ type DrawResult = Result<(), Box<dyn std::error::Error>>;
 /// crossed. Text stays SVG text.
 ///
 /// # Errors
-/// [`SimError::Io`] when the file cannot be written.
-pub fn write_compare_svg(report: &CompareReport, path: &Path) -> Result<(), SimError> {
+/// [`ToolError::Io`] when the file cannot be written.
+pub fn write_compare_svg(report: &CompareReport, path: &Path) -> Result<(), ToolError> {
     svg(path, (1100, 600), |root| {
         let (a, b) = root.split_horizontally(550);
         draw_held_out(&a, report)?;

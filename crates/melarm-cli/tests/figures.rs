@@ -1,10 +1,10 @@
 //! `melarm figures`: the figure data are checked, not just produced.
 
-use melarm_core::{Side, Swivel, Vec3, ik_wrist, within_limits};
-use melarm_sim::figures::{
+use melarm_cli::figures::{
     FIG5_WRISTS, FiguresConfig, joint4_sweep, lowest_elbow_cases, mode_runs, transfer_rows,
     workspace, workspace_slices, wrist_of, write_figures,
 };
+use melarm_core::{Side, Swivel, Vec3, ik_wrist, within_limits};
 use melarm_sim::sim_arm_model;
 
 #[test]
@@ -149,7 +149,7 @@ fn fig11_force_shrinks_under_secant_and_secant_beats_open_loop() {
     );
     let r = transfer_rows(&runs[0].1);
     let n = r.len() / 4;
-    let mean = |s: &[melarm_sim::figures::TransferRow]| {
+    let mean = |s: &[melarm_cli::figures::TransferRow]| {
         s.iter().map(|x| x.force.norm()).sum::<f64>() / s.len() as f64
     };
     let (first, last) = (mean(&r[..n]), mean(&r[r.len() - n..]));

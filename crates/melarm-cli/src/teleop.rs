@@ -15,9 +15,9 @@ use std::io::BufRead;
 use melarm_core::{Mat3, Vec3};
 use serde::Deserialize;
 
-use crate::error::SimError;
-use crate::phase::Phase;
-use crate::transfer::{Status, Transfer};
+use crate::error::ToolError;
+use melarm_sim::Phase;
+use melarm_sim::{Status, Transfer};
 
 /// One streamed target.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -134,8 +134,8 @@ pub(crate) fn drive<R: BufRead>(
     transfer: &mut Transfer,
     reader: &mut TargetReader<R>,
     mut next: Option<(usize, TargetLine)>,
-    after_step: &mut dyn FnMut(&Transfer) -> Result<(), SimError>,
-) -> Result<TeleopEnd, SimError> {
+    after_step: &mut dyn FnMut(&Transfer) -> Result<(), ToolError>,
+) -> Result<TeleopEnd, ToolError> {
     transfer.use_stream();
     loop {
         if let Some(g) = transfer.grip_time()

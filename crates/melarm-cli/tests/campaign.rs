@@ -3,7 +3,7 @@
 //! run that replays alone through `melarm transfer`.
 use std::path::{Path, PathBuf};
 
-use melarm_sim::campaign::RunResult;
+use melarm_cli::campaign::RunResult;
 
 mod common;
 use common::run_bin as melarm;

@@ -46,10 +46,11 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Uniform};
 use serde::{Deserialize, Serialize};
 
-use crate::config::TransferConfig;
-use crate::error::SimError;
+use crate::error::ToolError;
 use crate::figures::io_err;
-use crate::transfer::simulate_transfer;
+use melarm_sim::SimError;
+use melarm_sim::TransferConfig;
+use melarm_sim::simulate_transfer;
 
 /// What a parameter holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -158,14 +159,14 @@ pub struct CampaignSpec {
     pub seeds: Vec<u64>,
 }
 
-fn spec_err(key: impl Into<String>, reason: impl Into<String>) -> SimError {
-    SimError::CampaignSpec {
+fn spec_err(key: impl Into<String>, reason: impl Into<String>) -> ToolError {
+    ToolError::CampaignSpec {
         key: key.into(),
         reason: reason.into(),
     }
 }
 
-fn kind_of(key: &str, name: &str) -> Result<(Kind, &'static str), SimError> {
+fn kind_of(key: &str, name: &str) -> Result<(Kind, &'static str), ToolError> {
     PARAMS
         .iter()
         .find(|p| p.0 == name)
@@ -182,13 +183,13 @@ fn kind_of(key: &str, name: &str) -> Result<(Kind, &'static str), SimError> {
 }
 
 /// A finite number, or an error naming `key`.
-fn number(key: &str, v: &serde_json::Value) -> Result<f64, SimError> {
+fn number(key: &str, v: &serde_json::Value) -> Result<f64, ToolError> {
     v.as_f64()
         .filter(|x| x.is_finite())
         .ok_or_else(|| spec_err(key, format!("must be a finite number, got {v}")))
 }
 
-fn parse_value(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Value, SimError> {
+fn parse_value(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Value, ToolError> {
     match kind {
         Kind::Law => match v.as_str() {
             Some(s) if LAWS.contains(&s) => Ok(Value::Text(s.to_string())),
@@ -217,7 +218,7 @@ fn parse_value(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Value, Si
 }
 
 /// A finite number at least 0 (above 0 when `positive`).
-fn bounded(key: &str, positive: bool, v: &serde_json::Value) -> Result<f64, SimError> {
+fn bounded(key: &str, positive: bool, v: &serde_json::Value) -> Result<f64, ToolError> {
     let x = number(key, v)?;
     if x < 0.0 || (positive && x == 0.0) {
         let what = if positive { "above 0" } else { "at least 0" };
@@ -229,7 +230,7 @@ fn bounded(key: &str, positive: bool, v: &serde_json::Value) -> Result<f64, SimE
 fn table<'a>(
     key: &str,
     v: &'a serde_json::Value,
-) -> Result<&'a serde_json::Map<String, serde_json::Value>, SimError> {
+) -> Result<&'a serde_json::Map<String, serde_json::Value>, ToolError> {
     v.as_object()
         .ok_or_else(|| spec_err(key, format!("must be a table of parameters, got {v}")))
 }
@@ -238,9 +239,9 @@ impl CampaignSpec {
     /// Reads a spec file: TOML for `.toml`, JSON for `.json`.
     ///
     /// # Errors
-    /// [`SimError::Io`] when it cannot be read, [`SimError::CampaignSpec`]
+    /// [`ToolError::Io`] when it cannot be read, [`ToolError::CampaignSpec`]
     /// for another extension or a malformed spec.
-    pub fn from_path(path: &Path) -> Result<CampaignSpec, SimError> {
+    pub fn from_path(path: &Path) -> Result<CampaignSpec, ToolError> {
         let text = std::fs::read_to_string(path).map_err(io_err(path))?;
         match path.extension().and_then(|e| e.to_str()) {
             Some("toml") => CampaignSpec::from_toml(&text),
@@ -255,8 +256,8 @@ impl CampaignSpec {
     /// Parses a JSON spec.
     ///
     /// # Errors
-    /// [`SimError::CampaignSpec`] naming the first bad key.
-    pub fn from_json(text: &str) -> Result<CampaignSpec, SimError> {
+    /// [`ToolError::CampaignSpec`] naming the first bad key.
+    pub fn from_json(text: &str) -> Result<CampaignSpec, ToolError> {
         let v: serde_json::Value =
             serde_json::from_str(text).map_err(|e| spec_err("file", format!("not JSON: {e}")))?;
         CampaignSpec::from_value(&v)
@@ -265,8 +266,8 @@ impl CampaignSpec {
     /// Parses a TOML spec.
     ///
     /// # Errors
-    /// [`SimError::CampaignSpec`] naming the first bad key.
-    pub fn from_toml(text: &str) -> Result<CampaignSpec, SimError> {
+    /// [`ToolError::CampaignSpec`] naming the first bad key.
+    pub fn from_toml(text: &str) -> Result<CampaignSpec, ToolError> {
         let v: serde_json::Value = toml::from_str(text)
             .map_err(|e| spec_err("file", format!("not TOML: {}", e.message())))?;
         CampaignSpec::from_value(&v)
@@ -276,12 +277,12 @@ impl CampaignSpec {
     /// dict all become).
     ///
     /// # Errors
-    /// [`SimError::CampaignSpec`] naming the first bad key: an unknown key
+    /// [`ToolError::CampaignSpec`] naming the first bad key: an unknown key
     /// or parameter, a value of the wrong type or out of its domain, an
     /// empty grid or grid list, a repeated grid value, a parameter set
     /// twice, seeds that are not a positive count or a list of distinct
     /// seeds.
-    pub fn from_value(v: &serde_json::Value) -> Result<CampaignSpec, SimError> {
+    pub fn from_value(v: &serde_json::Value) -> Result<CampaignSpec, ToolError> {
         let top = v
             .as_object()
             .ok_or_else(|| spec_err("spec", "must be a table with base, grid, random, seeds"))?;
@@ -371,17 +372,17 @@ impl CampaignSpec {
     /// Every run, in index order, each checked.
     ///
     /// # Errors
-    /// [`SimError::CampaignSpec`] naming the key that makes a run invalid.
-    pub fn runs(&self) -> Result<Vec<Run>, SimError> {
+    /// [`ToolError::CampaignSpec`] naming the key that makes a run invalid.
+    pub fn runs(&self) -> Result<Vec<Run>, ToolError> {
         (0..self.len()).map(|i| self.run(i)).collect()
     }
 
     /// Run `index` (see the module docs for the order), checked.
     ///
     /// # Errors
-    /// [`SimError::CampaignSpec`] for an index past the end or a run that
+    /// [`ToolError::CampaignSpec`] for an index past the end or a run that
     /// `melarm transfer` would refuse as invalid.
-    pub fn run(&self, index: usize) -> Result<Run, SimError> {
+    pub fn run(&self, index: usize) -> Result<Run, ToolError> {
         if index >= self.len() {
             return Err(spec_err(
                 "index",
@@ -417,14 +418,14 @@ impl CampaignSpec {
             args,
         };
         let cfg = run.config().map_err(|e| self.blame(&run, e))?;
-        cfg.validate().map_err(|e| self.blame(&run, e))?;
+        cfg.validate().map_err(|e| self.blame(&run, e.into()))?;
         Ok(run)
     }
 
     /// An invalid run's error, as the spec key that set the value.
-    fn blame(&self, run: &Run, e: SimError) -> SimError {
+    fn blame(&self, run: &Run, e: ToolError) -> ToolError {
         let param = match &e {
-            SimError::InvalidParameter { name, .. } => config_param(name),
+            ToolError::Sim(SimError::InvalidParameter { name, .. }) => config_param(name),
             _ => None,
         };
         let key = match param {
@@ -438,7 +439,7 @@ impl CampaignSpec {
 }
 
 /// A grid list: values of `kind`, at least one, none twice.
-fn parse_list(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Vec<Value>, SimError> {
+fn parse_list(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Vec<Value>, ToolError> {
     let list = v
         .as_array()
         .ok_or_else(|| spec_err(key, format!("must be a list of values, got {v}")))?;
@@ -457,7 +458,7 @@ fn parse_list(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Vec<Value>
 }
 
 /// `{ uniform = [low, high] }` of a number parameter, `low <= high`.
-fn parse_uniform(key: &str, kind: Kind, v: &serde_json::Value) -> Result<[f64; 2], SimError> {
+fn parse_uniform(key: &str, kind: Kind, v: &serde_json::Value) -> Result<[f64; 2], ToolError> {
     let Kind::Number { positive } = kind else {
         return Err(spec_err(key, "only numbers can be drawn"));
     };
@@ -476,7 +477,7 @@ fn parse_uniform(key: &str, kind: Kind, v: &serde_json::Value) -> Result<[f64; 2
     Ok(lh)
 }
 
-fn parse_seeds(s: &serde_json::Value) -> Result<Vec<u64>, SimError> {
+fn parse_seeds(s: &serde_json::Value) -> Result<Vec<u64>, ToolError> {
     if let Some(n) = s.as_u64() {
         if n == 0 || n > 100_000_000 {
             return Err(spec_err(
@@ -564,14 +565,14 @@ impl Run {
     ///
     /// # Errors
     /// As `melarm transfer` refuses its arguments.
-    pub fn config(&self) -> Result<TransferConfig, SimError> {
+    pub fn config(&self) -> Result<TransferConfig, ToolError> {
         crate::cli::transfer_config(&self.args)
     }
 
     /// Runs it: the line of `runs.jsonl`.
     pub fn execute(&self) -> RunResult {
         let start = std::time::Instant::now();
-        let outcome = self.config().and_then(|cfg| simulate_transfer(&cfg));
+        let outcome = self.config().and_then(|cfg| Ok(simulate_transfer(&cfg)?));
         let (summary, error) = match outcome {
             Ok(o) => match serde_json::to_value(&o.summary) {
                 Ok(mut v) => {
@@ -661,9 +662,9 @@ impl CampaignDir {
     /// `runs.jsonl` that a kill cut short.
     ///
     /// # Errors
-    /// [`SimError::CampaignSpec`] (key `out`) when `dir` holds another
-    /// campaign; [`SimError::Io`].
-    pub fn open(dir: &Path, spec: &CampaignSpec) -> Result<CampaignDir, SimError> {
+    /// [`ToolError::CampaignSpec`] (key `out`) when `dir` holds another
+    /// campaign; [`ToolError::Io`].
+    pub fn open(dir: &Path, spec: &CampaignSpec) -> Result<CampaignDir, ToolError> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let spec_path = dir.join("spec.json");
         let text = spec.to_json() + "\n";
@@ -696,7 +697,7 @@ impl CampaignDir {
 
     /// A kill while a line was written leaves it without its newline:
     /// cut it off, so that the run is done again.
-    fn drop_torn_line(&self) -> Result<(), SimError> {
+    fn drop_torn_line(&self) -> Result<(), ToolError> {
         let path = self.runs_path();
         let Ok(bytes) = std::fs::read(&path) else {
             return Ok(());
@@ -715,9 +716,9 @@ impl CampaignDir {
     /// The results in `runs.jsonl`, in file order.
     ///
     /// # Errors
-    /// [`SimError::Io`]; [`SimError::CampaignSpec`] (key `runs.jsonl`) for
+    /// [`ToolError::Io`]; [`ToolError::CampaignSpec`] (key `runs.jsonl`) for
     /// a line that is not a result.
-    pub fn results(&self) -> Result<Vec<RunResult>, SimError> {
+    pub fn results(&self) -> Result<Vec<RunResult>, ToolError> {
         let path = self.runs_path();
         let Ok(f) = File::open(&path) else {
             return Ok(Vec::new());
@@ -740,7 +741,7 @@ impl CampaignDir {
     ///
     /// # Errors
     /// As [`CampaignDir::results`] and [`CampaignSpec::runs`].
-    pub fn pending(&self, spec: &CampaignSpec) -> Result<Vec<Run>, SimError> {
+    pub fn pending(&self, spec: &CampaignSpec) -> Result<Vec<Run>, ToolError> {
         let done: HashSet<String> = self.results()?.into_iter().map(|r| r.id).collect();
         Ok(spec
             .runs()?
@@ -752,8 +753,8 @@ impl CampaignDir {
     /// Appends result lines and flushes them to the file.
     ///
     /// # Errors
-    /// [`SimError::Io`].
-    pub fn append(&self, lines: &[String]) -> Result<(), SimError> {
+    /// [`ToolError::Io`].
+    pub fn append(&self, lines: &[String]) -> Result<(), ToolError> {
         let path = self.runs_path();
         let mut f = OpenOptions::new()
             .create(true)
@@ -772,8 +773,8 @@ impl CampaignDir {
     /// Writes `report.csv` and `campaign.svg` from `runs.jsonl`.
     ///
     /// # Errors
-    /// [`SimError::Io`], and as [`CampaignDir::results`].
-    pub fn write_report(&self, spec: &CampaignSpec) -> Result<Vec<ReportRow>, SimError> {
+    /// [`ToolError::Io`], and as [`CampaignDir::results`].
+    pub fn write_report(&self, spec: &CampaignSpec) -> Result<Vec<ReportRow>, ToolError> {
         let rows = report(spec, &self.results()?);
         let csv = self.dir.join("report.csv");
         let mut text = String::from(ReportRow::HEADER);
@@ -819,7 +820,7 @@ pub fn run_campaign(
     spec: &CampaignSpec,
     out: &Path,
     opts: CampaignOptions,
-) -> Result<CampaignOutcome, SimError> {
+) -> Result<CampaignOutcome, ToolError> {
     run_campaign_until(spec, out, opts, &AtomicBool::new(false))
 }
 
@@ -833,7 +834,7 @@ pub fn run_campaign_until(
     out: &Path,
     opts: CampaignOptions,
     stop: &AtomicBool,
-) -> Result<CampaignOutcome, SimError> {
+) -> Result<CampaignOutcome, ToolError> {
     let dir = CampaignDir::open(out, spec)?;
     let pending = dir.pending(spec)?;
     let total = spec.len();
@@ -1086,9 +1087,9 @@ random = { box_mass = { uniform = [5.0, 15.0] } }
 seeds  = 3
 "#;
 
-    fn key_of(e: SimError) -> String {
+    fn key_of(e: ToolError) -> String {
         match e {
-            SimError::CampaignSpec { key, .. } => key,
+            ToolError::CampaignSpec { key, .. } => key,
             other => panic!("not a spec error: {other}"),
         }
     }

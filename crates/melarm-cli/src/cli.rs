@@ -16,13 +16,14 @@ use melarm_core::{
 };
 use serde::Serialize;
 
-use crate::config::{SlaveMode, TransferConfig};
-use crate::error::SimError;
+use crate::error::ToolError;
 use crate::figures::io_err;
-use crate::log::LogRow;
-use crate::summary::{FailureReason, TransferOutcome, TransferSummary};
 use crate::teleop::{TargetReader, TeleopEnd, drive};
-use crate::transfer::Transfer;
+use melarm_sim::LogRow;
+use melarm_sim::SimError;
+use melarm_sim::Transfer;
+use melarm_sim::{FailureReason, TransferOutcome, TransferSummary};
+use melarm_sim::{SlaveMode, TransferConfig};
 
 #[derive(Debug, Parser)]
 #[command(
@@ -289,7 +290,7 @@ struct DisturbanceArgs {
 
 impl DisturbanceArgs {
     fn apply(&self, cfg: &mut TransferConfig) {
-        crate::config::Disturbances {
+        melarm_sim::Disturbances {
             ideal: self.ideal,
             calibration_error: self.calibration_error,
             sensor_noise: self.sensor_noise,
@@ -450,11 +451,11 @@ pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
         Ok(code) => code,
         Err(e) => {
             match &e {
-                SimError::InvalidParameter {
+                ToolError::Sim(SimError::InvalidParameter {
                     name,
                     value,
                     reason,
-                } => eprintln!(
+                }) => eprintln!(
                     "melarm: invalid value {} for {}: {reason}",
                     Short(*value),
                     cli_parameter_name(name)
@@ -486,21 +487,21 @@ fn cli_parameter_name(name: &str) -> &str {
 
 /// `--plan-margin` in degrees as the configuration's radians, refused
 /// (naming the flag, in degrees) outside `[0, 45)`.
-fn plan_margin(deg: f64) -> Result<f64, SimError> {
-    let max = crate::config::MAX_PLAN_MARGIN.to_degrees();
+fn plan_margin(deg: f64) -> Result<f64, ToolError> {
+    let max = melarm_sim::MAX_PLAN_MARGIN.to_degrees();
     if deg.is_finite() && deg >= 0.0 && deg < max {
         Ok(deg.to_radians())
     } else {
-        Err(SimError::InvalidParameter {
+        Err(ToolError::Sim(SimError::InvalidParameter {
             name: "--plan-margin",
             value: deg,
             reason: "must be finite, not negative and below 45 degrees (half the narrowest \
                      Table 1 range)",
-        })
+        }))
     }
 }
 
-fn run_config(a: &RunArgs, duration: f64) -> Result<TransferConfig, SimError> {
+fn run_config(a: &RunArgs, duration: f64) -> Result<TransferConfig, ToolError> {
     let mut cfg = TransferConfig::default();
     a.disturbances.apply(&mut cfg);
     cfg.slave.mode = match a.slave {
@@ -518,8 +519,8 @@ fn run_config(a: &RunArgs, duration: f64) -> Result<TransferConfig, SimError> {
 /// Writes the summary of an outcome as pretty JSON.
 ///
 /// # Errors
-/// [`SimError::Io`] or [`SimError::Json`].
-pub fn write_summary(outcome: &TransferOutcome, path: &Path) -> Result<(), SimError> {
+/// [`ToolError::Io`] or [`ToolError::Json`].
+pub fn write_summary(outcome: &TransferOutcome, path: &Path) -> Result<(), ToolError> {
     let text = serde_json::to_string_pretty(&outcome.summary)?;
     std::fs::write(path, text + "\n").map_err(io_err(path))
 }
@@ -536,7 +537,7 @@ struct LogWriter {
 }
 
 impl LogWriter {
-    fn create(out: &Path, quiet: bool, duration: f64) -> Result<LogWriter, SimError> {
+    fn create(out: &Path, quiet: bool, duration: f64) -> Result<LogWriter, ToolError> {
         std::fs::create_dir_all(out).map_err(io_err(out))?;
         let path = out.join("log.csv");
         let file = File::create(&path).map_err(io_err(&path))?;
@@ -561,7 +562,7 @@ impl LogWriter {
     }
 
     /// Writes the rows the run has made since the last call.
-    fn write_new(&mut self, t: &Transfer) -> Result<(), SimError> {
+    fn write_new(&mut self, t: &Transfer) -> Result<(), ToolError> {
         for row in &t.rows()[self.written..] {
             self.line.clear();
             row.write_csv(&mut self.line);
@@ -583,7 +584,7 @@ impl LogWriter {
         Ok(())
     }
 
-    fn finish(mut self) -> Result<PathBuf, SimError> {
+    fn finish(mut self) -> Result<PathBuf, ToolError> {
         if let Some(b) = &self.bar {
             b.finish_and_clear();
         }
@@ -680,11 +681,11 @@ fn report(
 /// run through it, so that every run replays as that very command.
 ///
 /// # Errors
-/// [`SimError::CampaignSpec`] (key `command`) for arguments the command
+/// [`ToolError::CampaignSpec`] (key `command`) for arguments the command
 /// line refuses, and the errors of the options' checks.
-pub(crate) fn transfer_config(args: &[String]) -> Result<TransferConfig, SimError> {
+pub(crate) fn transfer_config(args: &[String]) -> Result<TransferConfig, ToolError> {
     let argv = ["melarm", "transfer"].map(String::from);
-    let refused = |reason: String| SimError::CampaignSpec {
+    let refused = |reason: String| ToolError::CampaignSpec {
         key: "command".into(),
         reason,
     };
@@ -696,7 +697,7 @@ pub(crate) fn transfer_config(args: &[String]) -> Result<TransferConfig, SimErro
     transfer_args_config(&a)
 }
 
-fn transfer_args_config(a: &TransferArgs) -> Result<TransferConfig, SimError> {
+fn transfer_args_config(a: &TransferArgs) -> Result<TransferConfig, ToolError> {
     let mut cfg = run_config(&a.run, a.duration)?;
     if let Some(g) = a.goal {
         cfg.goal = [g.x, g.y, g.z];
@@ -704,7 +705,7 @@ fn transfer_args_config(a: &TransferArgs) -> Result<TransferConfig, SimError> {
     Ok(cfg)
 }
 
-fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
+fn run_transfer(a: &TransferArgs) -> Result<i32, ToolError> {
     let cfg = transfer_args_config(a)?;
     // Refuse bad values and unreachable goals before touching the file system.
     let mut transfer = Transfer::new(&cfg)?;
@@ -734,7 +735,7 @@ fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
             .then(|| {
                 let mut b = cfg;
                 b.slave.mode = SlaveMode::OpenLoop;
-                crate::transfer::simulate_transfer(&b).ok()
+                melarm_sim::simulate_transfer(&b).ok()
             })
             .flatten();
         report(
@@ -748,7 +749,7 @@ fn run_transfer(a: &TransferArgs) -> Result<i32, SimError> {
     Ok(if outcome.summary.success { 0 } else { 1 })
 }
 
-fn run_teleop(a: &TeleopArgs) -> Result<i32, SimError> {
+fn run_teleop(a: &TeleopArgs) -> Result<i32, ToolError> {
     let cfg = run_config(&a.run, a.duration)?;
     let input: Box<dyn std::io::BufRead> = if a.targets == "-" {
         Box::new(std::io::stdin().lock())
@@ -761,7 +762,7 @@ fn run_teleop(a: &TeleopArgs) -> Result<i32, SimError> {
     // bad from its start is refused like any other bad input.
     let first = reader
         .next_target()
-        .map_err(|(line, message)| SimError::TeleopInput { line, message })?;
+        .map_err(|(line, message)| ToolError::TeleopInput { line, message })?;
     let mut transfer = Transfer::new(&cfg)?;
     let mut log = LogWriter::create(&a.run.out, a.run.quiet, cfg.duration)?;
     let mut seen = 0;
@@ -828,16 +829,16 @@ fn v3(v: &Vec3) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
-fn print_json<T: Serialize>(v: &T) -> Result<(), SimError> {
+fn print_json<T: Serialize>(v: &T) -> Result<(), ToolError> {
     println!("{}", serde_json::to_string_pretty(v)?);
     Ok(())
 }
 
-fn run_campaign(a: &CampaignArgs) -> Result<i32, SimError> {
+fn run_campaign(a: &CampaignArgs) -> Result<i32, ToolError> {
     use crate::campaign::{CampaignOptions, CampaignSpec};
     let spec = CampaignSpec::from_path(&a.spec)?;
     if a.jobs == Some(0) {
-        return Err(SimError::CampaignSpec {
+        return Err(ToolError::CampaignSpec {
             key: "--jobs".into(),
             reason: "must be at least 1".into(),
         });
@@ -878,8 +879,8 @@ fn run_campaign(a: &CampaignArgs) -> Result<i32, SimError> {
     Ok(0)
 }
 
-fn run_export(a: &ExportArgs) -> Result<i32, SimError> {
-    use crate::export::{ArmSelection, ExportOptions};
+fn run_export(a: &ExportArgs) -> Result<i32, ToolError> {
+    use melarm_sim::export::{ArmSelection, ExportOptions};
     let opts = ExportOptions {
         arms: match a.arm {
             ArmsArg::Right => ArmSelection::Right,
@@ -891,8 +892,8 @@ fn run_export(a: &ExportArgs) -> Result<i32, SimError> {
     };
     let cfg = TransferConfig::default();
     let text = match a.format {
-        FormatArg::Urdf => crate::export::urdf(&cfg, &opts)?,
-        FormatArg::Mjcf => crate::export::mjcf(&cfg, &opts)?,
+        FormatArg::Urdf => melarm_sim::export::urdf(&cfg, &opts)?,
+        FormatArg::Mjcf => melarm_sim::export::mjcf(&cfg, &opts)?,
     };
     match &a.output {
         Some(path) => std::fs::write(path, text).map_err(io_err(path))?,
@@ -910,7 +911,7 @@ fn run_export(a: &ExportArgs) -> Result<i32, SimError> {
     Ok(0)
 }
 
-fn run_fk(a: &FkArgs) -> Result<i32, SimError> {
+fn run_fk(a: &FkArgs) -> Result<i32, ToolError> {
     let side: Side = a.arm.into();
     let arm = Arm::melarm(side);
     let q = angles(&a.q, a.deg);
@@ -973,22 +974,22 @@ struct SolutionOut {
     within_limits: bool,
 }
 
-fn run_ik(a: &IkArgs) -> Result<i32, SimError> {
+fn run_ik(a: &IkArgs) -> Result<i32, ToolError> {
     let side: Side = a.arm.into();
     let arm = Arm::melarm(side);
     if !(a.pitch.is_finite() && a.pitch.abs() <= 90.0) {
-        return Err(SimError::InvalidParameter {
+        return Err(ToolError::Sim(SimError::InvalidParameter {
             name: "--pitch",
             value: a.pitch,
             reason: "must be finite and within [-90, 90] degrees",
-        });
+        }));
     }
     let mut k = Grasp::pointing(0.4, a.pitch.to_radians()).right_hand_in_box;
     if side == Side::Left {
         k = melarm_core::mirror_rotation(&k);
     }
     let sol = ik(&arm, Target::Hand, &a.point, &k, Swivel::LOWEST_FEASIBLE).map_err(|cause| {
-        SimError::Ik {
+        ToolError::Ik {
             arm: arm_name(side),
             x: a.point.x,
             y: a.point.y,
@@ -1123,7 +1124,7 @@ struct TorquesOut {
     total_nm: [f64; 7],
 }
 
-fn run_torques(a: &TorquesArgs) -> Result<i32, SimError> {
+fn run_torques(a: &TorquesArgs) -> Result<i32, ToolError> {
     let side: Side = a.arm.into();
     let arm = Arm::melarm(side);
     let q = angles(&a.q, a.deg);
@@ -1165,17 +1166,17 @@ fn run_torques(a: &TorquesArgs) -> Result<i32, SimError> {
     Ok(0)
 }
 
-fn run_figures(a: &FiguresArgs) -> Result<i32, SimError> {
+fn run_figures(a: &FiguresArgs) -> Result<i32, ToolError> {
     for (name, v) in [
         ("sensor_noise", a.sensor_noise),
         ("calibration_error", a.calibration_error),
     ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(SimError::InvalidParameter {
+            return Err(ToolError::Sim(SimError::InvalidParameter {
                 name,
                 value: v,
                 reason: "must be finite and not negative",
-            });
+            }));
         }
     }
     let cfg = crate::figures::FiguresConfig {
@@ -1193,7 +1194,7 @@ fn run_figures(a: &FiguresArgs) -> Result<i32, SimError> {
     Ok(0)
 }
 
-fn run_goals(a: &GoalsArgs) -> Result<i32, SimError> {
+fn run_goals(a: &GoalsArgs) -> Result<i32, ToolError> {
     let mut cfg = crate::goals::GoalMapConfig {
         step: a.step,
         ..crate::goals::GoalMapConfig::default()
@@ -1213,7 +1214,7 @@ fn run_goals(a: &GoalsArgs) -> Result<i32, SimError> {
     Ok(0)
 }
 
-fn run_compare(a: &CompareArgs) -> Result<i32, SimError> {
+fn run_compare(a: &CompareArgs) -> Result<i32, ToolError> {
     let mut base = TransferConfig::default();
     a.disturbances.apply(&mut base);
     if let Some(m) = a.box_mass {
@@ -1241,11 +1242,11 @@ fn run_compare(a: &CompareArgs) -> Result<i32, SimError> {
     // Refused before anything runs or is written; the options by the flag
     // typed.
     let report = crate::compare::compare(&opts).map_err(|e| match e {
-        SimError::InvalidParameter {
+        ToolError::Sim(SimError::InvalidParameter {
             name,
             value,
             reason,
-        } => SimError::InvalidParameter {
+        }) => ToolError::Sim(SimError::InvalidParameter {
             name: match name {
                 "seeds" => "--seeds",
                 "tuning_seeds" => "--tuning-seeds",
@@ -1257,7 +1258,7 @@ fn run_compare(a: &CompareArgs) -> Result<i32, SimError> {
             },
             value,
             reason,
-        },
+        }),
         other => other,
     })?;
     let files = crate::compare::write_compare(&report, &a.out)?;

@@ -7,9 +7,9 @@ use plotters::prelude::*;
 
 use crate::campaign::ReportRow;
 use crate::compare::law_colour;
-use crate::config::SlaveMode;
-use crate::error::SimError;
+use crate::error::ToolError;
 use crate::figures::{Panel, svg, tick};
+use melarm_sim::SlaveMode;
 
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
@@ -31,8 +31,8 @@ fn mode(law: &str) -> SlaveMode {
 /// drawn at the values' ranks.
 ///
 /// # Errors
-/// [`SimError::Io`] when the file cannot be written.
-pub(crate) fn write_svg(rows: &[ReportRow], path: &Path) -> Result<(), SimError> {
+/// [`ToolError::Io`] when the file cannot be written.
+pub(crate) fn write_svg(rows: &[ReportRow], path: &Path) -> Result<(), ToolError> {
     let mut params: Vec<&str> = Vec::new();
     for r in rows {
         if !params.contains(&r.parameter.as_str()) {
