@@ -20,6 +20,7 @@ pub mod compare;
 mod error;
 pub mod figures;
 pub mod goals;
+pub mod palette;
 pub mod teleop;
 
 pub use cli::{cli_main, write_summary};
