@@ -1,8 +1,9 @@
 //! Umbrella crate of the melarm workspace.
 //!
-//! It re-exports [`melarm_core`] so that the integration tests in `tests/`
-//! and the criterion benchmarks in `benches/` can live at the repository
-//! root, next to each other and to the Python tests.
+//! It re-exports [`melarm_core`] so that the README's Rust examples run as
+//! doctests of this crate and the criterion benchmarks in `benches/` can
+//! live at the repository root. The core's integration tests live with the
+//! core, in `crates/melarm-core/tests/`.
 #![forbid(unsafe_code)]
 
 // The README's Rust examples run as doctests of this crate.

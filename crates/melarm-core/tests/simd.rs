@@ -11,12 +11,12 @@
 mod common;
 
 use common::Rng;
-use melarm::batch::{
+use melarm_core::batch::{
     POSE_ROW, external_torques_into_at, fk_into_at, gravity_torques_into_at, ik_into_at,
     jacobian_into_at,
 };
-use melarm::simd::SimdLevel;
-use melarm::{Arm, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3};
+use melarm_core::simd::SimdLevel;
+use melarm_core::{Arm, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3};
 
 fn draws() -> usize {
     std::env::var("MELARM_SIMD_DRAWS")
@@ -132,9 +132,9 @@ fn every_level_equals_portable_and_the_single_calls() {
         // The portable batch equals the single calls (so every level does).
         for i in 0..n {
             let qi = Joints::from(q[i]);
-            let s = melarm::gravity_torques(&arm, &qi).ok().map(Into::into);
+            let s = melarm_core::gravity_torques(&arm, &qi).ok().map(Into::into);
             same_bits_or_both_fail("gravity", i, &g[i], s);
-            let s = melarm::jacobian(&arm, &qi).ok().map(|m| {
+            let s = melarm_core::jacobian(&arm, &qi).ok().map(|m| {
                 let mut r = [0.0; 21];
                 for (k, v) in r.iter_mut().enumerate() {
                     *v = m[(k / 7, k % 7)];
@@ -142,11 +142,11 @@ fn every_level_equals_portable_and_the_single_calls() {
                 r
             });
             same_bits_or_both_fail("jacobian", i, &j[i], s);
-            let s = melarm::external_torques(&arm, &qi, &Vec3::from(f[i]))
+            let s = melarm_core::external_torques(&arm, &qi, &Vec3::from(f[i]))
                 .ok()
                 .map(Into::into);
             same_bits_or_both_fail("external", i, &e[i], s);
-            let s = melarm::fk(&arm, &qi).ok().map(|p| {
+            let s = melarm_core::fk(&arm, &qi).ok().map(|p| {
                 let mut r = [0.0; POSE_ROW];
                 r[0..3].copy_from_slice(p.elbow.as_slice());
                 r[3..6].copy_from_slice(p.wrist.as_slice());
@@ -186,7 +186,7 @@ fn targets(arm: &Arm, q: &[[f64; 7]], target: Target) -> (Vec<[f64; 3]>, Vec<[f6
     let mut pos = Vec::with_capacity(q.len());
     let mut rot = Vec::with_capacity(q.len());
     for (k, qk) in q.iter().enumerate() {
-        let (mut p, mut r) = match melarm::fk(arm, &Joints::from(*qk)) {
+        let (mut p, mut r) = match melarm_core::fk(arm, &Joints::from(*qk)) {
             Ok(pose) => {
                 let p = match target {
                     Target::Hand => pose.hand,
@@ -232,7 +232,7 @@ fn ik_at_every_level_equals_the_single_calls() {
                     });
                     for i in 0..n {
                         let m = Mat3::from_row_slice(&rot[i]);
-                        let s = melarm::ik(&arm, target, &Vec3::from(pos[i]), &m, swivel)
+                        let s = melarm_core::ik(&arm, target, &Vec3::from(pos[i]), &m, swivel)
                             .ok()
                             .map(|s| s.q.into());
                         same_bits_or_both_fail(&name, i, &r[i], s);

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{Rng, reference_fk, rot_err};
-use melarm::{
+use melarm_core::{
     Arm, Error, JointLimits, Joints, Side, Vec3, fk, joint_axes, mirror_rotation, mirror_vector,
 };
 
@@ -15,7 +15,7 @@ fn zero_posture_hangs_straight_down() {
     assert!((p.elbow - Vec3::new(0.0, 0.0, -0.630)).norm() < 1e-15);
     assert!((p.wrist - Vec3::new(0.0, 0.0, -1.180)).norm() < 1e-15);
     assert!((p.hand - Vec3::new(0.0, 0.0, -1.480)).norm() < 1e-15);
-    assert!(rot_err(&p.hand_rotation, &melarm::Mat3::identity()) < 1e-15);
+    assert!(rot_err(&p.hand_rotation, &melarm_core::Mat3::identity()) < 1e-15);
 }
 
 #[test]
@@ -114,7 +114,7 @@ fn non_finite_angles_are_errors() {
             q[i] = bad;
             assert_eq!(fk(&arm, &q), Err(Error::NonFinite { what: "q" }));
             assert!(joint_axes(&arm, &q).is_err());
-            assert!(!melarm::within_limits(&arm, &q));
+            assert!(!melarm_core::within_limits(&arm, &q));
         }
     }
     // Huge but finite angles are fine (sin and cos reduce them exactly).
@@ -125,12 +125,12 @@ fn non_finite_angles_are_errors() {
 #[test]
 fn limits_check() {
     let arm = Arm::melarm(Side::Right);
-    assert!(melarm::within_limits(&arm, &Joints::zeros()));
+    assert!(melarm_core::within_limits(&arm, &Joints::zeros()));
     let mut q = Joints::zeros();
     q[5] = 91.0 * common::DEG;
     assert!(matches!(
-        melarm::check_limits(&arm, &q),
+        melarm_core::check_limits(&arm, &q),
         Err(Error::JointLimit { joint: 6, .. })
     ));
-    assert!(melarm::within_limits(&arm.without_limits(), &q));
+    assert!(melarm_core::within_limits(&arm.without_limits(), &q));
 }

@@ -6,11 +6,11 @@ mod common;
 use std::f64::consts::FRAC_PI_4;
 
 use common::{Rng, rot_err};
-use melarm::transfer::{
+use melarm_core::transfer::{
     BoxPose, DualArm, Grasp, SecantGuard, box_from_left_hand, grasp_targets,
     right_point_in_left_frame, secant_correction,
 };
-use melarm::{Arm, Error, Mat3, Side, Swivel, Target, Vec3, fk, ik};
+use melarm_core::{Arm, Error, Mat3, Side, Swivel, Target, Vec3, fk, ik};
 
 #[test]
 fn grasp_targets_are_symmetric_and_invertible() {
@@ -45,11 +45,11 @@ fn grasp_targets_are_symmetric_and_invertible() {
         rotation: Mat3::identity(),
     };
     let t = grasp_targets(&arms, &grasp, &pose);
-    assert!((t.left_position - melarm::mirror_vector(&t.right_position)).norm() < 1e-12);
+    assert!((t.left_position - melarm_core::mirror_vector(&t.right_position)).norm() < 1e-12);
     assert!(
         rot_err(
             &t.left_rotation,
-            &melarm::mirror_rotation(&t.right_rotation)
+            &melarm_core::mirror_rotation(&t.right_rotation)
         ) < 1e-12
     );
 }

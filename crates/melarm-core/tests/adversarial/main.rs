@@ -49,7 +49,7 @@
 //! 20,000 in all, a few seconds in release); the costly sections (the
 //! feasible swivel set, lowest feasible and nearest IK, paths) take the
 //! fraction of it printed in their summary line. `scripts/test` runs
-//! `MELARM_ADVERSARIAL=1000000 cargo test --release -p melarm --test
+//! `MELARM_ADVERSARIAL=1000000 cargo test --release -p melarm-core --test
 //! adversarial -- --nocapture`; 10,000,000 works the same, only longer.
 //! Every section draws from a fixed seed, so a failure reproduces. With
 //! `--nocapture` each section prints one line: inputs, `Ok`s, each error
@@ -89,6 +89,7 @@
 //! `Ok` identity; then list it in `COVERED`. The flat batches being added
 //! in parallel have a marked place below the `jacobian_into` section.
 
+#[path = "../common/mod.rs"]
 mod common;
 
 use std::collections::BTreeMap;
@@ -99,10 +100,10 @@ use std::sync::LazyLock;
 use std::time::Instant;
 
 use common::{Rng, reference_fk};
-use melarm::batch::{self, BatchError, PATH_STEP, PathPoint};
-use melarm::simd::SimdLevel;
-use melarm::transfer::{self, BoxPose, DualArm, Grasp, SecantGuard};
-use melarm::{
+use melarm_core::batch::{self, BatchError, PATH_STEP, PathPoint};
+use melarm_core::simd::SimdLevel;
+use melarm_core::transfer::{self, BoxPose, DualArm, Grasp, SecantGuard};
+use melarm_core::{
     Arm, ArmParams, ElbowCircle, Error, FeasibleSwivels, ForceEstimate, IkSolution, Jacobian,
     JointLimits, Joints, LIMIT_SNAP, MAX_FORCE_CONDITION, MAX_GRAVITY, MAX_LENGTH, MAX_MASS,
     MAX_SWIVEL, Mat3, Pose, ROTATION_TOLERANCE, Short, Side, Singularity, Swivel, SwivelSet,
@@ -781,7 +782,7 @@ fn arm_pool() -> Vec<Arm> {
 
 /// Proper rotations with a gimbal or a half turn in them.
 fn special_rotations() -> [Mat3; 10] {
-    use melarm::{rot_x, rot_y, rot_z};
+    use melarm_core::{rot_x, rot_y, rot_z};
     [
         Mat3::identity(),
         rot_x(FRAC_PI_2),
@@ -999,7 +1000,7 @@ impl G {
         match self.below(12) {
             0..=3 => {
                 let q = self.finite_joints(arm);
-                melarm::fk(arm, &q).map_or(Vec3::zeros(), |p| p.wrist)
+                melarm_core::fk(arm, &q).map_or(Vec3::zeros(), |p| p.wrist)
             }
             4 => {
                 let k = self.few();
@@ -1044,7 +1045,7 @@ impl G {
             2 => {
                 let arm = Arm::melarm(Side::Right);
                 let q = self.finite_joints(&arm);
-                melarm::fk(&arm, &q).map_or(Mat3::identity(), |p| p.hand_rotation)
+                melarm_core::fk(&arm, &q).map_or(Mat3::identity(), |p| p.hand_rotation)
             }
             _ => special_rotations()[self.below(10)],
         }
@@ -1206,7 +1207,7 @@ impl G {
         };
         if self.chance(0.4) {
             let q = self.finite_joints(arm);
-            if let Ok(pose) = melarm::fk(arm, &q) {
+            if let Ok(pose) = melarm_core::fk(arm, &q) {
                 let p = match target {
                     Target::Hand => pose.hand,
                     Target::Wrist => pose.wrist,
@@ -1321,7 +1322,7 @@ fn judge_fk(t: &mut Tally, arm: &Arm, q: &Joints, r: &Result<Pose, Error>) {
         "FK differs from the reference chain by {rot:e} / {pts:e} for {input:?}"
     );
     // The left arm's pose is the right one's mirror, exactly.
-    let other = melarm::fk(&arm.with_side(Side::Right), q);
+    let other = melarm_core::fk(&arm.with_side(Side::Right), q);
     if let (Side::Left, Ok(o)) = (arm.side(), other) {
         // Equal values (a mirrored zero may differ in sign only).
         check!(
@@ -1360,8 +1361,8 @@ fn gravity_is_gradient(t: &mut Tally, arm: &Arm, q: &Joints, g: &Joints) {
         a[i] += h;
         b[i] -= h;
         let (Ok(ua), Ok(ub)) = (
-            melarm::potential_energy(arm, &a),
-            melarm::potential_energy(arm, &b),
+            melarm_core::potential_energy(arm, &a),
+            melarm_core::potential_energy(arm, &b),
         ) else {
             t.fail(format!("potential energy fails near {q:?}"));
             return;
@@ -1402,7 +1403,7 @@ fn jacobian_is_derivative(t: &mut Tally, arm: &Arm, q: &Joints, j: &Jacobian) {
         let mut b = *q;
         a[i] += h;
         b[i] -= h;
-        let (Ok(pa), Ok(pb)) = (melarm::fk(arm, &a), melarm::fk(arm, &b)) else {
+        let (Ok(pa), Ok(pb)) = (melarm_core::fk(arm, &a), melarm_core::fk(arm, &b)) else {
             t.fail(format!("fk fails near {q:?}"));
             return;
         };
@@ -1450,7 +1451,7 @@ fn judge_external(t: &mut Tally, arm: &Arm, q: &Joints, f: &Vec3, r: &Result<Joi
     }
     let Ok(tau) = r else { return };
     check!(t, finite_j(tau), "non-finite torques {tau:?} for {input:?}");
-    let Ok(j) = melarm::jacobian(arm, q) else {
+    let Ok(j) = melarm_core::jacobian(arm, q) else {
         t.fail(format!(
             "jacobian fails where external_torques works: {input:?}"
         ));
@@ -1470,8 +1471,11 @@ fn judge_external(t: &mut Tally, arm: &Arm, q: &Joints, f: &Vec3, r: &Result<Joi
     );
     // The left arm mirrors the force, nothing else.
     if arm.side() == Side::Left {
-        let right =
-            melarm::external_torques(&arm.with_side(Side::Right), q, &melarm::mirror_vector(f));
+        let right = melarm_core::external_torques(
+            &arm.with_side(Side::Right),
+            q,
+            &melarm_core::mirror_vector(f),
+        );
         check!(
             t,
             matches!(&right, Ok(o) if o.same(tau)),
@@ -1489,7 +1493,7 @@ fn judge_estimate(
     r: &Result<ForceEstimate, Error>,
 ) {
     let input = (arm, q, measured);
-    let cond = melarm::jacobian_condition(arm, q).unwrap_or(f64::NAN);
+    let cond = melarm_core::jacobian_condition(arm, q).unwrap_or(f64::NAN);
     let mut e = Expect::new();
     e.when(!finite_j(q), non_finite("q"))
         .when(!finite_j(measured), non_finite("measured torques"));
@@ -1530,7 +1534,7 @@ fn judge_estimate(
     if let Some(f) = applied
         && est.condition <= 1e4
     {
-        let g = melarm::gravity_torques(arm, q).unwrap_or_default();
+        let g = melarm_core::gravity_torques(arm, q).unwrap_or_default();
         let scale = f.amax() + g.amax() / total_length(arm);
         let bound = 1e-13 * est.condition * est.condition * scale + 1e-300;
         let err = (est.force - f).amax();
@@ -1680,7 +1684,7 @@ fn check_ik_solution(t: &mut Tally, inp: &IkIn, sol: &IkSolution) {
     let good =
         finite_j(&sol.q) && finite_v(&sol.elbow) && finite_v(&sol.wrist) && sol.swivel.is_finite();
     check!(t, good, "non-finite solution {sol:?} for {inp:?}");
-    let Ok(pose) = melarm::fk(arm, &sol.q) else {
+    let Ok(pose) = melarm_core::fk(arm, &sol.q) else {
         t.fail(format!("fk fails on the solution {sol:?} of {inp:?}"));
         return;
     };
@@ -1713,7 +1717,7 @@ fn check_ik_solution(t: &mut Tally, inp: &IkIn, sol: &IkSolution) {
     if let Some(lim) = checked_limits(arm, &inp.swivel) {
         check!(
             t,
-            melarm::within_limits(arm, &sol.q) && within(&lim, sol.q.as_slice(), 0.0),
+            melarm_core::within_limits(arm, &sol.q) && within(&lim, sol.q.as_slice(), 0.0),
             "solution {:?} outside the limits for {inp:?}",
             sol.q
         );
@@ -1772,7 +1776,7 @@ fn judge_ik_wrist(t: &mut Tally, inp: &WristIn, r: &Result<WristSolution, Error>
         "non-finite solution {sol:?} for {inp:?}"
     );
     let q = Joints::from([a[0], a[1], a[2], a[3], 0.0, 0.0, 0.0]);
-    let Ok(pose) = melarm::fk(arm, &q) else {
+    let Ok(pose) = melarm_core::fk(arm, &q) else {
         t.fail(format!("fk fails on {sol:?} for {inp:?}"));
         return;
     };
@@ -1987,12 +1991,12 @@ fn check_valid_arm(t: &mut Tally, arm: &Arm, p: &ArmParams, q: &Joints, f: &Vec3
         && arm.without_limits().limits().is_none()
         && arm.without_limits().lengths() == p.lengths;
     check!(t, good, "accessors disagree with {p:?}");
-    let pose = melarm::fk(arm, q);
+    let pose = melarm_core::fk(arm, q);
     let fin =
         matches!(&pose, Ok(p) if finite_v(&p.hand) && finite_v(&p.wrist) && finite_v(&p.elbow));
-    let g = melarm::gravity_torques(arm, q);
-    let u = melarm::potential_energy(arm, q);
-    let j = melarm::jacobian(arm, q);
+    let g = melarm_core::gravity_torques(arm, q);
+    let u = melarm_core::potential_energy(arm, q);
+    let j = melarm_core::jacobian(arm, q);
     let fin = fin
         && matches!(&g, Ok(g) if finite_j(g))
         && matches!(u, Ok(u) if u.is_finite())
@@ -2003,7 +2007,7 @@ fn check_valid_arm(t: &mut Tally, arm: &Arm, p: &ArmParams, q: &Joints, f: &Vec3
         "non-finite statics {pose:?} {g:?} {u:?} for {p:?} at {q:?}"
     );
     if finite_v(f) && !force_may_overflow(arm, f) {
-        let ext = melarm::external_torques(arm, q, f);
+        let ext = melarm_core::external_torques(arm, q, f);
         check!(
             t,
             matches!(&ext, Ok(x) if finite_j(x)),
@@ -2014,7 +2018,7 @@ fn check_valid_arm(t: &mut Tally, arm: &Arm, p: &ArmParams, q: &Joints, f: &Vec3
 
 #[test]
 fn adv_rotations_and_mirrors() {
-    use melarm::{mirror_rotation, mirror_vector, rot_x, rot_y, rot_z};
+    use melarm_core::{mirror_rotation, mirror_vector, rot_x, rot_y, rot_z};
     let mut t = Tally::new("rot_x/y/z, mirror_vector/rotation");
     let mut g = G::new(2);
     for _ in 0..count() {
@@ -2072,8 +2076,8 @@ fn adv_limits() {
         let arm = g.arm();
         let q = g.joints(&arm);
         t.run(&(arm, q), |t| {
-            let r = melarm::check_limits(&arm, &q);
-            let w = melarm::within_limits(&arm, &q);
+            let r = melarm_core::check_limits(&arm, &q);
+            let w = melarm_core::within_limits(&arm, &q);
             let bad = arm
                 .limits()
                 .and_then(|l| (0..7).find(|&j| !(l.lower[j] <= q[j] && q[j] <= l.upper[j])));
@@ -2120,7 +2124,9 @@ fn adv_fk() {
     for _ in 0..count() {
         let arm = g.arm();
         let q = g.joints(&arm);
-        t.run(&(arm, q), |t| judge_fk(t, &arm, &q, &melarm::fk(&arm, &q)));
+        t.run(&(arm, q), |t| {
+            judge_fk(t, &arm, &q, &melarm_core::fk(&arm, &q))
+        });
     }
     t.finish();
 }
@@ -2133,14 +2139,15 @@ fn adv_joint_axes() {
         let arm = g.arm();
         let q = g.joints(&arm);
         t.run(&(arm, q), |t| {
-            let r = melarm::joint_axes(&arm, &q);
+            let r = melarm_core::joint_axes(&arm, &q);
             let mut e = Expect::new();
             e.when(!finite_j(&q), non_finite("q")).end(&[OK]);
             if !outcome(t, &r, &e, &(arm, q)) {
                 return;
             }
             let Ok(ax) = r else { return };
-            let (Ok(pose), Ok(jac)) = (melarm::fk(&arm, &q), melarm::jacobian(&arm, &q)) else {
+            let (Ok(pose), Ok(jac)) = (melarm_core::fk(&arm, &q), melarm_core::jacobian(&arm, &q))
+            else {
                 t.fail(format!(
                     "fk or jacobian fails where joint_axes works: {q:?}"
                 ));
@@ -2192,11 +2199,11 @@ fn adv_gravity_torques() {
         let arm = g.arm();
         let q = g.joints(&arm);
         t.run(&(arm, q), |t| {
-            let r = melarm::gravity_torques(&arm, &q);
+            let r = melarm_core::gravity_torques(&arm, &q);
             judge_gravity(t, &arm, &q, &r);
             if let Ok(tau) = &r {
                 // The mirror keeps heights: both sides give the same torques.
-                let other = melarm::gravity_torques(&arm.with_side(Side::Left), &q);
+                let other = melarm_core::gravity_torques(&arm.with_side(Side::Left), &q);
                 check!(
                     t,
                     matches!(&other, Ok(o) if o.same(tau)),
@@ -2219,14 +2226,14 @@ fn adv_potential_energy() {
         let arm = g.arm();
         let q = g.joints(&arm);
         t.run(&(arm, q), |t| {
-            let r = melarm::potential_energy(&arm, &q);
+            let r = melarm_core::potential_energy(&arm, &q);
             let mut e = Expect::new();
             e.when(!finite_j(&q), non_finite("q")).end(&[OK]);
             if !outcome(t, &r, &e, &(arm, q)) {
                 return;
             }
             let Ok(u) = r else { return };
-            let Ok(p) = melarm::fk(&arm, &q) else {
+            let Ok(p) = melarm_core::fk(&arm, &q) else {
                 t.fail(format!("fk fails where potential_energy works: {q:?}"));
                 return;
             };
@@ -2257,11 +2264,11 @@ fn adv_jacobian() {
         let arm = g.arm();
         let q = g.joints(&arm);
         t.run(&(arm, q), |t| {
-            let r = melarm::jacobian(&arm, &q);
+            let r = melarm_core::jacobian(&arm, &q);
             judge_jacobian(t, &arm, &q, &r);
             let Ok(j) = &r else { return };
             // Left: the right arm's Jacobian with its x row negated.
-            let mut right = match melarm::jacobian(&arm.with_side(Side::Right), &q) {
+            let mut right = match melarm_core::jacobian(&arm.with_side(Side::Right), &q) {
                 Ok(j) => j,
                 Err(e) => {
                     t.fail(format!("right jacobian {e:?} for {q:?}"));
@@ -2288,7 +2295,7 @@ fn adv_jacobian_condition() {
         let arm = g.arm();
         let q = g.joints(&arm);
         t.run(&(arm, q), |t| {
-            let r = melarm::jacobian_condition(&arm, &q);
+            let r = melarm_core::jacobian_condition(&arm, &q);
             let mut e = Expect::new();
             e.when(!finite_j(&q), non_finite("q")).end(&[OK]);
             if !outcome(t, &r, &e, &(arm, q)) {
@@ -2301,7 +2308,7 @@ fn adv_jacobian_condition() {
                 "condition {c} for {arm:?} {q:?}"
             );
             // Against the singular values (nalgebra's SVD of J^T).
-            let Ok(j) = melarm::jacobian(&arm, &q) else {
+            let Ok(j) = melarm_core::jacobian(&arm, &q) else {
                 return;
             };
             let sv = j.transpose().svd(false, false).singular_values;
@@ -2332,7 +2339,13 @@ fn adv_external_torques() {
         let q = g.joints(&arm);
         let f = g.force();
         t.run(&(arm, q, f), |t| {
-            judge_external(t, &arm, &q, &f, &melarm::external_torques(&arm, &q, &f));
+            judge_external(
+                t,
+                &arm,
+                &q,
+                &f,
+                &melarm_core::external_torques(&arm, &q, &f),
+            );
         });
     }
     t.finish();
@@ -2345,8 +2358,8 @@ fn estimate_input(g: &mut G, arm: &Arm) -> (Joints, Joints, Option<Vec3>) {
     if g.chance(0.6) {
         let f = Vec3::from_fn(|_, _| g.rng.range(-200.0, 200.0));
         if let (Ok(gr), Ok(ex)) = (
-            melarm::gravity_torques(arm, &q),
-            melarm::external_torques(arm, &q, &f),
+            melarm_core::gravity_torques(arm, &q),
+            melarm_core::external_torques(arm, &q, &f),
         ) {
             return (q, gr + ex, Some(f));
         }
@@ -2362,7 +2375,7 @@ fn adv_estimate_force() {
         let arm = g.arm();
         let (q, m, f) = estimate_input(&mut g, &arm);
         t.run(&(arm, q, m), |t| {
-            let r = melarm::estimate_force(&arm, &q, &m);
+            let r = melarm_core::estimate_force(&arm, &q, &m);
             judge_estimate(t, &arm, &q, &m, f.as_ref(), &r);
         });
     }
@@ -2378,7 +2391,7 @@ fn adv_elbow_circle() {
         let w = g.wrist_point(&arm);
         let phi = g.angle();
         t.run(&(arm, w, phi), |t| {
-            let r = melarm::elbow_circle(&arm, &w);
+            let r = melarm_core::elbow_circle(&arm, &w);
             let mut e = Expect::new();
             e.when(!finite_v(&w), non_finite("wrist"));
             reach_steps(&mut e, &arm, &w);
@@ -2446,7 +2459,7 @@ fn check_circle(t: &mut Tally, arm: &Arm, w: &Vec3, c: &ElbowCircle, phi: f64) {
     );
     let _ = c.point(phi); // any angle, hostile ones included: no panic
     if arm.limits().is_none() {
-        let low = melarm::lowest_elbow(arm, w);
+        let low = melarm_core::lowest_elbow(arm, w);
         let d = low.map(|s| norm(&(s.elbow - c.point(0.0))));
         check!(
             t,
@@ -2458,14 +2471,14 @@ fn check_circle(t: &mut Tally, arm: &Arm, w: &Vec3, c: &ElbowCircle, phi: f64) {
 
 #[test]
 fn adv_hand_angles() {
-    use melarm::{mirror_rotation, rot_x, rot_y, rot_z};
+    use melarm_core::{mirror_rotation, rot_x, rot_y, rot_z};
     let mut t = Tally::new("hand_angles");
     let mut g = G::new(13);
     for _ in 0..count() {
         let arm = g.arm();
         let (cw, k) = if g.chance(0.4) {
             let q = g.finite_joints(&arm);
-            let p = melarm::fk(&arm, &q).expect("finite posture");
+            let p = melarm_core::fk(&arm, &q).expect("finite posture");
             let k = if g.chance(0.2) {
                 p.hand_rotation + g.perturbation(-16.0, -6.0)
             } else {
@@ -2476,7 +2489,7 @@ fn adv_hand_angles() {
             (g.rotation(), g.rotation())
         };
         t.run(&(arm, cw, k), |t| {
-            let r = melarm::hand_angles(&arm, &cw, &k);
+            let r = melarm_core::hand_angles(&arm, &cw, &k);
             let mut e = Expect::new();
             rotation_steps(&mut e, &cw);
             rotation_steps(&mut e, &k);
@@ -2519,10 +2532,10 @@ fn adv_ik_wrist_and_lowest_elbow() {
         let swivel = g.any_swivel(&arm);
         let inp = WristIn { arm, wrist, swivel };
         t.run(&inp, |t| {
-            let r = melarm::ik_wrist(&arm, &wrist, swivel);
+            let r = melarm_core::ik_wrist(&arm, &wrist, swivel);
             judge_ik_wrist(t, &inp, &r);
             if swivel == Swivel::Lowest {
-                let l = melarm::lowest_elbow(&arm, &wrist);
+                let l = melarm_core::lowest_elbow(&arm, &wrist);
                 check!(
                     t,
                     l.same(&r),
@@ -2541,7 +2554,7 @@ fn adv_ik_lowest_and_angle() {
     for _ in 0..count() {
         let inp = g.ik_input(|g, _, _| g.lowest_or_angle());
         t.run(&inp, |t| {
-            let r = melarm::ik(
+            let r = melarm_core::ik(
                 &inp.arm,
                 inp.target,
                 &inp.position,
@@ -2646,7 +2659,7 @@ fn lowest_feasible_problem(
     r: &Result<f64, Error>,
 ) -> Option<String> {
     let lim = shrink(arm.limits()?, margin);
-    let fs = melarm::feasible_swivels(arm, target, position, rotation, margin).ok()?;
+    let fs = melarm_core::feasible_swivels(arm, target, position, rotation, margin).ok()?;
     match r {
         Ok(phi) => {
             let near_arc = fs
@@ -2688,7 +2701,7 @@ fn lowest_feasible_problem(
 }
 
 /// Distance from `phi` to the arc `a`.
-fn arc_distance(a: &melarm::Arc, phi: f64) -> f64 {
+fn arc_distance(a: &melarm_core::Arc, phi: f64) -> f64 {
     (a.start - phi).max(phi - a.end).max(0.0)
 }
 
@@ -2709,7 +2722,7 @@ fn adv_ik_lowest_feasible() {
     for _ in 0..n {
         let inp = g.ik_input(|g, _, _| Swivel::LowestFeasible { margin: g.margin() });
         t.run(&inp, |t| {
-            let r = melarm::ik(
+            let r = melarm_core::ik(
                 &inp.arm,
                 inp.target,
                 &inp.position,
@@ -2730,7 +2743,7 @@ fn adv_ik_lowest_feasible() {
             let lim = checked_limits(arm, &inp.swivel);
             consistent(t, Some(&inp.rotation), lim.as_ref(), |k| {
                 let k = k?;
-                let r = melarm::ik(arm, target, p, k, inp.swivel).map(|s| s.swivel);
+                let r = melarm_core::ik(arm, target, p, k, inp.swivel).map(|s| s.swivel);
                 lowest_feasible_problem(arm, target, p, Some(k), margin, &r)
                     .map(|m| format!("{m} for {inp:?}"))
             });
@@ -2748,7 +2761,7 @@ fn adv_ik_nearest() {
     for _ in 0..n {
         let inp = g.ik_input(|g, arm, source| g.nearest(arm, source));
         t.run(&inp, |t| {
-            let r = melarm::ik(
+            let r = melarm_core::ik(
                 &inp.arm,
                 inp.target,
                 &inp.position,
@@ -2764,8 +2777,9 @@ fn adv_ik_nearest() {
                     let (arm, target, p) = (&inp.arm, inp.target, &inp.position);
                     consistent(t, Some(&inp.rotation), inp.arm.limits(), |k| {
                         let k = k?;
-                        let phi = melarm::ik(arm, target, p, k, inp.swivel).ok()?.swivel;
-                        let fs = melarm::feasible_swivels(arm, target, p, Some(k), 0.0).ok()?;
+                        let phi = melarm_core::ik(arm, target, p, k, inp.swivel).ok()?.swivel;
+                        let fs =
+                            melarm_core::feasible_swivels(arm, target, p, Some(k), 0.0).ok()?;
                         let d = distance_to_set(&fs.union, phi);
                         let near_arc = fs
                             .union
@@ -2811,8 +2825,9 @@ fn adv_ik_nearest() {
                     let (arm, target, p) = (&inp.arm, inp.target, &inp.position);
                     consistent(t, Some(&inp.rotation), inp.arm.limits(), |k| {
                         let k = k?;
-                        let r = melarm::ik(arm, target, p, k, inp.swivel);
-                        let fs = melarm::feasible_swivels(arm, target, p, Some(k), 0.0).ok()?;
+                        let r = melarm_core::ik(arm, target, p, k, inp.swivel);
+                        let fs =
+                            melarm_core::feasible_swivels(arm, target, p, Some(k), 0.0).ok()?;
                         (matches!(r, Err(Error::JointLimit { .. })) && has_arc(&fs.union)).then(
                             || {
                                 format!(
@@ -2865,7 +2880,12 @@ fn adv_lowest_feasible_swivel() {
         };
         t.run(&li, |t| {
             let arm = &li.arm;
-            let r = melarm::lowest_feasible_swivel(arm, &li.wrist, li.rotation.as_ref(), li.margin);
+            let r = melarm_core::lowest_feasible_swivel(
+                arm,
+                &li.wrist,
+                li.rotation.as_ref(),
+                li.margin,
+            );
             let mut e = Expect::new();
             e.when(!finite_v(&li.wrist), non_finite("wrist"));
             if let Some(k) = &li.rotation {
@@ -2915,7 +2935,7 @@ fn adv_lowest_feasible_swivel() {
 fn lfs_consistent(t: &mut Tally, li: &LfsIn) {
     let (arm, w, margin) = (&li.arm, &li.wrist, li.margin);
     let problem = |k: Option<&Mat3>| {
-        let r = melarm::lowest_feasible_swivel(arm, w, k, margin);
+        let r = melarm_core::lowest_feasible_swivel(arm, w, k, margin);
         lowest_feasible_problem(arm, Target::Wrist, w, k, margin, &r)
             .map(|m| format!("{m} for {li:?}"))
     };
@@ -2948,12 +2968,12 @@ fn branches_at(
 ) -> Option<[Vec<f64>; 2]> {
     let free = arm.without_limits();
     let a: Vec<f64> = match rotation {
-        Some(k) => melarm::ik(&free, target, position, k, Swivel::Angle(phi))
+        Some(k) => melarm_core::ik(&free, target, position, k, Swivel::Angle(phi))
             .ok()?
             .q
             .as_slice()
             .to_vec(),
-        None => melarm::ik_wrist(&free, position, Swivel::Angle(phi))
+        None => melarm_core::ik_wrist(&free, position, Swivel::Angle(phi))
             .ok()?
             .angles
             .as_slice()
@@ -3009,7 +3029,7 @@ fn adv_feasible_swivels() {
 
 fn check_feasible(t: &mut Tally, fi: &FsIn) {
     let arm = &fi.arm;
-    let r = melarm::feasible_swivels(
+    let r = melarm_core::feasible_swivels(
         arm,
         fi.target,
         &fi.position,
@@ -3093,7 +3113,7 @@ fn check_feasible(t: &mut Tally, fi: &FsIn) {
     }
     let (target, p, margin) = (fi.target, &fi.position, fi.margin);
     let problem = |k: Option<&Mat3>| {
-        let fs = melarm::feasible_swivels(arm, target, p, k, margin).ok()?;
+        let fs = melarm_core::feasible_swivels(arm, target, p, k, margin).ok()?;
         midpoint_problem(arm, target, p, k, &lim, &fs).map(|m| format!("{m} for {fi:?}"))
     };
     consistent(t, fi.rotation.as_ref(), Some(&lim), problem);
@@ -3127,8 +3147,8 @@ fn midpoint_problem(
     for a in fs.union.arcs().iter().filter(|a| a.len() > SLIVER) {
         let mid = 0.5 * (a.start + a.end);
         let r = match rot {
-            Some(k) => melarm::ik(arm, target, p, k, Swivel::Angle(mid)).map(|_| ()),
-            None => melarm::ik_wrist(arm, p, Swivel::Angle(mid)).map(|_| ()),
+            Some(k) => melarm_core::ik(arm, target, p, k, Swivel::Angle(mid)).map(|_| ()),
+            None => melarm_core::ik_wrist(arm, p, Swivel::Angle(mid)).map(|_| ()),
         };
         if let Err(e) = r {
             return Some(format!("arc {a:?}: ik at its midpoint {mid} gives {e:?}"));
@@ -3150,7 +3170,7 @@ fn adv_ik_all() {
         };
         t.run(&inp, |t| {
             let arm = &inp.arm;
-            let r = melarm::ik_all(arm, inp.target, &inp.position, &inp.rotation, phi);
+            let r = melarm_core::ik_all(arm, inp.target, &inp.position, &inp.rotation, phi);
             let wrist = inp.wrist();
             let mut e = Expect::new();
             swivel_angle_steps(&mut e, &inp.swivel);
@@ -3184,7 +3204,7 @@ fn adv_ik_all() {
                     "solution {:?} not finite in (-pi, pi] for {inp:?}",
                     c.q
                 );
-                let Ok(pose) = melarm::fk(arm, &c.q) else {
+                let Ok(pose) = melarm_core::fk(arm, &c.q) else {
                     continue;
                 };
                 let point = match inp.target {
@@ -3211,13 +3231,15 @@ fn adv_ik_all() {
                 );
                 check!(
                     t,
-                    c.within_limits == melarm::within_limits(arm, &c.q),
+                    c.within_limits == melarm_core::within_limits(arm, &c.q),
                     "within_limits flag wrong for {:?}",
                     c.q
                 );
             }
             // The solver's own answer is the first solution or its flip.
-            if let Ok(s) = melarm::ik(arm, inp.target, &inp.position, &inp.rotation, inp.swivel) {
+            if let Ok(s) =
+                melarm_core::ik(arm, inp.target, &inp.position, &inp.rotation, inp.swivel)
+            {
                 let d = |k: usize| {
                     let c = sols.as_slice()[k].q;
                     (0..7)
@@ -3277,7 +3299,13 @@ fn posture_batch<T: Clone + Debug>(
 
 #[test]
 fn adv_batch_fk_batch() {
-    posture_batch("batch::fk_batch", 21, batch::fk_batch, melarm::fk, judge_fk);
+    posture_batch(
+        "batch::fk_batch",
+        21,
+        batch::fk_batch,
+        melarm_core::fk,
+        judge_fk,
+    );
 }
 
 /// For a call made with one slice too long: the refusal; otherwise that
@@ -3331,7 +3359,7 @@ fn adv_batch_ik_wrist_batch() {
                     swivel,
                 };
                 judge_ik_wrist(t, &inp, o);
-                let single = melarm::ik_wrist(&arm, &w[i], swivel);
+                let single = melarm_core::ik_wrist(&arm, &w[i], swivel);
                 check!(t, o.same(&single), "item {i}: {o:?} != {single:?}");
             }
         });
@@ -3388,7 +3416,7 @@ fn adv_batch_ik_batch() {
                     source: None,
                 };
                 judge_ik(t, &inp, o);
-                let single = melarm::ik(&arm, target, &p[i], &k[i], swivel);
+                let single = melarm_core::ik(&arm, target, &p[i], &k[i], swivel);
                 check!(t, o.same(&single), "item {i}: {o:?} != {single:?}");
             }
         });
@@ -3423,7 +3451,7 @@ fn path_input(g: &mut G, arm: &Arm) -> (Target, Vec<Vec3>, Vec<Mat3>, Joints) {
                 continue;
             }
         }
-        let pose = melarm::fk(arm, &q).expect("finite posture");
+        let pose = melarm_core::fk(arm, &q).expect("finite posture");
         p.push(match target {
             Target::Hand => pose.hand,
             Target::Wrist => pose.wrist,
@@ -3495,13 +3523,13 @@ fn check_path(
         });
         // The elbow is not part of a path point: take FK's.
         let as_ik = as_ik.map(|mut s| {
-            if let Ok(pose) = melarm::fk(arm, &s.q) {
+            if let Ok(pose) = melarm_core::fk(arm, &s.q) {
                 s.elbow = pose.elbow;
             }
             s
         });
         judge_ik(t, &inp, &as_ik);
-        let single = melarm::ik(arm, target, &p[i], &k[i], Swivel::nearest(s));
+        let single = melarm_core::ik(arm, target, &p[i], &k[i], Swivel::nearest(s));
         match (o, &single) {
             (Ok(pp), _) => {
                 check!(
@@ -3555,7 +3583,7 @@ fn adv_batch_gravity_torques_batch() {
         "batch::gravity_torques_batch",
         25,
         batch::gravity_torques_batch,
-        melarm::gravity_torques,
+        melarm_core::gravity_torques,
         judge_gravity,
     );
 }
@@ -3588,7 +3616,7 @@ fn adv_batch_external_torques_batch() {
             }
             for (i, o) in out.iter().enumerate() {
                 judge_external(t, &arm, &q[i], &f[i], o);
-                let single = melarm::external_torques(&arm, &q[i], &f[i]);
+                let single = melarm_core::external_torques(&arm, &q[i], &f[i]);
                 check!(t, o.same(&single), "item {i}: {o:?} != {single:?}");
             }
         });
@@ -3602,7 +3630,7 @@ fn adv_batch_jacobian_batch() {
         "batch::jacobian_batch",
         27,
         batch::jacobian_batch,
-        melarm::jacobian,
+        melarm_core::jacobian,
         judge_jacobian,
     );
 }
@@ -3642,7 +3670,7 @@ fn adv_batch_estimate_force_batch() {
             }
             for (i, o) in out.iter().enumerate() {
                 judge_estimate(t, &arm, &q[i], &m[i], f[i].as_ref(), o);
-                let single = melarm::estimate_force(&arm, &q[i], &m[i]);
+                let single = melarm_core::estimate_force(&arm, &q[i], &m[i]);
                 check!(t, o.same(&single), "item {i}: {o:?} != {single:?}");
             }
         });
@@ -3772,7 +3800,7 @@ fn adv_batch_gravity_torques_into() {
         29,
         batch::gravity_torques_into,
         batch::gravity_torques_into_at,
-        melarm::gravity_torques,
+        melarm_core::gravity_torques,
         judge_gravity,
         |g: &Joints| (*g).into(),
     );
@@ -3785,7 +3813,7 @@ fn adv_batch_jacobian_into() {
         30,
         batch::jacobian_into,
         batch::jacobian_into_at,
-        melarm::jacobian,
+        melarm_core::jacobian,
         judge_jacobian,
         |j: &Jacobian| core::array::from_fn(|k| j[(k / 7, k % 7)]),
     );
@@ -3847,7 +3875,7 @@ fn adv_batch_fk_into() {
         31,
         batch::fk_into,
         batch::fk_into_at,
-        melarm::fk,
+        melarm_core::fk,
         judge_fk,
         pose_row,
     );
@@ -3906,7 +3934,7 @@ fn adv_batch_external_torques_into() {
                 .zip(&f)
                 .map(|(qi, fi)| {
                     let (qi, fi) = (Joints::from(*qi), Vec3::from(*fi));
-                    let r = melarm::external_torques(&arm, &qi, &fi);
+                    let r = melarm_core::external_torques(&arm, &qi, &fi);
                     judge_external(t, &arm, &qi, &fi, &r);
                     r.map(Into::into)
                 })
@@ -3972,7 +4000,7 @@ fn adv_batch_ik_into() {
                         swivel,
                         source: None,
                     };
-                    let r = melarm::ik(&arm, target, &p[i], &k[i], swivel);
+                    let r = melarm_core::ik(&arm, target, &p[i], &k[i], swivel);
                     judge_ik(t, &inp, &r);
                     r.map(|s| s.q.into())
                 })
@@ -3998,7 +4026,7 @@ struct TransferIn {
 
 #[test]
 fn adv_transfer_geometry() {
-    use melarm::mirror_rotation;
+    use melarm_core::mirror_rotation;
     let mut t = Tally::new("transfer geometry (DualArm, Grasp, ..)");
     let mut g = G::new(31);
     for _ in 0..count() {
@@ -4394,37 +4422,16 @@ const PENDING: &[(&str, &str)] = &[];
 #[test]
 fn every_public_fn_has_a_section() {
     let sources = [
-        (
-            "batch.rs",
-            include_str!("../crates/melarm-core/src/batch.rs"),
-        ),
-        (
-            "error.rs",
-            include_str!("../crates/melarm-core/src/error.rs"),
-        ),
-        ("ik.rs", include_str!("../crates/melarm-core/src/ik.rs")),
-        (
-            "kinematics.rs",
-            include_str!("../crates/melarm-core/src/kinematics.rs"),
-        ),
-        ("lib.rs", include_str!("../crates/melarm-core/src/lib.rs")),
-        ("math.rs", include_str!("../crates/melarm-core/src/math.rs")),
-        (
-            "model.rs",
-            include_str!("../crates/melarm-core/src/model.rs"),
-        ),
-        (
-            "statics.rs",
-            include_str!("../crates/melarm-core/src/statics.rs"),
-        ),
-        (
-            "swivel.rs",
-            include_str!("../crates/melarm-core/src/swivel.rs"),
-        ),
-        (
-            "transfer.rs",
-            include_str!("../crates/melarm-core/src/transfer.rs"),
-        ),
+        ("batch.rs", include_str!("../../src/batch.rs")),
+        ("error.rs", include_str!("../../src/error.rs")),
+        ("ik.rs", include_str!("../../src/ik.rs")),
+        ("kinematics.rs", include_str!("../../src/kinematics.rs")),
+        ("lib.rs", include_str!("../../src/lib.rs")),
+        ("math.rs", include_str!("../../src/math.rs")),
+        ("model.rs", include_str!("../../src/model.rs")),
+        ("statics.rs", include_str!("../../src/statics.rs")),
+        ("swivel.rs", include_str!("../../src/swivel.rs")),
+        ("transfer.rs", include_str!("../../src/transfer.rs")),
     ];
     let mut found = Vec::new();
     for (file, text) in sources {

@@ -8,7 +8,7 @@ mod common;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use common::{DEG, Rng, rot_err};
-use melarm::{
+use melarm_core::{
     Arm, ArmParams, Error, JointLimits, Joints, Mat3, Side, Singularity, Swivel, Target, Vec3,
     elbow_circle, fk, hand_angles, ik, ik_wrist, lowest_elbow, lowest_feasible_swivel,
     potential_energy,
@@ -24,7 +24,7 @@ fn wrist_target(rng: &mut Rng, arm: &Arm) -> Vec3 {
     Vec3::new(s * a.cos(), s * a.sin(), z) * r
 }
 
-fn q4(q: &melarm::Vec4, rest: [f64; 3]) -> Joints {
+fn q4(q: &melarm_core::Vec4, rest: [f64; 3]) -> Joints {
     Joints::from([q[0], q[1], q[2], q[3], rest[0], rest[1], rest[2]])
 }
 
@@ -193,8 +193,8 @@ fn left_swivel_is_the_mirror_of_the_right() {
         let sl = ik(
             &left,
             Target::Wrist,
-            &melarm::mirror_vector(&w),
-            &melarm::mirror_rotation(&k),
+            &melarm_core::mirror_vector(&w),
+            &melarm_core::mirror_rotation(&k),
             Swivel::Angle(phi),
         )
         .unwrap();
@@ -202,7 +202,7 @@ fn left_swivel_is_the_mirror_of_the_right() {
             (sr.q - sl.q).norm() < 1e-12,
             "same angles for the mirrored target"
         );
-        assert!((melarm::mirror_vector(&sr.elbow) - sl.elbow).norm() < 1e-12);
+        assert!((melarm_core::mirror_vector(&sr.elbow) - sl.elbow).norm() < 1e-12);
     }
 }
 
@@ -274,7 +274,7 @@ fn lowest_feasible_elbow_is_feasible_and_lowest() {
         match ik(&arm, Target::Wrist, &w, &k, Swivel::LOWEST_FEASIBLE) {
             Ok(sol) => {
                 solved += 1;
-                assert!(melarm::within_limits(&arm, &sol.q));
+                assert!(melarm_core::within_limits(&arm, &sol.q));
                 let p = fk(&arm, &sol.q).unwrap();
                 assert!((p.wrist - w).norm() < 1e-9 && rot_err(&p.hand_rotation, &k) < 1e-9);
                 if sol.swivel != 0.0 {
@@ -520,7 +520,7 @@ fn table1_reach_band() {
 #[test]
 fn a_huge_matrix_is_not_a_rotation_with_a_determinant_not_nan() {
     let arm = Arm::melarm(Side::Right);
-    let r = melarm::rot_x(0.3) * melarm::rot_y(0.4) * melarm::rot_z(0.5);
+    let r = melarm_core::rot_x(0.3) * melarm_core::rot_y(0.4) * melarm_core::rot_z(0.5);
     for huge in [r * 1e300, -r * 1e300, r * f64::MAX] {
         let w = Vec3::new(0.1, 0.5, -0.8);
         for res in [

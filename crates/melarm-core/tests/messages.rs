@@ -1,8 +1,8 @@
 //! What a person reads: every error message prints its numbers with four
-//! significant digits (`melarm::Short`), however large the value, while the
+//! significant digits (`melarm_core::Short`), however large the value, while the
 //! error's fields keep full precision; the swivel angle's bound.
 
-use melarm::{Arm, Error, Mat3, Short, Side, Swivel, Target, Vec3, ik, ik_all, ik_wrist};
+use melarm_core::{Arm, Error, Mat3, Short, Side, Swivel, Target, Vec3, ik, ik_all, ik_wrist};
 
 #[test]
 fn short_prints_four_significant_digits() {
@@ -101,7 +101,7 @@ fn swivel_angles_beyond_1e6_rad_are_refused() {
     let arm = Arm::melarm(Side::Right).without_limits();
     let k = Mat3::identity();
     let p = Vec3::new(0.2, 0.5, -1.2);
-    assert_eq!(melarm::MAX_SWIVEL, 1e6);
+    assert_eq!(melarm_core::MAX_SWIVEL, 1e6);
     for phi in [1e6 + 1.0, -2e6, 1e16, 1e300] {
         match ik(&arm, Target::Hand, &p, &k, Swivel::Angle(phi)) {
             Err(

@@ -2,7 +2,7 @@
 //! (so failures reproduce without a seed file) and reference computations.
 #![allow(dead_code)]
 
-use melarm::{Arm, JointLimits, Joints, Mat3, Vec3};
+use melarm_core::{Arm, JointLimits, Joints, Mat3, Vec3};
 use nalgebra::{Rotation3, Unit};
 
 /// xorshift64*: deterministic, dependency-free sampling for the tests.

@@ -3,11 +3,11 @@
 mod common;
 
 use common::Rng;
-use melarm::batch::{
+use melarm_core::batch::{
     estimate_force_batch, external_torques_batch, fk_batch, gravity_torques_batch, ik_batch,
     ik_wrist_batch, jacobian_batch,
 };
-use melarm::{Arm, Error, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3};
+use melarm_core::{Arm, Error, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3};
 
 #[test]
 fn batches_equal_single_calls() {
@@ -25,7 +25,7 @@ fn batches_equal_single_calls() {
     gravity_torques_batch(&arm, &q, &mut g).unwrap();
     let mut e = vec![Ok(Joints::zeros()); n];
     external_torques_batch(&arm, &q, &forces, &mut e).unwrap();
-    let mut j = vec![Ok(melarm::Jacobian::zeros()); n];
+    let mut j = vec![Ok(melarm_core::Jacobian::zeros()); n];
     jacobian_batch(&arm, &q, &mut j).unwrap();
     let measured: Vec<Joints> = g
         .iter()
@@ -38,11 +38,14 @@ fn batches_equal_single_calls() {
     let mut fe = vec![Err(Error::NonFinite { what: "" }); n];
     estimate_force_batch(&arm, &q, &measured, &mut fe).unwrap();
     for i in 0..n {
-        assert_eq!(poses[i], melarm::fk(&arm, &q[i]));
-        assert_eq!(g[i], melarm::gravity_torques(&arm, &q[i]));
-        assert_eq!(e[i], melarm::external_torques(&arm, &q[i], &forces[i]));
-        assert_eq!(j[i], melarm::jacobian(&arm, &q[i]));
-        assert_eq!(fe[i], melarm::estimate_force(&arm, &q[i], &measured[i]));
+        assert_eq!(poses[i], melarm_core::fk(&arm, &q[i]));
+        assert_eq!(g[i], melarm_core::gravity_torques(&arm, &q[i]));
+        assert_eq!(e[i], melarm_core::external_torques(&arm, &q[i], &forces[i]));
+        assert_eq!(j[i], melarm_core::jacobian(&arm, &q[i]));
+        assert_eq!(
+            fe[i],
+            melarm_core::estimate_force(&arm, &q[i], &measured[i])
+        );
     }
     assert!(poses[7].is_err() && poses[8].is_ok());
 
@@ -73,11 +76,11 @@ fn batches_equal_single_calls() {
     for i in 0..n {
         assert_eq!(
             w[i],
-            melarm::ik_wrist(&arm, &wrists[i], Swivel::LOWEST_FEASIBLE)
+            melarm_core::ik_wrist(&arm, &wrists[i], Swivel::LOWEST_FEASIBLE)
         );
         assert_eq!(
             full[i],
-            melarm::ik(&arm, Target::Wrist, &wrists[i], &rots[i], Swivel::Lowest)
+            melarm_core::ik(&arm, Target::Wrist, &wrists[i], &rots[i], Swivel::Lowest)
         );
     }
     assert!(matches!(w[7], Err(Error::Unreachable { .. })));
@@ -114,11 +117,12 @@ fn a_path_item_survives_an_unreachable_midpoint() {
     let p = [Vec3::new(0.1, 0.0, -0.05), Vec3::new(-0.1, 0.0, -0.05)];
     let k = [Mat3::identity(); 2];
     let mut out = vec![Err(Error::NonFinite { what: "" }); 2];
-    melarm::batch::ik_path(&arm, Target::Wrist, &p, &k, &Joints::zeros(), &mut out).unwrap();
+    melarm_core::batch::ik_path(&arm, Target::Wrist, &p, &k, &Joints::zeros(), &mut out).unwrap();
     let first = out[0].unwrap_or_else(|e| panic!("{e}"));
     let second = out[1].unwrap_or_else(|e| panic!("the second item failed: {e}"));
     assert!(second.split, "the jump is reported");
-    let single = melarm::ik(&arm, Target::Wrist, &p[1], &k[1], Swivel::nearest(first.q)).unwrap();
+    let single =
+        melarm_core::ik(&arm, Target::Wrist, &p[1], &k[1], Swivel::nearest(first.q)).unwrap();
     assert_eq!(second.q, single.q);
-    assert!((melarm::fk(&arm, &second.q).unwrap().wrist - p[1]).norm() < 1e-12);
+    assert!((melarm_core::fk(&arm, &second.q).unwrap().wrist - p[1]).norm() < 1e-12);
 }

@@ -2,7 +2,7 @@
 
 use std::f64::consts::PI;
 
-use melarm::{
+use melarm_core::{
     Arm, JointLimits, Joints, Side, Swivel, Target, estimate_force, external_torques, fk,
     gravity_torques, ik, jacobian,
 };
@@ -50,13 +50,13 @@ proptest! {
         let arm = Arm::melarm(side);
         let pose = fk(&arm, &q).unwrap();
         if let Ok(sol) = ik(&arm, Target::Hand, &pose.hand, &pose.hand_rotation, Swivel::Lowest) {
-            prop_assert!(melarm::within_limits(&arm, &sol.q));
+            prop_assert!(melarm_core::within_limits(&arm, &sol.q));
         }
         for swivel in [Swivel::LOWEST_FEASIBLE, Swivel::nearest(q)] {
             let sol = ik(&arm, Target::Hand, &pose.hand, &pose.hand_rotation, swivel);
             prop_assert!(sol.is_ok(), "{:?}", sol);
             let sol = sol.unwrap();
-            prop_assert!(melarm::within_limits(&arm, &sol.q));
+            prop_assert!(melarm_core::within_limits(&arm, &sol.q));
             let back = fk(&arm, &sol.q).unwrap();
             prop_assert!((back.hand - pose.hand).norm() < 1e-9);
         }
@@ -69,7 +69,7 @@ proptest! {
     #[test]
     fn statics_identities(q in joints_in_limits(), fx in -200.0..200.0f64, fy in -200.0..200.0f64, fz in -200.0..200.0f64, side in side()) {
         let arm = Arm::melarm(side);
-        let f = melarm::Vec3::new(fx, fy, fz);
+        let f = melarm_core::Vec3::new(fx, fy, fz);
         let t = external_torques(&arm, &q, &f).unwrap();
         prop_assert!((t - jacobian(&arm, &q).unwrap().transpose() * f).amax() < 1e-10);
         let tau = gravity_torques(&arm, &q).unwrap() + t;

@@ -9,7 +9,7 @@ mod common;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 use common::{DEG, Rng, rot_err};
-use melarm::{
+use melarm_core::{
     Arm, Error, FeasibleSwivels, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3,
     feasible_swivels, fk, ik, ik_all, potential_energy,
 };
@@ -43,7 +43,7 @@ fn lowest_feasible_solves_every_in_limit_posture_and_is_never_higher() {
             )
             .unwrap_or_else(|e| panic!("{side:?} item {i}: {q0:?} -> {e}"));
             assert!(
-                melarm::within_limits(&arm, &sol.q),
+                melarm_core::within_limits(&arm, &sol.q),
                 "{side:?} {i}: {:?}",
                 sol.q
             );
@@ -228,7 +228,7 @@ fn a_feasible_arc_narrower_than_a_hundredth_of_a_degree_is_found() {
     let half = 0.5 * width * rate.abs();
     lim.lower[0] = t1 - half;
     lim.upper[0] = t1 + half;
-    let params = melarm::ArmParams {
+    let params = melarm_core::ArmParams {
         limits: Some(lim),
         ..*base.params()
     };
@@ -255,7 +255,7 @@ fn a_feasible_arc_narrower_than_a_hundredth_of_a_degree_is_found() {
         Swivel::LOWEST_FEASIBLE,
     )
     .unwrap();
-    assert!(melarm::within_limits(&arm, &sol.q));
+    assert!(melarm_core::within_limits(&arm, &sol.q));
 }
 
 #[test]
@@ -312,7 +312,7 @@ fn ik_all_gives_eight_postures_at_the_same_pose() {
             assert_eq!(all.len(), 8);
             for (i, c) in all.as_slice().iter().enumerate() {
                 assert!(c.fk_error < 1e-9, "{side:?} solution {i}: {}", c.fk_error);
-                assert_eq!(c.within_limits, melarm::within_limits(&arm, &c.q));
+                assert_eq!(c.within_limits, melarm_core::within_limits(&arm, &c.q));
                 assert!(c.q.iter().all(|v| *v > -PI - 1e-12 && *v <= PI + 1e-12));
             }
             // The solver's own answer at phi is one of them.
@@ -356,8 +356,8 @@ fn nearest_follows_a_path_and_jumps_only_where_the_set_splits() {
                 .collect();
             let positions: Vec<Vec3> = poses.iter().map(|p| p.hand).collect();
             let rotations: Vec<Mat3> = poses.iter().map(|p| p.hand_rotation).collect();
-            let mut out = vec![Ok(melarm::batch::PathPoint::default()); positions.len()];
-            melarm::batch::ik_path(&arm, Target::Hand, &positions, &rotations, &a, &mut out)
+            let mut out = vec![Ok(melarm_core::batch::PathPoint::default()); positions.len()];
+            melarm_core::batch::ik_path(&arm, Target::Hand, &positions, &rotations, &a, &mut out)
                 .unwrap();
             let pts: Vec<_> = out.iter().map(|r| *r.as_ref().unwrap()).collect();
             let steps: Vec<f64> = pts.windows(2).map(|w| (w[1].q - w[0].q).amax()).collect();
@@ -378,8 +378,9 @@ fn nearest_follows_a_path_and_jumps_only_where_the_set_splits() {
                     .collect();
                 let sp: Vec<Vec3> = sub.iter().map(|p| p.hand).collect();
                 let sr: Vec<Mat3> = sub.iter().map(|p| p.hand_rotation).collect();
-                let mut so = vec![Ok(melarm::batch::PathPoint::default()); sp.len()];
-                melarm::batch::ik_path(&arm, Target::Hand, &sp, &sr, &pts[i].q, &mut so).unwrap();
+                let mut so = vec![Ok(melarm_core::batch::PathPoint::default()); sp.len()];
+                melarm_core::batch::ik_path(&arm, Target::Hand, &sp, &sr, &pts[i].q, &mut so)
+                    .unwrap();
                 let fine = so
                     .windows(2)
                     .map(|w| (w[1].as_ref().unwrap().q - w[0].as_ref().unwrap().q).amax())
@@ -410,7 +411,7 @@ fn nearest_follows_a_path_and_jumps_only_where_the_set_splits() {
             splits += pts.iter().filter(|p| p.split).count();
             points += pts.len();
             for (p, r) in pts.iter().zip(&poses) {
-                assert!(melarm::within_limits(&arm, &p.q));
+                assert!(melarm_core::within_limits(&arm, &p.q));
                 assert!((fk(&arm, &p.q).unwrap().hand - r.hand).norm() < 1e-9);
             }
         }
@@ -486,7 +487,7 @@ fn when_nothing_is_feasible_the_error_names_the_binding_joint() {
                 };
                 lim.lower[j] = mid - 0.1;
                 lim.upper[j] = mid + 0.1;
-                let arm = Arm::new(melarm::ArmParams {
+                let arm = Arm::new(melarm_core::ArmParams {
                     limits: Some(lim),
                     ..*arm0.params()
                 })
@@ -535,7 +536,7 @@ fn edge_cases_behave() {
                     Swivel::LOWEST_FEASIBLE,
                 )
                 .unwrap_or_else(|e| panic!("{side:?} joint {} on {l}: {e}", j + 1));
-                assert!(melarm::within_limits(&arm, &sol.q));
+                assert!(melarm_core::within_limits(&arm, &sol.q));
             }
         }
         // Wrist on the shoulder vertical, straight elbow, wrist gimbal.
@@ -563,10 +564,10 @@ fn edge_cases_behave() {
         // Rotations just inside and just outside the tolerance.
         let h = p.hand;
         let mut inside = p.hand_rotation;
-        inside[(0, 0)] += 0.4 * melarm::ROTATION_TOLERANCE;
+        inside[(0, 0)] += 0.4 * melarm_core::ROTATION_TOLERANCE;
         assert!(feasible_swivels(&arm, Target::Hand, &h, Some(&inside), 0.0).is_ok());
         let mut outside = p.hand_rotation;
-        outside[(0, 0)] += 3.0 * melarm::ROTATION_TOLERANCE;
+        outside[(0, 0)] += 3.0 * melarm_core::ROTATION_TOLERANCE;
         assert!(matches!(
             feasible_swivels(&arm, Target::Hand, &h, Some(&outside), 0.0),
             Err(Error::NotARotation { .. })
@@ -595,9 +596,9 @@ fn locked_arm() -> Arm {
     lim.upper[2] = 0.0;
     lim.lower[6] = 0.1;
     lim.upper[6] = 0.1;
-    Arm::new(melarm::ArmParams {
+    Arm::new(melarm_core::ArmParams {
         limits: Some(lim),
-        ..melarm::ArmParams::melarm(Side::Right)
+        ..melarm_core::ArmParams::melarm(Side::Right)
     })
     .unwrap()
 }
@@ -671,7 +672,7 @@ fn locked_joints_give_sets_that_solve_and_a_true_binding_limit() {
         let k = rng.rotation();
         for sw in [Swivel::LOWEST_FEASIBLE, Swivel::nearest(Joints::zeros())] {
             for r in [
-                melarm::ik_wrist(&arm, &w, sw).map(|_| ()),
+                melarm_core::ik_wrist(&arm, &w, sw).map(|_| ()),
                 ik(&arm, Target::Wrist, &w, &k, sw).map(|_| ()),
             ] {
                 if let Err(
@@ -695,7 +696,7 @@ fn locked_joints_give_sets_that_solve_and_a_true_binding_limit() {
 #[test]
 fn a_straight_elbow_is_feasible_everywhere_or_nowhere() {
     let arm = Arm::melarm(Side::Right);
-    let full = melarm::SwivelSet::full();
+    let full = melarm_core::SwivelSet::full();
     let down = Vec3::new(0.0, 0.0, -arm.wrist_reach().1);
     let fs = feasible_swivels(&arm, Target::Wrist, &down, None, 0.0).unwrap();
     assert_eq!(fs.branches[0], full);
@@ -703,7 +704,7 @@ fn a_straight_elbow_is_feasible_everywhere_or_nowhere() {
     // Stretched towards the side with the hand turned: the postures are
     // the same at every swivel, so are the sets.
     let side = Vec3::new(-arm.wrist_reach().1, 0.0, 0.0);
-    let k = melarm::rot_y(-FRAC_PI_2) * melarm::rot_z(0.4);
+    let k = melarm_core::rot_y(-FRAC_PI_2) * melarm_core::rot_z(0.4);
     let fs = feasible_swivels(&arm, Target::Wrist, &side, Some(&k), 0.0).unwrap();
     for set in fs.branches.iter().chain([&fs.union]) {
         assert!(set.is_empty() || *set == full, "{:?}", set.arcs());
@@ -721,8 +722,8 @@ fn feasible_sets_and_the_solver_agree_at_the_edges() {
     let col = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
         Mat3::from_columns(&[Vec3::from(a), Vec3::from(b), Vec3::from(c)])
     };
-    let params = melarm::ArmParams::melarm(Side::Right);
-    let equal = Arm::new(melarm::ArmParams {
+    let params = melarm_core::ArmParams::melarm(Side::Right);
+    let equal = Arm::new(melarm_core::ArmParams {
         lengths: [0.5, 0.5, 0.2],
         ..params
     })
@@ -785,7 +786,7 @@ fn feasible_sets_and_the_solver_agree_at_the_edges() {
         ],
     );
     let sol = ik(&equal, Target::Wrist, &p, &k, Swivel::LOWEST_FEASIBLE).unwrap();
-    assert!(melarm::within_limits(&equal, &sol.q));
+    assert!(melarm_core::within_limits(&equal, &sol.q));
     let p = Vec3::new(0.2709624201342571, 0.5443308977946455, -0.6820269617274076);
     let k = col(
         [
@@ -814,7 +815,7 @@ fn feasible_sets_and_the_solver_agree_at_the_edges() {
         -0.6387203136867698,
     ]);
     let sol = ik(&equal, Target::Wrist, &p, &k, Swivel::nearest(seed)).unwrap();
-    assert!(melarm::within_limits(&equal, &sol.q));
+    assert!(melarm_core::within_limits(&equal, &sol.q));
     // A hand rotation 1.4e-8 off orthonormal moves the solver's t6 bound
     // 2e-5 rad from the map's: the search from the arc's end now reaches
     // that far in.
@@ -846,16 +847,16 @@ fn feasible_sets_and_the_solver_agree_at_the_edges() {
         Swivel::LowestFeasible { margin },
     )
     .unwrap();
-    assert!(melarm::within_limits(&left, &sol.q));
+    assert!(melarm_core::within_limits(&left, &sol.q));
     // A first limit root at exactly -pi left a zero-length arc [-pi, -pi],
     // a point at which (limits past +/-pi) the solver's t3 = pi is outside.
-    let wide = Arm::new(melarm::ArmParams {
+    let wide = Arm::new(melarm_core::ArmParams {
         side: Side::Left,
         limits: Some(JointLimits {
             lower: [-PI, -2.0, -3.5, -PI, -3.0, -1.0, -PI],
             upper: [PI, 2.5, 0.5, PI, 3.0, 2.0, 3.5],
         }),
-        ..melarm::ArmParams::melarm(Side::Left)
+        ..melarm_core::ArmParams::melarm(Side::Left)
     })
     .unwrap();
     let p = Vec3::new(

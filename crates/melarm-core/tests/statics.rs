@@ -5,7 +5,7 @@
 mod common;
 
 use common::{Rng, reference_fk};
-use melarm::{
+use melarm_core::{
     Arm, ArmParams, Error, JointLimits, Joints, Side, Singularity, Vec3, estimate_force,
     external_torques, fk, gravity_torques, jacobian, jacobian_condition, potential_energy,
 };
@@ -29,11 +29,11 @@ fn paper_gravity(arm: &Arm, q: &Joints) -> Joints {
     let zb = z2 * k2 + z3 * (1.0 - k3);
     let zc = z3 * k3;
     let (i, j, k) = (Vec3::x(), Vec3::y(), Vec3::z());
-    let cx1 = melarm::rot_x(q[0]);
-    let cy2 = melarm::rot_y(q[1]);
-    let cz3 = melarm::rot_z(q[2]);
-    let cz5 = melarm::rot_z(q[4]);
-    let cy6 = melarm::rot_y(q[5]);
+    let cx1 = melarm_core::rot_x(q[0]);
+    let cy2 = melarm_core::rot_y(q[1]);
+    let cz3 = melarm_core::rot_z(q[2]);
+    let cz5 = melarm_core::rot_z(q[4]);
+    let cy6 = melarm_core::rot_y(q[5]);
     let all = y10.cross(&za) + pw.cross(&zb) + ph.cross(&zc);
     let hand = (ph - pw).cross(&zc);
     Joints::from([
@@ -162,7 +162,7 @@ fn left_external_torques_are_the_right_ones_for_the_mirrored_force() {
             rng.range(-9.0, 9.0),
         );
         let tl = external_torques(&l, &q, &f).unwrap();
-        let tr = external_torques(&r, &q, &melarm::mirror_vector(&f)).unwrap();
+        let tr = external_torques(&r, &q, &melarm_core::mirror_vector(&f)).unwrap();
         assert!((tl - tr).amax() < 1e-12);
     }
 }
@@ -334,9 +334,9 @@ fn parameters_whose_torques_could_overflow_are_refused() {
     }
     // At the bounds every output stays finite, at any posture.
     let arm = Arm::new(ArmParams {
-        lengths: [melarm::MAX_LENGTH; 3],
-        masses: [melarm::MAX_MASS; 3],
-        gravity: melarm::MAX_GRAVITY,
+        lengths: [melarm_core::MAX_LENGTH; 3],
+        masses: [melarm_core::MAX_MASS; 3],
+        gravity: melarm_core::MAX_GRAVITY,
         ..base
     })
     .unwrap();

@@ -5,10 +5,10 @@
 mod common;
 
 use common::Rng;
-use melarm::batch::{
+use melarm_core::batch::{
     BatchError, gravity_torques_batch, gravity_torques_into, jacobian_batch, jacobian_into,
 };
-use melarm::{Arm, Error, Jacobian, JointLimits, Joints, Side};
+use melarm_core::{Arm, Error, Jacobian, JointLimits, Joints, Side};
 
 /// The widest SIMD group (AVX-512: 8 postures), so the shapes below cover
 /// every level's groups and remainders.
@@ -62,14 +62,14 @@ fn flat_batches_equal_single_calls() {
         assert_eq!(ej, first);
         for i in 0..n {
             let qi = Joints::from(q[i]);
-            match melarm::gravity_torques(&arm, &qi) {
+            match melarm_core::gravity_torques(&arm, &qi) {
                 Ok(t) => assert!(same_bits(&g[i], t.as_slice()), "gravity item {i}"),
                 Err(_) => {
                     assert!(bad.contains(&i));
                     assert!(g[i].iter().all(|v| v.is_nan()), "gravity item {i}");
                 }
             }
-            match melarm::jacobian(&arm, &qi) {
+            match melarm_core::jacobian(&arm, &qi) {
                 Ok(m) => assert!(same_bits(&j[i], &rows(&m)), "jacobian item {i}"),
                 Err(_) => assert!(j[i].iter().all(|v| v.is_nan()), "jacobian item {i}"),
             }
@@ -135,12 +135,12 @@ fn grouped_result_batches_equal_single_calls() {
         gravity_torques_batch(&arm, &q, &mut g).unwrap();
         jacobian_batch(&arm, &q, &mut j).unwrap();
         for i in 0..n {
-            let single = melarm::gravity_torques(&arm, &q[i]);
+            let single = melarm_core::gravity_torques(&arm, &q[i]);
             match (&g[i], &single) {
                 (Ok(a), Ok(b)) => assert!(same_bits(a.as_slice(), b.as_slice()), "item {i}"),
                 (a, b) => assert_eq!(a, b, "item {i}"),
             }
-            assert_eq!(j[i], melarm::jacobian(&arm, &q[i]), "item {i}");
+            assert_eq!(j[i], melarm_core::jacobian(&arm, &q[i]), "item {i}");
         }
     }
 }
