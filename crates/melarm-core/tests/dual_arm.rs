@@ -1,5 +1,6 @@
-//! The cooperative-transfer pieces: Eq 26 as a rigid transform and the
-//! guarded Eq 27 secant correction.
+//! The dual-arm pieces of the core's `transfer` module: Eq 26 as a rigid
+//! transform between the two shoulder frames and the guarded Eq 27 secant
+//! correction.
 
 mod common;
 
@@ -56,9 +57,9 @@ fn grasp_targets_are_symmetric_and_invertible() {
 
 #[test]
 fn the_notes_band_is_reachable_by_both_arms_within_limits() {
-    // Reading notes: shoulders 0.8 m apart, box 0.40 m, hands forward and
-    // down at 45 degrees: both arms solvable within all seven limits for box
-    // centres around y = 0.1..0.8 m, z = -1.1..-1.3 m.
+    // The transfer's set-up (shoulders 0.8 m apart, box 0.40 m, hands
+    // forward and down at 45 degrees): both arms solvable within all seven
+    // limits for box centres around y = 0.1..0.8 m, z = -1.1..-1.3 m.
     let arms = DualArm::with_separation(0.8);
     let grasp = Grasp::pointing(0.40, FRAC_PI_4);
     let (right, left) = (Arm::melarm(Side::Right), Arm::melarm(Side::Left));

@@ -126,7 +126,8 @@ fn lowest_elbow_is_the_lowest_point_of_the_circle() {
 
 #[test]
 fn paper_closed_form_matches() {
-    // Eq 8 with the reading notes' corrected coefficients, written out.
+    // Eq 8 written out, with its misprinted coefficients corrected (the
+    // corrected equation is in docs/paper.md).
     let arm = Arm::melarm(Side::Right).without_limits();
     let (l1, l2) = (0.630, 0.550);
     let mut rng = Rng::new(14);
@@ -506,9 +507,9 @@ fn invalid_parameters_are_refused() {
 
 #[test]
 fn table1_reach_band() {
-    // Reading notes: with t4 within +/-60 degrees the wrist is 1.02 m to
-    // 1.18 m from the shoulder, so the lowest elbow within limits fails
-    // inside that sphere.
+    // Table 1's t4 limit (+/-60 degrees) keeps the wrist 1.02 m to 1.18 m
+    // from the shoulder, so the lowest elbow within limits fails inside
+    // that sphere.
     let arm = Arm::melarm(Side::Right);
     let e = ik_wrist(&arm, &Vec3::new(0.0, 0.3, -0.8), Swivel::Lowest).unwrap_err();
     assert!(matches!(e, Error::JointLimit { joint: 4, .. }), "{e:?}");

@@ -18,6 +18,8 @@ fn zero_posture_hangs_straight_down() {
     assert!(rot_err(&p.hand_rotation, &melarm_core::Mat3::identity()) < 1e-15);
 }
 
+/// The joint angles' sign conventions in the shoulder frame (the frames and
+/// signs are set out in docs/paper.md).
 #[test]
 fn sign_conventions_of_the_reading_notes() {
     let arm = Arm::melarm(Side::Right);

@@ -11,8 +11,8 @@ use melarm_core::{
 };
 use nalgebra::Matrix3;
 
-/// Eqs 12-18 as printed, with the reading notes' corrections: y1 measured
-/// from S, and `C_w` instead of `C_e` in Eqs 16-18.
+/// Eqs 12-18 as printed, with their misprints corrected (see docs/paper.md):
+/// y1 measured from S, and `C_w` instead of `C_e` in Eqs 16-18.
 fn paper_gravity(arm: &Arm, q: &Joints) -> Joints {
     let (ce, cw, ch, _, pw, ph) = reference_fk(arm, q);
     let [l1, l2, l3] = arm.lengths();
@@ -93,8 +93,9 @@ fn gravity_is_minus_the_gradient_of_the_potential() {
 
 #[test]
 fn the_uncorrected_eqs_16_to_18_are_wrong() {
-    // Regression guard for the misprint: with C_e the hand torques differ by
-    // up to a few N m (reading notes: ~3.7 N m).
+    // Regression guard for the misprint in Eqs 16-18, `C_e` printed where
+    // `C_w` is meant (see docs/paper.md): with C_e the hand torques differ
+    // by up to a few N m (about 4 N m at worst over these postures).
     let arm = Arm::melarm(Side::Right);
     let mut rng = Rng::new(22);
     let mut worst: f64 = 0.0;
