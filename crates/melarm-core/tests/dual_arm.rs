@@ -1,16 +1,17 @@
-//! The cooperative-transfer pieces: Eq 26 as a rigid transform and the
-//! guarded Eq 27 secant correction.
+//! The dual-arm pieces of the core's `transfer` module: Eq 26 as a rigid
+//! transform between the two shoulder frames and the guarded Eq 27 secant
+//! correction.
 
 mod common;
 
 use std::f64::consts::FRAC_PI_4;
 
 use common::{Rng, rot_err};
-use melarm::transfer::{
+use melarm_core::transfer::{
     BoxPose, DualArm, Grasp, SecantGuard, box_from_left_hand, grasp_targets,
     right_point_in_left_frame, secant_correction,
 };
-use melarm::{Arm, Error, Mat3, Side, Swivel, Target, Vec3, fk, ik};
+use melarm_core::{Arm, Error, Mat3, Side, Swivel, Target, Vec3, fk, ik};
 
 #[test]
 fn grasp_targets_are_symmetric_and_invertible() {
@@ -45,20 +46,20 @@ fn grasp_targets_are_symmetric_and_invertible() {
         rotation: Mat3::identity(),
     };
     let t = grasp_targets(&arms, &grasp, &pose);
-    assert!((t.left_position - melarm::mirror_vector(&t.right_position)).norm() < 1e-12);
+    assert!((t.left_position - melarm_core::mirror_vector(&t.right_position)).norm() < 1e-12);
     assert!(
         rot_err(
             &t.left_rotation,
-            &melarm::mirror_rotation(&t.right_rotation)
+            &melarm_core::mirror_rotation(&t.right_rotation)
         ) < 1e-12
     );
 }
 
 #[test]
 fn the_notes_band_is_reachable_by_both_arms_within_limits() {
-    // Reading notes: shoulders 0.8 m apart, box 0.40 m, hands forward and
-    // down at 45 degrees: both arms solvable within all seven limits for box
-    // centres around y = 0.1..0.8 m, z = -1.1..-1.3 m.
+    // The transfer's set-up (shoulders 0.8 m apart, box 0.40 m, hands
+    // forward and down at 45 degrees): both arms solvable within all seven
+    // limits for box centres around y = 0.1..0.8 m, z = -1.1..-1.3 m.
     let arms = DualArm::with_separation(0.8);
     let grasp = Grasp::pointing(0.40, FRAC_PI_4);
     let (right, left) = (Arm::melarm(Side::Right), Arm::melarm(Side::Left));

@@ -5,14 +5,14 @@
 mod common;
 
 use common::{Rng, reference_fk};
-use melarm::{
+use melarm_core::{
     Arm, ArmParams, Error, JointLimits, Joints, Side, Singularity, Vec3, estimate_force,
     external_torques, fk, gravity_torques, jacobian, jacobian_condition, potential_energy,
 };
 use nalgebra::Matrix3;
 
-/// Eqs 12-18 as printed, with the reading notes' corrections: y1 measured
-/// from S, and `C_w` instead of `C_e` in Eqs 16-18.
+/// Eqs 12-18 as printed, with their misprints corrected (see docs/paper.md):
+/// y1 measured from S, and `C_w` instead of `C_e` in Eqs 16-18.
 fn paper_gravity(arm: &Arm, q: &Joints) -> Joints {
     let (ce, cw, ch, _, pw, ph) = reference_fk(arm, q);
     let [l1, l2, l3] = arm.lengths();
@@ -29,11 +29,11 @@ fn paper_gravity(arm: &Arm, q: &Joints) -> Joints {
     let zb = z2 * k2 + z3 * (1.0 - k3);
     let zc = z3 * k3;
     let (i, j, k) = (Vec3::x(), Vec3::y(), Vec3::z());
-    let cx1 = melarm::rot_x(q[0]);
-    let cy2 = melarm::rot_y(q[1]);
-    let cz3 = melarm::rot_z(q[2]);
-    let cz5 = melarm::rot_z(q[4]);
-    let cy6 = melarm::rot_y(q[5]);
+    let cx1 = melarm_core::rot_x(q[0]);
+    let cy2 = melarm_core::rot_y(q[1]);
+    let cz3 = melarm_core::rot_z(q[2]);
+    let cz5 = melarm_core::rot_z(q[4]);
+    let cy6 = melarm_core::rot_y(q[5]);
     let all = y10.cross(&za) + pw.cross(&zb) + ph.cross(&zc);
     let hand = (ph - pw).cross(&zc);
     Joints::from([
@@ -93,8 +93,9 @@ fn gravity_is_minus_the_gradient_of_the_potential() {
 
 #[test]
 fn the_uncorrected_eqs_16_to_18_are_wrong() {
-    // Regression guard for the misprint: with C_e the hand torques differ by
-    // up to a few N m (reading notes: ~3.7 N m).
+    // Regression guard for the misprint in Eqs 16-18, `C_e` printed where
+    // `C_w` is meant (see docs/paper.md): with C_e the hand torques differ
+    // by up to a few N m (about 4 N m at worst over these postures).
     let arm = Arm::melarm(Side::Right);
     let mut rng = Rng::new(22);
     let mut worst: f64 = 0.0;
@@ -162,7 +163,7 @@ fn left_external_torques_are_the_right_ones_for_the_mirrored_force() {
             rng.range(-9.0, 9.0),
         );
         let tl = external_torques(&l, &q, &f).unwrap();
-        let tr = external_torques(&r, &q, &melarm::mirror_vector(&f)).unwrap();
+        let tr = external_torques(&r, &q, &melarm_core::mirror_vector(&f)).unwrap();
         assert!((tl - tr).amax() < 1e-12);
     }
 }
@@ -334,9 +335,9 @@ fn parameters_whose_torques_could_overflow_are_refused() {
     }
     // At the bounds every output stays finite, at any posture.
     let arm = Arm::new(ArmParams {
-        lengths: [melarm::MAX_LENGTH; 3],
-        masses: [melarm::MAX_MASS; 3],
-        gravity: melarm::MAX_GRAVITY,
+        lengths: [melarm_core::MAX_LENGTH; 3],
+        masses: [melarm_core::MAX_MASS; 3],
+        gravity: melarm_core::MAX_GRAVITY,
         ..base
     })
     .unwrap();
