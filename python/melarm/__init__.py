@@ -37,7 +37,8 @@ The simulated box transfer of Section 4 (melarm-sim, rapier3d physics)::
 
 ``simulate_transfer`` takes the options of ``melarm transfer`` (the
 console script, the same Rust command line as ``cargo run -p melarm-cli``)
-with the same defaults. A transfer that runs and fails returns with
+with the same defaults: ``melarm.run_options()`` lists them, from the one
+declaration both use. A transfer that runs and fails returns with
 ``summary["success"] == False``; a goal refused before simulating raises
 :class:`GoalRefusedError`.
 
@@ -120,6 +121,7 @@ from melarm._melarm import (
     __version__,
     cli_main,
     goal_map,
+    run_options,
     simd_level,
     simulate_transfer,
 )
@@ -133,6 +135,7 @@ __all__ = [
     "simd_level",
     # The simulated transfer.
     "simulate_transfer",
+    "run_options",
     "Transfer",
     "TransferResult",
     "cli_main",

@@ -59,6 +59,7 @@ __all__ = [
     "TransferResult",
     "Transfer",
     "simulate_transfer",
+    "run_options",
     "cli_main",
     "goal_map",
     "STANDARD_GRAVITY",
@@ -356,15 +357,17 @@ class Transfer:
         cls,
         goal: npt.ArrayLike | None = None,
         slave: _Slave = "secant",
+        *,
+        ideal: bool | None = None,
         calibration_error: float | None = None,
         sensor_noise: float | None = None,
-        box_mass: float = 10.0,
-        seed: int = 0,
-        duration: float | None = None,
         sensor_bias: float | None = None,
         model_error: float | None = None,
         physics_hz: float | None = None,
-        ideal: bool = False,
+        box_mass: float | None = None,
+        seed: int | None = None,
+        duration: float | None = None,
+        plan_margin: float | None = None,
     ) -> Transfer: ...
     def step(self, n: int = 1) -> bool:
         """Advance ``n`` sensing ticks (GIL released); ``True`` while running."""
@@ -400,16 +403,21 @@ class Transfer:
 def simulate_transfer(
     goal: npt.ArrayLike | None = None,
     slave: _Slave = "secant",
+    *,
+    ideal: bool | None = None,
     calibration_error: float | None = None,
     sensor_noise: float | None = None,
-    box_mass: float = 10.0,
-    seed: int = 0,
-    duration: float | None = None,
     sensor_bias: float | None = None,
     model_error: float | None = None,
     physics_hz: float | None = None,
-    ideal: bool = False,
+    box_mass: float | None = None,
+    seed: int | None = None,
+    duration: float | None = None,
+    plan_margin: float | None = None,
 ) -> TransferResult: ...
+def run_options() -> list[dict[str, Any]]:
+    """The run options, declared once in the simulator: ``name``, ``flag``,
+    ``kind``, ``default``, ``unit``, ``doc`` and ``surfaces`` of each."""
 def cli_main(args: list[str]) -> int:
     """Run the ``melarm`` command line on ``args`` (without the program
     name, as ``sys.argv[1:]``) and return its exit code."""

@@ -100,10 +100,9 @@ class TeleopTransferEnv(gymnasium.Env):  # type: ignore[type-arg]
             ``melarm.viz.save_html(env.unwrapped.transfer.result(), ...)``
             for a 3D replay).
         **transfer_kwargs: keyword arguments of :class:`melarm.Transfer`
-            (``goal``, ``slave``, ``calibration_error``, ``sensor_noise``,
-            ``box_mass``, ``duration``, ``sensor_bias``, ``model_error``,
-            ``physics_hz``, ``ideal``) except ``seed``, which comes from
-            ``reset``. They are checked here, by planning one transfer.
+            (``goal``, ``slave`` and the run options that
+            ``melarm.run_options()`` lists) except ``seed``, which comes
+            from ``reset``. They are checked here, by planning one transfer.
 
     Attributes:
         transfer: the episode's :class:`melarm.Transfer` (``None`` before the

@@ -11,20 +11,23 @@
 //! seeds  = 3                                      # or a list: [1000, 1001]
 //! ```
 //!
-//! The parameters are the options of `melarm transfer` in snake case:
-//! `slave`, `goal` (`[x, y, z]`), `calibration_error`, `sensor_noise`,
-//! `sensor_bias`, `model_error`, `physics_hz`, `ideal`, `box_mass`,
-//! `duration` and `plan_margin` (degrees); the seed is each run's own.
+//! The parameters are the run options ([`melarm_sim::RUN_OPTIONS`], the
+//! options of `melarm transfer` in snake case): `slave`, `goal`
+//! (`[x, y, z]`), `ideal`, `calibration_error`, `sensor_noise`,
+//! `sensor_bias`, `model_error`, `physics_hz`, `box_mass`, `duration` and
+//! `plan_margin` (degrees); the seed is each run's own.
 //!
 //! **Runs.** The grid is the cartesian product of its lists (keys in
 //! alphabetical order, the last fastest), and every grid point runs every
 //! seed: run `index = point * seeds + k`. A random parameter is drawn for
 //! each run from its seed and the parameter's name alone, so every grid
 //! point at one seed sees the same draw (the laws are compared under the
-//! same disturbances). A run is exactly the command line stored with it
-//! (numbers written as shortest round-trip decimals), built and checked by
-//! the very parser of `melarm transfer`, and its id is a hash of that
-//! command: replaying the command gives the same summary.
+//! same disturbances). A run's configuration comes from its parameters
+//! through the same declaration as `melarm transfer`'s flags, and the
+//! command stored with it (numbers written as shortest round-trip
+//! decimals) replays it: the same summary. Its id is a hash of its
+//! normalised parameters and seed (not of the command's spelling, so a
+//! renamed flag keeps every stored campaign).
 //!
 //! **Files.** `DIR/spec.json` (the spec, normalised), `DIR/runs.jsonl` (a
 //! line per finished run, appended and flushed as each finishes, in the
@@ -47,93 +50,14 @@ use rand_distr::{Distribution, Uniform};
 use serde::{Deserialize, Serialize};
 
 use crate::error::ToolError;
+use melarm_sim::options::{OptionKind as Kind, RunOption, SLAVE_LAWS, for_config_field, surface};
+use melarm_sim::{RUN_OPTIONS, RunOptions, TransferConfig};
 use crate::figures::io_err;
 use melarm_sim::SimError;
-use melarm_sim::TransferConfig;
 use melarm_sim::simulate_transfer;
 
-/// What a parameter holds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Kind {
-    /// A slave law's name.
-    Law,
-    /// `[x, y, z]`, metres.
-    Point,
-    /// A flag.
-    Flag,
-    /// A number at least 0 (`positive`: above 0).
-    Number { positive: bool },
-}
-
-/// The parameters a spec may set, in command-line order: name, kind and
-/// the `melarm transfer` option.
-const PARAMS: [(&str, Kind, &str); 11] = [
-    ("slave", Kind::Law, "--slave"),
-    ("goal", Kind::Point, "--goal"),
-    ("ideal", Kind::Flag, "--ideal"),
-    (
-        "calibration_error",
-        Kind::Number { positive: false },
-        "--calibration-error",
-    ),
-    (
-        "sensor_noise",
-        Kind::Number { positive: false },
-        "--sensor-noise",
-    ),
-    (
-        "sensor_bias",
-        Kind::Number { positive: false },
-        "--sensor-bias",
-    ),
-    (
-        "model_error",
-        Kind::Number { positive: false },
-        "--model-error",
-    ),
-    (
-        "physics_hz",
-        Kind::Number { positive: true },
-        "--physics-hz",
-    ),
-    ("box_mass", Kind::Number { positive: true }, "--box-mass"),
-    ("duration", Kind::Number { positive: true }, "--duration"),
-    (
-        "plan_margin",
-        Kind::Number { positive: false },
-        "--plan-margin",
-    ),
-];
-
-/// The slave laws by their command-line names.
-const LAWS: [&str; 3] = ["secant", "open-loop", "admittance"];
-
-/// One parameter's value.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(untagged)]
-pub enum Value {
-    /// `ideal`.
-    Flag(bool),
-    /// A number.
-    Number(f64),
-    /// `slave`.
-    Text(String),
-    /// `goal`.
-    Point([f64; 3]),
-}
-
-impl Value {
-    /// The value as a command-line argument (numbers as shortest
-    /// round-trip decimals, so the command gives back the same bits).
-    fn arg(&self) -> String {
-        match self {
-            Value::Flag(b) => b.to_string(),
-            Value::Number(v) => format!("{v}"),
-            Value::Text(s) => s.clone(),
-            Value::Point([x, y, z]) => format!("{x},{y},{z}"),
-        }
-    }
-}
+/// One parameter's value (the run options' values).
+pub use melarm_sim::OptionValue as Value;
 
 /// A random parameter: uniform on `[low, high]`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -166,20 +90,21 @@ fn spec_err(key: impl Into<String>, reason: impl Into<String>) -> ToolError {
     }
 }
 
-fn kind_of(key: &str, name: &str) -> Result<(Kind, &'static str), ToolError> {
-    PARAMS
-        .iter()
-        .find(|p| p.0 == name)
-        .map(|p| (p.1, p.2))
-        .ok_or_else(|| {
-            let known: Vec<_> = PARAMS.iter().map(|p| p.0).collect();
-            let hint = if name == "seed" {
-                "the seeds come from the key `seeds`".to_string()
-            } else {
-                format!("unknown parameter (one of {})", known.join(", "))
-            };
-            spec_err(key, hint)
-        })
+/// The campaign parameters: the run options a spec may set.
+fn parameters() -> impl Iterator<Item = &'static RunOption> {
+    RUN_OPTIONS.iter().filter(|o| o.on(surface::CAMPAIGN))
+}
+
+fn kind_of(key: &str, name: &str) -> Result<Kind, ToolError> {
+    parameters().find(|p| p.name == name).map(|p| p.kind).ok_or_else(|| {
+        let known: Vec<_> = parameters().map(|p| p.name).collect();
+        let hint = if name == "seed" {
+            "the seeds come from the key `seeds`".to_string()
+        } else {
+            format!("unknown parameter (one of {})", known.join(", "))
+        };
+        spec_err(key, hint)
+    })
 }
 
 /// A finite number, or an error naming `key`.
@@ -192,12 +117,17 @@ fn number(key: &str, v: &serde_json::Value) -> Result<f64, ToolError> {
 fn parse_value(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Value, ToolError> {
     match kind {
         Kind::Law => match v.as_str() {
-            Some(s) if LAWS.contains(&s) => Ok(Value::Text(s.to_string())),
+            Some(s) if SLAVE_LAWS.iter().any(|(n, _)| *n == s) => Ok(Value::Text(s.to_string())),
             _ => Err(spec_err(
                 key,
-                format!("must be one of {}, got {v}", LAWS.join(", ")),
+                format!(
+                    "must be one of {}, got {v}",
+                    SLAVE_LAWS.map(|(n, _)| n).join(", ")
+                ),
             )),
         },
+        // Not a campaign parameter (each run's seed is its own).
+        Kind::Seed => Err(spec_err(key, "the seeds come from the key `seeds`")),
         Kind::Flag => v
             .as_bool()
             .map(Value::Flag)
@@ -315,7 +245,7 @@ impl CampaignSpec {
         if let Some(b) = top.get("base") {
             for (name, v) in table("base", b)? {
                 let key = format!("base.{name}");
-                let (kind, _) = kind_of(&key, name)?;
+                let kind = kind_of(&key, name)?;
                 once(&key, name)?;
                 spec.base.insert(name.clone(), parse_value(&key, kind, v)?);
             }
@@ -330,7 +260,7 @@ impl CampaignSpec {
             }
             for (name, v) in g {
                 let key = format!("grid.{name}");
-                let (kind, _) = kind_of(&key, name)?;
+                let kind = kind_of(&key, name)?;
                 once(&key, name)?;
                 spec.grid.insert(name.clone(), parse_list(&key, kind, v)?);
             }
@@ -338,7 +268,7 @@ impl CampaignSpec {
         if let Some(r) = top.get("random") {
             for (name, v) in table("random", r)? {
                 let key = format!("random.{name}");
-                let (kind, _) = kind_of(&key, name)?;
+                let kind = kind_of(&key, name)?;
                 once(&key, name)?;
                 let uniform = parse_uniform(&key, kind, v)?;
                 spec.random.insert(name.clone(), UniformDraw { uniform });
@@ -402,17 +332,17 @@ impl CampaignSpec {
             params.insert(name.clone(), Value::Number(draw(seed, name, d.uniform)));
         }
         let mut args = Vec::new();
-        for (name, _, flag) in PARAMS {
-            match params.get(name) {
+        for p in parameters() {
+            match params.get(p.name) {
                 Some(Value::Flag(false)) | None => {}
-                Some(Value::Flag(true)) => args.push(flag.to_string()),
-                Some(v) => args.extend([flag.to_string(), v.arg()]),
+                Some(Value::Flag(true)) => args.push(p.flag()),
+                Some(v) => args.extend([p.flag(), v.arg()]),
             }
         }
         args.extend(["--seed".to_string(), seed.to_string()]);
         let run = Run {
             index,
-            id: format!("{:016x}", fnv1a(args.join(" ").as_bytes())),
+            id: run_id(&params, seed),
             seed,
             params,
             args,
@@ -425,7 +355,9 @@ impl CampaignSpec {
     /// An invalid run's error, as the spec key that set the value.
     fn blame(&self, run: &Run, e: ToolError) -> ToolError {
         let param = match &e {
-            ToolError::Sim(SimError::InvalidParameter { name, .. }) => config_param(name),
+            ToolError::Sim(SimError::InvalidParameter { name, .. }) => {
+                for_config_field(name).map(|o| o.name)
+            }
             _ => None,
         };
         let key = match param {
@@ -506,19 +438,11 @@ fn parse_seeds(s: &serde_json::Value) -> Result<Vec<u64>, ToolError> {
     Ok(out)
 }
 
-/// The spec parameter behind a configuration parameter name.
-fn config_param(name: &str) -> Option<&'static str> {
-    Some(match name {
-        "calibration_error" => "calibration_error",
-        "box_mass" => "box_mass",
-        "duration" => "duration",
-        "plan_margin" | "--plan-margin" => "plan_margin",
-        "sensors.torque_noise" => "sensor_noise",
-        "sensors.torque_bias" => "sensor_bias",
-        n if n.starts_with("model_error.") => "model_error",
-        "physics.dt" | "rates.sensing" | "rates.master" | "rates.slave" => "physics_hz",
-        _ => return None,
-    })
+/// A run's id: 16 hex digits of a hash of its normalised parameters
+/// (sorted by name, numbers as shortest round-trip decimals) and its seed.
+fn run_id(params: &BTreeMap<String, Value>, seed: u64) -> String {
+    let text = serde_json::json!({ "params": params, "seed": seed }).to_string();
+    format!("{:016x}", fnv1a(text.as_bytes()))
 }
 
 /// 64-bit FNV-1a: a stable hash (the standard library's may change
@@ -566,7 +490,10 @@ impl Run {
     /// # Errors
     /// As `melarm transfer` refuses its arguments.
     pub fn config(&self) -> Result<TransferConfig, ToolError> {
-        crate::cli::transfer_config(&self.args)
+        let mut options =
+            RunOptions::from_values(&self.params).map_err(|e| spec_err("params", e))?;
+        options.seed = Some(self.seed);
+        Ok(options.to_config()?)
     }
 
     /// Runs it: the line of `runs.jsonl`.
@@ -740,14 +667,25 @@ impl CampaignDir {
     /// The runs of `spec` not yet in `runs.jsonl`, in index order.
     ///
     /// # Errors
-    /// As [`CampaignDir::results`] and [`CampaignSpec::runs`].
+    /// As [`CampaignDir::results`] and [`CampaignSpec::runs`];
+    /// [`ToolError::CampaignSpec`] (key `runs.jsonl`) when the file holds a
+    /// run that is not one of the spec's (a campaign written by a melarm
+    /// whose run ids differ), so that nothing is run twice or counted twice.
     pub fn pending(&self, spec: &CampaignSpec) -> Result<Vec<Run>, ToolError> {
         let done: HashSet<String> = self.results()?.into_iter().map(|r| r.id).collect();
-        Ok(spec
-            .runs()?
-            .into_iter()
-            .filter(|r| !done.contains(&r.id))
-            .collect())
+        let runs = spec.runs()?;
+        let known: HashSet<&str> = runs.iter().map(|r| r.id.as_str()).collect();
+        if let Some(stray) = done.iter().find(|id| !known.contains(id.as_str())) {
+            return Err(spec_err(
+                "runs.jsonl",
+                format!(
+                    "holds run {stray}, which is not a run of this spec (run ids are a hash of \
+                     each run's parameters; a campaign directory written by another version \
+                     of melarm cannot be resumed): start the campaign in a new directory"
+                ),
+            ));
+        }
+        Ok(runs.into_iter().filter(|r| !done.contains(&r.id)).collect())
     }
 
     /// Appends result lines and flushes them to the file.
@@ -1044,7 +982,7 @@ fn group_row(parameter: &str, value: (&str, f64), slave: &str, runs: &[&RunResul
 /// secant, open-loop, admittance) and each value (in increasing order).
 pub fn report(spec: &CampaignSpec, results: &[RunResult]) -> Vec<ReportRow> {
     let mut laws: Vec<String> = results.iter().map(law_of).collect();
-    laws.sort_by_key(|l| LAWS.iter().position(|k| k == l));
+    laws.sort_by_key(|l| SLAVE_LAWS.iter().position(|(k, _)| k == l));
     laws.dedup();
     let mut rows = Vec::new();
     for (param, key) in &swept(spec) {
@@ -1251,6 +1189,37 @@ seeds  = 3
         assert!(pending.iter().all(|r| r.index != 0 && r.index != 5));
         let other = CampaignSpec::from_json(r#"{"seeds": 2}"#).unwrap();
         assert_eq!(key_of(CampaignDir::open(&out, &other).unwrap_err()), "out");
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+
+    #[test]
+    fn a_run_id_hashes_the_parameters_and_a_stray_id_is_refused() {
+        let spec = CampaignSpec::from_toml(TOML).unwrap();
+        let run = spec.run(4).unwrap();
+        // The id is the parameters' and the seed's, whatever the command
+        // looks like; the command replays the same configuration.
+        assert_eq!(run.id, run_id(&run.params, run.seed));
+        let mut other = run.params.clone();
+        other.insert("sensor_noise".into(), Value::Number(0.25));
+        assert_ne!(run_id(&other, run.seed), run.id);
+        assert_ne!(run_id(&run.params, run.seed + 1), run.id);
+        assert!(run.command().contains("--sensor-noise 0.5"));
+        // A line whose id the spec does not have (another version's ids).
+        let out = std::env::temp_dir().join(format!("melarm-campaign-ids-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let dir = CampaignDir::open(&out, &spec).unwrap();
+        let stray = RunResult {
+            id: "0123456789abcdef".into(),
+            index: 0,
+            seed: 0,
+            params: run.params.clone(),
+            command: run.command(),
+            summary: None,
+            error: Some("not run".into()),
+            wall_time_s: 0.0,
+        };
+        dir.append(&[stray.to_line()]).unwrap();
+        assert_eq!(key_of(dir.pending(&spec).unwrap_err()), "runs.jsonl");
         std::fs::remove_dir_all(&out).unwrap();
     }
 

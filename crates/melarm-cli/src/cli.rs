@@ -17,6 +17,7 @@ use melarm_core::{
 use serde::Serialize;
 
 use crate::error::ToolError;
+use crate::options::{CompareRunOptions, TeleopOptions, TransferOptions};
 use crate::figures::io_err;
 use crate::teleop::{TargetReader, TeleopEnd, drive};
 use melarm_sim::LogRow;
@@ -147,13 +148,10 @@ struct CompareArgs {
     /// First held-out seed (at least --tuning-seeds).
     #[arg(long, default_value_t = 1000)]
     first_seed: u64,
-    /// The disturbances every law and seed gets (each seed draws its own
-    /// error directions and sensor errors).
+    /// The disturbances and the box every law and seed gets (each seed
+    /// draws its own error directions and sensor errors).
     #[command(flatten)]
-    disturbances: DisturbanceArgs,
-    /// Box mass, kg [default: the transfer's, 10].
-    #[arg(long)]
-    box_mass: Option<f64>,
+    run: CompareRunOptions,
     /// The laws to compare, comma-separated.
     #[arg(
         long,
@@ -229,25 +227,18 @@ impl From<ArmArg> for Side {
     }
 }
 
-/// Options shared by `transfer` and `teleop`.
 #[derive(Debug, Args)]
-struct RunArgs {
-    /// Slave (left arm) law.
-    #[arg(long, value_enum, default_value = "secant")]
-    slave: SlaveArg,
+#[command(allow_negative_numbers = true)]
+struct TransferArgs {
     #[command(flatten)]
-    disturbances: DisturbanceArgs,
-    /// Box mass, kg.
-    #[arg(long, default_value_t = 10.0)]
-    box_mass: f64,
-    /// Seed of every random draw.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// How far inside every joint limit the planned postures stay, degrees
-    /// (the master's path, the slave's expected path, the pre-grasp poses;
-    /// a goal that cannot keep it is refused).
-    #[arg(long, value_name = "DEG", default_value_t = 2.0)]
-    plan_margin: f64,
+    run: TransferOptions,
+    #[command(flatten)]
+    files: OutputArgs,
+}
+
+/// Where a run writes, and whether it prints.
+#[derive(Debug, Args)]
+struct OutputArgs {
     /// Output directory.
     #[arg(long, default_value = "melarm-out")]
     out: PathBuf,
@@ -256,77 +247,16 @@ struct RunArgs {
     quiet: bool,
 }
 
-/// The robot's disturbances and the physics rate; every flag left out keeps
-/// the realistic default of [`TransferConfig::default`].
-#[derive(Debug, Args)]
-struct DisturbanceArgs {
-    /// Error of the slave's model of the shoulder offset, metres (direction
-    /// drawn from the seed) [default: 0.005].
-    #[arg(long)]
-    calibration_error: Option<f64>,
-    /// Standard deviation of the torque sensors' noise, N m [default: 0.5].
-    #[arg(long)]
-    sensor_noise: Option<f64>,
-    /// Standard deviation of each torque sensor's fixed bias, N m
-    /// [default: 0.5].
-    #[arg(long)]
-    sensor_bias: Option<f64>,
-    /// Relative error of the controllers' arm models: every link mass,
-    /// centre-of-gravity ratio and length off by this fraction, signs drawn
-    /// from the seed [default: 0.05 on masses and centres of gravity, 0.001
-    /// on lengths].
-    #[arg(long)]
-    model_error: Option<f64>,
-    /// Physics rate, Hz: a multiple of the control rates (120, 20 Hz), e.g.
-    /// 960 or 1920 [default: 480].
-    #[arg(long)]
-    physics_hz: Option<f64>,
-    /// Turn every disturbance off (calibration and model error, sensor
-    /// noise, bias, gain error, encoder offset and quantisation) before the
-    /// flags above apply: the idealised robot.
-    #[arg(long)]
-    ideal: bool,
-}
-
-impl DisturbanceArgs {
-    fn apply(&self, cfg: &mut TransferConfig) {
-        melarm_sim::Disturbances {
-            ideal: self.ideal,
-            calibration_error: self.calibration_error,
-            sensor_noise: self.sensor_noise,
-            sensor_bias: self.sensor_bias,
-            model_error: self.model_error,
-            physics_hz: self.physics_hz,
-        }
-        .apply(cfg);
-    }
-}
-
-#[derive(Debug, Args)]
-#[command(allow_negative_numbers = true)]
-struct TransferArgs {
-    /// Goal of the box centre X,Y,Z in metres, robot frame (origin midway
-    /// between the shoulders, x right, y forward, z up) [default: 0,0.6,-1.25].
-    #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
-    goal: Option<Vec3>,
-    /// Longest simulated time, seconds.
-    #[arg(long, default_value_t = 60.0)]
-    duration: f64,
-    #[command(flatten)]
-    run: RunArgs,
-}
-
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 struct TeleopArgs {
     /// The stream of targets: a file of JSON lines, or - for standard input.
     #[arg(long)]
     targets: String,
-    /// Longest simulated time, seconds.
-    #[arg(long, default_value_t = 600.0)]
-    duration: f64,
     #[command(flatten)]
-    run: RunArgs,
+    run: TeleopOptions,
+    #[command(flatten)]
+    files: OutputArgs,
 }
 
 #[derive(Debug, Args)]
@@ -410,7 +340,7 @@ fn parse_list(s: &str, n: usize) -> Result<Vec<f64>, String> {
     Ok(v)
 }
 
-fn parse_vec3(s: &str) -> Result<Vec3, String> {
+pub(crate) fn parse_vec3(s: &str) -> Result<Vec3, String> {
     parse_list(s, 3).map(|v| Vec3::new(v[0], v[1], v[2]))
 }
 
@@ -458,62 +388,13 @@ pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
                 }) => eprintln!(
                     "melarm: invalid value {} for {}: {reason}",
                     Short(*value),
-                    cli_parameter_name(name)
+                    crate::options::flag_of_config_field(name)
                 ),
                 _ => eprintln!("melarm: {e}"),
             }
             e.exit_code()
         }
     }
-}
-
-/// The option a person typed for a [`TransferConfig`] parameter that the
-/// command line sets (the configuration's own key for the others).
-fn cli_parameter_name(name: &str) -> &str {
-    match name {
-        "sensors.torque_noise" | "sensor_noise" => "--sensor-noise",
-        "calibration_error" => "--calibration-error",
-        "box_mass" => "--box-mass",
-        "sensors.torque_bias" => "--sensor-bias",
-        "model_error.mass" | "model_error.com" | "model_error.length" => "--model-error",
-        "physics.dt" | "rates.sensing" | "rates.master" | "rates.slave" => "--physics-hz",
-        "duration" => "--duration",
-        "goal.x" => "--goal (its x)",
-        "goal.y" => "--goal (its y)",
-        "goal.z" => "--goal (its z)",
-        other => other,
-    }
-}
-
-/// `--plan-margin` in degrees as the configuration's radians, refused
-/// (naming the flag, in degrees) outside `[0, 45)`.
-fn plan_margin(deg: f64) -> Result<f64, ToolError> {
-    let max = melarm_sim::MAX_PLAN_MARGIN.to_degrees();
-    if deg.is_finite() && deg >= 0.0 && deg < max {
-        Ok(deg.to_radians())
-    } else {
-        Err(ToolError::Sim(SimError::InvalidParameter {
-            name: "--plan-margin",
-            value: deg,
-            reason: "must be finite, not negative and below 45 degrees (half the narrowest \
-                     Table 1 range)",
-        }))
-    }
-}
-
-fn run_config(a: &RunArgs, duration: f64) -> Result<TransferConfig, ToolError> {
-    let mut cfg = TransferConfig::default();
-    a.disturbances.apply(&mut cfg);
-    cfg.slave.mode = match a.slave {
-        SlaveArg::Secant => SlaveMode::Secant,
-        SlaveArg::OpenLoop => SlaveMode::OpenLoop,
-        SlaveArg::Admittance => SlaveMode::Admittance,
-    };
-    cfg.box_mass = a.box_mass;
-    cfg.seed = a.seed;
-    cfg.duration = duration;
-    cfg.plan_margin = plan_margin(a.plan_margin)?;
-    Ok(cfg)
 }
 
 /// Writes the summary of an outcome as pretty JSON.
@@ -677,39 +558,11 @@ fn report(
     );
 }
 
-/// The configuration `melarm transfer ARGS` runs. A campaign builds each
-/// run through it, so that every run replays as that very command.
-///
-/// # Errors
-/// [`ToolError::CampaignSpec`] (key `command`) for arguments the command
-/// line refuses, and the errors of the options' checks.
-pub(crate) fn transfer_config(args: &[String]) -> Result<TransferConfig, ToolError> {
-    let argv = ["melarm", "transfer"].map(String::from);
-    let refused = |reason: String| ToolError::CampaignSpec {
-        key: "command".into(),
-        reason,
-    };
-    let cli = Cli::try_parse_from(argv.into_iter().chain(args.iter().cloned()))
-        .map_err(|e| refused(e.to_string().trim().to_string()))?;
-    let Command::Transfer(a) = cli.command else {
-        return Err(refused("not a transfer".into()));
-    };
-    transfer_args_config(&a)
-}
-
-fn transfer_args_config(a: &TransferArgs) -> Result<TransferConfig, ToolError> {
-    let mut cfg = run_config(&a.run, a.duration)?;
-    if let Some(g) = a.goal {
-        cfg.goal = [g.x, g.y, g.z];
-    }
-    Ok(cfg)
-}
-
 fn run_transfer(a: &TransferArgs) -> Result<i32, ToolError> {
-    let cfg = transfer_args_config(a)?;
+    let cfg = a.run.options.to_config()?;
     // Refuse bad values and unreachable goals before touching the file system.
     let mut transfer = Transfer::new(&cfg)?;
-    let mut log = LogWriter::create(&a.run.out, a.run.quiet, cfg.duration)?;
+    let mut log = LogWriter::create(&a.files.out, a.files.quiet, cfg.duration)?;
     let result = loop {
         match transfer.step() {
             Ok(s) => {
@@ -725,9 +578,9 @@ fn run_transfer(a: &TransferArgs) -> Result<i32, ToolError> {
     let log_path = log.finish()?;
     result?;
     let outcome = transfer.into_outcome();
-    let summary_path = a.run.out.join("summary.json");
+    let summary_path = a.files.out.join("summary.json");
     write_summary(&outcome, &summary_path)?;
-    if !a.run.quiet {
+    if !a.files.quiet {
         // The paper's point on this very run: the same seed and
         // disturbances without any correction (printed only; `--slave
         // open-loop` writes that run's own files).
@@ -749,8 +602,14 @@ fn run_transfer(a: &TransferArgs) -> Result<i32, ToolError> {
     Ok(if outcome.summary.success { 0 } else { 1 })
 }
 
+/// `melarm teleop`'s longest simulated time, seconds, unless given.
+const TELEOP_DURATION: f64 = 600.0;
+
 fn run_teleop(a: &TeleopArgs) -> Result<i32, ToolError> {
-    let cfg = run_config(&a.run, a.duration)?;
+    let mut options = a.run.options.clone();
+    // A stream is given longer than a planned transfer.
+    options.duration = options.duration.or(Some(TELEOP_DURATION));
+    let cfg = options.to_config()?;
     let input: Box<dyn std::io::BufRead> = if a.targets == "-" {
         Box::new(std::io::stdin().lock())
     } else {
@@ -764,7 +623,7 @@ fn run_teleop(a: &TeleopArgs) -> Result<i32, ToolError> {
         .next_target()
         .map_err(|(line, message)| ToolError::TeleopInput { line, message })?;
     let mut transfer = Transfer::new(&cfg)?;
-    let mut log = LogWriter::create(&a.run.out, a.run.quiet, cfg.duration)?;
+    let mut log = LogWriter::create(&a.files.out, a.files.quiet, cfg.duration)?;
     let mut seen = 0;
     let result = drive(&mut transfer, &mut reader, first, &mut |t| {
         // Refusals go to stderr as they happen, and to the summary.
@@ -784,7 +643,7 @@ fn run_teleop(a: &TeleopArgs) -> Result<i32, ToolError> {
     let log_path = log.finish()?;
     let end = result?;
     let outcome = transfer.into_outcome();
-    let summary_path = a.run.out.join("summary.json");
+    let summary_path = a.files.out.join("summary.json");
     write_summary(&outcome, &summary_path)?;
     if let Some(FailureReason::TeleopInput { line, message }) = &outcome.summary.failure {
         eprintln!(
@@ -793,7 +652,7 @@ fn run_teleop(a: &TeleopArgs) -> Result<i32, ToolError> {
             log_path.display()
         );
     }
-    if !a.run.quiet {
+    if !a.files.quiet {
         report(&outcome, None, &log_path, &summary_path, "teleop");
     }
     Ok(match end {
@@ -1199,7 +1058,12 @@ fn run_goals(a: &GoalsArgs) -> Result<i32, ToolError> {
         step: a.step,
         ..crate::goals::GoalMapConfig::default()
     };
-    cfg.transfer.plan_margin = plan_margin(a.plan_margin)?;
+    cfg.transfer.plan_margin = melarm_sim::RunOptions {
+        plan_margin: Some(a.plan_margin),
+        ..melarm_sim::RunOptions::default()
+    }
+    .to_config()?
+    .plan_margin;
     let map = crate::goals::goal_map(&cfg)?;
     let files = crate::goals::write_goal_map(&map, &a.out)?;
     println!("{}", map.summary_line());
@@ -1215,11 +1079,7 @@ fn run_goals(a: &GoalsArgs) -> Result<i32, ToolError> {
 }
 
 fn run_compare(a: &CompareArgs) -> Result<i32, ToolError> {
-    let mut base = TransferConfig::default();
-    a.disturbances.apply(&mut base);
-    if let Some(m) = a.box_mass {
-        base.box_mass = m;
-    }
+    let base = a.run.options.to_config()?;
     let opts = crate::compare::CompareOptions {
         base,
         laws: a

@@ -18,6 +18,7 @@ mod campaign_plot;
 mod cli;
 pub mod compare;
 mod error;
+mod options;
 pub mod figures;
 pub mod goals;
 pub mod palette;

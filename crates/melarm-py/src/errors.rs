@@ -334,16 +334,14 @@ fn build(py: Python<'_>, e: Error, at: At<'_>) -> PyResult<PyErr> {
     Ok(PyErr::from_value(exc))
 }
 
-/// The Python name of a [`melarm_sim::TransferConfig`] parameter, where
-/// `simulate_transfer`'s keyword differs from the config's path.
+/// The Python name of a [`melarm_sim::TransferConfig`] parameter: the run
+/// option that sets it (`sensors.torque_noise` is `sensor_noise`), else the
+/// configuration's own path.
 fn python_parameter_name(name: &'static str) -> &'static str {
-    match name {
-        "sensors.torque_noise" => "sensor_noise",
-        "sensors.torque_bias" => "sensor_bias",
-        "model_error.mass" | "model_error.com" | "model_error.length" => "model_error",
-        "physics.dt" | "rates.sensing" | "rates.master" | "rates.slave" => "physics_hz",
-        other => other,
+    if name.starts_with("goal.") {
+        return name;
     }
+    melarm_sim::options::for_config_field(name).map_or(name, |o| o.name)
 }
 
 /// The one mapping from a simulator error to a Python exception. `goal` is

@@ -52,6 +52,7 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyTransferResult>()?;
     m.add_class::<transfer::PyTransfer>()?;
     m.add_function(wrap_pyfunction!(sim::simulate_transfer, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::run_options, m)?)?;
     m.add_function(wrap_pyfunction!(sim::cli_main, m)?)?;
     m.add_function(wrap_pyfunction!(sim::goal_map, m)?)?;
     m.add_function(wrap_pyfunction!(simd_level, m)?)?;

@@ -6,11 +6,12 @@
 //! `simulate_transfer` is a `Transfer` stepped to the end: both build their
 //! `TransferResult` through [`result_from`].
 
-use melarm_sim::{Disturbances, TransferConfig, TransferLog, TransferSummary};
+use melarm_sim::options::{OptionKind, surface};
+use melarm_sim::{OptionValue, RUN_OPTIONS, RunOptions, TransferConfig, TransferLog, TransferSummary};
 use numpy::PyArray1;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyList};
 
 use crate::slave_law::SlaveArg;
 use crate::transfer::PyTransfer;
@@ -106,27 +107,107 @@ fn seed_arg(seed: i128) -> PyResult<u64> {
     })
 }
 
+/// The keyword options of `simulate_transfer` and `Transfer` besides
+/// `goal` and `slave` (which take Python objects of their own): the run
+/// options offered to Python, by name.
+fn keyword_options() -> impl Iterator<Item = &'static melarm_sim::RunOption> {
+    RUN_OPTIONS
+        .iter()
+        .filter(|o| o.on(surface::PYTHON) && !matches!(o.name, "goal" | "slave"))
+}
+
 /// The `TransferConfig` of `simulate_transfer`'s (and `Transfer`'s)
-/// keyword arguments, the slave mode aside: the command line's defaults,
-/// changed where the arguments say.
+/// arguments, the slave mode aside: the defaults, changed where the
+/// arguments say (a `None` keeps the default).
+///
+/// # Errors
+/// `TypeError` for an unknown keyword, `ValueError` for a value of the
+/// wrong kind or a goal that is not three numbers; the options' own checks
+/// (the plan margin's bound) as `InvalidParameterError`.
 pub(crate) fn transfer_config(
+    py: Python<'_>,
     goal: Option<&Bound<'_, PyAny>>,
-    disturbances: &Disturbances,
-    box_mass: f64,
-    seed: i128,
-    duration: Option<f64>,
+    options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<TransferConfig> {
-    let mut cfg = TransferConfig::default();
+    let mut o = RunOptions::default();
     if let Some(g) = goal {
-        cfg.goal = goal_arg(g)?;
+        o.goal = Some(goal_arg(g)?);
     }
-    disturbances.apply(&mut cfg);
-    cfg.box_mass = box_mass;
-    cfg.seed = seed_arg(seed)?;
-    if let Some(d) = duration {
-        cfg.duration = d;
+    for (key, value) in options.into_iter().flat_map(|d| d.iter()) {
+        let name: String = key.extract()?;
+        let Some(option) = keyword_options().find(|k| k.name == name) else {
+            let known: Vec<_> = keyword_options().map(|k| k.name).collect();
+            return Err(PyTypeError::new_err(format!(
+                "unexpected keyword argument {name:?} (the options are goal, slave, {})",
+                known.join(", ")
+            )));
+        };
+        if value.is_none() {
+            continue;
+        }
+        let wrong = |what: &str| {
+            PyValueError::new_err(format!(
+                "{name} must be {what}, got {}",
+                value
+                    .repr()
+                    .map_or_else(|_| "?".to_string(), |r| r.to_string())
+            ))
+        };
+        let v = match option.kind {
+            OptionKind::Flag => OptionValue::Flag(value.extract().map_err(|_| wrong("a bool"))?),
+            OptionKind::Seed => {
+                o.seed = Some(seed_arg(value.extract().map_err(|_| wrong("an int"))?)?);
+                continue;
+            }
+            _ => OptionValue::Number(value.extract().map_err(|_| wrong("a number"))?),
+        };
+        o.set(option.name, &v).map_err(PyValueError::new_err)?;
     }
-    Ok(cfg)
+    o.to_config()
+        .map_err(|e| crate::errors::sim_to_pyerr(py, e, o.goal.unwrap_or([f64::NAN; 3])))
+}
+
+/// The run options, declared once in the simulator: a list of dicts with
+/// ``name``, ``flag``, ``kind`` (``"law"``, ``"point"``, ``"flag"``,
+/// ``"number"``, ``"positive"``, ``"seed"``), ``default`` (as
+/// documentation), ``unit``, ``doc`` and ``surfaces`` (a list of
+/// ``"transfer"``, ``"teleop"``, ``"compare"``, ``"campaign"``,
+/// ``"python"``): the keyword arguments of ``simulate_transfer`` and
+/// ``Transfer``, the campaign parameters and the command-line flags.
+#[pyfunction]
+pub(crate) fn run_options(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
+    let out = PyList::empty(py);
+    for o in &RUN_OPTIONS {
+        let d = PyDict::new(py);
+        d.set_item("name", o.name)?;
+        d.set_item("flag", o.flag())?;
+        let kind = match o.kind {
+            OptionKind::Law => "law",
+            OptionKind::Point => "point",
+            OptionKind::Flag => "flag",
+            OptionKind::Number { positive: false } => "number",
+            OptionKind::Number { positive: true } => "positive",
+            OptionKind::Seed => "seed",
+        };
+        d.set_item("kind", kind)?;
+        d.set_item("default", o.default)?;
+        d.set_item("unit", o.unit)?;
+        d.set_item("doc", o.doc)?;
+        let surfaces: Vec<&str> = [
+            (surface::TRANSFER, "transfer"),
+            (surface::TELEOP, "teleop"),
+            (surface::COMPARE, "compare"),
+            (surface::CAMPAIGN, "campaign"),
+            (surface::PYTHON, "python"),
+        ]
+        .into_iter()
+        .filter(|(bit, _)| o.on(*bit))
+        .map(|(_, n)| n)
+        .collect();
+        d.set_item("surfaces", surfaces)?;
+        out.append(d)?;
+    }
+    Ok(out)
 }
 
 /// The one place where a summary and a log become a `TransferResult`.
@@ -171,24 +252,15 @@ pub(crate) fn result_from(
 ///         object with a ``step(observation)`` method that returns the
 ///         correction *step* for the tick (see ``Transfer``; recorded as
 ///         ``summary["slave"] == "user"``).
-///     calibration_error: error of the slave's model of the shoulder
-///         offset, metres (direction drawn from the seed); ``None``: the
-///         realistic default, 0.005.
-///     sensor_noise: standard deviation of the torque sensors' noise, N m;
-///         ``None``: 0.5.
-///     box_mass: box mass, kg.
-///     seed: seed of every random draw; the same inputs and seed give the
-///         same summary (wall-clock fields aside) and the same log.
-///     duration: longest simulated time, seconds; ``None``: 60 s.
-///     sensor_bias: standard deviation of each torque sensor's fixed bias,
-///         N m; ``None``: 0.5.
-///     model_error: relative error of the controllers' arm models (every
-///         link mass, centre-of-gravity ratio and length, signs drawn from
-///         the seed); ``None``: 5 % on masses and centres of gravity, 0.1 %
-///         on lengths.
-///     physics_hz: physics rate, a multiple of 120 Hz; ``None``: 480.
-///     ideal: turn every disturbance off first (the idealised robot); the
-///         arguments above still apply on top.
+///     **options: the run options, the flags of ``melarm transfer`` in
+///         snake case, each ``None`` (or left out) for its default:
+///         ``ideal``, ``calibration_error`` (m), ``sensor_noise`` (N m),
+///         ``sensor_bias`` (N m), ``model_error``, ``physics_hz``,
+///         ``box_mass`` (kg), ``seed``, ``duration`` (s) and
+///         ``plan_margin`` (degrees). ``melarm.run_options()`` gives each
+///         one's kind, unit, default and meaning, from the one declaration
+///         the command line and the campaigns use too. The same inputs and
+///         seed give the same summary (wall-clock fields aside) and log.
 ///
 /// A transfer that runs and fails (box slipping, force or joint limit,
 /// timeout, a non-finite correction from a Python law) is not an
@@ -203,55 +275,22 @@ pub(crate) fn result_from(
 ///     InvalidParameterError: a value out of its domain (negative or
 ///         non-finite mass, noise, error or duration, a non-finite goal).
 ///     ValueError: an unknown slave mode, a goal that is not three
-///         numbers, a seed that is not a non-negative int.
+///         numbers, an option of the wrong kind, a seed that is not an int
+///         in ``[0, 2**64)``.
 ///     TypeError: a ``slave`` that is neither a mode name nor an object
-///         with a callable ``step``.
+///         with a callable ``step``; an unknown keyword argument.
 ///     SimulationError: anything else that stopped the simulation.
 ///     Exception: whatever a Python slave law's ``step`` raised, as itself
 ///         (a correction of the wrong shape is a ``ValueError``).
 #[pyfunction]
-#[pyo3(
-    signature = (
-        goal = None,
-        slave = SlaveArg::SECANT,
-        calibration_error = None,
-        sensor_noise = None,
-        box_mass = 10.0,
-        seed = 0,
-        duration = None,
-        sensor_bias = None,
-        model_error = None,
-        physics_hz = None,
-        ideal = false,
-    ),
-    text_signature = "(goal=None, slave=\"secant\", calibration_error=None, sensor_noise=None, \
-                      box_mass=10.0, seed=0, duration=None, sensor_bias=None, model_error=None, \
-                      physics_hz=None, ideal=False)"
-)]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (goal = None, slave = SlaveArg::SECANT, **options))]
 pub(crate) fn simulate_transfer(
     py: Python<'_>,
     goal: Option<&Bound<'_, PyAny>>,
     slave: SlaveArg,
-    calibration_error: Option<f64>,
-    sensor_noise: Option<f64>,
-    box_mass: f64,
-    seed: i128,
-    duration: Option<f64>,
-    sensor_bias: Option<f64>,
-    model_error: Option<f64>,
-    physics_hz: Option<f64>,
-    ideal: bool,
+    options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<PyTransferResult> {
-    let disturbances = Disturbances {
-        ideal,
-        calibration_error,
-        sensor_noise,
-        sensor_bias,
-        model_error,
-        physics_hz,
-    };
-    let cfg = transfer_config(goal, &disturbances, box_mass, seed, duration)?;
+    let cfg = transfer_config(py, goal, options)?;
     let run = PyTransfer::create(py, cfg, slave)?;
     run.run_to_end(py)?;
     run.result(py)

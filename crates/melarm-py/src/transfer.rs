@@ -7,7 +7,7 @@
 
 use std::sync::{Mutex, MutexGuard, TryLockError};
 
-use melarm_sim::{Disturbances, Sensors, SimError, SlaveLaw, TargetStatus, TransferConfig};
+use melarm_sim::{Sensors, SimError, SlaveLaw, TargetStatus, TransferConfig};
 use numpy::{PyArray1, PyArrayDyn};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -241,48 +241,14 @@ impl PyTransfer {
 #[pymethods]
 impl PyTransfer {
     #[new]
-    #[pyo3(
-        signature = (
-            goal = None,
-            slave = SlaveArg::SECANT,
-            calibration_error = None,
-            sensor_noise = None,
-            box_mass = 10.0,
-            seed = 0,
-            duration = None,
-            sensor_bias = None,
-            model_error = None,
-            physics_hz = None,
-            ideal = false,
-        ),
-        text_signature = "(goal=None, slave=\"secant\", calibration_error=None, sensor_noise=None, \
-                          box_mass=10.0, seed=0, duration=None, sensor_bias=None, model_error=None, \
-                          physics_hz=None, ideal=False)"
-    )]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (goal = None, slave = SlaveArg::SECANT, **options))]
     fn new(
         py: Python<'_>,
         goal: Option<&Bound<'_, PyAny>>,
         slave: SlaveArg,
-        calibration_error: Option<f64>,
-        sensor_noise: Option<f64>,
-        box_mass: f64,
-        seed: i128,
-        duration: Option<f64>,
-        sensor_bias: Option<f64>,
-        model_error: Option<f64>,
-        physics_hz: Option<f64>,
-        ideal: bool,
+        options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<PyTransfer> {
-        let disturbances = Disturbances {
-            ideal,
-            calibration_error,
-            sensor_noise,
-            sensor_bias,
-            model_error,
-            physics_hz,
-        };
-        let cfg = transfer_config(goal, &disturbances, box_mass, seed, duration)?;
+        let cfg = transfer_config(py, goal, options)?;
         PyTransfer::create(py, cfg, slave)
     }
 

@@ -1,0 +1,506 @@
+//! The run options, declared once.
+//!
+//! A run of the transfer is asked for by a handful of options: the slave
+//! law, the goal, the disturbances, the box, the seed. [`RUN_OPTIONS`] is
+//! their one declaration: name, kind, default, unit, documentation, the
+//! [`TransferConfig`] fields each one sets, and the surfaces that offer it.
+//! Every surface is built from it: the `melarm transfer`, `teleop` and
+//! `compare` flags (the flag is the name with `-` for `_`), the campaign
+//! spec's parameters, the keyword arguments of `melarm.simulate_transfer`
+//! and `melarm.Transfer`, their type stubs (checked by a test), and the
+//! names errors give (a configuration field back to the option that set
+//! it, [`for_config_field`]).
+//!
+//! [`RunOptions`] holds one run's values; [`RunOptions::set`] takes a value
+//! by option name (the campaign's and Python's way in),
+//! [`RunOptions::to_config`] makes the [`TransferConfig`].
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+use crate::config::{MAX_PLAN_MARGIN, ModelError, SlaveMode, TransferConfig};
+use crate::error::SimError;
+
+/// What an option holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OptionKind {
+    /// A slave law by its name ([`SLAVE_LAWS`]).
+    Law,
+    /// `[x, y, z]`, metres.
+    Point,
+    /// On or off.
+    Flag,
+    /// A finite number at least 0 (`positive`: above 0).
+    Number {
+        /// Whether 0 is refused too.
+        positive: bool,
+    },
+    /// A seed: an integer in `[0, 2^64)`.
+    Seed,
+}
+
+/// Where an option is offered (bits of [`RunOption::surfaces`]).
+pub mod surface {
+    /// `melarm transfer`.
+    pub const TRANSFER: u8 = 1;
+    /// `melarm teleop`.
+    pub const TELEOP: u8 = 2;
+    /// `melarm compare` (every law and seed gets the same value).
+    pub const COMPARE: u8 = 4;
+    /// A campaign spec's parameters (`base`, `grid`, `random`).
+    pub const CAMPAIGN: u8 = 8;
+    /// `melarm.simulate_transfer`, `melarm.Transfer` and the gym
+    /// environment's keyword arguments.
+    pub const PYTHON: u8 = 16;
+}
+
+/// One run option.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOption {
+    /// Its name: the Python keyword and the campaign parameter; the flag
+    /// is `--` and the name with `-` for `_`.
+    pub name: &'static str,
+    /// What it holds.
+    pub kind: OptionKind,
+    /// Its default, as documentation (an option left out keeps the
+    /// configuration's value, which `--ideal` may have changed).
+    pub default: &'static str,
+    /// Its unit (empty when it has none).
+    pub unit: &'static str,
+    /// What it does, one sentence or two.
+    pub doc: &'static str,
+    /// The [`TransferConfig`] fields it sets (dotted paths, as
+    /// [`SimError::InvalidParameter`] names them).
+    pub config: &'static [&'static str],
+    /// Where it is offered ([`surface`] bits).
+    pub surfaces: u8,
+}
+
+impl RunOption {
+    /// The command-line flag, e.g. `--calibration-error`.
+    pub fn flag(&self) -> String {
+        format!("--{}", self.name.replace('_', "-"))
+    }
+
+    /// Whether the option is offered on `surface` (a [`surface`] bit).
+    pub fn on(&self, surface: u8) -> bool {
+        self.surfaces & surface != 0
+    }
+}
+
+/// The slave laws by the names the options take.
+pub const SLAVE_LAWS: [(&str, SlaveMode); 3] = [
+    ("secant", SlaveMode::Secant),
+    ("open-loop", SlaveMode::OpenLoop),
+    ("admittance", SlaveMode::Admittance),
+];
+
+const ALL: u8 = surface::TRANSFER | surface::TELEOP | surface::CAMPAIGN | surface::PYTHON;
+const DISTURBANCE: u8 = ALL | surface::COMPARE;
+
+/// Every run option, in command-line order.
+pub const RUN_OPTIONS: [RunOption; 12] = [
+    RunOption {
+        name: "slave",
+        kind: OptionKind::Law,
+        default: "secant",
+        unit: "",
+        doc: "Slave (left arm) law: secant (the paper's Eq 27), open-loop (no correction) or \
+              admittance.",
+        config: &["slave.mode"],
+        surfaces: ALL,
+    },
+    RunOption {
+        name: "goal",
+        kind: OptionKind::Point,
+        default: "0,0.6,-1.25",
+        unit: "m",
+        doc: "Goal of the box centre X,Y,Z, robot frame R (origin midway between the \
+              shoulders, x right, y forward, z up).",
+        config: &["goal.x", "goal.y", "goal.z"],
+        surfaces: surface::TRANSFER | surface::CAMPAIGN | surface::PYTHON,
+    },
+    RunOption {
+        name: "ideal",
+        kind: OptionKind::Flag,
+        default: "off",
+        unit: "",
+        doc: "Turn every disturbance off (calibration and model error, sensor noise, bias, \
+              gain error, encoder offset and quantisation) before the other options apply: \
+              the idealised robot.",
+        config: &[],
+        surfaces: DISTURBANCE,
+    },
+    RunOption {
+        name: "calibration_error",
+        kind: OptionKind::Number { positive: false },
+        default: "0.005 (0 with ideal)",
+        unit: "m",
+        doc: "Error of the slave's model of the shoulder offset (direction drawn from the \
+              seed).",
+        config: &["calibration_error"],
+        surfaces: DISTURBANCE,
+    },
+    RunOption {
+        name: "sensor_noise",
+        kind: OptionKind::Number { positive: false },
+        default: "0.5 (0 with ideal)",
+        unit: "N m",
+        doc: "Standard deviation of the torque sensors' noise.",
+        config: &["sensors.torque_noise"],
+        surfaces: DISTURBANCE,
+    },
+    RunOption {
+        name: "sensor_bias",
+        kind: OptionKind::Number { positive: false },
+        default: "0.5 (0 with ideal)",
+        unit: "N m",
+        doc: "Standard deviation of each torque sensor's fixed bias.",
+        config: &["sensors.torque_bias"],
+        surfaces: DISTURBANCE,
+    },
+    RunOption {
+        name: "model_error",
+        kind: OptionKind::Number { positive: false },
+        default: "0.05 on masses and centres of gravity, 0.001 on lengths (0 with ideal)",
+        unit: "",
+        doc: "Relative error of the controllers' arm models: every link mass, \
+              centre-of-gravity ratio and length off by this fraction, signs drawn from \
+              the seed.",
+        config: &["model_error.mass", "model_error.com", "model_error.length"],
+        surfaces: DISTURBANCE,
+    },
+    RunOption {
+        name: "physics_hz",
+        kind: OptionKind::Number { positive: true },
+        default: "480",
+        unit: "Hz",
+        doc: "Physics rate: a multiple of the control rates (120 and 20 Hz), e.g. 960 or \
+              1920.",
+        config: &["physics.dt", "rates.sensing", "rates.master", "rates.slave"],
+        surfaces: DISTURBANCE,
+    },
+    RunOption {
+        name: "box_mass",
+        kind: OptionKind::Number { positive: true },
+        default: "10",
+        unit: "kg",
+        doc: "Mass of the box.",
+        config: &["box_mass"],
+        surfaces: DISTURBANCE,
+    },
+    RunOption {
+        name: "seed",
+        kind: OptionKind::Seed,
+        default: "0",
+        unit: "",
+        doc: "Seed of every random draw: the same options and seed give the same log and \
+              summary (wall-clock fields aside). A campaign gives each run its seed from \
+              its `seeds`.",
+        config: &["seed"],
+        surfaces: surface::TRANSFER | surface::TELEOP | surface::PYTHON,
+    },
+    RunOption {
+        name: "duration",
+        kind: OptionKind::Number { positive: true },
+        default: "60 (teleop: 600)",
+        unit: "s",
+        doc: "Longest simulated time.",
+        config: &["duration"],
+        surfaces: ALL,
+    },
+    RunOption {
+        name: "plan_margin",
+        kind: OptionKind::Number { positive: false },
+        default: "2",
+        unit: "deg",
+        doc: "How far inside every joint limit the planned postures stay (the master's \
+              path, the slave's expected path, the pre-grasp poses); a goal that cannot \
+              keep it is refused. Below 45 degrees.",
+        config: &["plan_margin"],
+        surfaces: ALL,
+    },
+];
+
+/// The option of `name`.
+pub fn find(name: &str) -> Option<&'static RunOption> {
+    RUN_OPTIONS.iter().find(|o| o.name == name)
+}
+
+/// The option that sets a [`TransferConfig`] field (a dotted path, as
+/// [`SimError::InvalidParameter`] names it), if one does.
+pub fn for_config_field(path: &str) -> Option<&'static RunOption> {
+    RUN_OPTIONS.iter().find(|o| o.config.contains(&path))
+}
+
+/// One option's value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum OptionValue {
+    /// A flag.
+    Flag(bool),
+    /// A number (a seed too, when it is exact).
+    Number(f64),
+    /// A law's name.
+    Text(String),
+    /// A point.
+    Point([f64; 3]),
+}
+
+impl OptionValue {
+    /// The value as a command-line argument (numbers as shortest
+    /// round-trip decimals, so the command gives back the same bits).
+    pub fn arg(&self) -> String {
+        match self {
+            OptionValue::Flag(b) => b.to_string(),
+            OptionValue::Number(v) => format!("{v}"),
+            OptionValue::Text(s) => s.clone(),
+            OptionValue::Point([x, y, z]) => format!("{x},{y},{z}"),
+        }
+    }
+}
+
+/// One run's options: `None` keeps the configuration's value.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RunOptions {
+    /// `slave`.
+    pub slave: Option<SlaveMode>,
+    /// `goal`, metres.
+    pub goal: Option<[f64; 3]>,
+    /// `ideal`.
+    pub ideal: bool,
+    /// `calibration_error`, metres.
+    pub calibration_error: Option<f64>,
+    /// `sensor_noise`, N m.
+    pub sensor_noise: Option<f64>,
+    /// `sensor_bias`, N m.
+    pub sensor_bias: Option<f64>,
+    /// `model_error`, relative.
+    pub model_error: Option<f64>,
+    /// `physics_hz`.
+    pub physics_hz: Option<f64>,
+    /// `box_mass`, kg.
+    pub box_mass: Option<f64>,
+    /// `seed`.
+    pub seed: Option<u64>,
+    /// `duration`, seconds.
+    pub duration: Option<f64>,
+    /// `plan_margin`, degrees.
+    pub plan_margin: Option<f64>,
+}
+
+impl RunOptions {
+    /// Sets the option `name` to `value`, checked against its kind (a
+    /// number's domain is checked by [`RunOptions::to_config`], as the
+    /// configuration checks it).
+    ///
+    /// # Errors
+    /// A sentence saying what is wrong: an unknown name, or a value of
+    /// another kind.
+    pub fn set(&mut self, name: &str, value: &OptionValue) -> Result<(), String> {
+        let option = find(name).ok_or_else(|| format!("unknown option {name:?}"))?;
+        let number = || match value {
+            OptionValue::Number(v) => Ok(*v),
+            v => Err(format!("{name} must be a number, got {}", v.arg())),
+        };
+        match (option.name, value) {
+            ("slave", OptionValue::Text(s)) => {
+                let mode = SLAVE_LAWS.iter().find(|(n, _)| n == s).map(|(_, m)| *m);
+                self.slave = Some(mode.ok_or_else(|| {
+                    let names: Vec<_> = SLAVE_LAWS.iter().map(|(n, _)| *n).collect();
+                    format!("slave must be one of {}, got {s:?}", names.join(", "))
+                })?);
+            }
+            ("slave", v) => return Err(format!("slave must be a law's name, got {}", v.arg())),
+            ("goal", OptionValue::Point(p)) => self.goal = Some(*p),
+            ("goal", v) => return Err(format!("goal must be [x, y, z], got {}", v.arg())),
+            ("ideal", OptionValue::Flag(b)) => self.ideal = *b,
+            ("ideal", v) => return Err(format!("ideal must be true or false, got {}", v.arg())),
+            ("seed", OptionValue::Number(v)) => {
+                if !(v.fract() == 0.0 && *v >= 0.0 && *v < 18_446_744_073_709_551_616.0) {
+                    return Err(format!("seed must be an integer in [0, 2^64), got {v}"));
+                }
+                self.seed = Some(*v as u64);
+            }
+            ("seed", v) => return Err(format!("seed must be an integer, got {}", v.arg())),
+            ("calibration_error", _) => self.calibration_error = Some(number()?),
+            ("sensor_noise", _) => self.sensor_noise = Some(number()?),
+            ("sensor_bias", _) => self.sensor_bias = Some(number()?),
+            ("model_error", _) => self.model_error = Some(number()?),
+            ("physics_hz", _) => self.physics_hz = Some(number()?),
+            ("box_mass", _) => self.box_mass = Some(number()?),
+            ("duration", _) => self.duration = Some(number()?),
+            ("plan_margin", _) => self.plan_margin = Some(number()?),
+            (other, _) => return Err(format!("option {other} has no setter")),
+        }
+        Ok(())
+    }
+
+    /// The options of a map of name to value (a campaign run's parameters).
+    ///
+    /// # Errors
+    /// As [`RunOptions::set`], with the option's name.
+    pub fn from_values(values: &BTreeMap<String, OptionValue>) -> Result<RunOptions, String> {
+        let mut o = RunOptions::default();
+        for (name, v) in values {
+            o.set(name, v)?;
+        }
+        Ok(o)
+    }
+
+    /// The [`TransferConfig`]: the default, made ideal when asked, then
+    /// every option given.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidParameter`] for a plan margin that is not finite,
+    /// negative or 45 degrees or more (named `plan_margin`, in degrees); the
+    /// other values are checked by [`TransferConfig::validate`] when the
+    /// run is built.
+    pub fn to_config(&self) -> Result<TransferConfig, SimError> {
+        let mut cfg = TransferConfig::default();
+        if self.ideal {
+            cfg.make_ideal();
+        }
+        if let Some(m) = self.slave {
+            cfg.slave.mode = m;
+        }
+        if let Some(g) = self.goal {
+            cfg.goal = g;
+        }
+        if let Some(v) = self.calibration_error {
+            cfg.calibration_error = v;
+        }
+        if let Some(v) = self.sensor_noise {
+            cfg.sensors.torque_noise = v;
+        }
+        if let Some(v) = self.sensor_bias {
+            cfg.sensors.torque_bias = v;
+        }
+        if let Some(v) = self.model_error {
+            cfg.model_error = ModelError {
+                mass: v,
+                com: v,
+                length: v,
+            };
+        }
+        if let Some(hz) = self.physics_hz {
+            // A non-positive rate becomes a non-finite step, which
+            // `validate` refuses by the option's name.
+            cfg.physics.dt = if hz > 0.0 { 1.0 / hz } else { f64::NAN };
+        }
+        if let Some(v) = self.box_mass {
+            cfg.box_mass = v;
+        }
+        if let Some(v) = self.seed {
+            cfg.seed = v;
+        }
+        if let Some(v) = self.duration {
+            cfg.duration = v;
+        }
+        if let Some(deg) = self.plan_margin {
+            cfg.plan_margin = plan_margin(deg)?;
+        }
+        Ok(cfg)
+    }
+
+    /// The values set, by option name, in [`RUN_OPTIONS`] order: what a
+    /// command line or a campaign run records.
+    pub fn values(&self) -> Vec<(&'static str, OptionValue)> {
+        let law = |m: SlaveMode| {
+            SLAVE_LAWS
+                .iter()
+                .find(|(_, x)| *x == m)
+                .map_or("user", |(n, _)| n)
+        };
+        let n = |v: Option<f64>| v.map(OptionValue::Number);
+        let values = [
+            self.slave.map(|m| OptionValue::Text(law(m).to_string())),
+            self.goal.map(OptionValue::Point),
+            self.ideal.then_some(OptionValue::Flag(true)),
+            n(self.calibration_error),
+            n(self.sensor_noise),
+            n(self.sensor_bias),
+            n(self.model_error),
+            n(self.physics_hz),
+            n(self.box_mass),
+            self.seed.map(|s| OptionValue::Number(s as f64)),
+            n(self.duration),
+            n(self.plan_margin),
+        ];
+        RUN_OPTIONS
+            .iter()
+            .zip(values)
+            .filter_map(|(o, v)| v.map(|v| (o.name, v)))
+            .collect()
+    }
+}
+
+/// The plan margin in degrees as the configuration's radians.
+fn plan_margin(deg: f64) -> Result<f64, SimError> {
+    let max = MAX_PLAN_MARGIN.to_degrees();
+    if deg.is_finite() && deg >= 0.0 && deg < max {
+        Ok(deg.to_radians())
+    } else {
+        Err(SimError::InvalidParameter {
+            name: "plan_margin",
+            value: deg,
+            reason: "must be finite, not negative and below 45 degrees (half the narrowest \
+                     Table 1 range)",
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_option_sets_what_it_says_and_names_its_fields() {
+        let mut names: Vec<_> = RUN_OPTIONS.iter().map(|o| o.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), RUN_OPTIONS.len());
+        // Each option changes the configuration from the default, and only
+        // in the fields it declares (compared through their JSON).
+        let base = serde_json::to_value(TransferConfig::default()).unwrap();
+        for o in &RUN_OPTIONS {
+            let v = match o.kind {
+                OptionKind::Law => OptionValue::Text("open-loop".into()),
+                OptionKind::Point => OptionValue::Point([0.05, 0.55, -1.2]),
+                OptionKind::Flag => OptionValue::Flag(true),
+                OptionKind::Number { .. } | OptionKind::Seed => OptionValue::Number(7.0),
+            };
+            let mut opts = RunOptions::default();
+            opts.set(o.name, &v).unwrap();
+            assert_eq!(opts.values(), vec![(o.name, v.clone())], "{}", o.name);
+            let cfg = serde_json::to_value(opts.to_config().unwrap()).unwrap();
+            assert_ne!(cfg, base, "{} changed nothing", o.name);
+            for path in o.config {
+                assert_eq!(for_config_field(path).unwrap().name, o.name);
+            }
+        }
+        assert!(RunOptions::default().set("nosuch", &OptionValue::Flag(true)).is_err());
+        assert!(RunOptions::default().set("goal", &OptionValue::Number(1.0)).is_err());
+        assert!(RunOptions::default().set("seed", &OptionValue::Number(-1.0)).is_err());
+        assert!(
+            RunOptions::default()
+                .set("slave", &OptionValue::Text("nosuch".into()))
+                .is_err()
+        );
+    }
+
+    #[test]
+    fn the_plan_margin_is_refused_in_degrees_by_its_name() {
+        let o = RunOptions {
+            plan_margin: Some(45.0),
+            ..RunOptions::default()
+        };
+        match o.to_config() {
+            Err(SimError::InvalidParameter { name, value, .. }) => {
+                assert_eq!((name, value), ("plan_margin", 45.0));
+            }
+            r => panic!("{r:?}"),
+        }
+    }
+}
