@@ -4,7 +4,8 @@
 //!
 //! All the geometry is solved for the right arm; a left-arm target is mirrored
 //! into the right arm's frame, solved, and the same joint angles are returned
-//! (the reading notes: the same angles give the mirrored posture).
+//! (the left arm is the mirror image: the same angles give the mirrored
+//! posture, `M = diag(-1, 1, 1)`; see `docs/paper.md`).
 
 use core::f64::consts::PI;
 
@@ -188,8 +189,8 @@ impl ArmSinCos {
     }
 }
 
-/// The right arm's elbow circle for wrist point `p` (Eq 7, corrected forms
-/// of the reading notes).
+/// The right arm's elbow circle for wrist point `p` (Eq 7, with Eq 8's
+/// coefficients corrected as `docs/paper.md` sets out).
 #[inline(always)]
 pub(crate) fn right_circle(lengths: &[f64; 3], p: &Vec3) -> Result<ElbowCircle> {
     let [l1, l2, _] = *lengths;
@@ -310,8 +311,8 @@ pub(crate) fn arm_sin_cos<T: Real>(e: &V3<T>, p: &V3<T>) -> ([T; 4], [T; 4]) {
     ([s1, s2, s3, s4], [c1, c2, c3, c4])
 }
 
-/// t5..t7 from `A = C_w^T K = Cz(t5) Cy(t6) Cx(t7)` (Eqs 10-11 with the
-/// reading notes' `Cx(t7)`).
+/// t5..t7 from `A = C_w^T K = Cz(t5) Cy(t6) Cx(t7)` (Eqs 10-11 with
+/// `Cx(t7)`, where Eq 10 misprints `Cz(t7)`).
 ///
 /// t6 comes from `atan2` (accurate near +/-90 degrees, unlike `asin`), t7 from
 /// the last row, and t5 from what is left after undoing t6 and t7, so that
@@ -452,7 +453,7 @@ impl Candidates {
         }
     }
 
-    /// The branch rule of the reading notes: the branch inside the limits;
+    /// The branch rule (`docs/paper.md`): the branch inside the limits;
     /// if both are, the one with `t4 >= 0`. Without limits, `t4 >= 0`.
     /// On failure, the violated limit of the branch that misses by less.
     pub(crate) fn select(

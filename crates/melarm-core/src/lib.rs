@@ -27,7 +27,8 @@
 //! S' the same angles give the mirrored posture. Torques are those applied
 //! *on* the joints (by gravity, by a force at the hand): minus a rigid-body
 //! library's generalized gravity. The equations' misprints are corrected as
-//! the project's reading notes say; each function's docs name the form used.
+//! `docs/paper.md` (in the repository) sets out, each with the test that
+//! checks it; each function's docs name the form used.
 //!
 //! ## Design
 //! [`Arm`] is a small validated `Copy` model; every algorithm is a free

@@ -2,7 +2,7 @@
 //! the prehension-point Jacobian, and the force on the hand estimated from
 //! joint torques (Conclusion 2).
 //!
-//! Sign convention (reading notes): `T_i` is the torque applied *on* joint i
+//! Sign convention (the paper's; see `docs/paper.md`): `T_i` is the torque applied *on* joint i
 //! about its positive axis, by gravity or by the external force. An actuator
 //! holding the arm still supplies `-T_i`. Gravity torques are therefore minus
 //! the "generalized gravity" `g(q)` of rigid-body libraries.
@@ -138,7 +138,7 @@ pub(crate) fn jacobian_rows_right<T: Real>(lengths: &[f64; 3], l: &Links<T>) -> 
 }
 
 /// Gravity torques on the seven joints, Eqs 12-18 (with `C_w` in Eqs 16-18,
-/// as the reading notes correct), newton-metres, paper sign.
+/// where the paper misprints `C_e`), newton-metres, paper sign.
 ///
 /// The left arm's gravity torques at `q` equal the right arm's at `q`: the
 /// mirror keeps heights, so the potential energy is the same function of the

@@ -60,8 +60,8 @@ pub struct Grasp {
 impl Grasp {
     /// Hands with their x axes along the box's x axis, pointing forward and
     /// `pitch` radians below the horizontal (`pi/2`: straight down, the
-    /// zero-angle hand; the reading notes' band of feasible boxes uses
-    /// `pi/4`).
+    /// zero-angle hand; the 45-degree band of feasible boxes of
+    /// `docs/paper.md` uses `pi/4`).
     pub fn pointing(width: f64, pitch: f64) -> Grasp {
         let (s, c) = crate::math::sin_cos(pitch);
         // -k3 is where the hand points: (0, cos p, -sin p).

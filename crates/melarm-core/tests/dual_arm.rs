@@ -56,7 +56,7 @@ fn grasp_targets_are_symmetric_and_invertible() {
 }
 
 #[test]
-fn the_notes_band_is_reachable_by_both_arms_within_limits() {
+fn the_45_degree_band_is_reachable_by_both_arms_within_limits() {
     // The transfer's set-up (shoulders 0.8 m apart, box 0.40 m, hands
     // forward and down at 45 degrees): both arms solvable within all seven
     // limits for box centres around y = 0.1..0.8 m, z = -1.1..-1.3 m.

@@ -21,7 +21,7 @@ fn zero_posture_hangs_straight_down() {
 /// The joint angles' sign conventions in the shoulder frame (the frames and
 /// signs are set out in docs/paper.md).
 #[test]
-fn sign_conventions_of_the_reading_notes() {
+fn sign_conventions_of_the_paper() {
     let arm = Arm::melarm(Side::Right);
     // Positive t1 swings the arm forward (+j).
     let p = fk(&arm, &Joints::from([0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])).unwrap();
