@@ -47,7 +47,7 @@ use rand_distr::{Distribution, Uniform};
 use serde::{Deserialize, Serialize};
 
 use crate::error::ToolError;
-use crate::figures::io_err;
+use crate::files::io_err;
 use melarm_sim::SimError;
 use melarm_sim::TransferConfig;
 use melarm_sim::simulate_transfer;

@@ -6,23 +6,12 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use crate::campaign::ReportRow;
-use crate::compare::law_colour;
 use crate::error::ToolError;
-use crate::figures::{Panel, svg, tick};
-use melarm_sim::SlaveMode;
-
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
+use crate::palette;
+use crate::svg::{DrawResult, Panel, svg, tick};
 
 /// Panels drawn side by side at most; further parameters are in the CSV.
 const MAX_PARAMETERS: usize = 4;
-
-fn mode(law: &str) -> SlaveMode {
-    match law {
-        "open-loop" => SlaveMode::OpenLoop,
-        "admittance" => SlaveMode::Admittance,
-        _ => SlaveMode::Secant,
-    }
-}
 
 /// Writes the figure: a column per swept parameter (at most four), the
 /// success rate on top and the internal-force RMS of the successful runs
@@ -128,7 +117,7 @@ fn draw(area: &Panel<'_>, param: &str, rows: &[&ReportRow], success: bool) -> Dr
     laws.sort();
     laws.dedup();
     for law in laws {
-        let c = law_colour(mode(law));
+        let c = palette::rgb(palette::law(law));
         let mut pts: Vec<(f64, &ReportRow)> = rows
             .iter()
             .zip(&x)

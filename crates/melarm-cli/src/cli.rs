@@ -17,7 +17,7 @@ use melarm_core::{
 use serde::Serialize;
 
 use crate::error::ToolError;
-use crate::figures::io_err;
+use crate::files::io_err;
 use crate::teleop::{TargetReader, TeleopEnd, drive};
 use melarm_sim::LogRow;
 use melarm_sim::SimError;

@@ -19,8 +19,10 @@ mod cli;
 pub mod compare;
 mod error;
 pub mod figures;
+mod files;
 pub mod goals;
 pub mod palette;
+mod svg;
 pub mod teleop;
 
 pub use cli::{cli_main, write_summary};

@@ -30,6 +30,14 @@ pub const TARGETS: [&str; 5] = [RIGHT, LEFT, "#3cb043", "#8e44ad", "#f39c12"];
 pub const PHASES: [&str; 6] = [
     "#f0f0f0", "#fff4d6", "#e3f2e1", "#e1ecf7", "#f3e1f0", "#ffffff",
 ];
+/// A figure's line of the table top (Fig 3).
+pub const TABLE_LINE: &str = "#707070";
+/// A figure's neutral grey: a legend swatch that stands for every colour
+/// of its kind (Fig 5's marks).
+pub const MARK: &str = "#606060";
+/// A figure's warning red: a sweep point where a run failed (`melarm
+/// compare`).
+pub const WARN: &str = "#c02020";
 /// The 3D viewer's box, table, torsos and force arrow.
 pub const SCENE: [(&str, &str); 4] = [
     ("box", "#f2c14e"),
@@ -39,7 +47,7 @@ pub const SCENE: [(&str, &str); 4] = [
 ];
 
 /// Every colour by a dotted name (`right`, `law.secant`, `joint.4`,
-/// `phase.1`, `scene.box`, ...): what `melarm.palette()` returns.
+/// `phase.1`, `scene.box`, `figure.warn`, ...): what `melarm.palette()` returns.
 pub fn entries() -> Vec<(String, &'static str)> {
     let mut out = vec![
         ("right".to_string(), RIGHT),
@@ -67,6 +75,11 @@ pub fn entries() -> Vec<(String, &'static str)> {
             .map(|(k, c)| (format!("phase.{k}"), *c)),
     );
     out.extend(SCENE.iter().map(|(n, c)| (format!("scene.{n}"), *c)));
+    out.extend([
+        ("figure.table_line".to_string(), TABLE_LINE),
+        ("figure.mark".to_string(), MARK),
+        ("figure.warn".to_string(), WARN),
+    ]);
     out
 }
 

@@ -2,26 +2,24 @@
 //!
 //! A transfer starts only if both arms can follow the whole master path
 //! (lift, carry, set down; the slave through its believed geometry) every
-//! 2 mm, keeping the planning margin ([`crate::TransferConfig::plan_margin`],
+//! 2 mm, keeping the planning margin ([`melarm_sim::TransferConfig::plan_margin`],
 //! 2 degrees) inside Table 1's joint limits, without an elbow branch jump
-//! ([`crate::check_goal`]). That leaves a small region of box-centre goals,
+//! ([`melarm_sim::check_goal`]). That leaves a small region of box-centre goals,
 //! nowhere near the whole table. [`goal_map`]
-//! runs every point of a grid of goals through [`crate::check_goal`] and
+//! runs every point of a grid of goals through [`melarm_sim::check_goal`] and
 //! records, for each refused goal, the arm and joint that refuse it;
 //! [`write_goal_map`] writes the map as `goals.csv` and `goals.svg`.
 //!
 //! Frame: the robot frame R (origin midway between the shoulders, x to the
 //! robot's right, y forward, z up), metres, goals as box-centre points.
 
+mod plot;
+
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
-
 use crate::error::ToolError;
-use crate::figures::{Panel, io_err, svg, tick, write_csv};
-use melarm_core::Short;
+use crate::files::{io_err, write_csv};
 use melarm_sim::SimError;
 use melarm_sim::check_goal;
 use melarm_sim::{Layout, TransferConfig};
@@ -65,7 +63,7 @@ impl Default for GoalMapConfig {
     }
 }
 
-/// What [`crate::check_goal`] says of one goal.
+/// What [`melarm_sim::check_goal`] says of one goal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[non_exhaustive]
 pub enum GoalVerdict {
@@ -114,7 +112,7 @@ pub enum GoalVerdict {
 }
 
 impl GoalVerdict {
-    /// The verdict of [`crate::check_goal`]'s result.
+    /// The verdict of [`melarm_sim::check_goal`]'s result.
     ///
     /// # Errors
     /// The errors that are not a refusal of the goal itself
@@ -196,7 +194,7 @@ impl GoalVerdict {
 pub struct GoalCell {
     /// The box-centre goal `[x, y, z]`, robot frame R, metres.
     pub goal: [f64; 3],
-    /// What [`crate::check_goal`] says of it.
+    /// What [`melarm_sim::check_goal`] says of it.
     pub verdict: GoalVerdict,
 }
 
@@ -335,7 +333,7 @@ fn grid(name: &'static str, r: [f64; 2], step: f64) -> Result<Vec<f64>, ToolErro
         .collect())
 }
 
-/// Runs every goal of the grid of `cfg` through [`crate::check_goal`] (the
+/// Runs every goal of the grid of `cfg` through [`melarm_sim::check_goal`] (the
 /// transfer of `cfg.transfer` with that goal) and records whether it is
 /// accepted and, if not, which arm and joint refuse it.
 ///
@@ -344,9 +342,9 @@ fn grid(name: &'static str, r: [f64; 2], step: f64) -> Result<Vec<f64>, ToolErro
 /// 2,448 goals takes about 0.1 s in a release build.
 ///
 /// # Errors
-/// [`ToolError::InvalidParameter`] for a step that is not finite and
-/// positive, a range that is not finite or has low > high, a grid of more
-/// than [`MAX_GOAL_CELLS`] goals, or an invalid `cfg.transfer`.
+/// [`ToolError::Sim`] ([`SimError::InvalidParameter`]) for a step that is
+/// not finite and positive, a range that is not finite or has low > high, a
+/// grid of more than [`MAX_GOAL_CELLS`] goals, or an invalid `cfg.transfer`.
 pub fn goal_map(cfg: &GoalMapConfig) -> Result<GoalMap, ToolError> {
     let step = cfg.step;
     if !(step.is_finite() && step > 0.0) {
@@ -396,29 +394,6 @@ pub fn goal_map(cfg: &GoalMapConfig) -> Result<GoalMap, ToolError> {
     })
 }
 
-/// The colour of an accepted goal.
-const ACCEPTED: RGBColor = RGBColor(0x3c, 0xb0, 0x43);
-/// The colour of each binding joint, 1-7.
-const JOINT_COLOURS: [RGBColor; 7] = [
-    RGBColor(0xe4, 0x57, 0x2e),
-    RGBColor(0x2e, 0x86, 0xde),
-    RGBColor(0x8e, 0x44, 0xad),
-    RGBColor(0xf3, 0x9c, 0x12),
-    RGBColor(0x8b, 0x5a, 0x2b),
-    RGBColor(0xd6, 0x3a, 0x9a),
-    RGBColor(0x1a, 0x9e, 0x9e),
-];
-/// Refused with no joint named (out of reach, other).
-const NO_JOINT: RGBColor = RGBColor(0xb0, 0xb0, 0xb0);
-
-fn cell_colour(v: &GoalVerdict) -> RGBColor {
-    match (v, v.joint()) {
-        (GoalVerdict::Accepted, _) => ACCEPTED,
-        (_, Some(j)) => JOINT_COLOURS[usize::from(j.clamp(1, 7) - 1)],
-        _ => NO_JOINT,
-    }
-}
-
 /// Writes `out/goals.csv` (one row per goal: `x,y,z,accepted,reason,arm,joint`,
 /// `arm` and `joint` empty where none is named) and `out/goals.svg` (one
 /// top view per z level: accepted goals green, refused ones coloured by
@@ -449,224 +424,6 @@ pub fn write_goal_map(map: &GoalMap, out: &Path) -> Result<Vec<PathBuf>, ToolErr
         }),
     )?;
     let path = out.join("goals.svg");
-    draw_goal_map(map, &path)?;
+    plot::draw_goal_map(map, &path)?;
     Ok(vec![path, csv])
-}
-
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
-
-/// One line of the goal map's legend: swatch colour, its mix, whether it
-/// carries the branch-jump dot, and the text.
-type LegendEntry = (RGBColor, f64, bool, String);
-
-fn draw_goal_map(map: &GoalMap, path: &Path) -> Result<(), ToolError> {
-    let cols = 4usize;
-    let rows = map.zs.len().div_ceil(cols).max(1);
-    let (pw, ph) = (300u32, 330u32);
-    let legend_w = 250u32;
-    let head = 40u32;
-    let w = pw * cols as u32 + legend_w;
-    let h = ph * rows as u32 + head;
-    let entries = legend_entries(map);
-    svg(path, (w, h), |root| {
-        let (top, body) = root.split_vertically(head);
-        let acc = map.accepted();
-        let title = match map.accepted_ranges() {
-            Some([x, y, z]) => format!(
-                "Accepted box-centre goals, robot frame R (m): {acc} of {}; x {:.2} to {:.2}, \
-                 y {:.2} to {:.2}, z {:.2} to {:.2}",
-                map.cells.len(),
-                x[0],
-                x[1],
-                y[0],
-                y[1],
-                z[0],
-                z[1]
-            ),
-            None => format!("Accepted box-centre goals: none of {}", map.cells.len()),
-        };
-        top.draw(&Text::new(
-            title,
-            (12, 12),
-            ("sans-serif", 17).into_font().color(&BLACK),
-        ))?;
-        let (grid_area, legend) = body.split_horizontally(pw * cols as u32);
-        let panels = grid_area.split_evenly((rows, cols));
-        for (k, (area, &z)) in panels.iter().zip(&map.zs).enumerate() {
-            draw_level(area, map, k, z)?;
-        }
-        draw_legend(&legend, &entries, map)
-    })
-}
-
-/// One height of the goal map: the grid's cells coloured by verdict, the
-/// box start and the default goal marked at the resting height.
-fn draw_level(area: &Panel<'_>, map: &GoalMap, k: usize, z: f64) -> DrawResult {
-    let half = 0.5 * map.step;
-    let xr = (map.xs.first().copied().unwrap_or(-0.4) - half - 0.02)
-        ..(map.xs.last().copied().unwrap_or(0.4) + half + 0.02);
-    let yr = (map.ys.first().copied().unwrap_or(0.15).min(TABLE_Y[0]) - half - 0.02)
-        ..(map.ys.last().copied().unwrap_or(1.0).max(TABLE_Y[1]) + half + 0.02);
-    let resting = map.layout.resting_z();
-    let caption = if (z - resting).abs() < 1e-9 {
-        format!("z = {z:.2} m (box resting on the table)")
-    } else {
-        format!("z = {z:.2} m ({:+.0} mm)", 1000.0 * (z - resting))
-    };
-    let mut chart = ChartBuilder::on(area)
-        .caption(caption, ("sans-serif", 13))
-        .margin(6)
-        .x_label_area_size(32)
-        .y_label_area_size(40)
-        .build_cartesian_2d(xr, yr)?;
-    chart
-        .configure_mesh()
-        .x_desc("x right, R (m)")
-        .y_desc("y forward, R (m)")
-        .x_labels(5)
-        .y_labels(6)
-        .x_label_formatter(&tick)
-        .y_label_formatter(&tick)
-        .light_line_style(WHITE.mix(0.0))
-        .label_style(("sans-serif", 10))
-        .axis_desc_style(("sans-serif", 11))
-        .draw()?;
-    let level = &map.cells[k * map.xs.len() * map.ys.len()..][..map.xs.len() * map.ys.len()];
-    chart.draw_series(level.iter().map(|c| {
-        let col = cell_colour(&c.verdict);
-        let style = if c.verdict.arm() == Some("left") {
-            col.mix(0.45).filled()
-        } else {
-            col.filled()
-        };
-        let d = 0.46 * map.step;
-        Rectangle::new(
-            [
-                (c.goal[0] - d, c.goal[1] - d),
-                (c.goal[0] + d, c.goal[1] + d),
-            ],
-            style,
-        )
-    }))?;
-    chart.draw_series(
-        level
-            .iter()
-            .filter(|c| matches!(c.verdict, GoalVerdict::BranchJump { .. }))
-            .map(|c| Circle::new((c.goal[0], c.goal[1]), 2, WHITE.filled())),
-    )?;
-    if (z - resting).abs() < 1e-9 {
-        let start = map.layout.box_start;
-        let goal = map.layout.default_goal();
-        chart.draw_series(std::iter::once(Circle::new(
-            (start[0], start[1]),
-            6,
-            BLACK.stroke_width(2),
-        )))?;
-        chart.draw_series(std::iter::once(Cross::new(
-            (goal[0], goal[1]),
-            6,
-            BLACK.stroke_width(2),
-        )))?;
-    }
-    Ok(())
-}
-
-/// The legend lines for the verdicts that occur in the map.
-fn legend_entries(map: &GoalMap) -> Vec<LegendEntry> {
-    let mut joints_seen = [false; 7];
-    let (mut any_left, mut any_jump) = (false, false);
-    let mut nojoint: Vec<&'static str> = Vec::new();
-    for c in &map.cells {
-        let v = &c.verdict;
-        if v.is_accepted() {
-            continue;
-        }
-        match v.joint() {
-            Some(j) => joints_seen[usize::from(j.clamp(1, 7) - 1)] = true,
-            None => {
-                if !nojoint.contains(&v.reason()) {
-                    nojoint.push(v.reason());
-                }
-            }
-        }
-        any_left |= v.arm() == Some("left");
-        any_jump |= matches!(v, GoalVerdict::BranchJump { .. });
-    }
-    let mut entries: Vec<LegendEntry> = vec![(ACCEPTED, 1.0, false, "accepted".to_string())];
-    for (j, seen) in joints_seen.iter().enumerate() {
-        if *seen {
-            entries.push((
-                JOINT_COLOURS[j],
-                1.0,
-                false,
-                format!("refused: joint {} binds", j + 1),
-            ));
-        }
-    }
-    if !nojoint.is_empty() {
-        let what = nojoint
-            .iter()
-            .map(|r| r.replace('_', " "))
-            .collect::<Vec<_>>()
-            .join(", ");
-        entries.push((NO_JOINT, 1.0, false, format!("refused: {what}")));
-    }
-    // The swatches of the two marks use the first binding joint's colour.
-    let first = joints_seen
-        .iter()
-        .position(|s| *s)
-        .map_or(NO_JOINT, |j| JOINT_COLOURS[j]);
-    if any_left {
-        entries.push((first, 0.45, false, "pale: the left arm binds".to_string()));
-    }
-    if any_jump {
-        entries.push((first, 1.0, true, "white dot: the joint jumps".to_string()));
-    }
-    entries
-}
-
-/// The legend, drawn by hand: one swatch and one line per entry, the two
-/// marks, and how the map was made.
-fn draw_legend(legend: &Panel<'_>, entries: &[LegendEntry], map: &GoalMap) -> DrawResult {
-    let font = ("sans-serif", 12).into_font().color(&BLACK);
-    let left = font.clone().pos(Pos::new(HPos::Left, VPos::Center));
-    legend.draw(&Text::new("Legend", (12, 14), font.clone()))?;
-    let mut y = 40;
-    for (col, mix, dot, text) in entries {
-        legend.draw(&Rectangle::new(
-            [(12, y), (28, y + 16)],
-            col.mix(*mix).filled(),
-        ))?;
-        if *dot {
-            legend.draw(&Circle::new((20, y + 8), 2, WHITE.filled()))?;
-        }
-        legend.draw(&Text::new(text.as_str(), (36, y + 8), left.clone()))?;
-        y += 24;
-    }
-    y += 8;
-    legend.draw(&Circle::new((20, y + 8), 6, BLACK.stroke_width(2)))?;
-    legend.draw(&Text::new("box start", (36, y + 8), left.clone()))?;
-    y += 24;
-    legend.draw(&Cross::new((20, y + 8), 6, BLACK.stroke_width(2)))?;
-    legend.draw(&Text::new("default goal", (36, y + 8), left))?;
-    y += 40;
-    for line in [
-        "Each cell: the transfer from".to_string(),
-        "the box start to that goal".to_string(),
-        format!(
-            "(lift {} cm, carry, set down),",
-            Short(map.layout.lift_height * 100.0)
-        ),
-        "checked every 2 mm for both".to_string(),
-        format!("arms, {} deg inside", Short(map.plan_margin.to_degrees())),
-        "Table 1's limits".to_string(),
-        "(melarm_sim::check_goal).".to_string(),
-        "The binding joint is the first".to_string(),
-        "one out along the path.".to_string(),
-        "y 0.15-1.00: the table's extent.".to_string(),
-    ] {
-        legend.draw(&Text::new(line.as_str(), (12, y), font.clone()))?;
-        y += 16;
-    }
-    Ok(())
 }
