@@ -50,11 +50,11 @@ use rand_distr::{Distribution, Uniform};
 use serde::{Deserialize, Serialize};
 
 use crate::error::ToolError;
-use melarm_sim::options::{OptionKind as Kind, RunOption, SLAVE_LAWS, for_config_field, surface};
-use melarm_sim::{RUN_OPTIONS, RunOptions, TransferConfig};
-use crate::figures::io_err;
+use crate::files::io_err;
 use melarm_sim::SimError;
+use melarm_sim::options::{OptionKind as Kind, RunOption, SLAVE_LAWS, for_config_field, surface};
 use melarm_sim::simulate_transfer;
+use melarm_sim::{RUN_OPTIONS, RunOptions, TransferConfig};
 
 /// One parameter's value (the run options' values).
 pub use melarm_sim::OptionValue as Value;
@@ -96,15 +96,18 @@ fn parameters() -> impl Iterator<Item = &'static RunOption> {
 }
 
 fn kind_of(key: &str, name: &str) -> Result<Kind, ToolError> {
-    parameters().find(|p| p.name == name).map(|p| p.kind).ok_or_else(|| {
-        let known: Vec<_> = parameters().map(|p| p.name).collect();
-        let hint = if name == "seed" {
-            "the seeds come from the key `seeds`".to_string()
-        } else {
-            format!("unknown parameter (one of {})", known.join(", "))
-        };
-        spec_err(key, hint)
-    })
+    parameters()
+        .find(|p| p.name == name)
+        .map(|p| p.kind)
+        .ok_or_else(|| {
+            let known: Vec<_> = parameters().map(|p| p.name).collect();
+            let hint = if name == "seed" {
+                "the seeds come from the key `seeds`".to_string()
+            } else {
+                format!("unknown parameter (one of {})", known.join(", "))
+            };
+            spec_err(key, hint)
+        })
 }
 
 /// A finite number, or an error naming `key`.

@@ -18,10 +18,12 @@ mod campaign_plot;
 mod cli;
 pub mod compare;
 mod error;
-mod options;
 pub mod figures;
+mod files;
 pub mod goals;
+mod options;
 pub mod palette;
+mod svg;
 pub mod teleop;
 
 pub use cli::{cli_main, write_summary};

@@ -37,10 +37,12 @@ fn arg_of(o: &RunOption) -> Arg {
     } else {
         format!(", {}", o.unit)
     };
-    let help = format!("{}{unit} [default: {}]", o.doc.trim_end_matches('.'), o.default);
-    let arg = Arg::new(o.name)
-        .long(o.name.replace('_', "-"))
-        .help(help);
+    let help = format!(
+        "{}{unit} [default: {}]",
+        o.doc.trim_end_matches('.'),
+        o.default
+    );
+    let arg = Arg::new(o.name).long(o.name.replace('_', "-")).help(help);
     match o.kind {
         OptionKind::Flag => arg.action(ArgAction::SetTrue),
         OptionKind::Law => arg.value_parser(PossibleValuesParser::new(SLAVE_LAWS.map(|(n, _)| n))),
@@ -91,7 +93,9 @@ impl<const S: u8> FromArgMatches for RunOptionArgs<S> {
                 OptionKind::Point => m
                     .get_one::<Vec3>(o.name)
                     .map(|p| OptionValue::Point([p.x, p.y, p.z])),
-                OptionKind::Number { .. } => m.get_one::<f64>(o.name).map(|v| OptionValue::Number(*v)),
+                OptionKind::Number { .. } => {
+                    m.get_one::<f64>(o.name).map(|v| OptionValue::Number(*v))
+                }
                 OptionKind::Seed => {
                     // Exact in u64, not through a float.
                     if let Some(s) = m.get_one::<u64>(o.name) {

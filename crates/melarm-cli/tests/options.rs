@@ -14,7 +14,11 @@ fn flags(command: &str) -> Vec<String> {
     let (code, out, err) = run_bin(&[command, "--help"]);
     assert_eq!(code, 0, "{err}");
     out.lines()
-        .filter_map(|l| l.trim_start().split([' ', ',']).find(|w| w.starts_with("--")))
+        .filter_map(|l| {
+            l.trim_start()
+                .split([' ', ','])
+                .find(|w| w.starts_with("--"))
+        })
         .map(str::to_string)
         .filter(|f| f != "--help")
         .collect()
@@ -35,7 +39,11 @@ fn sample(o: &RunOption) -> serde_json::Value {
 fn each_command_offers_the_declared_run_options() {
     for (command, bit, own) in [
         ("transfer", surface::TRANSFER, &["--out", "--quiet"][..]),
-        ("teleop", surface::TELEOP, &["--targets", "--out", "--quiet"][..]),
+        (
+            "teleop",
+            surface::TELEOP,
+            &["--targets", "--out", "--quiet"][..],
+        ),
         (
             "compare",
             surface::COMPARE,

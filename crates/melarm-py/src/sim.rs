@@ -7,7 +7,9 @@
 //! `TransferResult` through [`result_from`].
 
 use melarm_sim::options::{OptionKind, surface};
-use melarm_sim::{OptionValue, RUN_OPTIONS, RunOptions, TransferConfig, TransferLog, TransferSummary};
+use melarm_sim::{
+    OptionValue, RUN_OPTIONS, RunOptions, TransferConfig, TransferLog, TransferSummary,
+};
 use numpy::PyArray1;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;

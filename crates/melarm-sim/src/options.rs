@@ -480,9 +480,21 @@ mod tests {
                 assert_eq!(for_config_field(path).unwrap().name, o.name);
             }
         }
-        assert!(RunOptions::default().set("nosuch", &OptionValue::Flag(true)).is_err());
-        assert!(RunOptions::default().set("goal", &OptionValue::Number(1.0)).is_err());
-        assert!(RunOptions::default().set("seed", &OptionValue::Number(-1.0)).is_err());
+        assert!(
+            RunOptions::default()
+                .set("nosuch", &OptionValue::Flag(true))
+                .is_err()
+        );
+        assert!(
+            RunOptions::default()
+                .set("goal", &OptionValue::Number(1.0))
+                .is_err()
+        );
+        assert!(
+            RunOptions::default()
+                .set("seed", &OptionValue::Number(-1.0))
+                .is_err()
+        );
         assert!(
             RunOptions::default()
                 .set("slave", &OptionValue::Text("nosuch".into()))

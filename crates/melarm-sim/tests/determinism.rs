@@ -35,9 +35,9 @@ fn same_seed_same_summary_and_log() {
 
 /// 64-bit FNV-1a over bytes.
 fn fnv1a(h: u64, bytes: &[u8]) -> u64 {
-    bytes.iter().fold(h, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+    bytes
+        .iter()
+        .fold(h, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
 }
 
 /// The default run, bit for bit: a hash of every log value's bits and of
@@ -72,10 +72,14 @@ fn the_default_run_is_bit_for_bit_the_recorded_one() {
         s.internal_force_rms_n,
         s.internal_force_peak_n,
     );
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/default_run.txt");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/golden/default_run.txt");
     if std::env::var_os("MELARM_BLESS").is_some() {
         std::fs::write(&path, &text).unwrap();
     }
     let recorded = std::fs::read_to_string(&path).unwrap();
-    assert_eq!(text, recorded, "the default run changed (see the doc comment)");
+    assert_eq!(
+        text, recorded,
+        "the default run changed (see the doc comment)"
+    );
 }
