@@ -118,6 +118,7 @@ pub mod master;
 mod metrics;
 mod phase;
 mod plan;
+mod rig;
 mod safety;
 mod sensors;
 pub mod slave;
@@ -137,6 +138,7 @@ pub use master::{Event, TargetStatus};
 pub use metrics::Metrics;
 pub use phase::Phase;
 pub use plan::{Clearance, check_goal, path_clearance};
+pub use rig::{believed_models, sim_arm_model};
 pub use sensors::{Sensors, Truth};
 pub use slave::{
     Admittance, LOG_CONDITION_LIMIT, OpenLoop, Secant, SlaveInput, SlaveLaw, WrenchEstimate,
@@ -145,4 +147,4 @@ pub use slave::{
 pub use summary::{FailureReason, TransferOutcome, TransferSummary};
 pub use sweep::{Joint4Sweep, SweepConfig, joint4_sweep};
 pub use transfer::{Status, Transfer, simulate_transfer};
-pub use world::{CONTACT_BOX, CONTACT_OTHER_ARM, CONTACT_TABLE, believed_models, sim_arm_model};
+pub use world::{CONTACT_BOX, CONTACT_OTHER_ARM, CONTACT_TABLE};

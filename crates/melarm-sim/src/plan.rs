@@ -42,7 +42,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use crate::config::TransferConfig;
 use crate::error::{SimError, margin_note};
-use crate::world::believed_models;
+use crate::rig::believed_models;
 
 /// How many halvings [`solve_command`] uses to find the largest margin a
 /// target allows when the configured one cannot be kept (2 degrees to
@@ -578,8 +578,8 @@ pub fn path_clearance(cfg: &TransferConfig) -> Result<Clearance, SimError> {
 mod tests {
     use super::*;
     use crate::config::DEFAULT_PLAN_MARGIN;
+    use crate::rig::sim_arm_model;
     use crate::transfer::Transfer;
-    use crate::world::sim_arm_model;
     use melarm_core::{Error as E, Side, fk};
 
     fn cfg(calibration_error: f64, seed: u64, plan_margin: f64) -> TransferConfig {

@@ -144,7 +144,8 @@ fn outside(arm: &Arm, q: &Joints, margin: f64) -> Option<usize> {
 mod tests {
     use super::*;
     use crate::config::TransferConfig;
-    use crate::world::{CONTACT_OTHER_ARM, sim_arm_model};
+    use crate::rig::sim_arm_model;
+    use crate::world::CONTACT_OTHER_ARM;
 
     fn monitor() -> SafetyMonitor {
         let c = TransferConfig::default();

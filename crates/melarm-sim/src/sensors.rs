@@ -9,7 +9,7 @@
 
 use melarm_core::{Joints, Mat3, Side, Vec3};
 
-use crate::world::arm_index;
+use crate::rig::arm_index;
 
 /// One snapshot of every sensor, taken at a sensing tick.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -9,7 +9,8 @@ use melarm_core::{Joints, Side, gravity_torques};
 
 use crate::config::TransferConfig;
 use crate::error::SimError;
-use crate::world::{World, sim_arm_model};
+use crate::rig::sim_arm_model;
+use crate::world::World;
 
 /// What the sweep does.
 #[derive(Debug, Clone, Copy, PartialEq)]

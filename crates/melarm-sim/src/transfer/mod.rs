@@ -29,6 +29,14 @@
 //! [`Sensors`] snapshot and one log row. The slave uses the mean of the
 //! force estimates since its previous tick, which averages the sensor noise
 //! over the sensing ticks in between.
+//!
+//! This module holds the [`Transfer`], its setup, the task clock, the
+//! sensing tick and the summary; the phase logic (what each stage does on
+//! a tick, closing and opening the grips) is [`stage`]'s, and the streamed
+//! targets of teleoperation are [`stream`]'s.
+
+mod stage;
+mod stream;
 
 use std::time::Instant;
 
@@ -37,20 +45,19 @@ use melarm_core::{Mat3, STANDARD_GRAVITY, Side, Vec3};
 use crate::config::{SlaveMode, TransferConfig, steps_per_tick};
 use crate::error::SimError;
 use crate::log::{LogRow, PerJoint, Rpy, Scalar, TransferLog, Xyz};
-use crate::master::{Event, Master, MasterMode, TargetStatus, is_rotation};
+use crate::master::{Event, Master, MasterMode};
 use crate::metrics::Metrics;
 use crate::phase::Phase;
-use crate::plan::{Plan, SEARCH_OVERTRAVEL, plan, solve, solve_command};
-use crate::safety::{SafetyMonitor, side_name};
+use crate::plan::{Plan, plan, solve};
+use crate::safety::SafetyMonitor;
 use crate::sensors::{Sensors, Truth};
 use crate::slave::{Slave, SlaveLaw, builtin_law};
 use crate::summary::{FailureReason, TransferOutcome, TransferSummary};
 use crate::world::World;
+use stage::Stage;
 
 /// How far above its pre-grasp pose each hand starts, metres.
 const READY_HEIGHT: f64 = 0.10;
-/// How long the hands take to back away from the released box, seconds.
-const RELEASE_TIME: f64 = 0.5;
 
 /// Where a [`Transfer`] stands after a step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -68,35 +75,6 @@ impl Status {
     /// Whether the run has ended.
     pub fn is_done(self) -> bool {
         self != Status::Running
-    }
-}
-
-/// The state machine: each phase carries its own state.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Stage {
-    Approach,
-    Search {
-        /// Tactile contact seen, `[right, left]`.
-        contact: [bool; 2],
-        /// How far each hand has closed in, metres.
-        travel: [f64; 2],
-    },
-    Transfer,
-    Place,
-    Release,
-    Done,
-}
-
-impl Stage {
-    fn phase(&self) -> Phase {
-        match self {
-            Stage::Approach => Phase::Approach,
-            Stage::Search { .. } => Phase::Search,
-            Stage::Transfer => Phase::Transfer,
-            Stage::Place => Phase::Place,
-            Stage::Release => Phase::Release,
-            Stage::Done => Phase::Done,
-        }
     }
 }
 
@@ -328,111 +306,6 @@ impl Transfer {
         self.master.hold
     }
 
-    /// Switches the master to streamed targets (teleoperation): from now on
-    /// it does not follow the planned path but moves the box toward the
-    /// targets given by [`Transfer::set_master_target`], at most
-    /// `cfg.speed` and `cfg.angular_speed`, the slave correcting by force
-    /// as usual. Until a target is given it holds.
-    pub fn use_stream(&mut self) {
-        if !matches!(self.master.mode, MasterMode::Stream { .. }) {
-            self.master.mode = MasterMode::Stream {
-                target: None,
-                pending: None,
-                finished: false,
-            };
-        }
-    }
-
-    /// Sets the master's box target: the box centre in the robot frame
-    /// (metres) and, optionally, its rotation (`None`: as it is now). The
-    /// move from the commanded pose to it is checked for both arms (every
-    /// 2 mm, the planning margin kept inside the joint limits, the slave
-    /// through its own model with its correction, no branch jump, not
-    /// below the table)
-    /// and followed only if it passes; a refused target is logged in
-    /// [`Transfer::events`] and the master holds where it is. Before the
-    /// grip closes a target is kept and checked then. Switches to streamed
-    /// targets ([`Transfer::use_stream`]).
-    ///
-    /// # Errors
-    /// [`SimError::InvalidParameter`] for a non-finite position or a
-    /// rotation that is not a proper rotation (within
-    /// [`melarm_core::ROTATION_TOLERANCE`]).
-    pub fn set_master_target(
-        &mut self,
-        box_position: Vec3,
-        box_rotation: Option<Mat3>,
-    ) -> Result<TargetStatus, SimError> {
-        if let Some(v) = box_position.iter().find(|v| !v.is_finite()) {
-            return Err(SimError::InvalidParameter {
-                name: "position",
-                value: *v,
-                reason: "must be finite",
-            });
-        }
-        if let Some(r) = &box_rotation
-            && !is_rotation(r)
-        {
-            return Err(SimError::InvalidParameter {
-                name: "rotation",
-                value: (r.transpose() * r - Mat3::identity()).amax(),
-                reason: "must be a proper rotation matrix (the value is max |R^T R - I|)",
-            });
-        }
-        self.use_stream();
-        let rotation = box_rotation.unwrap_or(self.master.box_rotation);
-        if self.phase() < Phase::Transfer {
-            if let MasterMode::Stream { pending, .. } = &mut self.master.mode {
-                *pending = Some((box_position, rotation));
-            }
-            return Ok(TargetStatus::Pending);
-        }
-        if self.phase() > Phase::Transfer {
-            return Ok(self.refuse(
-                &box_position,
-                "the box is being placed: no more targets are followed".to_string(),
-            ));
-        }
-        Ok(self.offer(box_position, rotation))
-    }
-
-    /// Ends the stream of targets: the master finishes its move to the last
-    /// accepted target, then the box is placed and released as at the end
-    /// of a planned path.
-    pub fn place(&mut self) {
-        self.use_stream();
-        if let MasterMode::Stream { finished, .. } = &mut self.master.mode {
-            *finished = true;
-        }
-    }
-
-    fn refuse(&mut self, target: &Vec3, reason: String) -> TargetStatus {
-        self.master.hold = true;
-        if let MasterMode::Stream { target: t, .. } = &mut self.master.mode {
-            *t = None;
-        }
-        self.events.push(Event {
-            t: self.world.time,
-            kind: "target_refused".to_string(),
-            target: [target.x, target.y, target.z],
-            reason: reason.clone(),
-        });
-        TargetStatus::Refused { reason }
-    }
-
-    fn offer(&mut self, p: Vec3, r: Mat3) -> TargetStatus {
-        match self.master.check_move(&self.plan, &self.slave, &(p, r)) {
-            Ok(()) => {
-                self.master.hold = false;
-                if let MasterMode::Stream { target, .. } = &mut self.master.mode {
-                    *target = Some((p, r));
-                }
-                TargetStatus::Accepted
-            }
-            Err(reason) => self.refuse(&p, reason),
-        }
-    }
-
     /// Runs the physics up to and including the next sensing tick (one
     /// [`Sensors`] snapshot, one log row), or to the end of the run. After
     /// the end it does nothing and returns the final status again.
@@ -558,172 +431,6 @@ impl Transfer {
             contact_right: Scalar(f64::from(tr.contact[0])),
             contact_left: Scalar(f64::from(tr.contact[1])),
         }
-    }
-
-    fn fail_ik(&mut self, side: Side, e: &melarm_core::Error) {
-        self.failure = Some(match e {
-            melarm_core::Error::JointLimit { joint, value, .. } => FailureReason::JointLimit {
-                arm: side_name(side).to_string(),
-                joint: *joint,
-                value_rad: *value,
-            },
-            other => FailureReason::Unreachable {
-                arm: side_name(side).to_string(),
-                cause: other.to_string(),
-            },
-        });
-    }
-
-    fn enter(&mut self, stage: Stage) {
-        self.stage = stage;
-        self.phase_time = 0.0;
-    }
-
-    fn x_b(&self) -> Vec3 {
-        self.master.box_rotation.column(0).into_owned()
-    }
-
-    fn advance_phase(&mut self, master_tick: bool, slave_tick: bool) -> Result<(), SimError> {
-        match self.stage {
-            Stage::Approach => {
-                let settled = self.world.servo_settled(Side::Right, 5e-3)
-                    && self.world.servo_settled(Side::Left, 5e-3);
-                if settled && self.phase_time > 0.5 {
-                    self.enter(Stage::Search {
-                        contact: [false; 2],
-                        travel: [0.0; 2],
-                    });
-                }
-            }
-            Stage::Search {
-                contact,
-                mut travel,
-            } => {
-                if contact[0] && contact[1] {
-                    self.close_grips();
-                } else if master_tick {
-                    let ds = self.search_step;
-                    let x_b = self.x_b();
-                    for k in 0..2 {
-                        if contact[k] {
-                            continue;
-                        }
-                        travel[k] += ds;
-                        if travel[k] > self.cfg.layout.approach_clearance + SEARCH_OVERTRAVEL {
-                            self.failure = Some(FailureReason::NoContact {
-                                arm: side_name([Side::Right, Side::Left][k]).to_string(),
-                            });
-                        }
-                    }
-                    self.stage = Stage::Search { contact, travel };
-                    if !contact[0] {
-                        self.master.hand -= x_b * ds;
-                        match solve_command(
-                            &self.master.arm,
-                            &self.master.hand,
-                            &self.master.rotation,
-                            self.plan.margin,
-                        ) {
-                            Ok(q) => self.world.set_target(Side::Right, &q),
-                            Err(e) => self.fail_ik(Side::Right, &e),
-                        }
-                    }
-                    if !contact[1] {
-                        self.slave.hand += x_b * ds;
-                        match solve_command(
-                            &self.slave.arm,
-                            &self.slave.hand,
-                            &self.slave.rotation,
-                            self.plan.margin,
-                        ) {
-                            Ok(q) => self.world.set_target(Side::Left, &q),
-                            Err(e) => self.fail_ik(Side::Left, &e),
-                        }
-                    }
-                }
-            }
-            Stage::Transfer | Stage::Place => {
-                if master_tick && self.stage == Stage::Transfer {
-                    match self.master.advance(&self.plan) {
-                        Ok(q) => self.world.set_target(Side::Right, &q),
-                        Err(e) => self.fail_ik(Side::Right, &e),
-                    }
-                }
-                if slave_tick && !self.slave.tick(&self.sensors)? {
-                    self.failure = Some(FailureReason::NonFinite {
-                        what: "slave law correction".to_string(),
-                    });
-                    return Ok(());
-                }
-                if master_tick || slave_tick {
-                    let k = self.master.box_rotation * self.slave.rotation;
-                    let x_b = self.x_b();
-                    match self.slave.aim(&self.master.hand, &x_b, &k) {
-                        Ok(q) => self.world.set_target(Side::Left, &q),
-                        Err(e) => self.fail_ik(Side::Left, &e),
-                    }
-                }
-                if self.stage == Stage::Transfer && self.master.arrived(&self.plan) {
-                    self.enter(Stage::Place);
-                }
-                if self.stage == Stage::Place && self.phase_time > 1.0 {
-                    self.open_grips();
-                }
-            }
-            Stage::Release => {
-                if self.phase_time > 1.0 {
-                    self.enter(Stage::Done);
-                }
-            }
-            Stage::Done => {}
-        }
-        Ok(())
-    }
-
-    fn close_grips(&mut self) {
-        self.world.grip(Side::Right);
-        self.world.grip(Side::Left);
-        // The box is now expected on the hands: feed its weight forward,
-        // split as the slave expects.
-        let slave_load = self.slave.expected_load();
-        self.world.set_expected_load(
-            Side::Right,
-            Vec3::new(0.0, 0.0, -(1.0 - self.cfg.slave.load_share) * self.weight),
-        );
-        self.world.set_expected_load(Side::Left, slave_load);
-        self.master.grip = self.master.hand;
-        self.grip_time = Some(self.world.time);
-        self.enter(Stage::Transfer);
-        self.slave.reset_mean();
-        // A target given before the grip is checked now.
-        if let MasterMode::Stream { pending, .. } = &mut self.master.mode
-            && let Some((p, r)) = pending.take()
-        {
-            self.offer(p, r);
-        }
-    }
-
-    fn open_grips(&mut self) {
-        self.metrics.goal_error_m =
-            Some((self.world.box_pose().0 - Vec3::from(self.goal())).norm());
-        self.world.release();
-        self.world.set_expected_load(Side::Right, Vec3::zeros());
-        self.world.set_expected_load(Side::Left, Vec3::zeros());
-        let clearance = self.x_b() * self.cfg.layout.approach_clearance;
-        self.master.hand += clearance;
-        self.slave.hand += -clearance;
-        let kr = self.master.hand_rotation(&self.master.box_rotation);
-        let m = self.plan.margin;
-        // Backing away slowly: a 3 cm step within one master tick would be
-        // a jerk that saturates the actuators for nothing.
-        if let Ok(q) = solve_command(&self.master.arm, &self.master.hand, &kr, m) {
-            self.world.set_target_over(Side::Right, &q, RELEASE_TIME);
-        }
-        let kl = self.master.box_rotation * self.slave.rotation;
-        if let Ok(q) = solve_command(&self.slave.arm, &self.slave.hand, &kl, m) {
-            self.world.set_target_over(Side::Left, &q, RELEASE_TIME);
-        }
-        self.enter(Stage::Release);
     }
 
     /// The goal the run is measured against: `cfg.goal` on the planned

@@ -1,0 +1,305 @@
+//! The sensors on the world and the ground truth: the joints' true state,
+//! the encoders and torque sensors with their fixed errors (drawn once from
+//! the seed), noise and quantisation, the tactile pads, the one-tick
+//! [`Sensors`] snapshot, and the [`Truth`] (box pose, grip forces, what the
+//! links touch).
+//!
+//! # Torque sensors
+//! The sensor reads the torque the actuator applied over the step, computed
+//! from the spring's deflection and the damper's rate at the end of the
+//! step, exactly the generalized force the implicit integrator applied (a
+//! series-elastic actuator measures its torque the same way). In the
+//! paper's sign (applied on the joint by the load) it is `-u`; at rest with
+//! nothing held it equals the gravity torques. Then the sensor's own gain
+//! error and bias (fixed per joint, drawn from the seed), Gaussian noise and
+//! quantisation are applied. The joint-limit stops are a separate
+//! constraint that the sensor does not see.
+
+use melarm_core::{Joints, Mat3, Side, Vec3};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal, StandardNormal};
+
+use super::{World, nm, nv};
+use crate::config::TransferConfig;
+use crate::error::SimError;
+use crate::rig::arm_index;
+use crate::sensors::{Sensors, Truth};
+
+/// Bits of [`Truth::contact`]: what an arm's links touch.
+pub const CONTACT_TABLE: u8 = 1;
+/// The box, outside the pads.
+pub const CONTACT_BOX: u8 = 2;
+/// The other arm.
+pub const CONTACT_OTHER_ARM: u8 = 4;
+
+/// The fixed errors of one arm's sensors, drawn once from the seed.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct SensorErrors {
+    /// Encoder offsets, radians (reading = angle + offset).
+    pub(super) encoder_offset: Joints,
+    /// Torque sensor bias, N m.
+    pub(super) torque_bias: Joints,
+    /// Torque sensor relative gain error (reading = (1 + g) torque).
+    pub(super) torque_gain: Joints,
+}
+
+/// `v` rounded to a multiple of the step `q` (as it is for `q` 0).
+fn quantise(v: f64, q: f64) -> f64 {
+    if q > 0.0 { (v / q).round() * q } else { v }
+}
+
+/// The torque sensors' noise of standard deviation `sd`, N m (`None`: no
+/// noise).
+pub(super) fn torque_noise(sd: f64) -> Result<Option<Normal<f64>>, SimError> {
+    if sd > 0.0 {
+        Ok(Some(Normal::new(0.0, sd).map_err(|_| {
+            SimError::InvalidParameter {
+                name: "sensors.torque_noise",
+                value: sd,
+                reason: "not a valid standard deviation",
+            }
+        })?))
+    } else {
+        Ok(None)
+    }
+}
+
+/// Draws one arm's fixed sensor errors from `rng`.
+pub(super) fn draw_errors(cfg: &TransferConfig, rng: &mut ChaCha8Rng) -> SensorErrors {
+    let s = &cfg.sensors;
+    let mut draw = |sd: f64| -> Joints {
+        Joints::from_fn(|_, _| {
+            let z: f64 = StandardNormal.sample(rng);
+            z * sd
+        })
+    };
+    SensorErrors {
+        encoder_offset: draw(s.encoder_offset),
+        torque_bias: draw(s.torque_bias),
+        torque_gain: draw(s.torque_gain_error),
+    }
+}
+
+impl World {
+    /// The true joint angles of one arm, radians.
+    pub fn true_angles(&self, side: Side) -> Joints {
+        let k = arm_index(side);
+        Joints::from_fn(|i, _| self.joint_state(k, i).0)
+    }
+
+    /// The encoders of one arm: the true angles plus each encoder's offset,
+    /// quantised, radians.
+    pub fn joint_angles(&self, side: Side) -> Joints {
+        let k = arm_index(side);
+        let off = self.arms[k].errors.encoder_offset;
+        Joints::from_fn(|i, _| quantise(self.joint_state(k, i).0 + off[i], self.encoder_quantum))
+    }
+
+    /// The torque each actuator applied over the last step, in the paper's
+    /// sign (applied on the joint by the load), noise-free, N m.
+    pub fn transmitted_torques(&self, side: Side) -> Joints {
+        let k = arm_index(side);
+        let a = &self.arms[k];
+        Joints::from_fn(|i, _| {
+            if a.saturated[i] {
+                return -a.applied[i];
+            }
+            let (q, v) = self.joint_state(k, i);
+            // The implicit spring's force at the end of the step is what
+            // the integrator applied: -k (q - rest) - d v.
+            a.stiffness[i] * (q - a.rest[i]) + a.damping[i] * v
+        })
+    }
+
+    /// The torque sensors' readings: [`World::transmitted_torques`] with
+    /// each sensor's gain error and bias, plus Gaussian noise, quantised.
+    pub fn read_torques(&mut self, side: Side) -> Joints {
+        let k = arm_index(side);
+        let mut t = self.transmitted_torques(side);
+        let e = self.arms[k].errors;
+        let rng = &mut self.rng[k];
+        for (i, v) in t.iter_mut().enumerate() {
+            *v = *v * (1.0 + e.torque_gain[i]) + e.torque_bias[i];
+            if let Some(n) = &self.noise {
+                *v += n.sample(rng);
+            }
+            *v = quantise(*v, self.quantum);
+        }
+        t
+    }
+
+    /// The tactile signal of an arm's pad, newtons: the normal contact force
+    /// between pad and box over the last step while the vise is open, the
+    /// clamping force plus the pad's normal load while it is closed.
+    pub fn pad_force(&self, side: Side) -> f64 {
+        let k = arm_index(side);
+        if self.grips[k].is_some() {
+            let (f, _) = self.grip_wrench_local(side);
+            // The pad faces the box along -x (right hand) or +x (left).
+            let push = match side {
+                Side::Right => -f.x,
+                Side::Left => f.x,
+            };
+            return (self.grip_cfg.clamp_force + push).max(0.0);
+        }
+        let pad = self.arms[k].pad;
+        self.physics
+            .narrow_phase
+            .contact_pair(pad, self.box_collider)
+            .map_or(0.0, |p| p.total_impulse_magnitude())
+            / self.physics.integration_parameters.dt
+    }
+
+    /// One reading of every sensor the robot has: both arms' encoders and
+    /// torque sensors (with their errors and noise), both tactile pads and
+    /// slip sensors, and which actuators are saturated. The left arm's
+    /// torque sensors draw their noise first, from their own stream.
+    pub fn sense(&mut self) -> Sensors {
+        let q_right = self.joint_angles(Side::Right);
+        let q_left = self.joint_angles(Side::Left);
+        let tau_left = self.read_torques(Side::Left);
+        let tau_right = self.read_torques(Side::Right);
+        let (slip_r, turn_r) = self.slip(Side::Right);
+        let (slip_l, turn_l) = self.slip(Side::Left);
+        Sensors {
+            t: self.time,
+            q: [q_right, q_left],
+            tau: [tau_right, tau_left],
+            tactile: [self.pad_force(Side::Right), self.pad_force(Side::Left)],
+            gripped: [self.grips[0].is_some(), self.grips[1].is_some()],
+            slip: [slip_r, slip_l],
+            slip_angle: [turn_r, turn_l],
+            saturated: [self.arms[0].saturated, self.arms[1].saturated],
+        }
+    }
+
+    /// The snapshot before the first step: the encoders, and nothing yet
+    /// on the torque sensors and pads (no physics step has run). Draws no
+    /// noise.
+    pub fn initial_sensors(&self) -> Sensors {
+        Sensors {
+            t: self.time,
+            q: [
+                self.joint_angles(Side::Right),
+                self.joint_angles(Side::Left),
+            ],
+            ..Sensors::default()
+        }
+    }
+
+    /// What the robot cannot sense: the box pose, the grip forces and what
+    /// the links touch.
+    pub fn truth(&self) -> Truth {
+        let (box_position, box_rotation) = self.box_pose();
+        let f_r = self.grip_force(Side::Right);
+        let f_l = self.grip_force(Side::Left);
+        Truth {
+            t: self.time,
+            box_position,
+            box_rotation,
+            grip_force: [f_r, f_l],
+            internal: (f_r - f_l) * 0.5,
+            contact: [self.contacts(Side::Right), self.contacts(Side::Left)],
+        }
+    }
+
+    /// What one arm's links touch now ([`CONTACT_TABLE`], [`CONTACT_BOX`],
+    /// [`CONTACT_OTHER_ARM`] bits).
+    pub fn contacts(&self, side: Side) -> u8 {
+        let k = arm_index(side);
+        let other = &self.arms[1 - k];
+        let mut bits = 0;
+        for &c in &self.arms[k].links {
+            for pair in self.physics.narrow_phase.contact_pairs_with(c) {
+                if !pair.has_any_active_contact() {
+                    continue;
+                }
+                let o = if pair.collider1 == c {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
+                if o == self.table {
+                    bits |= CONTACT_TABLE;
+                } else if o == self.box_collider {
+                    bits |= CONTACT_BOX;
+                } else if other.links.contains(&o) || o == other.pad {
+                    bits |= CONTACT_OTHER_ARM;
+                }
+            }
+        }
+        bits
+    }
+
+    /// The box pose: centre in the robot frame and rotation.
+    pub fn box_pose(&self) -> (Vec3, Mat3) {
+        let b = &self.physics.bodies[self.box_body];
+        (nv(b.translation()), nm(b.rotation()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The sensors' errors are applied: torque readings with their gain
+    //! error, bias, noise and quantisation; encoders with their offset and
+    //! quantisation.
+    use super::super::tests::{POSTURES, held};
+    use crate::config::TransferConfig;
+    use melarm_core::{Joints, Side};
+
+    #[test]
+    fn noisy_biased_quantised_readings() {
+        let mut cfg = TransferConfig::ideal();
+        cfg.sensors.torque_noise = 0.5;
+        cfg.sensors.torque_quantum = 0.1;
+        cfg.sensors.torque_bias = 2.0;
+        cfg.sensors.torque_gain_error = 0.05;
+        let q = Joints::from(POSTURES[0]);
+        let mut w = held(&cfg, &q, 0.5);
+        let truth = w.transmitted_torques(Side::Left);
+        let e = w.arms[1].errors;
+        let n = 400;
+        let mut mean = Joints::zeros();
+        for _ in 0..n {
+            let r = w.read_torques(Side::Left);
+            for v in r.iter() {
+                // Quantised to multiples of 0.1 N m.
+                assert!(((v / 0.1) - (v / 0.1).round()).abs() < 1e-6);
+            }
+            mean += r / n as f64;
+        }
+        let expected =
+            Joints::from_fn(|i, _| truth[i] * (1.0 + e.torque_gain[i]) + e.torque_bias[i]);
+        // 4 sigma of a mean of 400 readings, plus half a quantum.
+        assert!(
+            (mean - expected).amax() < 0.1 + 0.05,
+            "{:?}",
+            mean - expected
+        );
+        // The errors are really there.
+        assert!(e.torque_bias.amax() > 0.1 && e.torque_gain.amax() > 1e-3);
+    }
+
+    #[test]
+    fn encoders_read_offset_and_quantised_angles() {
+        let mut cfg = TransferConfig::ideal();
+        cfg.sensors.encoder_offset = 1e-3;
+        cfg.sensors.encoder_quantum = 1e-4;
+        let q = Joints::from(POSTURES[1]);
+        let mut w = held(&cfg, &q, 0.0);
+        w.set_target(Side::Right, &q);
+        while w.time < 1.0 {
+            w.step();
+        }
+        let e = w.arms[0].errors.encoder_offset;
+        let read = w.joint_angles(Side::Right);
+        let truth = w.true_angles(Side::Right);
+        for i in 0..7 {
+            assert!(((read[i] / 1e-4) - (read[i] / 1e-4).round()).abs() < 1e-6);
+            assert!((read[i] - truth[i] - e[i]).abs() <= 0.5e-4 + 1e-12);
+        }
+        // The servo closes its loop on the encoder: it holds the *reading*
+        // at the command, so the true posture is off by the offset.
+        assert!((truth + e - q).amax() < 2e-5, "{:?}", truth + e - q);
+    }
+}

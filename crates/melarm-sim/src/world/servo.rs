@@ -1,0 +1,310 @@
+//! The servos: where each arm heads (targets, slewed at Table 1's rates),
+//! the servo law with its feed-forward and torque limits, and the physics
+//! step that applies them.
+//!
+//! # Servos
+//! Each joint is a series-elastic position servo: a spring of stiffness `k`
+//! and a damper `d` between the joint and its setpoint, integrated
+//! *implicitly* by rapier's multibody solver (`MultibodyJoint::set_spring`
+//! and the multibody damping), so it is stable and rate-independent at any
+//! stiffness. The actuator torque, in the joint's positive sense, is
+//! `u = k (c - o - q) + d (c' - q') - ff`, with `c` the slewed command, `c'`
+//! its rate, `o` the encoder offset (the servo closes its loop on the
+//! encoder), and `ff` the gravity and expected-load torques of the arm's
+//! *own believed model* fed forward. `u` saturates at the joint's torque
+//! limit ([`crate::ServoConfig::torque_limit`]): the spring's rest point is
+//! placed where it pulls with exactly the limit at the start of the step.
+
+use melarm_core::{Joints, Side, Vec3, external_torques, gravity_torques};
+
+use super::{REVOLUTE_DOF, World};
+use crate::rig::arm_index;
+
+impl World {
+    /// Sets where an arm's servos head (clamped to the joint limits; the
+    /// servos slew toward it at Table 1's rates).
+    pub fn set_target(&mut self, side: Side, q: &Joints) {
+        self.set_target_over(side, q, self.interpolation);
+    }
+
+    /// As [`World::set_target`], the move taking at least `seconds`.
+    pub fn set_target_over(&mut self, side: Side, q: &Joints, seconds: f64) {
+        let arm = &mut self.arms[arm_index(side)];
+        let mut t = *q;
+        if let Some(l) = arm.model.limits() {
+            for i in 0..7 {
+                t[i] = t[i].clamp(l.lower[i], l.upper[i]);
+            }
+        }
+        // Every joint arrives at the same time (a straight line in joint
+        // space): at least one task tick, longer when a joint's Table 1
+        // rate needs it. A large move then keeps its shape instead of the
+        // fast joints finishing first (which would swing a straight arm
+        // forward through the table before the elbow bends).
+        let d = t - arm.command;
+        let rates = arm.model.rates();
+        let time = (0..7).fold(seconds, |m, i| m.max(d[i].abs() / rates[i]));
+        arm.ramp_rate = d / time;
+        arm.target = t;
+    }
+
+    /// Puts an arm at rest at posture `q` (true angles, radians) with its
+    /// servo holding it there: for the start of a run, before any step.
+    pub fn place_arm(&mut self, side: Side, q: &Joints) {
+        let k = arm_index(side);
+        let now = self.true_angles(side);
+        let handles = self.arms[k].joints;
+        for (i, h) in handles.iter().enumerate() {
+            if let Some((mb, id)) = self.physics.multibody_joints.get_mut(*h)
+                && let Some(link) = mb.link_mut(id)
+            {
+                link.joint.apply_displacement(&[q[i] - now[i]]);
+            }
+        }
+        if let Some((mb, _)) = self.physics.multibody_joints.get_mut(handles[0]) {
+            mb.forward_kinematics(&self.physics.bodies, true);
+            mb.update_rigid_bodies(&mut self.physics.bodies, false);
+        }
+        let arm = &mut self.arms[k];
+        let measured = *q + arm.errors.encoder_offset;
+        arm.command = measured;
+        arm.target = measured;
+        arm.command_rate = Joints::zeros();
+        arm.ramp_rate = Joints::zeros();
+    }
+
+    /// Sets the force that the box is expected to apply on an arm's
+    /// prehension point (its shoulder frame), fed forward into the servos.
+    pub fn set_expected_load(&mut self, side: Side, f: Vec3) {
+        self.arms[arm_index(side)].expected_load = f;
+    }
+
+    /// One physics step: slew the servo commands, set the springs (with the
+    /// feed-forward and the torque limits), cap the grips by friction, step
+    /// rapier.
+    pub fn step(&mut self) {
+        let dt = self.physics.integration_parameters.dt;
+        for k in 0..2 {
+            self.servo_law(k, dt);
+            self.set_actuators(k);
+        }
+        self.cap_grips();
+        self.physics.step();
+        self.time += dt;
+    }
+
+    /// Arm `k`'s servo law for the coming step: slews its command toward
+    /// the target, and works out each actuator's torque (with the
+    /// feed-forward), whether it saturates, and the spring's rest point.
+    fn servo_law(&mut self, k: usize, dt: f64) {
+        let state: [(f64, f64); 7] = core::array::from_fn(|i| self.joint_state(k, i));
+        let arm = &mut self.arms[k];
+        let rates = arm.model.rates();
+        let prev = arm.command;
+        // Four per-joint arrays move together: an index reads best.
+        #[allow(clippy::needless_range_loop)]
+        for i in 0..7 {
+            // A new target arrives once per task tick; moving to it at
+            // full rate and then waiting would make the motion jerk at
+            // the task rate and ring the stiff closed chain of arms and
+            // box. So the command moves at the constant velocity that
+            // reaches the target in one tick (set in `set_target`),
+            // never faster than the joint's Table 1 rate.
+            let err = arm.target[i] - arm.command[i];
+            let v = arm.ramp_rate[i].abs().min(rates[i]);
+            let max = v * dt;
+            arm.command[i] += err.clamp(-max, max);
+        }
+        arm.command_rate = (arm.command - prev) / dt;
+        // The actuator must supply minus the torque the load applies,
+        // as the arm's own model predicts it.
+        let ff = if self.feed_forward {
+            let g = gravity_torques(&arm.believed, &arm.command).unwrap_or_default();
+            let e = external_torques(&arm.believed, &arm.command, &arm.expected_load)
+                .unwrap_or_default();
+            g + e
+        } else {
+            Joints::zeros()
+        };
+        let off = arm.errors.encoder_offset;
+        for i in 0..7 {
+            let (q, v) = state[i];
+            let (kp, kd) = (arm.stiffness[i], arm.damping[i]);
+            let u = kp * (arm.command[i] - off[i] - q) + kd * (arm.command_rate[i] - v) - ff[i];
+            let lim = arm.torque_limit[i];
+            arm.saturated[i] = u.abs() > lim;
+            // The implicit spring pulls with -k (q - rest) - d v. A
+            // saturated actuator applies its limit as a constant torque
+            // instead, with the spring off: an implicit spring would
+            // pull harder as the joint gives way within the step.
+            arm.applied[i] = if arm.saturated[i] {
+                u.clamp(-lim, lim)
+            } else {
+                0.0
+            };
+            arm.rest[i] = q + (u + kd * v) / kp;
+        }
+    }
+
+    /// Sets arm `k`'s actuators in rapier for the coming step: each joint's
+    /// spring and damping, or the constant torque of a saturated actuator.
+    fn set_actuators(&mut self, k: usize) {
+        let arm = &self.arms[k];
+        for i in 0..7 {
+            let (on, kp, kd) = if arm.saturated[i] {
+                (false, 0.0, 0.0)
+            } else {
+                (true, arm.stiffness[i], arm.damping[i])
+            };
+            let (mb, id) = self
+                .physics
+                .multibody_joints
+                .get_mut(arm.joints[i])
+                .expect("joint handle owned by World");
+            let (assembly, axis) = {
+                let link = mb.link_mut(id).expect("link of an owned joint");
+                link.joint
+                    .set_spring(REVOLUTE_DOF, kp, if on { arm.rest[i] } else { 0.0 });
+                (link.assembly_id(), link.joint.data.local_axis1())
+            };
+            mb.damping_mut()[assembly] = kd;
+            // The constant torque of a saturated actuator, on the link
+            // and (opposite) on its parent: it acts on this joint alone.
+            let child = arm.bodies[i];
+            let parent = if i == 0 { arm.torso } else { arm.bodies[i - 1] };
+            let world_axis = *self.physics.bodies[parent].rotation() * axis;
+            let tau = world_axis * arm.applied[i];
+            self.physics.bodies[child].reset_torques(false);
+            if arm.saturated[i] {
+                self.physics.bodies[child].add_torque(tau, true);
+            }
+            if i == 0 {
+                continue;
+            }
+            // The parent's reaction is added after its own reset (the
+            // parent's loop turn came first).
+            if arm.saturated[i] {
+                self.physics.bodies[parent].add_torque(-tau, true);
+            }
+        }
+    }
+
+    /// Whether an arm's servo has reached its target: the slewed command
+    /// equals the target and every encoder reads within `tol` of it
+    /// (radians). Only what the servo itself knows.
+    pub fn servo_settled(&self, side: Side, tol: f64) -> bool {
+        let a = &self.arms[arm_index(side)];
+        let q = self.joint_angles(side);
+        (a.command - a.target).amax() < 1e-9 && (q - a.target).amax() < tol
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The servos on their own: they hold a posture and their torque
+    //! sensors read melarm-core's gravity torques exactly (the implicit
+    //! spring's force is what the integrator applied); the commands slew at
+    //! no more than Table 1's rates and clamp to the ranges; an actuator
+    //! saturates at its limit.
+    use super::super::tests::{POSTURES, held};
+    use crate::config::TransferConfig;
+    use crate::rig::arm_index;
+    use crate::world::World;
+    use melarm_core::{Joints, Side, gravity_torques};
+
+    #[test]
+    fn rest_torques_match_gravity_both_arms() {
+        // Measured: the readings equal the gravity torques to 1e-9 N m and
+        // the posture stays within 1e-9 rad (the ideal robot: exact
+        // feed-forward, perfect sensors).
+        for q in POSTURES.map(Joints::from) {
+            let w = held(&TransferConfig::ideal(), &q, 1.0);
+            for side in [Side::Right, Side::Left] {
+                let qm = w.true_angles(side);
+                let t = w.transmitted_torques(side);
+                let g = gravity_torques(&w.arms[arm_index(side)].model, &qm).unwrap();
+                assert!((t - g).amax() < 1e-6, "{side:?}: {:?}", t - g);
+                assert!((qm - q).amax() < 1e-6, "{side:?}: {:?}", qm - q);
+                assert_eq!(w.arms[arm_index(side)].saturated, [false; 7]);
+            }
+        }
+    }
+
+    #[test]
+    fn model_error_sags_the_posture_and_biases_the_reading() {
+        // With a 5 % model error the feed-forward is wrong by up to 5 % of
+        // the gravity torque; the servo's stiffness takes up the rest, so
+        // the posture sags by (error / stiffness) and the sensor still reads
+        // the true load (gravity at the sagged posture).
+        let mut cfg = TransferConfig::ideal();
+        cfg.model_error = crate::config::ModelError {
+            mass: 0.05,
+            com: 0.05,
+            length: 0.0,
+        };
+        let q = Joints::from(POSTURES[0]);
+        let w = held(&cfg, &q, 2.0);
+        let qm = w.true_angles(Side::Left);
+        let g = gravity_torques(&w.arms[1].model, &qm).unwrap();
+        let t = w.transmitted_torques(Side::Left);
+        assert!((t - g).amax() < 1e-6, "{:?}", t - g);
+        let sag = (qm - q).amax();
+        assert!(sag > 1e-6 && sag < 2e-3, "sag {sag}");
+    }
+
+    #[test]
+    fn actuator_saturates_at_its_limit() {
+        let mut cfg = TransferConfig::ideal();
+        // Joint 1 of posture 0 carries 234 N m of gravity.
+        cfg.servo.torque_limit[0] = 100.0;
+        let q = Joints::from(POSTURES[0]);
+        let mut w = World::new(&cfg).unwrap();
+        w.place_arm(Side::Right, &q);
+        w.step();
+        assert!(w.arms[0].saturated[0]);
+        assert!(!w.arms[0].saturated[1]);
+        // The torque applied in that step is the limit, with gravity's
+        // sign.
+        let t = w.transmitted_torques(Side::Right);
+        assert_eq!(t[0], -100.0);
+        let q1 = w.true_angles(Side::Right)[0];
+        for _ in 0..50 {
+            w.step();
+            assert_eq!(w.transmitted_torques(Side::Right)[0], -100.0);
+        }
+        // The arm gives way, downhill: gravity's torque on t1 is negative
+        // at this posture, so t1 falls.
+        let q2 = w.true_angles(Side::Right)[0];
+        assert!(q2 < q1 - 1e-3, "{q1} -> {q2}");
+    }
+
+    #[test]
+    fn commands_respect_table1_rates_and_ranges() {
+        let cfg = TransferConfig::ideal();
+        let mut w = World::new(&cfg).unwrap();
+        // Far outside every range: the target is clamped, the command slews.
+        let far = Joints::from([3.0, -3.0, 3.0, -3.0, 3.0, 3.0, -3.0]);
+        w.set_target(Side::Right, &far);
+        let rates = w.arms[0].model.rates();
+        let limits = *w.arms[0].model.limits().unwrap();
+        let dt = cfg.physics.dt;
+        let mut prev = w.arms[0].command;
+        while w.time < 12.0 {
+            w.step();
+            let c = w.arms[0].command;
+            for i in 0..7 {
+                assert!(
+                    (c[i] - prev[i]).abs() <= rates[i] * dt * (1.0 + 1e-9),
+                    "joint {} moved {} rad in one step",
+                    i + 1,
+                    c[i] - prev[i]
+                );
+                assert!(c[i] >= limits.lower[i] - 1e-12 && c[i] <= limits.upper[i] + 1e-12);
+            }
+            prev = c;
+        }
+        // And it got there: every joint at its clamped limit.
+        let expected = Joints::from_fn(|i, _| far[i].clamp(limits.lower[i], limits.upper[i]));
+        assert!((w.arms[0].command - expected).amax() < 1e-12);
+    }
+}
