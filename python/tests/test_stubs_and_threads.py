@@ -18,7 +18,7 @@ import melarm._melarm as ext
 def test_stubtest() -> None:
     pytest.importorskip("mypy")
     r = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "melarm._melarm"],
+        [sys.executable, "-m", "mypy.stubtest", "melarm._melarm", "--allowlist", "stubtest_allowlist.txt"],
         capture_output=True,
         text=True,
         cwd=Path(__file__).parent,

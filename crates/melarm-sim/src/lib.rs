@@ -129,9 +129,9 @@ mod transfer;
 mod world;
 
 pub use config::{
-    DEFAULT_PLAN_MARGIN, DEFAULT_TORQUE_LIMIT, DESIGN_PAYLOAD, Disturbances, ForceEstimator,
-    GripConfig, Layout, MAX_PLAN_MARGIN, ModelError, PhysicsConfig, SafetyLimits, SensorConfig,
-    ServoConfig, SlaveConfig, SlaveMode, TaskRates, TransferConfig,
+    DEFAULT_PLAN_MARGIN, DEFAULT_TORQUE_LIMIT, DESIGN_PAYLOAD, ForceEstimator, GripConfig, Layout,
+    MAX_PLAN_MARGIN, ModelError, PhysicsConfig, SafetyLimits, SensorConfig, ServoConfig,
+    SlaveConfig, SlaveMode, TaskRates, TransferConfig,
 };
 pub use error::{SimError, margin_note};
 pub use log::{LogRow, TransferLog, log_columns};

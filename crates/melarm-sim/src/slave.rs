@@ -60,8 +60,8 @@ impl SlaveLaw for OpenLoop {
     }
 }
 
-/// The paper's guarded per-axis secant correction (Eq 27, with the sign the
-/// reading notes give, applied once per tick).
+/// The paper's guarded per-axis secant correction (Eq 27, with its sign
+/// corrected as `docs/paper.md` sets out, applied once per tick).
 #[derive(Debug, Clone, Copy)]
 pub struct Secant {
     /// The guards.

@@ -10,7 +10,7 @@
 //! the command line are box-centre points in R.
 //!
 //! # Default layout
-//! Shoulders 0.8 m apart (the reading notes' layout). A table whose top is
+//! Shoulders 0.8 m apart (the layout of `docs/paper.md`). A table whose top is
 //! 1.40 m below the shoulders, spanning 0.15 m to 1.0 m forward. A 10 kg box,
 //! 0.40 m between the gripped faces (x), 0.30 m deep (y) and 0.30 m high (z),
 //! resting on the table with its centre at `(0, 0.40, -1.25)`. The goal is
@@ -76,12 +76,11 @@
 //! Each part of the configuration is a module of its own, with its struct,
 //! its defaults and its own checks: the layout, the servos, the physics,
 //! the task rates, the sensors, the vises, the slave, the safety limits and
-//! the model errors; [`Disturbances`] holds the overrides of the command
-//! line and Python. This module holds [`TransferConfig`], which ties them
+//! the model errors (the options a run is asked for, and the fields each
+//! sets, are [`crate::options`]). This module holds [`TransferConfig`], which ties them
 //! together, and [`TransferConfig::validate`], which calls each part's
 //! checks.
 
-mod disturbances;
 mod grip;
 mod layout;
 mod model_error;
@@ -96,7 +95,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
 
-pub use disturbances::Disturbances;
 pub use grip::GripConfig;
 pub use layout::Layout;
 pub use model_error::ModelError;

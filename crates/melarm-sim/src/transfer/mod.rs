@@ -16,7 +16,7 @@
 //!    box error and tilt are measured. **Release**: the grips open and the
 //!    hands back away.
 //!
-//! Eq 27 is read with the sign the reading notes give
+//! Eq 27 is read with its sign corrected (`docs/paper.md`)
 //! (`d_{j+1} = -F_j / (F_j - F_{j-1}) d_j`) and applied once: the slave's
 //! aim is `nominal + c_j` with `c_{j+1} = c_j + d_{j+1}`. The printed
 //! recursion `Delta p'_{j+1} = Delta p'_j + d` keeps re-applying every past
