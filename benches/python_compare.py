@@ -28,6 +28,14 @@ Usage::
     pip install ".[test]"          # melarm, numpy, pin (Pinocchio)
     pip install ikpy               # optional
     python benches/python_compare.py [--n 100000] [--ik-n 2000] [--ikpy-n 200]
+
+The "Rust" and "overhead" columns need the Rust-side timer
+``melarm._melarm._kernel_seconds``, which only a build with the cargo
+feature ``bench`` of melarm-py has (the shipped module does not)::
+
+    MATURIN_PEP517_ARGS="--features bench" pip install --no-build-isolation ".[test]"
+
+Without it those columns show "-" and the rest is measured as usual.
 """
 
 from __future__ import annotations
@@ -47,7 +55,7 @@ import numpy as np  # noqa: E402
 
 import melarm  # noqa: E402
 
-try:  # the Rust-side timer (absent from melarm builds before issue 14)
+try:  # the Rust-side timer: only in builds with the cargo feature `bench`
     from melarm._melarm import _kernel_seconds  # noqa: E402
 except ImportError:
     _kernel_seconds = None  # type: ignore[assignment]
@@ -183,6 +191,8 @@ def setup(args: argparse.Namespace) -> Bench:
     print(f"melarm {melarm.__version__}, pinocchio {pin.__version__}, numpy {np.__version__}")
     threads = os.environ.get("MELARM_NUM_THREADS", "<unset: all CPUs>")
     print(f"python {sys.version.split()[0]}, {os.cpu_count()} CPUs, MELARM_NUM_THREADS={threads}")
+    if _kernel_seconds is None:
+        print('(no Rust-side timer: build with MATURIN_PEP517_ARGS="--features bench" for the Rust columns)')
     rng = np.random.default_rng(1974)
     arm = melarm.Arm("right")
     lim = arm.limits

@@ -68,6 +68,13 @@ its goal and returns numpy arrays ``x``, ``y``, ``z``, ``accepted`` and
 the binding ``joint``, ``arm`` and ``reason`` of each refused goal
 (``melarm goals`` on the command line; ``melarm.plot.goal_map`` draws it).
 
+The formats, as the Rust that writes them defines them:
+``melarm.log_columns()`` (the columns of ``log.csv`` and
+``TransferResult.log``, in order), ``melarm.summary_keys()`` (the top-level
+keys of ``summary.json``), ``melarm.phase_names()`` (the phase of each code
+in the log's ``phase`` column) and ``melarm.palette()`` (the one colour
+palette of every figure, name to ``"#rrggbb"``).
+
 Other tools: ``import melarm.export`` gives ``melarm.export.urdf()`` and
 ``melarm.export.mjcf()``, the arms as URDF (Pinocchio, RViz, MoveIt,
 PyBullet) or MJCF (MuJoCo) text, with ``scene=True`` the table, the box and
@@ -120,8 +127,12 @@ from melarm._melarm import (
     __version__,
     cli_main,
     goal_map,
+    log_columns,
+    palette,
+    phase_names,
     simd_level,
     simulate_transfer,
+    summary_keys,
 )
 
 __all__ = [
@@ -137,6 +148,11 @@ __all__ = [
     "TransferResult",
     "cli_main",
     "goal_map",
+    # The file formats and the colours, as Rust defines them.
+    "log_columns",
+    "summary_keys",
+    "phase_names",
+    "palette",
     # Exceptions.
     "MelarmError",
     "UnreachableError",

@@ -44,8 +44,11 @@ __all__ = [
     "_campaign_spec",
     "_campaign_spec_file",
     "_export",
-    "_kernel_seconds",
     "simd_level",
+    "log_columns",
+    "summary_keys",
+    "phase_names",
+    "palette",
     "MelarmError",
     "UnreachableError",
     "JointLimitError",
@@ -312,21 +315,33 @@ def _campaign_pending(spec_json: str, out: str | os.PathLike[str]) -> list[str]:
 def _campaign_execute(runs: list[str]) -> list[str]: ...
 def _campaign_append(spec_json: str, out: str | os.PathLike[str], lines: list[str]) -> None: ...
 def _campaign_report(spec_json: str, out: str | os.PathLike[str]) -> None: ...
-def _kernel_seconds(
-    arm: Arm,
-    method: Literal[
-        "fk", "gravity_torques", "jacobian", "external_torques", "estimate_force", "ik"
-    ],
-    a: npt.ArrayLike,
-    b: npt.ArrayLike | None = None,
-    *,
-    swivel: _Swivel = 0.0,
-    repeat: int = 5,
-    single: bool = False,
-) -> float:
-    """Benchmark support, not API: the best time (s) of the Rust code behind
-    ``Arm.<method>`` alone on a batch's items (the batch kernel, or with
-    ``single=True`` what single calls run), without the Python side."""
+# ``_kernel_seconds(arm, method, a, b=None, *, swivel=0.0, repeat=5,
+# single=False) -> float``, the Rust-side timer of benches/python_compare.py,
+# is only in builds with the cargo feature ``bench`` (see
+# crates/melarm-py/Cargo.toml), not in the shipped module.
+
+def log_columns() -> list[str]:
+    """The column names of a transfer's log, in order: the header of
+    ``log.csv`` (``melarm transfer --out DIR``) and the keys of
+    ``TransferResult.log``. A quantity of several columns is a prefix and
+    the suffixes ``_1`` .. ``_7`` (per joint), ``_x``, ``_y``, ``_z`` or
+    ``_roll``, ``_pitch``, ``_yaw``; ``phase`` holds the codes of
+    :func:`phase_names`."""
+
+def summary_keys() -> list[str]:
+    """The top-level keys of a transfer's summary, in order: those of
+    ``summary.json`` and of ``TransferResult.summary`` (read from the
+    serialisation of a real summary)."""
+
+def phase_names() -> list[_Phase]:
+    """The phases by their code: ``phase_names()[code]`` names the code the
+    log's ``phase`` column holds."""
+
+def palette() -> dict[str, str]:
+    """The one colour palette of melarm's figures: dotted names (``right``,
+    ``left``, ``law.secant``, ``goal.accepted``, ``joint.4``, ``target.0``,
+    ``phase.2``, ``scene.box``, ...) to ``"#rrggbb"``, the same as the
+    command line's SVG figures."""
 
 @final
 class TransferResult:

@@ -7,34 +7,44 @@ column names). :func:`load_run` turns either into a :class:`Run` with one
 array per logged quantity; :class:`Layout` holds where the shoulders, the
 table and the box are, read from the summary's parameters when present.
 
-Columns are matched by prefix and suffix, so that ``q_right_1..7`` and
-``q_right_0..6`` (or ``q_right[0]``), ``box_x`` and ``box_pos_x``,
-``box_roll`` and ``box_rpy_0`` all load the same way.
+Nothing is guessed: the columns are the log's own, in the order and with
+the names of :func:`melarm.log_columns` (melarm-sim's ``LogRow``), the
+phase codes index :func:`melarm.phase_names` and the summary is read by
+the keys of :func:`melarm.summary_keys`. A quantity of several columns is
+a prefix and one of the suffix sets of the log (``_1`` .. ``_7``, ``_x``
+``_y`` ``_z``, ``_roll`` ``_pitch`` ``_yaw``), so ``q_right_1`` ..
+``q_right_7`` load as ``Run.q_right`` and ``box_x`` .. ``box_z`` as
+``Run.box_pos``.
 """
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence, Union
+from typing import Any, Mapping, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
+
+from melarm._melarm import log_columns, phase_names
 
 __all__ = [
     "PHASES",
     "Layout",
     "Run",
     "load_run",
+    "log_schema",
     "rpy_to_matrix",
 ]
 
-#: The procedure's phases, in the order of their integer codes in the log.
-PHASES: tuple[str, ...] = ("approach", "search", "transfer", "place", "release", "done")
+#: The procedure's phases, in the order of their integer codes in the log
+#: (:func:`melarm.phase_names`).
+PHASES: tuple[str, ...] = tuple(phase_names())
 
 _F64 = npt.NDArray[np.float64]
 RunSource = Union["Run", str, "os.PathLike[str]", Any]
@@ -74,47 +84,26 @@ class Layout:
 
     @classmethod
     def from_summary(cls, summary: Mapping[str, Any] | None) -> "Layout":
-        """The layout recorded in a summary's parameters (searched at any
-        depth for ``shoulder_separation``, ``table_top`` and ``box_size``),
-        with the defaults for whatever it does not record."""
+        """The layout recorded in a summary's parameters
+        (``summary["config"]["layout"]``: ``shoulder_separation``,
+        ``table_top`` and ``box_size``, as melarm-sim's ``Layout``), with
+        the defaults for whatever it does not record."""
         base = cls()
-        if not summary:
+        config = (summary or {}).get("config")
+        layout = config.get("layout") if isinstance(config, Mapping) else None
+        if not isinstance(layout, Mapping):
             return base
-        sep = _find_key(summary, ("shoulder_separation", "shoulder_separation_m"))
-        top = _find_key(summary, ("table_top", "table_top_m", "table_height"))
-        size = _find_key(summary, ("box_size", "box_size_m"))
+        sep = layout.get("shoulder_separation")
+        top = layout.get("table_top")
+        size = layout.get("box_size")
         kw: dict[str, Any] = {}
         if isinstance(sep, (int, float)) and math.isfinite(sep) and sep > 0:
             kw["shoulder_separation"] = float(sep)
         if isinstance(top, (int, float)) and math.isfinite(top):
             kw["table_top"] = float(top)
-        if isinstance(size, (int, float)) and size > 0:
-            kw["box_size"] = (float(size), base.box_size[1], base.box_size[2])
-        elif isinstance(size, (list, tuple)) and len(size) == 3:
+        if isinstance(size, (list, tuple)) and len(size) == 3:
             kw["box_size"] = tuple(float(v) for v in size)
-        return cls(**{**base.__dict__, **kw})
-
-
-def _find_key(obj: Any, names: Sequence[str], depth: int = 0) -> Any:
-    """The first value stored under one of ``names`` in nested dicts/lists
-    (breadth first, so a top-level key wins over a nested one)."""
-    if depth > 8:
-        return None
-    if isinstance(obj, Mapping):
-        for n in names:
-            if n in obj:
-                return obj[n]
-        children: Iterable[Any] = obj.values()
-    elif isinstance(obj, (list, tuple)):
-        children = obj
-    else:
-        return None
-    for child in children:
-        if isinstance(child, (Mapping, list, tuple)):
-            found = _find_key(child, names, depth + 1)
-            if found is not None:
-                return found
-    return None
+        return dataclasses.replace(base, **kw)
 
 
 @dataclass
@@ -161,7 +150,7 @@ class Run:
     contact_left: _F64 | None = None
     summary: dict[str, Any] = field(default_factory=dict)
     phase_names: tuple[str, ...] = PHASES
-    #: Columns the loader did not map, by name.
+    #: Columns that are not the log's (:func:`melarm.log_columns`), by name.
     extra: dict[str, npt.NDArray[Any]] = field(default_factory=dict)
     #: Where the run came from (a directory, or a description).
     source: str = ""
@@ -176,10 +165,9 @@ class Run:
 
     @property
     def mode(self) -> str:
-        """The slave mode recorded in the summary ("" if absent)."""
-        m = self.summary.get("slave", _find_key(self.summary, ("slave_mode", "mode")))
-        if isinstance(m, Mapping):
-            m = m.get("mode", "")
+        """The slave law recorded in the summary (``summary["slave"]``:
+        ``"secant"``, ``"open-loop"``, ...; "" if absent)."""
+        m = self.summary.get("slave")
         return str(m) if m is not None else ""
 
     def phase_name(self, code: int) -> str:
@@ -207,104 +195,80 @@ class Run:
 
 
 # --------------------------------------------------------------------------
-# Column matching.
+# The log's schema.
 
-_XYZ = ("x", "y", "z")
-_RPY = ("roll", "pitch", "yaw")
-
-# (field, width, prefixes, allowed named suffixes). Prefixes are tried in
-# order, longest first where one is a prefix of another.
-_GROUPS: tuple[tuple[str, int, tuple[str, ...], tuple[tuple[str, ...], ...]], ...] = (
-    ("q_right", 7, ("q_right", "qright", "q_r", "right_q"), ()),
-    ("q_left", 7, ("q_left", "qleft", "q_l", "left_q"), ()),
-    ("tau_left", 7, ("tau_left", "tauleft", "tau_l", "left_tau", "torque_left"), ()),
-    ("force_est", 3, ("force_est", "force_estimate", "f_est", "force"), (_XYZ,)),
-    ("correction", 3, ("correction", "corr"), (_XYZ,)),
-    ("box_pos", 3, ("box_pos", "box_position", "box_p", "box"), (_XYZ,)),
-    ("box_rpy", 3, ("box_rpy", "box_rot", "box_euler", "box"), (_RPY,)),
-    ("internal", 3, ("internal_force", "internal", "f_int"), (_XYZ,)),
-    ("tau_right", 7, ("tau_right", "tauright", "tau_r", "right_tau", "torque_right"), ()),
-    ("target", 3, ("target",), (_XYZ,)),
-    ("sat_right", 7, ("sat_right",), ()),
-    ("sat_left", 7, ("sat_left",), ()),
-)
-#: Optional one-column quantities (field, accepted names).
-_SCALARS: tuple[tuple[str, tuple[str, ...]], ...] = (
-    ("hold", ("hold",)),
-    ("force_cond", ("force_cond", "force_condition")),
-    ("slip_right", ("slip_right",)),
-    ("slip_left", ("slip_left",)),
-    ("contact_right", ("contact_right",)),
-    ("contact_left", ("contact_left",)),
-)
-_REQUIRED = ("t", "phase", "q_right", "q_left", "tau_left", "force_est", "correction", "box_pos", "box_rpy")
+#: The suffix sets of a quantity of several columns (melarm-sim's
+#: ``Columns::SUFFIXES``): one per joint, a vector, an orientation.
+_SUFFIXES: dict[str, tuple[str, ...]] = {
+    "joint": tuple(f"_{i}" for i in range(1, 8)),
+    "xyz": ("_x", "_y", "_z"),
+    "rpy": ("_roll", "_pitch", "_yaw"),
+}
+#: The :class:`Run` field of a prefix whose name is not the field's: the
+#: box's position and orientation share the prefix ``box``.
+_FIELD_OF: dict[tuple[str, str], str] = {("box", "xyz"): "box_pos", ("box", "rpy"): "box_rpy"}
 
 
-def _norm(name: str) -> str:
-    return name.strip().lower()
-
-
-def _suffix_index(
-    suffix: str, width: int, named: tuple[tuple[str, ...], ...]
-) -> tuple[str, int] | None:
-    """Classify a column-name suffix: ("num", i) for a digit, ("name", i) for
-    a component name, None otherwise."""
-    s = suffix.strip("_.[]() ")
-    if s.isdigit():
-        return ("num", int(s))
-    for names in named:
-        if s in names:
-            return ("name", names.index(s))
-    return None
-
-
-def _match_group(
-    names: Sequence[str], prefixes: Sequence[str], width: int, named: tuple[tuple[str, ...], ...]
-) -> list[str] | None:
-    """The ``width`` column names of a group, ordered, or None."""
-    for prefix in prefixes:
-        found: dict[tuple[str, int], str] = {}
-        for name in names:
-            n = _norm(name)
-            if not n.startswith(prefix):
+def log_schema(columns: Sequence[str] | None = None) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """The log's quantities as ``(field, column names)`` in column order:
+    ``columns`` (default :func:`melarm.log_columns`) grouped by prefix and
+    suffix set, each group under its :class:`Run` field (``("q_right",
+    ("q_right_1", ..., "q_right_7"))``, ``("box_pos", ("box_x", "box_y",
+    "box_z"))``, ``("t", ("t",))``)."""
+    cols = list(log_columns() if columns is None else columns)
+    out: list[tuple[str, tuple[str, ...]]] = []
+    i = 0
+    while i < len(cols):
+        name = cols[i]
+        for kind, suffixes in _SUFFIXES.items():
+            if not name.endswith(suffixes[0]):
                 continue
-            rest = n[len(prefix):]
-            if not rest or rest[0] not in "_.[(":
-                continue
-            key = _suffix_index(rest, width, named)
-            if key is not None:
-                found[key] = name
-        for kind in ("name", "num"):
-            items = sorted((i, nm) for (k, i), nm in found.items() if k == kind)
-            if len(items) >= width:
-                idx = [i for i, _ in items[:width]]
-                # 0-based or 1-based consecutive indices.
-                if kind == "name" or idx == list(range(idx[0], idx[0] + width)):
-                    return [nm for _, nm in items[:width]]
-    return None
+            prefix = name[: -len(suffixes[0])]
+            group = tuple(prefix + s for s in suffixes)
+            if prefix and tuple(cols[i : i + len(group)]) == group:
+                out.append((_FIELD_OF.get((prefix, kind), prefix), group))
+                i += len(group)
+                break
+        else:
+            out.append((name, (name,)))
+            i += 1
+    return tuple(out)
 
 
-def _phase_codes(values: npt.NDArray[Any]) -> tuple[npt.NDArray[np.int64], tuple[str, ...]]:
-    """Integer phase codes and the names they index, from numbers or names."""
-    names = list(PHASES)
-    if values.dtype.kind in "fiu":
+_SCHEMA = log_schema()
+#: The quantities a log must have (the :class:`Run` fields without a
+#: default); the others are ``None`` when a log lacks them.
+REQUIRED: tuple[str, ...] = tuple(
+    f.name for f in dataclasses.fields(Run)
+    if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+)
+#: The :class:`Run` fields that hold a quantity of the log.
+_RUN_FIELDS = frozenset(
+    f.name for f in dataclasses.fields(Run) if f.name not in ("summary", "phase_names", "extra", "source")
+)
+
+
+def _phase_codes(values: npt.NDArray[Any], where: str) -> npt.NDArray[np.int64]:
+    """Integer phase codes into :data:`PHASES`, from the log's codes (or,
+    for arrays made by hand, the phases' names)."""
+    if values.dtype.kind in "biuf":
         v = np.asarray(values, dtype=float)
-        if not np.all(np.isfinite(v)):
-            raise ValueError("the phase column holds non-finite values")
-        return np.rint(v).astype(np.int64), tuple(names)
-    codes = np.empty(values.shape[0], dtype=np.int64)
-    for i, raw in enumerate(values):
-        s = str(raw).strip()
-        try:
-            codes[i] = int(float(s))
-            continue
-        except ValueError:
-            pass
-        key = s.lower().replace("-", "_").replace(" ", "_")
-        if key not in names:
-            names.append(key)
-        codes[i] = names.index(key)
-    return codes, tuple(names)
+        codes = np.rint(v).astype(np.int64) if np.all(np.isfinite(v)) else None
+        if codes is None or not np.all(v == codes) or not np.all((codes >= 0) & (codes < len(PHASES))):
+            bad = sorted({str(x) for x in v[~np.isin(v, np.arange(len(PHASES)))]})
+            raise ValueError(
+                f"{where}: the phase column holds {', '.join(bad[:5])}, not the codes "
+                f"0..{len(PHASES) - 1} of melarm.phase_names()"
+            )
+        return codes
+    names = np.char.strip(np.asarray(values, dtype=str))
+    unknown = sorted(set(names.tolist()) - set(PHASES))
+    if unknown:
+        raise ValueError(
+            f"{where}: unknown phase names {', '.join(map(repr, unknown[:5]))} "
+            f"(melarm.phase_names(): {', '.join(PHASES)})"
+        )
+    return np.array([PHASES.index(n) for n in names.tolist()], dtype=np.int64)
 
 
 def _as_column(value: Any) -> npt.NDArray[Any]:
@@ -320,78 +284,57 @@ def _as_column(value: Any) -> npt.NDArray[Any]:
 def _run_from_columns(
     columns: Mapping[str, Any], summary: Mapping[str, Any] | None, source: str
 ) -> Run:
+    """A :class:`Run` of the log's columns by their names
+    (:func:`melarm.log_columns`); a quantity of several columns may instead
+    come as one ``(n, k)`` array under its :class:`Run` field's name."""
     cols = {str(k): _as_column(v) for k, v in columns.items()}
-    names = list(cols)
-    lower = {_norm(n): n for n in names}
     data: dict[str, Any] = {}
     used: set[str] = set()
     missing: list[str] = []
-
-    optional = {k for k, _ in _SCALARS}
-    for key, alts in (
-        ("t", ("t", "time", "time_s", "t_s")),
-        ("phase", ("phase", "phase_code")),
-        *_SCALARS,
-    ):
-        hit = next((lower[a] for a in alts if a in lower), None)
-        if hit is None:
-            if key not in optional:
-                missing.append(key)
+    for fld, names in _SCHEMA:
+        if fld not in _RUN_FIELDS:
+            continue  # a quantity newer than this package: kept in ``extra``
+        whole = cols.get(fld) if len(names) > 1 else None
+        if whole is not None and whole.ndim == 2 and whole.shape[1] == len(names):
+            data[fld] = np.asarray(whole, dtype=float)
+            used.add(fld)
+            continue
+        present = [n for n in names if n in cols]
+        if len(present) < len(names) and (present or fld in REQUIRED):
+            missing.extend(n for n in names if n not in cols)
+            continue
+        if not present:
+            continue
+        if len(names) == 1:
+            data[fld] = cols[names[0]].reshape(-1)
         else:
-            data[key] = cols[hit]
-            used.add(hit)
+            data[fld] = np.stack([np.asarray(cols[n], dtype=float).reshape(-1) for n in names], axis=-1)
+        used.update(names)
 
-    for fld, width, prefixes, named in _GROUPS:
-        # A (N, width) array stored under the group's own name.
-        whole = next((lower[p] for p in (fld, *prefixes) if p in lower), None)
-        if whole is not None and cols[whole].ndim == 2 and cols[whole].shape[1] == width:
-            data[fld] = np.asarray(cols[whole], dtype=float)
-            used.add(whole)
-            continue
-        avail = [n for n in names if n not in used]
-        group = _match_group(avail, prefixes, width, named)
-        if group is None:
-            if fld in _REQUIRED:
-                missing.append(f"{fld}[{width}]")
-            continue
-        data[fld] = np.stack([np.asarray(cols[n], dtype=float) for n in group], axis=-1)
-        used.update(group)
-
+    where = f"transfer log {source}" if source else "transfer log"
     if missing:
+        known = {n for _, names in _SCHEMA for n in names} | _RUN_FIELDS
+        other = [c for c in cols if c not in known]
         raise ValueError(
-            f"transfer log {source or ''} is missing columns: {', '.join(missing)} "
-            f"(columns present: {', '.join(names) or 'none'})".replace("  ", " ")
+            f"{where} is missing columns: {', '.join(missing)} (the columns of melarm.log_columns()"
+            + (f"; present but not the log's: {', '.join(other)})" if other else ")")
         )
 
-    t = np.asarray(data["t"], dtype=float).reshape(-1)
-    phase, phase_names = _phase_codes(np.asarray(data["phase"]).reshape(-1))
+    t = np.asarray(data.pop("t"), dtype=float).reshape(-1)
+    phase = _phase_codes(np.asarray(data.pop("phase")).reshape(-1), where)
     n = t.shape[0]
+    if phase.shape[0] != n:
+        raise ValueError(f"{where}: the phase column has {phase.shape[0]} rows, t has {n}")
     for fld, arr in data.items():
         if np.asarray(arr).shape[0] != n:
-            raise ValueError(f"transfer log column group {fld!r} has {np.asarray(arr).shape[0]} rows, t has {n}")
-    extra = {k: v for k, v in cols.items() if k not in used}
+            raise ValueError(f"{where}: column group {fld!r} has {np.asarray(arr).shape[0]} rows, t has {n}")
     return Run(
         t=t,
         phase=phase,
-        q_right=data["q_right"],
-        q_left=data["q_left"],
-        tau_left=data["tau_left"],
-        force_est=data["force_est"],
-        correction=data["correction"],
-        box_pos=data["box_pos"],
-        box_rpy=data["box_rpy"],
-        internal=data.get("internal"),
-        tau_right=data.get("tau_right"),
-        target=data.get("target"),
-        sat_right=data.get("sat_right"),
-        sat_left=data.get("sat_left"),
-        **{
-            k: None if k not in data else np.asarray(data[k], dtype=float).reshape(-1)
-            for k in optional
-        },
+        **{k: np.asarray(v, dtype=float) for k, v in data.items()},
         summary=dict(summary or {}),
-        phase_names=phase_names,
-        extra=extra,
+        phase_names=PHASES,
+        extra={k: v for k, v in cols.items() if k not in used},
         source=source,
     )
 

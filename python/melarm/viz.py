@@ -36,17 +36,26 @@ from typing import Any, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from melarm._melarm import Arm
+from melarm._melarm import Arm, palette
 from melarm._run import Layout, Run, load_run, rpy_to_matrix
 
 __all__ = ["save_html", "to_html", "scene_data", "bundle_path", "main", "RIGHT_COLOR", "LEFT_COLOR"]
 
-RIGHT_COLOR = "#e4572e"
-LEFT_COLOR = "#2e86de"
-BOX_COLOR = "#f2c14e"
-TABLE_COLOR = "#9aa5a8"
-TORSO_COLOR = "#5d6d7e"
-FORCE_COLOR = "#27ae60"
+# The colours of the one palette (melarm.palette(), as melarm.plot's).
+_PALETTE = palette()
+RIGHT_COLOR: str = _PALETTE["right"]
+LEFT_COLOR: str = _PALETTE["left"]
+BOX_COLOR: str = _PALETTE["scene.box"]
+TABLE_COLOR: str = _PALETTE["scene.table"]
+TORSO_COLOR: str = _PALETTE["scene.torso"]
+FORCE_COLOR: str = _PALETTE["scene.force"]
+
+#: The summary's entries the page carries (keys of melarm.summary_keys()).
+_SUMMARY_SHOWN = (
+    "success", "phase_reached", "failure_reason", "box_goal_error_m", "box_tilt_max_deg",
+    "internal_force_peak_n", "internal_force_rms_n", "slave", "calibration_error",
+    "sensor_noise", "box_mass", "seed", "sim_time_s",
+)
 
 _F64 = npt.NDArray[np.float64]
 
@@ -164,11 +173,6 @@ def scene_data(
         fmax = float(np.percentile(norms, 95)) if norms.size else 0.0
         force_scale = 0.25 / fmax if fmax > 0 else 0.0
     goal = run.summary.get("goal")
-    summary_keys = (
-        "success", "phase_reached", "failure_reason", "box_goal_error_m", "box_tilt_max_deg",
-        "internal_force_peak_n", "internal_force_rms_n", "slave", "calibration_error",
-        "sensor_noise", "box_mass", "seed", "sim_time_s",
-    )
 
     def r(a: npt.ArrayLike, d: int = 5) -> list[float]:
         return [float(v) for v in np.round(np.asarray(a, dtype=float).reshape(-1), d)]
@@ -204,7 +208,7 @@ def scene_data(
             "right": RIGHT_COLOR, "left": LEFT_COLOR, "box": BOX_COLOR,
             "table": TABLE_COLOR, "torso": TORSO_COLOR, "force": FORCE_COLOR,
         },
-        "summary": {k: _json_safe(run.summary[k]) for k in summary_keys if k in run.summary},
+        "summary": {k: _json_safe(run.summary[k]) for k in _SUMMARY_SHOWN if k in run.summary},
     }
 
 

@@ -5,6 +5,7 @@ poses that grip a box moving along a lift-carry-lower path in the default
 layout (robot frame R, shoulders 0.8 m apart), so FK of the logged angles
 puts the hands on the box's faces. The slave's correction converges toward
 a calibration error and its estimated force decays, as under ``secant``.
+The log has melarm-sim's columns (:func:`melarm.log_columns`), in order.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -69,52 +70,62 @@ def make_columns(n: int = 240, duration: float = 8.0, mode: str = "secant", seed
     tau = melarm.Arm("left").gravity_torques(q_left) + rng.normal(0, 0.1, (n, 7))
     rpy = np.zeros((n, 3))
     rpy[:, 0] = 0.01 * np.sin(2 * np.pi * u) * held
+    zeros7 = np.zeros((n, 7))
     return {
         "t": t, "phase": phase, "q_right": q_right, "q_left": q_left, "tau_left": tau,
         "force_est": force, "correction": corr, "box_pos": box, "box_rpy": rpy, "internal": internal,
+        "tau_right": melarm.Arm("right").gravity_torques(q_right), "target": box.copy(),
+        "hold": np.zeros(n), "force_cond": np.where(held, 20.0, np.nan),
+        "sat_right": zeros7, "sat_left": zeros7.copy(), "slip_right": np.zeros(n), "slip_left": np.zeros(n),
+        "contact_right": np.zeros(n), "contact_left": np.zeros(n),
     }
 
 
-def column_names(naming: str) -> dict[str, list[str]]:
-    """Column names per quantity in one of the naming variants:
-    ``"sim"`` (melarm-sim's: 1-based, box_x, box_roll, internal_x),
-    ``"brief"`` (box_pos_x, box_roll) or ``"zero"`` (0-based digits everywhere)."""
-    if naming == "zero":
-        d = {k: [f"{k}_{i}" for i in range(7)] for k in ("q_right", "q_left", "tau_left")}
-        d.update({k: [f"{k}_{i}" for i in range(3)] for k in ("force_est", "correction", "box_pos", "box_rpy")})
-        d["internal"] = [f"internal_force_{i}" for i in range(3)]
-        return d
-    d = {k: [f"{k}_{i}" for i in range(1, 8)] for k in ("q_right", "q_left", "tau_left")}
-    d["force_est"] = [f"force_est_{a}" for a in "xyz"]
-    d["correction"] = [f"correction_{a}" for a in "xyz"]
-    d["box_pos"] = [f"box_{a}" if naming == "sim" else f"box_pos_{a}" for a in "xyz"]
-    d["box_rpy"] = ["box_roll", "box_pitch", "box_yaw"]
-    d["internal"] = [f"internal_{a}" for a in "xyz"]
-    return d
+def column_names() -> dict[str, list[str]]:
+    """The log's column names per quantity (the test's own statement of
+    melarm-sim's ``LogRow``, checked against :func:`melarm.log_columns`)."""
+    def joint(p: str) -> list[str]:
+        return [f"{p}_{i}" for i in range(1, 8)]
+
+    def xyz(p: str) -> list[str]:
+        return [f"{p}_{a}" for a in "xyz"]
+
+    return {
+        "t": ["t"], "phase": ["phase"],
+        "q_right": joint("q_right"), "q_left": joint("q_left"), "tau_left": joint("tau_left"),
+        "force_est": xyz("force_est"), "correction": xyz("correction"),
+        "box_pos": xyz("box"), "box_rpy": ["box_roll", "box_pitch", "box_yaw"],
+        "internal": xyz("internal"), "tau_right": joint("tau_right"), "target": xyz("target"),
+        "hold": ["hold"], "force_cond": ["force_cond"],
+        "sat_right": joint("sat_right"), "sat_left": joint("sat_left"),
+        "slip_right": ["slip_right"], "slip_left": ["slip_left"],
+        "contact_right": ["contact_right"], "contact_left": ["contact_left"],
+    }
 
 
 def make_log(
-    naming: str = "sim", phase_as: str = "int", internal: bool = True, **kw: Any
+    phase_as: str = "int", internal: bool = True, drop: Sequence[str] = (), **kw: Any
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """``(log, columns)``: the log as a dict of 1-D columns by CSV name, and
-    the quantities it was made from."""
+    """``(log, columns)``: the log as a dict of 1-D columns by CSV name, in
+    the log's order, and the quantities it was made from. ``phase_as="str"``
+    writes the phases by name; ``internal=False`` and ``drop`` leave
+    quantities out."""
     cols = make_columns(**kw)
-    names = column_names(naming)
-    log: dict[str, np.ndarray] = {"t": cols["t"]}
-    if phase_as == "str":
-        log["phase"] = np.array([melarm_phase(int(p)) for p in cols["phase"]])
-    else:
-        log["phase"] = cols["phase"].astype(float)
-    for key, ns in names.items():
-        if key == "internal" and not internal:
+    skip = set(drop) | (set() if internal else {"internal"})
+    log: dict[str, np.ndarray] = {}
+    for key, ns in column_names().items():
+        if key in skip:
             continue
+        values = cols[key]
+        if key == "phase":
+            values = np.array([melarm_phase(int(p)) for p in values]) if phase_as == "str" else values.astype(float)
         for j, name in enumerate(ns):
-            log[name] = cols[key][:, j]
+            log[name] = values if values.ndim == 1 else values[:, j]
     return log, cols
 
 
 def melarm_phase(code: int) -> str:
-    return ("approach", "search", "transfer", "place", "release", "done")[code]
+    return melarm.phase_names()[code]
 
 
 def summary(mode: str = "secant") -> dict[str, Any]:
@@ -134,12 +145,10 @@ def summary(mode: str = "secant") -> dict[str, Any]:
     }
 
 
-def write_run(
-    out: Path, naming: str = "sim", phase_as: str = "int", mode: str = "secant", **kw: Any
-) -> dict[str, np.ndarray]:
+def write_run(out: Path, phase_as: str = "int", mode: str = "secant", **kw: Any) -> dict[str, np.ndarray]:
     """Write ``out/log.csv`` and ``out/summary.json``; returns the quantities."""
     out.mkdir(parents=True, exist_ok=True)
-    log, cols = make_log(naming, phase_as, mode=mode, **kw)
+    log, cols = make_log(phase_as, mode=mode, **kw)
     names = list(log)
     with open(out / "log.csv", "w", newline="") as f:
         w = csv.writer(f)
@@ -153,6 +162,6 @@ def write_run(
 class FakeResult:
     """Stands in for ``melarm.TransferResult``: ``.summary`` and ``.log``."""
 
-    def __init__(self, naming: str = "sim", mode: str = "secant", **kw: Any) -> None:
-        self.log, self.columns = make_log(naming, mode=mode, **kw)
+    def __init__(self, mode: str = "secant", **kw: Any) -> None:
+        self.log, self.columns = make_log(mode=mode, **kw)
         self.summary = summary(mode)

@@ -171,7 +171,8 @@ def test_threaded_batches_write_in_place_and_report_the_first_failure() -> None:
 
 
 # --------------------------------------------------------------------------
-# What a new user trips over (issue 9)
+# What a new user trips over: non-finite or huge swivels, parameters whose
+# torques overflow, messages with four significant digits
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])

@@ -1,6 +1,7 @@
 """The single-item fast path, the lazy single Pose, the flat batch kernels
-(broadcast block by block) and their agreement, bit for bit (issue 14,
-item 4)."""
+(broadcast block by block) and their agreement, bit for bit: single calls,
+batches of any leading shape, broadcast inputs and the lazily filled Pose
+all give the same bits as the batch kernels."""
 
 from __future__ import annotations
 
@@ -456,7 +457,13 @@ def test_multi_dimensional_broadcast_batches(right: melarm.Arm) -> None:
 # The benchmark hook
 
 
+@pytest.mark.skipif(
+    not hasattr(ext, "_kernel_seconds"),
+    reason="_kernel_seconds is only in builds with the cargo feature `bench` "
+    '(MATURIN_PEP517_ARGS="--features bench" pip install .)',
+)
 def test_kernel_seconds_times_every_flat_kernel(right: melarm.Arm) -> None:
+    kernel_seconds: Any = getattr(ext, "_kernel_seconds")
     q = postures(1000)
     pose = right.fk(q)
     for method, a, b in [
@@ -468,14 +475,14 @@ def test_kernel_seconds_times_every_flat_kernel(right: melarm.Arm) -> None:
         ("ik", pose.hand, pose.hand_rotation),
     ]:
         for single in (False, True):
-            t = ext._kernel_seconds(right, method, a, b, repeat=2, single=single)  # type: ignore[arg-type]
+            t = kernel_seconds(right, method, a, b, repeat=2, single=single)
             assert 0.0 < t < 1.0, (method, single)
-    assert ext._kernel_seconds(right, "ik", pose.hand, pose.hand_rotation, swivel="lowest-feasible") > 0
+    assert kernel_seconds(right, "ik", pose.hand, pose.hand_rotation, swivel="lowest-feasible") > 0
     with pytest.raises(ValueError):
-        ext._kernel_seconds(right, "fly", q)  # type: ignore[arg-type]
+        kernel_seconds(right, "fly", q)
     with pytest.raises(ValueError):
-        ext._kernel_seconds(right, "fk", q[0])
+        kernel_seconds(right, "fk", q[0])
     with pytest.raises(ValueError):
-        ext._kernel_seconds(right, "external_torques", q)
+        kernel_seconds(right, "external_torques", q)
     with pytest.raises(ValueError):
-        ext._kernel_seconds(right, "ik", pose.hand, pose.hand_rotation, swivel="nearest")
+        kernel_seconds(right, "ik", pose.hand, pose.hand_rotation, swivel="nearest")

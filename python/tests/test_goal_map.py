@@ -15,6 +15,7 @@ import pytest
 
 import melarm
 from melarm import plot as mp
+from melarm.plot._style import blend
 
 KEYS = ("x", "y", "z", "accepted", "joint", "arm", "reason")
 
@@ -132,7 +133,7 @@ def test_plot_goal_map_draws_one_panel_per_level(gm: dict[str, np.ndarray]) -> N
     assert "robot frame R" in fig._suptitle.get_text()  # type: ignore[union-attr]
     # The resting level shows the accepted (green) cells.
     img = visible[0].get_images()[0].get_array()
-    rgb = mp._blend(mp.GOAL_COLORS["accepted"], 1.0)[:3]
+    rgb = blend(mp.GOAL_COLORS["accepted"], 1.0)[:3]
     green = np.all(np.isclose(img[..., :3], rgb), axis=-1)
     assert green.sum() == int((gm["accepted"] & np.isclose(gm["z"], -1.25)).sum())
     buf = io.BytesIO()

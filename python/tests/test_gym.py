@@ -1,5 +1,7 @@
-"""``melarm.gym.TeleopTransferEnv``: the Gymnasium environment (issue 8,
-item 4). Gymnasium is a test dependency (``scripts/test`` installs it), so
+"""``melarm.gym.TeleopTransferEnv``: the Gymnasium environment passes
+Gymnasium's checker, its spaces come from the config, actions move the
+master's target and the same seed gives the same episode. Gymnasium is a
+test dependency (``scripts/test`` installs it), so
 these tests run in CI rather than being skipped."""
 
 from __future__ import annotations

@@ -19,26 +19,27 @@ import synthetic_run as syn
 
 import melarm
 from melarm import plot as mp
-
-NAMINGS = ["sim", "brief", "zero"]
-
+from melarm._run import REQUIRED
 
 # --------------------------------------------------------------------------
 # The loader.
 
+QUANTITIES = list(syn.column_names())
 
-@pytest.mark.parametrize("naming", NAMINGS)
+
+def test_the_synthetic_log_has_the_logs_columns() -> None:
+    log, _ = syn.make_log()
+    assert list(log) == melarm.log_columns()
+
+
 @pytest.mark.parametrize("phase_as", ["int", "str"])
-def test_load_run_maps_columns_from_csv(tmp_path: Path, naming: str, phase_as: str) -> None:
-    cols = syn.write_run(tmp_path, naming, phase_as)
+def test_load_run_maps_columns_from_csv(tmp_path: Path, phase_as: str) -> None:
+    cols = syn.write_run(tmp_path, phase_as)
     run = mp.load_run(tmp_path)
     assert len(run) == cols["t"].size
-    for key in ("q_right", "q_left", "tau_left", "force_est", "correction", "box_pos", "box_rpy"):
+    for key in QUANTITIES:
         np.testing.assert_array_equal(getattr(run, key), cols[key], err_msg=key)
-    assert run.internal is not None
-    np.testing.assert_array_equal(run.internal, cols["internal"])
-    np.testing.assert_array_equal(run.phase, cols["phase"])
-    assert run.phase_names[:6] == mp.PHASES
+    assert run.phase_names == mp.PHASES == tuple(melarm.phase_names())
     assert run.extra == {}
     assert run.mode == "secant"
     assert [s[0] for s in run.phase_spans()] == ["approach", "search", "transfer", "place", "release"]
@@ -46,24 +47,26 @@ def test_load_run_maps_columns_from_csv(tmp_path: Path, naming: str, phase_as: s
     assert len(mp.load_run(tmp_path / "log.csv")) == len(run)
 
 
-@pytest.mark.parametrize("naming", NAMINGS)
-def test_load_run_accepts_a_result_object_and_grouped_arrays(naming: str) -> None:
-    res = syn.FakeResult(naming)
+def test_load_run_accepts_a_result_object_and_grouped_arrays() -> None:
+    res = syn.FakeResult()
     run = mp.load_run(res)
     np.testing.assert_array_equal(run.q_left, res.columns["q_left"])
     np.testing.assert_array_equal(run.box_rpy, res.columns["box_rpy"])
     assert run.summary == res.summary
+    # One (n, k) array per quantity, under its Run field's name.
     grouped = {k: v for k, v in res.columns.items()}
     run2 = mp.load_run({"log": grouped, "summary": {}})
     np.testing.assert_array_equal(run2.q_right, res.columns["q_right"])
+    np.testing.assert_array_equal(run2.box_pos, res.columns["box_pos"])
+    assert run2.extra == {}
     assert mp.load_run(run2) is run2
 
 
 def test_load_run_names_missing_columns(tmp_path: Path) -> None:
-    log, _ = syn.make_log("sim")
+    log, _ = syn.make_log()
     del log["q_left_3"]
     del log["box_yaw"]
-    with pytest.raises(ValueError, match=r"missing columns: .*q_left\[7\].*box_rpy\[3\]"):
+    with pytest.raises(ValueError, match=r"missing columns: q_left_3, box_yaw \(the columns of melarm.log_columns\(\)\)$"):
         mp.load_run({"log": log, "summary": {}})
     with pytest.raises(FileNotFoundError):
         mp.load_run(tmp_path / "nowhere")
@@ -71,13 +74,56 @@ def test_load_run_names_missing_columns(tmp_path: Path) -> None:
         mp.load_run(42)
 
 
-def test_load_run_without_internal_force_and_with_unknown_phase_names() -> None:
-    log, cols = syn.make_log("brief", phase_as="str", internal=False)
+def test_load_run_refuses_columns_by_other_names() -> None:
+    # Names that are not the log's are not guessed at: box_pos_x is not box_x.
+    log, _ = syn.make_log()
+    for a in "xyz":
+        log[f"box_pos_{a}"] = log.pop(f"box_{a}")
+    with pytest.raises(ValueError, match=r"missing columns: box_x, box_y, box_z") as info:
+        mp.load_run({"log": log, "summary": {}})
+    assert "not the log's: box_pos_x, box_pos_y, box_pos_z)" in str(info.value)
+    # A 0-based joint numbering is not q_right_1..7 either.
+    log, _ = syn.make_log()
+    for i in range(1, 8):
+        log[f"q_right_{i - 1}"] = log.pop(f"q_right_{i}")
+    with pytest.raises(ValueError, match=r"missing columns: q_right_7 .*not the log's: q_right_0\)"):
+        mp.load_run({"log": log, "summary": {}})
+
+
+def test_load_run_refuses_part_of_an_optional_quantity() -> None:
+    log, _ = syn.make_log()
+    del log["internal_z"]
+    with pytest.raises(ValueError, match=r"missing columns: internal_z"):
+        mp.load_run({"log": log, "summary": {}})
+
+
+def test_load_run_refuses_unknown_phases() -> None:
+    log, cols = syn.make_log(phase_as="str")
     log["phase"] = np.where(cols["phase"] == 2, "Carry-Box", log["phase"])
+    with pytest.raises(ValueError, match=r"unknown phase names 'Carry-Box'"):
+        mp.load_run({"log": log, "summary": {}})
+    log, _ = syn.make_log()
+    log["phase"] = log["phase"] + 0.5
+    with pytest.raises(ValueError, match=r"not the codes 0\.\.5 of melarm.phase_names"):
+        mp.load_run({"log": log, "summary": {}})
+    log, _ = syn.make_log()
+    log["phase"][-1] = len(melarm.phase_names())
+    with pytest.raises(ValueError, match=r"phase column holds 6\.0"):
+        mp.load_run({"log": log, "summary": {}})
+
+
+def test_load_run_without_optional_quantities_and_with_other_columns() -> None:
+    assert REQUIRED == (
+        "t", "phase", "q_right", "q_left", "tau_left", "force_est", "correction", "box_pos", "box_rpy"
+    )
+    optional = [k for k in QUANTITIES if k not in REQUIRED]
+    assert "internal" in optional and "contact_left" in optional
+    log, cols = syn.make_log(phase_as="str", drop=optional)
     log["wall_clock"] = np.arange(cols["t"].size, dtype=float)
     run = mp.load_run({"log": log, "summary": {}})
-    assert run.internal is None
-    assert "carry_box" in run.phase_names
+    for k in optional:
+        assert getattr(run, k) is None, k
+    np.testing.assert_array_equal(run.phase, cols["phase"])
     assert set(run.extra) == {"wall_clock"}
     t, mag, src = mp.internal_force_series(run, phase=None)
     assert src == "force_est"

@@ -1,5 +1,6 @@
 """``melarm.simulate_transfer`` and the ``melarm`` console script: the
-behaviour issue 4 promises from Python and from the installed command line.
+same runs, summaries and logs from Python and from the installed command
+line, refused goals as errors, failed runs as results.
 
 Each default transfer takes well under a second in a release build; the
 module runs about ten of them.
@@ -23,7 +24,8 @@ from conftest import python_runs_during
 
 import melarm
 
-#: The keys issue 4 requires in summary.json.
+#: Keys summary.json must have: the outcome, the internal force, the times,
+#: the seed.
 REQUIRED_KEYS = (
     "success",
     "phase_reached",

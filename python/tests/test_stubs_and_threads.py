@@ -15,14 +15,16 @@ import melarm
 import melarm._melarm as ext
 
 
-def test_stubtest() -> None:
+def test_stubtest(tmp_path: Path) -> None:
     pytest.importorskip("mypy")
-    r = subprocess.run(
-        [sys.executable, "-m", "mypy.stubtest", "melarm._melarm"],
-        capture_output=True,
-        text=True,
-        cwd=Path(__file__).parent,
-    )
+    args = [sys.executable, "-m", "mypy.stubtest", "melarm._melarm"]
+    if hasattr(ext, "_kernel_seconds"):
+        # A build with the cargo feature `bench`: its benchmark timer is not
+        # in the stubs (they describe the shipped module).
+        allow = tmp_path / "bench-allowlist.txt"
+        allow.write_text("melarm._melarm._kernel_seconds\nmelarm._melarm.__all__\n")
+        args += ["--allowlist", str(allow)]
+    r = subprocess.run(args, capture_output=True, text=True, cwd=Path(__file__).parent)
     assert r.returncode == 0, r.stdout + r.stderr
 
 

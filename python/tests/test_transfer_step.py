@@ -1,6 +1,8 @@
 """``melarm.Transfer``: a transfer stepped from Python, its observation,
-teleoperation targets and slave laws written in Python (issue 8, items 2
-and 4).
+teleoperation targets and slave laws written in Python: stepped to the end
+it is ``simulate_transfer``, the observation holds the sensors only, a
+Python law's correction steps are added each tick, and targets steer the
+master.
 
 A whole default transfer takes about 0.2 s in a release build; the module
 runs about fifteen transfers, most of them partly.

@@ -11,10 +11,12 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PySlice, PyString, PyTuple};
 
+#[cfg(feature = "bench")]
+use crate::convert::kernel_split;
 use crate::convert::{
     BLOCK, Input, Mode, ModeArg, blocks, broadcast, drive_flat, drive_rows, fixed, input, items,
-    joints, kernel_split, mat3, new_array, one_item, one_result, out_array, out_one, put3, put7,
-    rows_mut, vec3, which_word,
+    joints, mat3, new_array, one_item, one_result, out_array, out_one, put3, put7, rows_mut, vec3,
+    which_word,
 };
 use crate::errors::{self, At};
 
@@ -1257,7 +1259,8 @@ pub(crate) fn _arm_from_state(
     )
 }
 
-/// Benchmark support (``benches/python_compare.py``), not part of the API:
+/// Benchmark support (``benches/python_compare.py``), not part of the API
+/// and only in builds with the cargo feature ``bench``:
 /// the best of ``repeat`` wall times, in seconds, of the Rust code behind
 /// ``Arm.<method>`` alone on the items of a batch, GIL released, outputs
 /// allocated once outside the timing. By default the batch's kernel (the
@@ -1274,6 +1277,7 @@ pub(crate) fn _arm_from_state(
 /// Raises:
 ///     ValueError: an unknown method, shapes that do not fit it,
 ///         ``swivel="nearest"``.
+#[cfg(feature = "bench")]
 #[pyfunction]
 #[pyo3(
     signature = (arm, method, a, b = None, *, swivel = SwivelArg(Swivel::Lowest), repeat = 5, single = false),
@@ -1392,6 +1396,7 @@ pub(crate) fn _kernel_seconds(
 
 /// `_kernel_seconds`' work: `kernel(start, rows)` over the batch's thread
 /// split, or (`single`) item by item, one row per call, in this thread.
+#[cfg(feature = "bench")]
 fn timed<const O: usize>(
     n: usize,
     single: bool,

@@ -52,7 +52,8 @@ pub(crate) struct Items<'py> {
     owned: Option<Vec<f64>>,
     /// Leading (batch) shape; empty for a single item.
     pub(crate) lead: Vec<usize>,
-    /// Number of items (1 for a single item).
+    /// Number of items (1 for a single item); read by the `bench` timer.
+    #[cfg_attr(not(feature = "bench"), allow(dead_code))]
     pub(crate) n: usize,
     /// Values per item.
     pub(crate) width: usize,
@@ -791,6 +792,7 @@ pub(crate) fn blocks<const O: usize>(
 /// per item, without the Python side: for timing a kernel alone
 /// (`_kernel_seconds`). `f(start, rows)` computes items `start..` into
 /// `rows`.
+#[cfg(feature = "bench")]
 pub(crate) fn kernel_split<const O: usize>(
     n: usize,
     out: &mut [f64],

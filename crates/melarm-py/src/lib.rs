@@ -14,7 +14,13 @@
 //! - [`transfer`]: the `Transfer` class, a transfer stepped from Python
 //!   (observation, teleoperation targets, result so far);
 //! - [`slave_law`]: the `slave=` argument and `PySlaveLaw`, a Python object
-//!   as the slave's correction law.
+//!   as the slave's correction law;
+//! - [`schema`]: `log_columns`, `summary_keys`, `phase_names` and
+//!   `palette`, the file formats and the colours as Rust defines them, for
+//!   the Python package's loader and figures.
+//!
+//! The cargo feature `bench` (off by default) adds `_kernel_seconds`, the
+//! Rust-side timer of `benches/python_compare.py`.
 
 use pyo3::prelude::*;
 
@@ -23,6 +29,7 @@ mod campaign;
 mod convert;
 mod errors;
 mod export;
+mod schema;
 mod sim;
 mod slave_law;
 mod transfer;
@@ -48,6 +55,7 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::PyPose>()?;
     m.add_class::<arm::PyForceEstimate>()?;
     m.add_function(wrap_pyfunction!(arm::_arm_from_state, m)?)?;
+    #[cfg(feature = "bench")]
     m.add_function(wrap_pyfunction!(arm::_kernel_seconds, m)?)?;
     m.add_class::<sim::PyTransferResult>()?;
     m.add_class::<transfer::PyTransfer>()?;
@@ -63,6 +71,7 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(campaign::_campaign_execute, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::_campaign_append, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::_campaign_report, m)?)?;
+    schema::register(m)?;
     m.add("MelarmError", py.get_type::<errors::MelarmError>())?;
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     for t in errors::ALL {
