@@ -14,12 +14,12 @@ from its seed) and ``seeds`` (a count, or a list of seeds)::
     }
     table = melarm.campaign.run(spec, out="campaign")  # 2 x 2 x 3 = 12 runs
 
-The parameters are the options of ``melarm transfer`` in snake case
-(``slave``, ``goal``, ``calibration_error``, ``sensor_noise``,
-``sensor_bias``, ``model_error``, ``physics_hz``, ``ideal``, ``box_mass``,
-``duration``, ``plan_margin``). Each run is exactly the ``melarm transfer``
-command stored with its result (``table["command"]``), so any run replays
-alone. A malformed spec raises :class:`melarm.InvalidParameterError` naming
+The parameters are the run options offered to campaigns: those of
+:func:`melarm.run_options` whose ``surfaces`` include ``"campaign"`` (the
+options of ``melarm transfer`` in snake case, the seed aside: each run's
+seed comes from ``seeds``). Each run stores the ``melarm transfer`` command
+that replays it alone (``table["command"]``); its id is a hash of its
+parameters and seed. A malformed spec raises :class:`melarm.InvalidParameterError` naming
 the key (``err.name``, e.g. ``"grid.box_mass"``) before anything runs or is
 written.
 
