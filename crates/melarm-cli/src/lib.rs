@@ -14,7 +14,6 @@
 #![forbid(unsafe_code)]
 
 pub mod campaign;
-mod campaign_plot;
 mod cli;
 pub mod compare;
 mod error;

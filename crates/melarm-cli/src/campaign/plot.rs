@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::campaign::ReportRow;
+use super::ReportRow;
 use crate::error::ToolError;
 use crate::palette;
 use crate::svg::{DrawResult, Panel, svg, tick};
@@ -21,7 +21,7 @@ const MAX_PARAMETERS: usize = 4;
 ///
 /// # Errors
 /// [`ToolError::Io`] when the file cannot be written.
-pub(crate) fn write_svg(rows: &[ReportRow], path: &Path) -> Result<(), ToolError> {
+pub(super) fn write_svg(rows: &[ReportRow], path: &Path) -> Result<(), ToolError> {
     let mut params: Vec<&str> = Vec::new();
     for r in rows {
         if !params.contains(&r.parameter.as_str()) {
