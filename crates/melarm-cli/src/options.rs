@@ -5,9 +5,7 @@
 
 use clap::builder::PossibleValuesParser;
 use clap::{Arg, ArgAction, ArgMatches, Args, Command, FromArgMatches};
-use melarm_core::Vec3;
-
-use crate::cli::parse_vec3;
+use melarm_core::{Joints, Vec3};
 use melarm_sim::options::{OptionKind, RunOption, SLAVE_LAWS, for_config_field, surface};
 use melarm_sim::{OptionValue, RUN_OPTIONS, RunOptions};
 
@@ -28,6 +26,34 @@ pub(crate) type CompareRunOptions = RunOptionArgs<{ surface::COMPARE }>;
 
 fn offered(surface: u8) -> impl Iterator<Item = &'static RunOption> {
     RUN_OPTIONS.iter().filter(move |o| o.on(surface))
+}
+
+// The parsers of comma-separated numbers, shared by every command.
+
+/// `n` comma-separated finite numbers.
+fn parse_list(s: &str, n: usize) -> Result<Vec<f64>, String> {
+    let v: Result<Vec<f64>, _> = s.split(',').map(|p| p.trim().parse::<f64>()).collect();
+    let v = v.map_err(|e| format!("{s:?}: {e}"))?;
+    if v.len() != n {
+        return Err(format!(
+            "expected {n} comma-separated numbers, got {}",
+            v.len()
+        ));
+    }
+    if v.iter().any(|x| !x.is_finite()) {
+        return Err("values must be finite".to_string());
+    }
+    Ok(v)
+}
+
+/// `X,Y,Z`.
+pub(crate) fn parse_vec3(s: &str) -> Result<Vec3, String> {
+    parse_list(s, 3).map(|v| Vec3::new(v[0], v[1], v[2]))
+}
+
+/// `T1,...,T7`.
+pub(crate) fn parse_joints(s: &str) -> Result<Joints, String> {
+    parse_list(s, 7).map(|v| Joints::from_column_slice(&v))
 }
 
 /// The clap argument of an option.

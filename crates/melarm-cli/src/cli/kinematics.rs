@@ -10,8 +10,8 @@ use melarm_core::{
 use melarm_sim::SimError;
 use serde::Serialize;
 
-use super::{parse_joints, parse_vec3};
 use crate::error::ToolError;
+use crate::options::{parse_joints, parse_vec3};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum ArmArg {

@@ -12,7 +12,7 @@
 //! campaign).
 
 use clap::{Parser, Subcommand};
-use melarm_core::{Joints, Short, Vec3};
+use melarm_core::Short;
 use melarm_sim::SimError;
 
 use crate::error::ToolError;
@@ -87,29 +87,6 @@ enum Command {
     /// DIR/runs.jsonl as it finishes; rerun to resume. Writes
     /// DIR/report.csv and DIR/campaign.svg.
     Campaign(CampaignArgs),
-}
-
-fn parse_list(s: &str, n: usize) -> Result<Vec<f64>, String> {
-    let v: Result<Vec<f64>, _> = s.split(',').map(|p| p.trim().parse::<f64>()).collect();
-    let v = v.map_err(|e| format!("{s:?}: {e}"))?;
-    if v.len() != n {
-        return Err(format!(
-            "expected {n} comma-separated numbers, got {}",
-            v.len()
-        ));
-    }
-    if v.iter().any(|x| !x.is_finite()) {
-        return Err("values must be finite".to_string());
-    }
-    Ok(v)
-}
-
-pub(crate) fn parse_vec3(s: &str) -> Result<Vec3, String> {
-    parse_list(s, 3).map(|v| Vec3::new(v[0], v[1], v[2]))
-}
-
-pub(super) fn parse_joints(s: &str) -> Result<Joints, String> {
-    parse_list(s, 7).map(|v| Joints::from_column_slice(&v))
 }
 
 /// Runs the `melarm` command line on `args` (the first item is the program
