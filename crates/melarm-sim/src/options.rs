@@ -403,37 +403,6 @@ impl RunOptions {
         }
         Ok(cfg)
     }
-
-    /// The values set, by option name, in [`RUN_OPTIONS`] order: what a
-    /// command line or a campaign run records.
-    pub fn values(&self) -> Vec<(&'static str, OptionValue)> {
-        let law = |m: SlaveMode| {
-            SLAVE_LAWS
-                .iter()
-                .find(|(_, x)| *x == m)
-                .map_or("user", |(n, _)| n)
-        };
-        let n = |v: Option<f64>| v.map(OptionValue::Number);
-        let values = [
-            self.slave.map(|m| OptionValue::Text(law(m).to_string())),
-            self.goal.map(OptionValue::Point),
-            self.ideal.then_some(OptionValue::Flag(true)),
-            n(self.calibration_error),
-            n(self.sensor_noise),
-            n(self.sensor_bias),
-            n(self.model_error),
-            n(self.physics_hz),
-            n(self.box_mass),
-            self.seed.map(|s| OptionValue::Number(s as f64)),
-            n(self.duration),
-            n(self.plan_margin),
-        ];
-        RUN_OPTIONS
-            .iter()
-            .zip(values)
-            .filter_map(|(o, v)| v.map(|v| (o.name, v)))
-            .collect()
-    }
 }
 
 /// The plan margin in degrees as the configuration's radians.
@@ -473,7 +442,6 @@ mod tests {
             };
             let mut opts = RunOptions::default();
             opts.set(o.name, &v).unwrap();
-            assert_eq!(opts.values(), vec![(o.name, v.clone())], "{}", o.name);
             let cfg = serde_json::to_value(opts.to_config().unwrap()).unwrap();
             assert_ne!(cfg, base, "{} changed nothing", o.name);
             for path in o.config {
