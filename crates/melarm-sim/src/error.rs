@@ -167,7 +167,7 @@ pub enum SimError {
 }
 
 /// What a joint limit's range means when the planning margin shrank it.
-pub fn margin_note(cause: &melarm_core::Error, margin_rad: f64) -> String {
+pub(crate) fn margin_note(cause: &melarm_core::Error, margin_rad: f64) -> String {
     match cause {
         melarm_core::Error::JointLimit { .. } if margin_rad > 0.0 => format!(
             " (Table 1's range less the {} deg planning margin)",
