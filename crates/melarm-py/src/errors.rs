@@ -426,15 +426,15 @@ impl Refusal {
 fn build_tool(py: Python<'_>, e: ToolError, goal: [f64; 3]) -> PyResult<PyErr> {
     let msg = e.to_string();
     let exit_code = e.exit_code();
-    let e = match e {
-        ToolError::Sim(e) => e,
+    match e {
+        ToolError::Sim(e) => build_sim(py, e, msg, exit_code, goal),
         ToolError::TeleopInput { line, message } => {
             let exc = TELEOP_INPUT.get(py)?.call1((msg,))?;
             exc.setattr("line", line)?;
             exc.setattr("message", message)?;
             exc.setattr("exit_code", exit_code)?;
             exc.setattr("index", py.None())?;
-            return Ok(PyErr::from_value(exc));
+            Ok(PyErr::from_value(exc))
         }
         // A malformed campaign spec: a bad parameter, named by its key.
         ToolError::CampaignSpec { key, reason } => {
@@ -444,11 +444,23 @@ fn build_tool(py: Python<'_>, e: ToolError, goal: [f64; 3]) -> PyResult<PyErr> {
             exc.setattr("reason", reason)?;
             exc.setattr("index", py.None())?;
             exc.setattr("exit_code", exit_code)?;
-            return Ok(PyErr::from_value(exc));
+            Ok(PyErr::from_value(exc))
         }
         // I/O, serialisation, an `ik` query (not reached from Python).
-        _ => return simulation_error(py, msg, exit_code, None),
-    };
+        _ => simulation_error(py, msg, exit_code, None),
+    }
+}
+
+/// A simulator error as its exception: an invalid parameter, a refused
+/// goal (with the point, arm and joint that refuse it), or a simulation
+/// error.
+fn build_sim(
+    py: Python<'_>,
+    e: SimError,
+    msg: String,
+    exit_code: i32,
+    goal: [f64; 3],
+) -> PyResult<PyErr> {
     let refusal = match e {
         SimError::InvalidParameter {
             name,
