@@ -45,7 +45,16 @@ pub enum ToolError {
         /// What is wrong with it.
         message: String,
     },
-    /// Writing the log or the summary failed.
+    /// An input file (a campaign spec, a teleoperation stream, a
+    /// campaign's own files on a resume) cannot be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// Writing an output (a log, a summary, a report, a figure) failed.
     #[error("cannot write {path}: {source}")]
     Io {
         /// The file or directory.

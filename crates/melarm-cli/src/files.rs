@@ -1,4 +1,5 @@
-//! The tools' file helpers: an I/O error tied to its path, and a CSV file
+//! The tools' file helpers: an I/O error tied to its path (reading or
+//! writing), and a CSV file
 //! written from a header and rows.
 
 use std::fs;
@@ -10,6 +11,15 @@ use crate::error::ToolError;
 /// Turns an I/O error on `path` into [`ToolError::Io`] (for `map_err`).
 pub(crate) fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> ToolError + '_ {
     move |source| ToolError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// Turns an I/O error reading `path` into [`ToolError::Read`] (for
+/// `map_err`).
+pub(crate) fn read_err(path: &Path) -> impl FnOnce(std::io::Error) -> ToolError + '_ {
+    move |source| ToolError::Read {
         path: path.to_path_buf(),
         source,
     }

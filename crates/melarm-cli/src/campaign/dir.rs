@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use super::{CampaignSpec, ReportRow, Run, RunResult, report, spec_err};
 use crate::error::ToolError;
-use crate::files::io_err;
+use crate::files::{io_err, read_err};
 
 /// A campaign's directory.
 #[derive(Debug, Clone)]
@@ -77,7 +77,7 @@ impl CampaignDir {
     /// The results in `runs.jsonl`, in file order.
     ///
     /// # Errors
-    /// [`ToolError::Io`]; [`ToolError::CampaignSpec`] (key `runs.jsonl`) for
+    /// [`ToolError::Read`]; [`ToolError::CampaignSpec`] (key `runs.jsonl`) for
     /// a line that is not a result.
     pub fn results(&self) -> Result<Vec<RunResult>, ToolError> {
         let path = self.runs_path();
@@ -86,7 +86,7 @@ impl CampaignDir {
         };
         let mut out = Vec::new();
         for (n, line) in BufReader::new(f).lines().enumerate() {
-            let line = line.map_err(io_err(&path))?;
+            let line = line.map_err(read_err(&path))?;
             let r = serde_json::from_str(&line).map_err(|e| {
                 spec_err(
                     "runs.jsonl",

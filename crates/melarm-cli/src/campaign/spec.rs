@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use super::run::{draw, run_id};
 use super::{Run, Value, spec_err};
 use crate::error::ToolError;
-use crate::files::io_err;
+use crate::files::read_err;
 use melarm_sim::RUN_OPTIONS;
 use melarm_sim::SimError;
 use melarm_sim::options::{OptionKind as Kind, RunOption, SLAVE_LAWS, for_config_field, surface};
@@ -130,7 +130,7 @@ impl CampaignSpec {
     /// [`ToolError::Io`] when it cannot be read, [`ToolError::CampaignSpec`]
     /// for another extension or a malformed spec.
     pub fn from_path(path: &Path) -> Result<CampaignSpec, ToolError> {
-        let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+        let text = std::fs::read_to_string(path).map_err(read_err(path))?;
         match path.extension().and_then(|e| e.to_str()) {
             Some("toml") => CampaignSpec::from_toml(&text),
             Some("json") => CampaignSpec::from_json(&text),

@@ -13,7 +13,7 @@ use melarm_sim::{
 };
 
 use crate::error::ToolError;
-use crate::files::io_err;
+use crate::files::{io_err, read_err};
 use crate::options::{TeleopOptions, TransferOptions};
 use crate::teleop::{TargetReader, TeleopEnd, drive};
 
@@ -287,7 +287,7 @@ pub(super) fn run_teleop(a: &TeleopArgs) -> Result<i32, ToolError> {
         Box::new(std::io::stdin().lock())
     } else {
         let p = PathBuf::from(&a.targets);
-        Box::new(std::io::BufReader::new(File::open(&p).map_err(io_err(&p))?))
+        Box::new(std::io::BufReader::new(File::open(&p).map_err(read_err(&p))?))
     };
     let mut reader = TargetReader::new(input);
     // The first line is read before anything is written: a stream that is
