@@ -121,7 +121,7 @@ class Run:
     ``shear_vertical`` and ``shear_horizontal``, N; ``twist``, N m) and
     ``internal_moment`` (N m, robot frame), ``tau_right`` (the master's torque readings,
     N m), ``target`` (the master's commanded box centre in R, m) and
-    ``hold`` (1 while the master holds on a refused target) and
+    ``hold`` (1 from a refused target until the next one is accepted) and
     ``force_cond`` (the condition number of the slave's force estimate;
     ``force_est`` is NaN while the hand holds nothing or the estimate is
     ill-conditioned); ``sat_right``, ``sat_left`` (n, 7: 1 where an actuator

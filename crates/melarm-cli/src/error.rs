@@ -38,8 +38,10 @@ pub enum ToolError {
         swivel: Option<f64>,
     },
     /// A teleoperation stream's line is not a valid target.
-    #[error("teleoperation input, line {line}: {message}")]
+    #[error("teleoperation input, {stream}, line {line}: {message}")]
     TeleopInput {
+        /// The stream: the file's path, or `standard input`.
+        stream: String,
         /// Line number, from 1.
         line: usize,
         /// What is wrong with it.

@@ -194,6 +194,33 @@ pub(crate) fn panel(
     equal: bool,
     legend_at: SeriesLabelPosition,
 ) -> DrawResult {
+    panel_marked(
+        area,
+        title,
+        (xlabel, ylabel),
+        series,
+        equal,
+        Some(legend_at),
+        &[],
+    )
+}
+
+/// A vertical mark across a panel: its x, and the label written beside
+/// its top.
+pub(crate) type VMark<'a> = (f64, &'a str);
+
+/// [`panel`] with vertical marks at given x (thin grey lines, labelled at
+/// the top), and the legend inside the panel at `legend_at` or, for `None`,
+/// left to the caller (drawn outside the data with [`draw_legend`]).
+pub(crate) fn panel_marked(
+    area: &Panel<'_>,
+    title: &str,
+    (xlabel, ylabel): (&str, &str),
+    series: &[Series<'_>],
+    equal: bool,
+    legend_at: Option<SeriesLabelPosition>,
+    marks: &[VMark<'_>],
+) -> DrawResult {
     let mut xr = bounds(series.iter().flat_map(|s| s.2.iter().map(|p| p.0)));
     let mut yr = bounds(series.iter().flat_map(|s| s.2.iter().map(|p| p.1)));
     if equal {
@@ -220,6 +247,22 @@ pub(crate) fn panel(
         .y_label_formatter(&tick)
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
+    let (y0, y1) = (chart.y_range().start, chart.y_range().end);
+    let grey = BLACK.mix(0.45);
+    for &(x, text) in marks {
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(x, y0), (x, y1)],
+            grey.stroke_width(1),
+        )))?;
+        chart.draw_series(std::iter::once(Text::new(
+            text.to_string(),
+            (x, y1),
+            ("sans-serif", 11)
+                .into_font()
+                .color(&grey)
+                .pos(Pos::new(HPos::Left, VPos::Top)),
+        )))?;
+    }
     for (label, colour, pts, mark) in series {
         let (c, mark) = (*colour, *mark);
         let pairs = || pts.chunks_exact(2).map(|p| (p[0], p[1]));
@@ -269,7 +312,9 @@ pub(crate) fn panel(
             });
         }
     }
-    if series.iter().any(|s| !s.0.is_empty()) {
+    if let Some(legend_at) = legend_at
+        && series.iter().any(|s| !s.0.is_empty())
+    {
         chart
             .configure_series_labels()
             .position(legend_at)

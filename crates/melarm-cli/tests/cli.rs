@@ -269,19 +269,40 @@ fn teleop_follows_a_stream_file_and_logs_the_refused_target() {
 
 #[test]
 fn teleop_stops_safely_at_a_malformed_line_and_keeps_its_log() {
+    use std::io::Write;
+    // A file is checked whole before the run: a bad fifth line is refused
+    // before anything is simulated or written.
     let out = tmp("teleop-bad");
     let file = out.with_extension("jsonl");
     let bad = L_STREAM.replace(
         r#"{"t": 6.0, "position": [0.08, 0.52, -1.20]}"#,
         r#"{"t": 6.0, "position": [0.08, 0.52]}"#,
     );
-    std::fs::write(&file, bad).unwrap();
+    std::fs::write(&file, &bad).unwrap();
     let o = out.to_str().unwrap();
     let f = file.to_str().unwrap();
-    assert_eq!(
-        cli_main(args(&["teleop", "--targets", f, "--out", o, "--quiet"])),
-        2
-    );
+    let (code, _, err) = run_bin(&["teleop", "--targets", f, "--out", o, "--quiet"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains(&format!("{f}, line 5:")), "{err}");
+    assert!(!out.exists());
+    // On standard input the lines come as the run goes: the run stops
+    // safely at the bad line and keeps every row up to the stop.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_melarm"))
+        .args(["teleop", "--targets", "-", "--quiet", "--out", o])
+        .stdin(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(bad.as_bytes())
+        .unwrap();
+    let done = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&done.stderr);
+    assert_eq!(done.status.code(), Some(2), "{err}");
+    assert!(err.contains("standard input, line 5:"), "{err}");
     let s = read_summary(&out);
     assert_eq!(s["failure"]["kind"], "teleop_input");
     assert_eq!(s["failure"]["line"], 5);
@@ -299,18 +320,18 @@ fn teleop_stops_safely_at_a_malformed_line_and_keeps_its_log() {
         2
     );
     assert!(!out.exists());
-    // A missing file is an I/O error.
-    assert_eq!(
-        cli_main(args(&[
-            "teleop",
-            "--targets",
-            "/nonexistent/x.jsonl",
-            "--out",
-            o,
-            "--quiet"
-        ])),
-        3
-    );
+    // A missing file cannot be read: an I/O error.
+    let (code, _, err) = run_bin(&[
+        "teleop",
+        "--targets",
+        "/nonexistent/x.jsonl",
+        "--out",
+        o,
+        "--quiet",
+    ]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("cannot read /nonexistent/x.jsonl"), "{err}");
+    assert!(!err.contains("cannot write"), "{err}");
     let _ = std::fs::remove_file(&file);
 }
 

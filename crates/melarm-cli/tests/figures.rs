@@ -1,7 +1,7 @@
 //! `melarm figures`: the figure data are checked, not just produced.
 
 use melarm_cli::figures::{
-    FIG5_WRISTS, FiguresConfig, joint4_sweep, lowest_elbow_cases, mode_runs, transfer_rows,
+    FIG5_WRISTS, FiguresConfig, carry_span, joint4_sweep, lowest_elbow_cases, mode_runs, transfer_rows,
     workspace, workspace_slices, wrist_of, write_figures,
 };
 use melarm_core::{Side, Swivel, Vec3, ik_wrist, within_limits};
@@ -132,6 +132,15 @@ fn fig8_theory_matches_the_sensor_within_two_percent() {
     assert!(rms < 0.02 * range, "RMS {rms} N m over {range} N m");
     // The noise is really on: readings are not the theory.
     assert!(rms > 0.1);
+    // The README quotes the figure: it is the code's.
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+    let readme = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    let quoted = format!(
+        "RMS difference {:.1}% of the torque's range",
+        100.0 * rms / range
+    );
+    assert!(readme.contains(&quoted), "the README should say `{quoted}`");
 }
 
 #[test]
@@ -263,6 +272,22 @@ fn every_figure_file_is_written_and_non_trivial() {
         assert!(t > 0.0 && v.is_finite() && v >= 0.0, "{l}");
     }
     assert_eq!(modes.len(), 3, "{modes:?}");
+    // Fig 11 and the internal force: the legend beside the data (its text
+    // right of every plot), the lift's end and the set-down's start
+    // marked.
+    for (name, plots_width) in [
+        ("fig11_correction.svg", 1100.0),
+        ("internal_force.svg", 800.0),
+    ] {
+        let svg = text(name);
+        for mark in ["lift ends", "set-down starts"] {
+            assert!(svg.contains(mark), "{name} lacks {mark:?}");
+        }
+        for law in ["secant slave", "open-loop slave", "admittance slave"] {
+            let x = text_x(&svg, law).unwrap_or_else(|| panic!("{name} lacks {law:?}"));
+            assert!(x > plots_width, "{name}: {law:?} at x = {x}, over the plots");
+        }
+    }
     for r in &reports {
         assert!(!r.line.is_empty() && !r.line.contains("NaN"), "{}", r.line);
         for f in &r.files {
@@ -280,4 +305,30 @@ fn every_figure_file_is_written_and_non_trivial() {
         }
     }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The x of the SVG `<text>` element whose content is `content`.
+fn text_x(svg: &str, content: &str) -> Option<f64> {
+    // plotters writes a text's content on a line of its own.
+    let end = svg
+        .find(&format!(">{content}</text>"))
+        .or_else(|| svg.find(&format!(">\n{content}\n</text>")))?;
+    let start = svg[..end].rfind("<text")?;
+    let tag = &svg[start..end];
+    let x = tag.split("x=\"").nth(1)?.split('"').next()?;
+    x.parse().ok()
+}
+
+#[test]
+fn the_carry_lies_inside_the_transfer_for_every_law() {
+    let runs = mode_runs(&FiguresConfig::default()).unwrap();
+    for (mode, out) in &runs {
+        let (lift_end, set_down) = carry_span(out).unwrap();
+        let rows = transfer_rows(out);
+        let (t0, t1) = (rows[0].t, rows[rows.len() - 1].t);
+        assert!(
+            t0 < lift_end && lift_end < set_down && set_down < t1,
+            "{mode:?}: {t0} < {lift_end} < {set_down} < {t1}"
+        );
+    }
 }

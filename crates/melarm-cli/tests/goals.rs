@@ -56,9 +56,9 @@ fn default_goal_is_accepted_and_every_cell_agrees_with_check_goal() {
     assert!(map.cell(17, 0, 0).is_none());
     // The accepted region is small and holds the default goal. With the
     // hands pitched 35 deg down it is a band through the start: |x| <=
-    // 0.25, from y 0.15 at the resting height up to y 1.0 at z -1.05 (145
-    // goals, 2 deg margin; at 45 deg it was |x| <= 0.2, y 0.4-0.75, z <=
-    // -1.15, and no goal kept the margin).
+    // 0.25, from y 0.15 at the resting height up to y 1.0 at z -1.05 (2
+    // deg margin; at 45 deg it was |x| <= 0.2, y 0.4-0.75, z <= -1.15, and
+    // no goal kept the margin).
     let acc = map.accepted();
     assert!(acc > 20 && acc < 300, "{acc} accepted");
     let [x, y, z] = map.accepted_ranges().unwrap();
@@ -76,6 +76,24 @@ fn default_goal_is_accepted_and_every_cell_agrees_with_check_goal() {
         line.contains(&format!("{acc} of 2448 goals accepted")),
         "{line}"
     );
+    // The README quotes the count and the x range: they are the code's.
+    let readme = readme_words();
+    for quoted in [
+        format!("accepts {acc} of the 2,448 box-centre goals"),
+        format!("{acc} of its 2,448 grid points"),
+        format!("# {acc} {} {}", x[0], x[1]),
+        format!("assert ok.sum() == {acc}"),
+    ] {
+        assert!(readme.contains(&quoted), "the README should say `{quoted}`");
+    }
+}
+
+/// The README with every run of white space made one space (a quoted
+/// phrase may be wrapped over lines).
+fn readme_words() -> String {
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 #[test]

@@ -428,7 +428,7 @@ fn build_tool(py: Python<'_>, e: ToolError, goal: [f64; 3]) -> PyResult<PyErr> {
     let exit_code = e.exit_code();
     match e {
         ToolError::Sim(e) => build_sim(py, e, msg, exit_code, goal),
-        ToolError::TeleopInput { line, message } => {
+        ToolError::TeleopInput { line, message, .. } => {
             let exc = TELEOP_INPUT.get(py)?.call1((msg,))?;
             exc.setattr("line", line)?;
             exc.setattr("message", message)?;

@@ -334,7 +334,8 @@ impl PyTransfer {
         ))
     }
 
-    /// Whether the master holds because its last target was refused.
+    /// Whether the last target offered was refused (the master then keeps
+    /// to the target it accepted before).
     #[getter]
     fn master_holding(&self) -> PyResult<bool> {
         Ok(self.lock()?.run.master_holding())
@@ -372,14 +373,15 @@ impl PyTransfer {
     /// at the path's speed.
     ///
     /// Returns ``"accepted"``; ``"pending"`` before the grips close (it is
-    /// checked then); or ``"refused"``: the master holds where it is and
-    /// the refusal, with its reason, is added to ``events`` (the run goes
+    /// checked then); or ``"refused"``: the refusal, with its reason, is
+    /// added to ``events`` and nothing else changes (the master goes on to
+    /// the target it accepted before, and holds once there; the run goes
     /// on).
     ///
     /// Raises ``ValueError`` for a position that is not three numbers or a
     /// rotation that is not 3x3; ``InvalidParameterError`` (also a
     /// ``ValueError``) for a non-finite position or a matrix that is not a
-    /// proper rotation.
+    /// proper rotation (a reflection is named as such).
     #[pyo3(signature = (position, rotation = None))]
     fn set_master_target(
         &self,

@@ -166,5 +166,5 @@ pub use slave::{
 };
 pub use summary::{FailureReason, TransferOutcome, TransferSummary};
 pub use sweep::{Joint4Sweep, SweepConfig, joint4_sweep};
-pub use transfer::{Status, Transfer, simulate_transfer};
+pub use transfer::{Status, Transfer, check_box_rotation, simulate_transfer};
 pub use world::{CONTACT_BOX, CONTACT_OTHER_ARM, CONTACT_TABLE};

@@ -43,7 +43,7 @@ pub enum TargetStatus {
     Accepted,
     /// Given before the grip closed: it is checked then.
     Pending,
-    /// Not followed: the master holds where it is.
+    /// Not followed: the master keeps to the target it accepted before.
     Refused {
         /// Why, as a sentence.
         reason: String,
@@ -53,8 +53,12 @@ pub enum TargetStatus {
 /// Something the run reports beyond its log rows.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Event {
-    /// Simulated time, seconds.
+    /// Simulated time since the run started, seconds.
     pub t: f64,
+    /// Seconds after the grips closed (the time base of a teleoperation
+    /// stream's `t`); `None` before the grip.
+    #[serde(default)]
+    pub after_grip: Option<f64>,
     /// What happened: `"target_refused"`.
     pub kind: String,
     /// The box-centre target concerned (robot frame), metres.
@@ -82,7 +86,8 @@ pub(crate) struct Master {
     /// Rotation step per master tick, radians.
     pub angular_step: f64,
     pub mode: MasterMode,
-    /// Holding because the last target was refused.
+    /// The last target offered was refused (the master keeps to the one
+    /// accepted before).
     pub hold: bool,
     /// The planning margin, radians: kept by every checked move, and by
     /// the commanded postures where the target allows.

@@ -19,7 +19,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{MAX_PLAN_MARGIN, ModelError, Push, SlaveMode, TransferConfig};
+use crate::config::{MAX_PLAN_MARGIN, ModelError, Push, SlaveMode, TransferConfig, steps_per_tick};
 use crate::error::SimError;
 
 /// What an option holds.
@@ -248,7 +248,13 @@ pub const RUN_OPTIONS: [RunOption; 19] = [
         unit: "Hz",
         doc: "Physics rate: a multiple of the control rates (120 and 20 Hz), e.g. 960 or \
               1920.",
-        config: &["physics.dt", "rates.sensing", "rates.master", "rates.slave"],
+        config: &[
+            "physics.dt",
+            "physics.rate",
+            "rates.sensing",
+            "rates.master",
+            "rates.slave",
+        ],
         surfaces: DISTURBANCE,
     },
     RunOption {
@@ -526,6 +532,22 @@ impl RunOptions {
             // A non-positive rate becomes a non-finite step, which
             // `validate` refuses by the option's name.
             cfg.physics.dt = if hz > 0.0 { 1.0 / hz } else { f64::NAN };
+            // A rate the task rates do not divide is named here by the
+            // value typed: `validate` would name the task rate it fails
+            // for (120 Hz), which the user never typed.
+            let r = cfg.rates;
+            if hz > 0.0
+                && [r.sensing, r.master, r.slave]
+                    .iter()
+                    .any(|&task| steps_per_tick("rates", cfg.physics.dt, task).is_err())
+            {
+                return Err(SimError::InvalidParameter {
+                    name: "physics.rate",
+                    value: hz,
+                    reason: "must be a whole multiple of the sensing rate (120 Hz) and of the \
+                             control rates (20 Hz), e.g. 480, 960 or 1920",
+                });
+            }
         }
         if let Some(v) = self.box_mass {
             cfg.box_mass = v;

@@ -32,6 +32,17 @@ fn angles(q: &Joints, deg: bool) -> Joints {
     if deg { q.map(f64::to_radians) } else { *q }
 }
 
+/// `v` as printed with `decimals` decimals, without a minus sign on a
+/// value that prints as zero (`-0.000` reads as a sign that means
+/// something).
+fn tidy(v: f64, decimals: i32) -> f64 {
+    if (v * 10f64.powi(decimals)).round() == 0.0 {
+        0.0
+    } else {
+        v
+    }
+}
+
 fn arm_name(s: Side) -> &'static str {
     match s {
         Side::Right => "right",
@@ -96,19 +107,30 @@ pub(super) fn run_fk(a: &FkArgs) -> Result<i32, ToolError> {
         println!("{} arm, shoulder frame (m):", out.arm);
         println!(
             "  elbow {:>9.4} {:>9.4} {:>9.4}",
-            out.elbow[0], out.elbow[1], out.elbow[2]
+            tidy(out.elbow[0], 4),
+            tidy(out.elbow[1], 4),
+            tidy(out.elbow[2], 4)
         );
         println!(
             "  wrist {:>9.4} {:>9.4} {:>9.4}",
-            out.wrist[0], out.wrist[1], out.wrist[2]
+            tidy(out.wrist[0], 4),
+            tidy(out.wrist[1], 4),
+            tidy(out.wrist[2], 4)
         );
         println!(
             "  hand  {:>9.4} {:>9.4} {:>9.4}",
-            out.hand[0], out.hand[1], out.hand[2]
+            tidy(out.hand[0], 4),
+            tidy(out.hand[1], 4),
+            tidy(out.hand[2], 4)
         );
         println!("  hand rotation K (rows; its columns are the hand's x, y, z axes):");
         for r in p.hand_rotation.row_iter() {
-            println!("        {:>9.4} {:>9.4} {:>9.4}", r[0], r[1], r[2]);
+            println!(
+                "        {:>9.4} {:>9.4} {:>9.4}",
+                tidy(r[0], 4),
+                tidy(r[1], 4),
+                tidy(r[2], 4)
+            );
         }
         println!("  within Table 1 limits: {}", out.within_limits);
     }
@@ -258,17 +280,17 @@ fn print_ik(out: &IkOut, deg: bool) {
     println!(
         "  q ({unit}) = {}",
         q.iter()
-            .map(|v| format!("{v:.4}"))
+            .map(|v| format!("{:.4}", tidy(*v, 4)))
             .collect::<Vec<_>>()
             .join(", ")
     );
     let ang = |v: f64| if deg { v.to_degrees() } else { v };
-    println!("  swivel {:.4} {unit}", ang(out.swivel_rad));
+    println!("  swivel {:.4} {unit}", tidy(ang(out.swivel_rad), 4));
     if let Some(arcs) = &out.feasible_swivels_rad {
         println!(
             "  feasible swivels ({unit}): {}",
             arcs.iter()
-                .map(|x| format!("[{:.4}, {:.4}]", ang(x[0]), ang(x[1])))
+                .map(|x| format!("[{:.4}, {:.4}]", tidy(ang(x[0]), 4), tidy(ang(x[1]), 4)))
                 .collect::<Vec<_>>()
                 .join(", ")
         );
@@ -388,11 +410,11 @@ pub(super) fn run_torques(a: &TorquesArgs) -> Result<i32, ToolError> {
                 Some(fm) => println!(
                     "  t{}: gravity {:>9.3}  force {:>9.3}  total {:>9.3}",
                     i + 1,
-                    out.gravity_nm[i],
-                    fm[i],
-                    out.total_nm[i]
+                    tidy(out.gravity_nm[i], 3),
+                    tidy(fm[i], 3),
+                    tidy(out.total_nm[i], 3)
                 ),
-                None => println!("  t{}: {:>9.3}", i + 1, out.gravity_nm[i]),
+                None => println!("  t{}: {:>9.3}", i + 1, tidy(out.gravity_nm[i], 3)),
             }
         }
     }

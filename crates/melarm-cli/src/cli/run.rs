@@ -15,7 +15,7 @@ use melarm_sim::{
 use crate::error::ToolError;
 use crate::files::{io_err, read_err};
 use crate::options::{TeleopOptions, TransferOptions};
-use crate::teleop::{TargetReader, TeleopEnd, drive};
+use crate::teleop::{Feed, LineError, Taken, TargetReader, TeleopEnd, drive, read_all};
 
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
@@ -40,9 +40,16 @@ struct OutputArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub(super) struct TeleopArgs {
-    /// The stream of targets: a file of JSON lines, or - for standard input.
+    /// The stream of targets: a file of JSON lines (every line checked
+    /// before the run starts), or - for standard input.
     #[arg(long)]
     targets: String,
+    /// Pace the simulation to the wall clock and read the targets as they
+    /// arrive: a target takes effect when it arrives, or at its `t` if
+    /// later. Without it the simulation runs as fast as it can and waits
+    /// for each next line (a recorded stream replays exactly).
+    #[arg(long)]
+    realtime: bool,
     #[command(flatten)]
     run: TeleopOptions,
     #[command(flatten)]
@@ -134,6 +141,35 @@ fn ideal_of(c: &TransferConfig) -> TransferConfig {
     i
 }
 
+/// Whether the run logged any tick of the transfer phase (the internal
+/// force's figures measure only that phase).
+fn carried(outcome: &TransferOutcome) -> bool {
+    let log = &outcome.log;
+    log.names
+        .iter()
+        .position(|n| n == "phase")
+        .and_then(|k| log.columns.get(k))
+        .is_some_and(|phases| {
+            let transfer = f64::from(melarm_sim::Phase::Transfer as u8);
+            phases.contains(&transfer)
+        })
+}
+
+/// The failure of a run on stderr: printed even with `--quiet`, which
+/// silences the summary, not the reason a run failed.
+fn report_failure(outcome: &TransferOutcome, command: &str) {
+    let s = &outcome.summary;
+    if !s.success {
+        eprintln!(
+            "melarm {command}: FAILED (phase reached: {}){}",
+            s.phase_reached.name(),
+            s.failure_reason
+                .as_ref()
+                .map_or(String::new(), |r| format!(": {r}"))
+        );
+    }
+}
+
 fn report(
     outcome: &TransferOutcome,
     baseline: Option<&TransferSummary>,
@@ -151,9 +187,7 @@ fn report(
         if s.success { "success" } else { "FAILED" },
         s.phase_reached.name()
     );
-    if let Some(r) = &s.failure_reason {
-        let _ = writeln!(o, "  reason: {r}");
-    }
+    // The reason of a failure goes to stderr (report_failure).
     let _ = writeln!(
         o,
         "  box: {:.1} mm from the goal, tilt max {:.2} deg",
@@ -182,25 +216,34 @@ fn report(
         Short(c.servo.coulomb_friction[4]),
         if *c == ideal_of(c) { " (ideal)" } else { "" }
     );
-    let _ = writeln!(
-        o,
-        "  internal force ({} slave): peak {:.1} N, rms {:.1} N",
-        s.slave.name(),
-        s.internal_force_peak_n,
-        s.internal_force_rms_n
-    );
-    let _ = writeln!(
-        o,
-        "    in parts (rms): squeeze {:.1} N (mean {:.1} N, compression positive), load-share error \
-         {:.1} N, horizontal shear {:.1} N; internal moment {:.2} N m (peak {:.2} N m, twist {:.2} N m)",
-        s.squeeze_rms_n,
-        s.squeeze_mean_n,
-        s.load_share_error_rms_n,
-        s.shear_horizontal_rms_n,
-        s.internal_moment_rms_nm,
-        s.internal_moment_peak_nm,
-        s.twist_rms_nm
-    );
+    if carried(outcome) {
+        let _ = writeln!(
+            o,
+            "  internal force ({} slave): peak {:.1} N, rms {:.1} N",
+            s.slave.name(),
+            s.internal_force_peak_n,
+            s.internal_force_rms_n
+        );
+        let _ = writeln!(
+            o,
+            "    in parts (rms): squeeze {:.1} N (mean {:.1} N, compression positive), load-share error \
+             {:.1} N, horizontal shear {:.1} N; internal moment {:.2} N m (peak {:.2} N m, twist {:.2} N m)",
+            s.squeeze_rms_n,
+            s.squeeze_mean_n,
+            s.load_share_error_rms_n,
+            s.shear_horizontal_rms_n,
+            s.internal_moment_rms_nm,
+            s.internal_moment_peak_nm,
+            s.twist_rms_nm
+        );
+    } else {
+        // Zeros here would read as a perfect slave.
+        let _ = writeln!(
+            o,
+            "  internal force ({} slave): n/a (the box was never carried: no transfer phase)",
+            s.slave.name()
+        );
+    }
     if let Some(b) = baseline {
         let _ = writeln!(
             o,
@@ -272,6 +315,7 @@ pub(super) fn run_transfer(a: &TransferArgs) -> Result<i32, ToolError> {
             "transfer",
         );
     }
+    report_failure(&outcome, "transfer");
     Ok(if outcome.summary.success { 0 } else { 1 })
 }
 
@@ -283,47 +327,98 @@ pub(super) fn run_teleop(a: &TeleopArgs) -> Result<i32, ToolError> {
     // A stream is given longer than a planned transfer.
     options.duration = options.duration.or(Some(TELEOP_DURATION));
     let cfg = options.to_config()?;
-    let input: Box<dyn std::io::BufRead> = if a.targets == "-" {
-        Box::new(std::io::stdin().lock())
+    let from_stdin = a.targets == "-";
+    let source = if from_stdin {
+        "standard input".to_string()
+    } else {
+        a.targets.clone()
+    };
+    let bad = |(line, message): LineError| ToolError::TeleopInput {
+        stream: source.clone(),
+        line,
+        message,
+    };
+    let input: Box<dyn std::io::BufRead + Send> = if from_stdin {
+        Box::new(std::io::BufReader::new(std::io::stdin()))
     } else {
         let p = PathBuf::from(&a.targets);
-        Box::new(std::io::BufReader::new(File::open(&p).map_err(read_err(&p))?))
+        Box::new(std::io::BufReader::new(
+            File::open(&p).map_err(read_err(&p))?,
+        ))
     };
-    let mut reader = TargetReader::new(input);
-    // The first line is read before anything is written: a stream that is
-    // bad from its start is refused like any other bad input.
-    let first = reader
-        .next_target()
-        .map_err(|(line, message)| ToolError::TeleopInput { line, message })?;
+    let mut reader = TargetReader::with_end(input, cfg.duration);
+    // Before anything is simulated or written: a file is checked whole, a
+    // stream by its first line, so that input bad from the start is
+    // refused like any other bad input.
+    let mut feed = if from_stdin {
+        if a.realtime {
+            Feed::live(reader)
+        } else {
+            let first = reader.next_target().map_err(bad)?;
+            Feed::Stream {
+                reader,
+                ahead: Some(first),
+            }
+        }
+    } else {
+        let all = read_all(&mut reader).map_err(bad)?;
+        if all.is_empty() {
+            eprintln!(
+                "melarm teleop: warning: {source} holds no targets: the box is gripped, \
+                 placed where it was and released"
+            );
+        }
+        if a.realtime {
+            Feed::replayed(all)
+        } else {
+            Feed::Checked(all)
+        }
+    };
     let mut transfer = Transfer::new(&cfg)?;
     let mut log = LogWriter::create(&a.files.out, a.files.quiet, cfg.duration)?;
     let mut seen = 0;
-    let result = drive(&mut transfer, &mut reader, first, &mut |t| {
-        // Refusals go to stderr as they happen, and to the summary.
-        for e in &t.events()[seen..] {
-            eprintln!(
-                "melarm teleop: t = {:.2} s: target ({}, {}, {}) m refused, holding: {}",
-                e.t,
-                Short(e.target[0]),
-                Short(e.target[1]),
-                Short(e.target[2]),
-                e.reason
-            );
-        }
-        seen = t.events().len();
-        log.write_new(t)
-    });
+    let mut taken = Taken::default();
+    let result = drive(
+        &mut transfer,
+        &mut feed,
+        cfg.duration,
+        &mut taken,
+        &mut |t| {
+            // Refusals go to stderr as they happen, and to the summary, in
+            // the stream's time base.
+            for e in &t.events()[seen..] {
+                eprintln!(
+                    "melarm teleop: t = {:.2} s after the grip: target ({}, {}, {}) m refused, \
+                     keeping to the last accepted target: {}",
+                    e.after_grip.unwrap_or(0.0),
+                    Short(e.target[0]),
+                    Short(e.target[1]),
+                    Short(e.target[2]),
+                    e.reason
+                );
+            }
+            seen = t.events().len();
+            log.write_new(t)
+        },
+    );
     let log_path = log.finish()?;
     let end = result?;
+    if from_stdin && taken.targets == 0 && end != TeleopEnd::BadInput {
+        eprintln!(
+            "melarm teleop: warning: {source} held no targets: the box was gripped, placed \
+             where it was and released"
+        );
+    }
     let outcome = transfer.into_outcome();
     let summary_path = a.files.out.join("summary.json");
     write_summary(&outcome, &summary_path)?;
     if let Some(FailureReason::TeleopInput { line, message }) = &outcome.summary.failure {
         eprintln!(
-            "melarm teleop: stopped at line {line} of {}: {message}; the log so far is in {}",
-            a.targets,
+            "melarm teleop: stopped: {source}, line {line}: {message}; the log so far is in {}",
             log_path.display()
         );
+    } else {
+        report_failure(&outcome, "teleop");
     }
     if !a.files.quiet {
         report(&outcome, None, &log_path, &summary_path, "teleop");

@@ -9,7 +9,10 @@ use plotters::prelude::*;
 use super::{FigureReport, FiguresConfig};
 use crate::error::ToolError;
 use crate::files::write_csv;
-use crate::svg::{Mark, Series, law_colour, panel, svg};
+use crate::svg::{
+    DrawResult, LEGEND, LegendEntry, Mark, Panel, Series, VMark, draw_legend, law_colour,
+    panel_marked, svg,
+};
 
 /// The three slave modes on the same disturbance (Fig 11 and the
 /// internal-force figure).
@@ -101,7 +104,67 @@ pub(super) fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport
     let runs = mode_runs(cfg)?;
     let rows: Vec<(SlaveMode, Vec<TransferRow>)> =
         runs.iter().map(|(m, o)| (*m, transfer_rows(o))).collect();
-    Ok(vec![fig11(cfg, &rows)?, internal_force(cfg, &runs, &rows)?])
+    // Every law follows the same master path from the same grip.
+    let carry = runs.first().and_then(|(_, o)| carry_span(o));
+    Ok(vec![
+        fig11(cfg, &rows, carry)?,
+        internal_force(cfg, &runs, &rows, carry)?,
+    ])
+}
+
+/// Width of the legend column beside the plots, pixels: the legend stays
+/// off the data.
+const LEGEND_WIDTH: u32 = 230;
+
+/// When the carry proper runs in a transfer: the first and the last
+/// transfer-phase tick at which the master's commanded box centre is more
+/// than 1 mm (horizontally) from where the transfer phase started and
+/// from where it ended. Before the first the box is being lifted, after
+/// the last it is being set down: the two moments the load moves between
+/// the table and the hands, and the internal force's spikes.
+/// `None` for a run without such a move.
+pub fn carry_span(out: &TransferOutcome) -> Option<(f64, f64)> {
+    let log = &out.log;
+    let col = |n: &str| log.column(n).unwrap_or(&[]);
+    let (t, phase, x, y) = (col("t"), col("phase"), col("target_x"), col("target_y"));
+    let transfer = Phase::Transfer as u8 as f64;
+    let idx: Vec<usize> = (0..t.len().min(phase.len()).min(x.len()).min(y.len()))
+        .filter(|&i| phase[i] == transfer)
+        .collect();
+    let (&first, &last) = (idx.first()?, idx.last()?);
+    let away = |i: usize, from: usize| (x[i] - x[from]).hypot(y[i] - y[from]) > 1e-3;
+    let start = idx.iter().find(|&&i| away(i, first))?;
+    let end = idx.iter().rev().find(|&&i| away(i, last))?;
+    (start < end).then(|| (t[*start], t[*end]))
+}
+
+/// The vertical marks of the carry's two ends.
+fn phase_marks(carry: Option<(f64, f64)>) -> Vec<VMark<'static>> {
+    carry.map_or_else(Vec::new, |(a, b)| {
+        vec![(a, " lift ends"), (b, " set-down starts")]
+    })
+}
+
+/// The legend beside the plots: one line per law, then what the marks
+/// are.
+fn mode_legend(
+    area: &Panel<'_>,
+    rows: &[(SlaveMode, Vec<TransferRow>)],
+    marked: bool,
+) -> DrawResult {
+    let mut entries: Vec<LegendEntry> = rows
+        .iter()
+        .map(|(m, _)| (Mark::Line, law_colour(*m), format!("{} slave", m.name())))
+        .collect();
+    if marked {
+        // The marks' grey: black at 45 % on white.
+        entries.push((
+            Mark::Line,
+            RGBColor(140, 140, 140),
+            "lift ends / set-down starts".to_string(),
+        ));
+    }
+    draw_legend(area, (8, 60), LEGEND, &entries)
 }
 
 /// Fig 11: the measured force and the correction path per mode, and the
@@ -109,6 +172,7 @@ pub(super) fn fig11_and_internal(cfg: &FiguresConfig) -> Result<Vec<FigureReport
 fn fig11(
     cfg: &FiguresConfig,
     rows: &[(SlaveMode, Vec<TransferRow>)],
+    carry: Option<(f64, f64)>,
 ) -> Result<FigureReport, ToolError> {
     let csv = cfg.out.join("fig11_correction.csv");
     write_csv(
@@ -135,28 +199,31 @@ fn fig11(
         }),
     )?;
     let path = cfg.out.join("fig11_correction.svg");
-    svg(&path, (1100, 520), |root| {
-        let (a, b) = root.split_horizontally(550);
-        panel(
+    let marks = phase_marks(carry);
+    svg(&path, (1100 + LEGEND_WIDTH, 520), |root| {
+        let (plots, legend) = root.split_horizontally(1100);
+        let (a, b) = plots.split_horizontally(550);
+        panel_marked(
             &a,
             "Fig 11 measured force at the slave hand",
-            "t (s)",
-            "|F| estimated (N)",
+            ("t (s)", "|F| estimated (N)"),
             &mode_series(rows, |x| x.force.norm()),
             false,
-            SeriesLabelPosition::UpperRight,
+            None,
+            &marks,
         )?;
         // The log's correction is the slave's accumulated correction: its
         // aiming point's offset from the nominal (Eq 26) path.
-        panel(
+        panel_marked(
             &b,
             "Fig 11 correction path: slave aim minus nominal, along x",
-            "t (s)",
-            "accumulated correction x (mm)",
+            ("t (s)", "accumulated correction x (mm)"),
             &mode_series(rows, |x| 1000.0 * x.correction.x),
             false,
-            SeriesLabelPosition::UpperRight,
-        )
+            None,
+            &marks,
+        )?;
+        mode_legend(&legend, rows, carry.is_some())
     })?;
     let quarters = |r: &[TransferRow]| -> (f64, f64) {
         let n = r.len().max(4) / 4;
@@ -189,6 +256,7 @@ fn internal_force(
     cfg: &FiguresConfig,
     runs: &[(SlaveMode, TransferOutcome)],
     rows: &[(SlaveMode, Vec<TransferRow>)],
+    carry: Option<(f64, f64)>,
 ) -> Result<FigureReport, ToolError> {
     let rms: Vec<String> = runs
         .iter()
@@ -196,16 +264,19 @@ fn internal_force(
         .collect();
     let ipath = cfg.out.join("internal_force.svg");
     // The magnitude plotted and written: |(f_r - f_l) / 2|, ground truth.
-    svg(&ipath, (800, 520), |root| {
-        panel(
-            root,
+    let marks = phase_marks(carry);
+    svg(&ipath, (800 + LEGEND_WIDTH, 520), |root| {
+        let (plot, legend) = root.split_horizontally(800);
+        panel_marked(
+            &plot,
             "Internal force (f_r - f_l)/2, ground truth",
-            "t (s)",
-            "|internal force| (N)",
+            ("t (s)", "|internal force| (N)"),
             &mode_series(rows, |x| x.internal.norm()),
             false,
-            SeriesLabelPosition::UpperRight,
-        )
+            None,
+            &marks,
+        )?;
+        mode_legend(&legend, rows, carry.is_some())
     })?;
     let icsv = cfg.out.join("internal_force.csv");
     write_csv(

@@ -35,7 +35,7 @@ use crate::files::io_err;
 pub use fig3::{Workspace, WorkspaceSlice, workspace, workspace_slices, wrist_of};
 pub use fig5::{ElbowCase, FIG5_WRISTS, lowest_elbow_cases};
 pub use fig8::joint4_sweep;
-pub use fig11::{TransferRow, mode_runs, transfer_rows};
+pub use fig11::{TransferRow, carry_span, mode_runs, transfer_rows};
 
 /// What `melarm figures` does.
 #[derive(Debug, Clone, PartialEq)]

@@ -27,6 +27,9 @@ pub fn urdf(cfg: &TransferConfig, opts: &ExportOptions) -> Result<String, SimErr
     x.open("material", &[("name", "pad".into())]);
     x.empty("color", &[("rgba", "0.2 0.2 0.2 1".into())]);
     x.close();
+    x.open("material", &[("name", "joint".into())]);
+    x.empty("color", &[("rgba", "0.35 0.4 0.55 1".into())]);
+    x.close();
     x.empty("link", &[("name", "torso".into())]);
     for a in &spec.arms {
         urdf_arm(&mut x, a, &spec.cfg);
@@ -136,6 +139,27 @@ fn urdf_segment(x: &mut Xml, a: &ArmSpec, k: usize) {
         &cylinder,
         Some("link"),
     );
+    // URDF has no capsule: the simulator's capsule is drawn as the
+    // cylinder and a sphere on each end (visual only: the collision shape
+    // stays the one cylinder, so the spheres of two links meeting at a
+    // joint never report a collision), and the joint at the segment's top
+    // (shoulder, elbow, wrist) as a darker, larger sphere.
+    for end in [top, bottom] {
+        urdf_visual(
+            x,
+            &end,
+            "sphere",
+            &[("radius", num(LINK_RADIUS[k]))],
+            "link",
+        );
+    }
+    urdf_visual(
+        x,
+        &top,
+        "sphere",
+        &[("radius", num(JOINT_SPHERE * LINK_RADIUS[k]))],
+        "joint",
+    );
     if k == 2 {
         let size = Vec3::new(PAD_THICKNESS, 2.0 * PAD_HALF_SIDE, 2.0 * PAD_HALF_SIDE);
         urdf_shape(
@@ -167,6 +191,21 @@ fn urdf_shape(
         }
         x.close();
     }
+}
+
+/// The radius of a joint's sphere, in link radii: large enough to show
+/// past the link.
+const JOINT_SPHERE: f64 = 1.3;
+
+/// A `<visual>` alone (no collision) of one shape at `origin`.
+fn urdf_visual(x: &mut Xml, origin: &Vec3, shape: &str, attrs: &[(&str, String)], material: &str) {
+    x.open("visual", &[]);
+    x.empty("origin", &[("xyz", vec3(origin))]);
+    x.open("geometry", &[]);
+    x.empty(shape, attrs);
+    x.close();
+    x.empty("material", &[("name", material.into())]);
+    x.close();
 }
 
 fn urdf_joint(x: &mut Xml, name: &str, kind: &str, parent: &str, child: &str, at: &Vec3) {
@@ -234,6 +273,40 @@ mod tests {
             // Every link but the root is some joint's child: one tree.
             let roots: Vec<_> = links.difference(&children).collect();
             assert_eq!(roots, [&"torso"], "{opts:?}");
+        }
+    }
+
+    #[test]
+    fn each_segment_is_drawn_as_a_capsule_with_its_joint_and_collides_as_a_cylinder() {
+        for (format, opts, text) in all() {
+            if format != ExportFormat::Urdf {
+                continue;
+            }
+            let doc = roxmltree::Document::parse(&text).unwrap();
+            let shapes = |link: roxmltree::Node<'_, '_>, tag: &str| -> Vec<String> {
+                link.children()
+                    .filter(|c| c.has_tag_name(tag))
+                    .filter_map(|v| v.descendants().find(|g| g.has_tag_name("geometry")))
+                    .filter_map(|g| g.first_element_child())
+                    .map(|s| s.tag_name().name().to_string())
+                    .collect()
+            };
+            let mut segments = 0;
+            for link in doc.descendants().filter(|n| n.has_tag_name("link")) {
+                let visual = shapes(link, "visual");
+                if !visual.iter().any(|s| s == "cylinder") {
+                    continue;
+                }
+                segments += 1;
+                // The cylinder, a sphere on each end and the joint's.
+                let spheres = visual.iter().filter(|s| *s == "sphere").count();
+                assert_eq!(spheres, 3, "{opts:?}: {visual:?}");
+                let collision = shapes(link, "collision");
+                assert!(!collision.iter().any(|s| s == "sphere"), "{opts:?}");
+                assert!(collision.iter().any(|s| s == "cylinder"), "{opts:?}");
+            }
+            // Upper arm, forearm and hand of every arm exported.
+            assert_eq!(segments, 3 * opts.arms.sides().len(), "{opts:?}");
         }
     }
 }

@@ -42,6 +42,7 @@
 mod delay;
 mod stage;
 mod stream;
+pub use stream::check_box_rotation;
 
 use std::time::Instant;
 
@@ -324,7 +325,8 @@ impl Transfer {
         (self.master.centre, self.master.box_rotation)
     }
 
-    /// Whether the master is holding because its last target was refused.
+    /// Whether the last target offered to the master was refused (it then
+    /// keeps to the target it accepted before, and holds once there).
     pub fn master_holding(&self) -> bool {
         self.master.hold
     }

@@ -6,6 +6,43 @@ use melarm_core::{Mat3, Vec3};
 use super::Transfer;
 use crate::error::SimError;
 use crate::master::{Event, MasterMode, TargetStatus, is_rotation};
+
+/// Checks a box rotation given as a target: finite, orthonormal (within
+/// [`melarm_core::ROTATION_TOLERANCE`]) and proper (determinant +1, not a
+/// reflection).
+///
+/// # Errors
+/// [`SimError::InvalidParameter`] named `rotation`: for a non-finite entry
+/// (the value is that entry), a matrix that is not orthonormal (the value is
+/// max |R^T R - I|), or a reflection (the value is the determinant, -1).
+pub fn check_box_rotation(r: &Mat3) -> Result<(), SimError> {
+    if let Some(v) = r.iter().find(|v| !v.is_finite()) {
+        return Err(SimError::InvalidParameter {
+            name: "rotation",
+            value: *v,
+            reason: "must be finite",
+        });
+    }
+    if is_rotation(r) {
+        return Ok(());
+    }
+    let orthonormality = (r.transpose() * r - Mat3::identity()).amax();
+    if orthonormality <= melarm_core::ROTATION_TOLERANCE {
+        // Orthonormal with determinant -1: a mirror image, which no rigid
+        // motion of the box can reach.
+        return Err(SimError::InvalidParameter {
+            name: "rotation",
+            value: r.determinant(),
+            reason: "is a reflection, not a rotation (the value is its determinant; a rotation's \
+                     is +1): flip the sign of one row and one column, or of all three rows",
+        });
+    }
+    Err(SimError::InvalidParameter {
+        name: "rotation",
+        value: orthonormality,
+        reason: "must be a proper rotation matrix (the value is max |R^T R - I|)",
+    })
+}
 use crate::phase::Phase;
 
 impl Transfer {
@@ -31,14 +68,14 @@ impl Transfer {
     /// through its own model with its correction, no branch jump, not
     /// below the table)
     /// and followed only if it passes; a refused target is logged in
-    /// [`Transfer::events`] and the master holds where it is. Before the
+    /// [`Transfer::events`] and changes nothing: the master goes on to the
+    /// target it accepted before (holds, if it has arrived there). Before the
     /// grip closes a target is kept and checked then. Switches to streamed
     /// targets ([`Transfer::use_stream`]).
     ///
     /// # Errors
     /// [`SimError::InvalidParameter`] for a non-finite position or a
-    /// rotation that is not a proper rotation (within
-    /// [`melarm_core::ROTATION_TOLERANCE`]).
+    /// rotation that is not a proper rotation ([`check_box_rotation`]).
     pub fn set_master_target(
         &mut self,
         box_position: Vec3,
@@ -51,14 +88,8 @@ impl Transfer {
                 reason: "must be finite",
             });
         }
-        if let Some(r) = &box_rotation
-            && !is_rotation(r)
-        {
-            return Err(SimError::InvalidParameter {
-                name: "rotation",
-                value: (r.transpose() * r - Mat3::identity()).amax(),
-                reason: "must be a proper rotation matrix (the value is max |R^T R - I|)",
-            });
+        if let Some(r) = &box_rotation {
+            check_box_rotation(r)?;
         }
         self.use_stream();
         let rotation = box_rotation.unwrap_or(self.master.box_rotation);
@@ -87,13 +118,15 @@ impl Transfer {
         }
     }
 
+    /// Refuses a target: logged, and nothing else changes. Keeping the
+    /// accepted target means a refusal never cancels the move under way,
+    /// so the goal the run is measured against stays the last accepted
+    /// target.
     fn refuse(&mut self, target: &Vec3, reason: String) -> TargetStatus {
         self.master.hold = true;
-        if let MasterMode::Stream { target: t, .. } = &mut self.master.mode {
-            *t = None;
-        }
         self.events.push(Event {
             t: self.world.time,
+            after_grip: self.grip_time.map(|g| self.world.time - g),
             kind: "target_refused".to_string(),
             target: [target.x, target.y, target.z],
             reason: reason.clone(),
@@ -114,5 +147,40 @@ impl Transfer {
             }
             Err(reason) => self.refuse(&p, reason),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    fn refusal(r: &Mat3) -> (f64, &'static str) {
+        match check_box_rotation(r) {
+            Err(SimError::InvalidParameter {
+                name: "rotation",
+                value,
+                reason,
+            }) => (value, reason),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_rotation_passes_and_a_reflection_is_named_by_its_determinant() {
+        let r = Rotation3::from_euler_angles(0.3, -0.2, 1.1).into_inner();
+        assert!(check_box_rotation(&r).is_ok());
+        // Mirrored in z: orthonormal, determinant -1.
+        let (value, reason) = refusal(&(r * Mat3::from_diagonal(&Vec3::new(1.0, 1.0, -1.0))));
+        assert!((value + 1.0).abs() < 1e-12, "{value}");
+        assert!(reason.contains("reflection"), "{reason}");
+        // Not orthonormal: the departure, and not called a reflection.
+        let (value, reason) = refusal(&(r * 1.1));
+        assert!((value - 0.21).abs() < 1e-9, "{value}");
+        assert!(!reason.contains("reflection"), "{reason}");
+        let mut nan = r;
+        nan[(1, 2)] = f64::NAN;
+        let (value, reason) = refusal(&nan);
+        assert!(value.is_nan() && reason == "must be finite");
     }
 }
