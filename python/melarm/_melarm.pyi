@@ -2,7 +2,7 @@
 ``python -m mypy.stubtest melarm._melarm``)."""
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, Literal, Protocol, final, overload
 
 import numpy as np
@@ -39,6 +39,7 @@ __all__ = [
     "_arm_from_state",
     "_campaign_append",
     "_campaign_execute",
+    "_campaign_len",
     "_campaign_pending",
     "_campaign_report",
     "_campaign_run",
@@ -311,8 +312,13 @@ def _export(
 def _campaign_spec_file(path: str | os.PathLike[str]) -> str: ...
 def _campaign_spec(spec_json: str) -> str: ...
 def _campaign_run(
-    spec_json: str, out: str | os.PathLike[str], jobs: int = 0, progress: bool = False
+    spec_json: str,
+    out: str | os.PathLike[str],
+    jobs: int = 0,
+    progress: bool = False,
+    on_run: Callable[[int, int], object] | None = None,
 ) -> tuple[int, int, int]: ...
+def _campaign_len(spec_json: str) -> int: ...
 def _campaign_pending(spec_json: str, out: str | os.PathLike[str]) -> list[str]: ...
 def _campaign_execute(runs: list[str]) -> list[str]: ...
 def _campaign_append(spec_json: str, out: str | os.PathLike[str], lines: list[str]) -> None: ...

@@ -24,6 +24,29 @@ arm hanging from its shoulder point at ``(+-0.4, 0, 0)``:
 - gravity ``(0, 0, -g)`` with the model's ``g`` (MJCF; URDF has none, so
   set ``model.gravity`` in Pinocchio, whose default is 9.81).
 
+**Joint order.** melarm's two-arm vectors put the right arm first
+(``right_joint1`` .. ``right_joint7``, then ``left_joint1`` ..
+``left_joint7``), and so do both files and MuJoCo's ``qpos``. Pinocchio
+puts the **left arm first**: its URDF parser takes a link's children by
+joint name, so its ``q``, ``v``, generalized gravity and Jacobian columns
+run ``left_joint1`` .. ``left_joint7``, ``right_joint1`` ..
+``right_joint7`` (``model.names[1:]``). :func:`pinocchio_order` gives the
+permutation, which is its own inverse::
+
+    import numpy as np
+    import pinocchio as pin
+    import melarm.export
+
+    model = pin.buildModelFromXML(melarm.export.urdf())
+    order = melarm.export.pinocchio_order()
+    q = np.concatenate([q_right, q_left])[order]  # melarm -> Pinocchio
+    g = pin.computeGeneralizedGravity(model, model.createData(), q)[order]  # and back
+
+This holds for the models with joint limits (Table 1's and any ``model``
+with limits). An arm without limits is exported with ``continuous``
+joints, which Pinocchio stores as ``(cos, sin)`` in ``q`` (``nq`` 28,
+``nv`` 14): the order then applies to ``v`` and the torques, not to ``q``.
+
 ``scene=True`` adds the table and the box. In MJCF the box is free (10 kg),
 the table, box and links collide as in the simulator, each joint has a
 position actuator with the simulator's stiffness, damping and torque limit
@@ -42,15 +65,21 @@ from __future__ import annotations
 
 from typing import Literal
 
+import numpy as np
+import numpy.typing as npt
+
 from melarm._melarm import Arm, _export
 
-__all__ = ["urdf", "mjcf"]
+__all__ = ["urdf", "mjcf", "pinocchio_order"]
 
 Arms = Literal["right", "left", "both"]
 
 
 def urdf(arm: Arms = "both", *, scene: bool = False, model: Arm | None = None) -> str:
     """The URDF text of ``arm`` (``"right"``, ``"left"`` or ``"both"``).
+
+    The file lists the right arm first; Pinocchio loads the two arms left
+    first (see :func:`pinocchio_order`).
 
     Args:
         arm: which arms.
@@ -81,3 +110,25 @@ def mjcf(arm: Arms = "both", *, scene: bool = False, model: Arm | None = None) -
             scene's approach posture cannot be planned.
     """
     return _export("mjcf", arm, scene=scene, model=model)
+
+
+def pinocchio_order(arm: Arms = "both") -> npt.NDArray[np.intp]:
+    """Where Pinocchio puts melarm's joints in the model it loads from
+    :func:`urdf`: ``x[pinocchio_order()]`` turns a melarm vector of both
+    arms (right 1..7, then left 1..7, as ``np.concatenate([q_right,
+    q_left])``) into Pinocchio's order (left 1..7, then right 1..7), and
+    back, since the permutation is its own inverse (for Pinocchio's ``q``
+    of limited joints, ``v``, torques and, on the last axis, Jacobian
+    columns). One arm alone is in the same order in both.
+
+    Args:
+        arm: which arms the URDF holds.
+
+    Raises:
+        ValueError: an unknown ``arm``.
+    """
+    if arm == "both":
+        return np.r_[7:14, 0:7].astype(np.intp)
+    if arm in ("right", "left"):
+        return np.arange(7, dtype=np.intp)
+    raise ValueError(f'arm must be "right", "left" or "both", got {arm!r}')

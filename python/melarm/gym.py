@@ -33,7 +33,16 @@ registers the environment as ``"melarm/TeleopTransfer-v0"``::
 - **Step**: one master tick, ``rates.sensing / rates.master`` sensing ticks
   of the transfer (6 at the default 120 Hz and 20 Hz, 0.05 s).
 - **Observation**: the sensors only, a ``Dict`` of float64 ``Box`` spaces:
-  ``"t"`` () s; ``"q_right"``, ``"q_left"`` (7,) joint encoders, rad;
+  ``"t"`` () s; ``"q_right"``, ``"q_left"`` (7,) joint encoders, rad,
+  bounded by the simulated arm's joint limits (``melarm.Arm(side).limits``,
+  Table 1's) widened by the safety monitor's margin
+  (``config["safety"]["joint_limit_margin"]``, 0.02 rad): an encoder reads
+  the joint plus its offset, so a joint held at its limit can read a little
+  past it, and a reading past the margin stops the run. With the default
+  sensor latency the observation is the snapshot the controllers see, one
+  tick older than the one the monitor stopped on, so every observation
+  lies inside; with ``sensor_latency=0`` the last observation of an episode
+  that ended on ``"joint_limit"`` is the reading that passed the margin;
   ``"tau_right"``, ``"tau_left"`` (7,) joint torque sensors, N m (with the
   configured noise, bias and gain error); ``"tactile"`` (2,) pad forces,
   N; ``"gripped"`` (2,) 1.0 where a vise is closed; ``"slip"`` (2,) m and
@@ -147,12 +156,19 @@ class TeleopTransferEnv(gymnasium.Env):  # type: ignore[type-arg]
         self.max_increment = float(max_increment)
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         inf = math.inf
+        q_low, q_high = {}, {}
+        margin = float(config["safety"]["joint_limit_margin"])
+        for side in ("right", "left"):
+            # The simulator's arms are melarm.Arm's Table 1 models.
+            limits = melarm.Arm(side).limits
+            assert limits is not None
+            q_low[side], q_high[side] = limits[:, 0] - margin, limits[:, 1] + margin
         self.action_space = _box(-1.0, 1.0, (3,))
         self.observation_space = spaces.Dict(
             {
                 "t": _box(0.0, inf, ()),
-                "q_right": _box(-inf, inf, (7,)),
-                "q_left": _box(-inf, inf, (7,)),
+                "q_right": spaces.Box(q_low["right"], q_high["right"], dtype=np.float64),
+                "q_left": spaces.Box(q_low["left"], q_high["left"], dtype=np.float64),
                 "tau_right": _box(-inf, inf, (7,)),
                 "tau_left": _box(-inf, inf, (7,)),
                 "tactile": _box(0.0, inf, (2,)),

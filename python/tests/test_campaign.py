@@ -227,3 +227,126 @@ def test_dataframe_and_plot(local: tuple[Path, dict[str, np.ndarray]]) -> None:
     assert len(lines_) == 2  # one per law
     with pytest.raises(ValueError, match="column"):
         plot.campaign(t, "no_such")
+
+
+# --- Progress and the Ray a call leaves running ----------------------------
+
+#: 4 short runs.
+SMALL: dict[str, Any] = {"grid": {"slave": ["secant", "open-loop"]}, "seeds": 2}
+
+
+class Calls:
+    """A progress callback that records its calls (and can stop the
+    campaign by raising once ``stop_at`` runs are done)."""
+
+    def __init__(self, stop_at: int | None = None) -> None:
+        self.calls: list[tuple[int, int]] = []
+        self.stop_at = stop_at
+
+    def __call__(self, done: int, total: int) -> None:
+        self.calls.append((done, total))
+        if done == self.stop_at:
+            raise RuntimeError("enough")
+
+
+class Terminal:
+    """A stand-in for a terminal's stderr: records what is written."""
+
+    def __init__(self) -> None:
+        self.text = ""
+
+    def write(self, s: str) -> int:
+        self.text += s
+        return len(s)
+
+    def flush(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return True
+
+
+def test_the_progress_callback_is_called_once_per_run_and_counts_a_resumed_campaign(tmp_path: Path) -> None:
+    every = Calls()
+    melarm.campaign.run(SMALL, tmp_path / "all", jobs=2, progress=every)
+    assert every.calls == [(1, 4), (2, 4), (3, 4), (4, 4)]
+    # A callback that raises stops the campaign as Ctrl-C does: what was
+    # written stays, and a rerun counts on from it.
+    out = tmp_path / "stopped"
+    first = Calls(stop_at=1)
+    with pytest.raises(RuntimeError, match="enough"):
+        melarm.campaign.run(SMALL, out, jobs=1, progress=first)
+    assert first.calls == [(1, 4)]
+    written = (out / "runs.jsonl").read_text().count("\n")
+    assert 1 <= written < 4
+    rest = Calls()
+    melarm.campaign.run(SMALL, out, jobs=2, progress=rest)
+    assert rest.calls == [(k, 4) for k in range(written + 1, 5)]
+    assert lines(out) == lines(tmp_path / "all")
+    with pytest.raises(TypeError, match="progress"):
+        melarm.campaign.run(SMALL, out, progress="yes")  # type: ignore[arg-type]
+
+
+def test_progress_bar_is_for_a_terminal_only(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    # Captured stderr is no terminal: no bar, on either backend's rule.
+    melarm.campaign.run(SMALL, tmp_path, jobs=2, progress=True)
+    assert capfd.readouterr().err == ""
+
+
+def ray_job(ray: Any) -> Any:
+    """The running Ray session: its job and its node (drawn at start)."""
+    ctx = ray.get_runtime_context()
+    return ctx.get_job_id(), ctx.get_node_id()
+
+
+def test_a_ray_the_caller_started_is_reused_and_left_running(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    ray = pytest.importorskip("ray")
+    if ray.is_initialized():
+        ray.shutdown()
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        job = ray_job(ray)
+        calls = Calls()
+        melarm.campaign.run(SMALL, tmp_path / "a", backend="ray", batch_size=1, progress=calls)
+        assert ray.is_initialized() and ray_job(ray) == job
+        assert calls.calls == [(1, 4), (2, 4), (3, 4), (4, 4)]
+        # The bar, on a terminal: one drawing per run after the first.
+        term = Terminal()
+        monkeypatch.setattr(sys, "stderr", term)
+        melarm.campaign.run(SMALL, tmp_path / "b", backend="ray", batch_size=3, ray_address="auto", progress=True)
+        monkeypatch.undo()
+        assert ray.is_initialized() and ray_job(ray) == job
+        for k in range(5):
+            assert term.text.count(f" {k}/4 runs, ") == 1, term.text
+        assert term.text.endswith("\r\x1b[2K")  # cleared at the end
+        assert lines(tmp_path / "a") == lines(tmp_path / "b")
+    finally:
+        ray.shutdown()
+
+
+def test_a_ray_melarm_started_stays_up_for_the_next_call(tmp_path: Path) -> None:
+    ray = pytest.importorskip("ray")
+    if ray.is_initialized():
+        ray.shutdown()
+    try:
+        melarm.campaign.run(SMALL, tmp_path / "a", backend="ray")
+        assert ray.is_initialized()
+        job = ray_job(ray)
+        calls = Calls()
+        melarm.campaign.run(SMALL, tmp_path / "b", backend="ray", progress=calls)
+        assert ray.is_initialized() and ray_job(ray) == job
+        assert calls.calls == [(1, 4), (2, 4), (3, 4), (4, 4)]
+        # Another cluster than the one it started on is refused, not
+        # silently replaced by the running one.
+        with pytest.raises(ValueError, match="ray.shutdown"):
+            melarm.campaign.run(SMALL, tmp_path / "c", backend="ray", ray_address="ray://elsewhere:10001")
+        assert ray.is_initialized() and ray_job(ray) == job
+        assert not (tmp_path / "c").exists()
+        # Ray shut down by the caller: the next call starts one again.
+        ray.shutdown()
+        melarm.campaign.run(SMALL, tmp_path / "c", backend="ray")
+        assert ray.is_initialized()
+    finally:
+        ray.shutdown()

@@ -317,6 +317,50 @@ def test_left_arm_in_pinocchio_is_the_mirrored_right() -> None:
         assert np.abs(data.oMf[l_].rotation - m @ data.oMf[r].rotation @ m).max() < TOL
 
 
+def test_pinocchio_puts_the_left_arm_first() -> None:
+    # The order export.py's docstring and pinocchio_order promise: the file
+    # lists the right arm first, Pinocchio loads the left arm first.
+    melarm_names = [f"{s}_joint{i}" for s in SIDES for i in range(1, 8)]
+    left_first = melarm_names[7:] + melarm_names[:7]
+    for scene in (False, True):
+        text = melarm.export.urdf(scene=scene)
+        assert text.index("right_joint1") < text.index("left_joint1")
+        model = pin_model(text)
+        assert list(model.names)[1:] == left_first
+        assert [model.joints[model.getJointId(n)].idx_q for n in left_first] == list(range(14))
+        assert [model.joints[model.getJointId(n)].idx_v for n in left_first] == list(range(14))
+    order = melarm.export.pinocchio_order()
+    assert [melarm_names[k] for k in order] == left_first
+    np.testing.assert_array_equal(order[order], np.arange(14))  # its own inverse
+    for s in SIDES:
+        model = pin_model(melarm.export.urdf(s))
+        assert list(model.names)[1:] == [f"{s}_joint{i}" for i in range(1, 8)]
+        np.testing.assert_array_equal(melarm.export.pinocchio_order(s), np.arange(7))
+    with pytest.raises(ValueError, match="arm must be"):
+        melarm.export.pinocchio_order("middle")  # type: ignore[arg-type]
+
+
+def test_pinocchio_order_maps_melarm_vectors_both_ways() -> None:
+    # The docstring's example: right-then-left angles indexed by the order
+    # are Pinocchio's q; Pinocchio's gravity indexed by it is melarm's.
+    model = pin_model(melarm.export.urdf())
+    data = model.createData()
+    order = melarm.export.pinocchio_order()
+    arms = {s: melarm.Arm(s) for s in SIDES}
+    qs = {s: postures(arms[s], 50, seed=10 + k) for k, s in enumerate(SIDES)}
+    frames = {s: model.getFrameId(f"{s}_hand") for s in SIDES}
+    for n in range(50):
+        q = np.concatenate([qs["right"][n], qs["left"][n]])[order]
+        np.testing.assert_array_equal(q, pin_q(model, {s: qs[s][n] for s in SIDES}))
+        pin.framesForwardKinematics(model, data, q)
+        for s in SIDES:
+            want = arms[s].fk(qs[s][n]).hand + SHOULDER[s]
+            assert np.abs(data.oMf[frames[s]].translation - want).max() < TOL
+        g = pin.computeGeneralizedGravity(model, data, q)[order]
+        tau = np.concatenate([arms[s].gravity_torques(qs[s][n]) for s in SIDES])
+        assert np.abs(g + tau).max() < TOL
+
+
 # --- Command line and errors ----------------------------------------------
 
 

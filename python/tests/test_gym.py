@@ -20,8 +20,8 @@ import melarm
 import melarm.gym
 from melarm.gym import ENV_ID, OBSERVATION_KEYS, TeleopTransferEnv
 
-#: check_env's warnings that this environment earns by design: sensor
-#: readings have no finite bounds, and an environment made without
+#: check_env's warnings that this environment earns by design: most sensor
+#: readings (torques, pad forces, time) have no finite bound, and an environment made without
 #: ``gymnasium.make`` has no spec to try render modes with.
 EXPECTED_WARNINGS = ("infinity", "not having a spec")
 
@@ -72,6 +72,50 @@ def test_spaces_and_step_scale_come_from_the_config() -> None:
     assert set(space.spaces) == set(OBSERVATION_KEYS)
     assert set(OBSERVATION_KEYS) == set(melarm.Transfer().observation)
     assert all(s.dtype == np.float64 for s in space.spaces.values())
+
+
+def test_joint_readings_are_bounded_by_the_arms_limits() -> None:
+    env = TeleopTransferEnv()
+    margin = melarm.Transfer().config["safety"]["joint_limit_margin"]
+    assert margin == 0.02
+    space = env.observation_space
+    assert isinstance(space, gymnasium.spaces.Dict)
+    for side in ("right", "left"):
+        lim = melarm.Arm(side).limits
+        assert lim is not None
+        box = space[f"q_{side}"]
+        assert isinstance(box, gymnasium.spaces.Box) and box.shape == (7,)
+        # Table 1's ranges, widened by the band the safety monitor lets a
+        # reading pass before it stops the run.
+        np.testing.assert_array_equal(box.low, lim[:, 0] - margin)
+        np.testing.assert_array_equal(box.high, lim[:, 1] + margin)
+        assert box.is_bounded("both")
+    # The torque readings have no certain bound (noise, bias, drift).
+    assert not space["tau_right"].is_bounded("both")
+
+
+def test_a_joint_held_at_its_limit_reads_past_it_and_stays_in_the_space() -> None:
+    # Without the planning margin the master drives joint 3 of the right arm
+    # onto its limit, where the servo holds it; its encoder (the angle plus
+    # its offset) reads past Table 1's range, inside the margin. A space of
+    # the bare ranges would not hold this observation.
+    lim = melarm.Arm().limits
+    assert lim is not None
+    env = TeleopTransferEnv(max_increment=0.01, plan_margin=0.0, max_episode_steps=60)
+    rng = np.random.default_rng(2)
+    obs, _ = env.reset(seed=2)
+    assert obs in env.observation_space
+    past = 0.0
+    for k in range(60):
+        if k % 20 == 0:
+            action = rng.uniform(-1, 1, 3)
+        obs, _, terminated, truncated, _ = env.step(action)
+        assert obs in env.observation_space
+        past = max(past, float(obs["q_right"][2] - lim[2, 1]))
+        if terminated or truncated:
+            break
+    assert truncated and not terminated
+    assert 0.0 < past < 0.02
 
 
 def test_reset_reaches_the_grip_and_actions_move_the_target() -> None:

@@ -3,7 +3,7 @@
 //! that the local and the Ray backends give the same lines bit for bit.
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
 use melarm_cli::ToolError;
@@ -35,24 +35,59 @@ pub(crate) fn _campaign_spec(py: Python<'_>, spec_json: &str) -> PyResult<String
 
 /// Runs every pending run of the spec into ``out`` on ``jobs`` threads
 /// (0: every core), the GIL released; writes the report. Returns
-/// ``(total, skipped, ran)``. Ctrl-C (any signal handler's exception)
-/// starts no new run, lets the runs under way finish and be written, and
-/// then raises.
+/// ``(total, skipped, ran)``. ``on_run(done, total)`` is called on the
+/// calling thread once for each run written, ``done`` counting the runs
+/// finished before this call too. Ctrl-C (any signal handler's exception)
+/// or an exception raised by ``on_run`` starts no new run, lets the runs
+/// under way finish and be written, and then raises.
 #[pyfunction]
-#[pyo3(signature = (spec_json, out, jobs = 0, progress = false))]
+#[pyo3(signature = (spec_json, out, jobs = 0, progress = false, on_run = None))]
 pub(crate) fn _campaign_run(
     py: Python<'_>,
     spec_json: &str,
     out: PathBuf,
     jobs: usize,
     progress: bool,
+    on_run: Option<Bound<'_, PyAny>>,
 ) -> PyResult<(usize, usize, usize)> {
     let s = spec(py, spec_json)?;
+    // The runs already done, for the count handed to `on_run` (the runner
+    // works them out again, from the same file, when it starts).
+    let total = s.len();
+    let skipped = match &on_run {
+        Some(_) => {
+            let dir = CampaignDir::open(&out, &s).map_err(|e| err(py, e))?;
+            total - dir.pending(&s).map_err(|e| err(py, e))?.len()
+        }
+        None => 0,
+    };
     let stop = AtomicBool::new(false);
+    let written = AtomicUsize::new(0);
+    let mut reported = 0;
     let mut interrupted = None;
+    // Tells `on_run` of the runs written since it was last called; its
+    // first exception stops the campaign as Ctrl-C does.
+    let mut report = |interrupted: &mut Option<PyErr>| {
+        let Some(cb) = &on_run else { return };
+        let now = written.load(Ordering::Acquire);
+        while interrupted.is_none() && reported < now {
+            reported += 1;
+            if let Err(e) = cb.call1((skipped + reported, total)) {
+                stop.store(true, Ordering::Relaxed);
+                *interrupted = Some(e);
+            }
+        }
+    };
     let result = std::thread::scope(|scope| {
-        let worker =
-            scope.spawn(|| run_campaign_until(&s, &out, CampaignOptions { jobs, progress }, &stop));
+        let worker = scope.spawn(|| {
+            run_campaign_until(
+                &s,
+                &out,
+                CampaignOptions { jobs, progress },
+                &stop,
+                &written,
+            )
+        });
         // The calling thread waits with the GIL released and looks at
         // Python's signals between naps.
         while !worker.is_finished() {
@@ -63,17 +98,25 @@ pub(crate) fn _campaign_run(
                 stop.store(true, Ordering::Relaxed);
                 interrupted = Some(e);
             }
+            report(&mut interrupted);
         }
         worker
             .join()
             .unwrap_or_else(|p| std::panic::resume_unwind(p))
     });
+    report(&mut interrupted);
     if let Some(e) = interrupted {
         return Err(e);
     }
     result
         .map(|o| (o.total, o.skipped, o.ran))
         .map_err(|e| err(py, e))
+}
+
+/// The number of runs of the spec (JSON text).
+#[pyfunction]
+pub(crate) fn _campaign_len(py: Python<'_>, spec_json: &str) -> PyResult<usize> {
+    spec(py, spec_json).map(|s| s.len())
 }
 
 /// Opens ``out`` for the spec and returns its pending runs, each as JSON.

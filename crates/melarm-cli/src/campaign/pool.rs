@@ -41,11 +41,19 @@ pub fn run_campaign(
     out: &Path,
     opts: CampaignOptions,
 ) -> Result<CampaignOutcome, ToolError> {
-    run_campaign_until(spec, out, opts, &AtomicBool::new(false))
+    run_campaign_until(
+        spec,
+        out,
+        opts,
+        &AtomicBool::new(false),
+        &AtomicUsize::new(0),
+    )
 }
 
 /// [`run_campaign`] that starts no new run once `stop` is set (the runs
-/// under way finish and are written); the report covers what is done.
+/// under way finish and are written) and adds one to `written_runs` after each
+/// run's line is appended, so that another thread can report the progress;
+/// the report covers what is done.
 ///
 /// # Errors
 /// As [`run_campaign`].
@@ -54,6 +62,7 @@ pub fn run_campaign_until(
     out: &Path,
     opts: CampaignOptions,
     stop: &AtomicBool,
+    written_runs: &AtomicUsize,
 ) -> Result<CampaignOutcome, ToolError> {
     let dir = CampaignDir::open(out, spec)?;
     let pending = dir.pending(spec)?;
@@ -79,6 +88,9 @@ pub fn run_campaign_until(
     for_each_parallel(&pending, jobs, stop, Run::execute, |r| {
         if written.is_ok() {
             written = dir.append(&[r.to_line()]);
+            if written.is_ok() {
+                written_runs.fetch_add(1, Ordering::Release);
+            }
         }
         ran += 1;
         if let Some(b) = &bar {
