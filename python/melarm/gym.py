@@ -28,8 +28,9 @@ registers the environment as ``"melarm/TeleopTransfer-v0"``::
   0.04 m/s and 20 Hz), so a target moved along one axis is followed
   exactly. The environment keeps the target: new target = previous target
   + increment. A target the arms cannot reach along a straight move is
-  refused (``info["target_status"] == "refused"``): the master holds where
-  it is and the target restarts from its commanded position.
+  refused (``info["target_status"] == "refused"``) and changes nothing: the
+  master goes on to the last accepted target, which stays the environment's
+  target.
 - **Step**: one master tick, ``rates.sensing / rates.master`` sensing ticks
   of the transfer (6 at the default 120 Hz and 20 Hz, 0.05 s).
 - **Observation**: the sensors only, a ``Dict`` of float64 ``Box`` spaces:
@@ -240,7 +241,10 @@ class TeleopTransferEnv(gymnasium.Env):  # type: ignore[type-arg]
             raise ValueError(f"action must be finite, got {a}")
         target = self._target + self.max_increment * np.clip(a, -1.0, 1.0)
         status = t.set_master_target(target)
-        self._target = np.array(t.master_command[0]) if status == "refused" else target
+        # A refused target changes nothing: the master keeps to the last
+        # accepted one, and so does the environment's target.
+        if status != "refused":
+            self._target = target
         running = t.step(self.ticks_per_step)
         self._steps += 1
         terminated = not running

@@ -149,7 +149,7 @@ def test_reset_reaches_the_grip_and_actions_move_the_target() -> None:
     assert truncated and env._steps == 30
 
 
-def test_a_refused_target_restarts_from_the_commanded_position() -> None:
+def test_a_refused_target_leaves_the_last_accepted_one() -> None:
     env = TeleopTransferEnv(max_increment=1.0)  # 1 m per step: out of reach
     _, info = env.reset(seed=1)
     start = info["target"]
