@@ -95,26 +95,33 @@ def test_joint_readings_are_bounded_by_the_arms_limits() -> None:
 
 
 def test_a_joint_held_at_its_limit_reads_past_it_and_stays_in_the_space() -> None:
-    # Without the planning margin the master drives joint 3 of the right arm
-    # onto its limit, where the servo holds it; its encoder (the angle plus
-    # its offset) reads past Table 1's range, inside the margin. A space of
-    # the bare ranges would not hold this observation.
+    # Without the planning margin, random moves drive a joint of the right
+    # arm onto its limit, where the servo holds it; its encoder (the angle
+    # plus its fixed offset, quantised) can read past Table 1's range,
+    # inside the safety margin. A space of the bare ranges would not hold
+    # such an observation. Whether the offset points outward depends on the
+    # seed: the episodes run until one does (every observation of every
+    # episode inside the space).
     lim = melarm.Arm().limits
     assert lim is not None
-    env = TeleopTransferEnv(max_increment=0.01, plan_margin=0.0, max_episode_steps=60)
-    rng = np.random.default_rng(2)
-    obs, _ = env.reset(seed=2)
-    assert obs in env.observation_space
-    past = 0.0
-    for k in range(60):
-        if k % 20 == 0:
-            action = rng.uniform(-1, 1, 3)
-        obs, _, terminated, truncated, _ = env.step(action)
+    past = -1.0
+    for seed in range(40):
+        env = TeleopTransferEnv(max_increment=0.01, plan_margin=0.0, max_episode_steps=60)
+        rng = np.random.default_rng(seed)
+        obs, _ = env.reset(seed=seed)
         assert obs in env.observation_space
-        past = max(past, float(obs["q_right"][2] - lim[2, 1]))
-        if terminated or truncated:
+        for k in range(60):
+            if k % 20 == 0:
+                action = rng.uniform(-1, 1, 3)
+            obs, _, terminated, truncated, _ = env.step(action)
+            assert obs in env.observation_space
+            q = obs["q_right"]
+            past = max(past, float(np.max(q - lim[:, 1])), float(np.max(lim[:, 0] - q)))
+            if terminated or truncated:
+                break
+        assert truncated and not terminated
+        if past > 0.0:
             break
-    assert truncated and not terminated
     assert 0.0 < past < 0.02
 
 

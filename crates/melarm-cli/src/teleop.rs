@@ -15,7 +15,7 @@
 //! search); the summary's events also keep the simulated time since the
 //! start, as `t`.
 //!
-//! **Three ways to feed it** ([`Feed`]):
+//! **Three ways to feed it**:
 //! - a file: every line is read and checked before the run starts, so a
 //!   bad line anywhere is refused before anything is simulated;
 //! - standard input, as fast as the simulation goes: the simulation waits

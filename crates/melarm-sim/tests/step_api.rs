@@ -145,7 +145,8 @@ fn teleop_tracks_an_l_shaped_stream_and_holds_on_an_unreachable_target() {
         assert!(err < 0.005, "leg {k}: box {err} m from its target");
         assert!(!t.master_holding());
         if k == 1 {
-            // Far out of reach: refused, held and logged; the run goes on.
+            // Far out of reach: refused and logged; the master, arrived,
+            // holds; the run goes on.
             let before = t.master_command().0;
             let far = Vec3::new(0.0, 1.5, -1.2);
             let r = t.set_master_target(far, None).unwrap();
@@ -186,6 +187,44 @@ fn teleop_tracks_an_l_shaped_stream_and_holds_on_an_unreachable_target() {
     assert_eq!(s.goal, <[f64; 3]>::from(down));
     assert!(s.box_goal_error_m < 0.005, "{}", s.box_goal_error_m);
     assert_eq!(s.events.len(), 2);
+}
+
+#[test]
+fn a_refused_target_keeps_the_move_under_way() {
+    let mut t = Transfer::new(&noisy()).unwrap();
+    t.use_stream();
+    to_transfer_phase(&mut t);
+    let start = t.master_command().0;
+    let up = start + Vec3::new(0.0, 0.0, 0.05);
+    assert_eq!(
+        t.set_master_target(up, None).unwrap(),
+        TargetStatus::Accepted
+    );
+    // A quarter of the way up, a target out of reach: refused.
+    while (t.master_command().0 - start).norm() < 0.0125 {
+        assert_eq!(t.step().unwrap(), Status::Running);
+    }
+    let r = t
+        .set_master_target(Vec3::new(0.0, 1.5, -1.2), None)
+        .unwrap();
+    assert!(matches!(r, TargetStatus::Refused { .. }), "{r:?}");
+    assert!(t.master_holding());
+    let event = &t.events()[0];
+    let after = event.after_grip.unwrap();
+    assert!((t.grip_time().unwrap() + after - event.t).abs() < 1e-12);
+    // The move goes on to the accepted target, which stays the goal.
+    hold_at(&mut t, &up, 0.0);
+    assert_eq!(t.goal(), <[f64; 3]>::from(up));
+    assert_eq!(
+        t.set_master_target(start, None).unwrap(),
+        TargetStatus::Accepted
+    );
+    assert!(!t.master_holding());
+    t.place();
+    while t.step().unwrap() == Status::Running {}
+    let s = t.summary();
+    assert!(s.success, "{s:#?}");
+    assert_eq!(s.goal, <[f64; 3]>::from(start));
 }
 
 #[test]
