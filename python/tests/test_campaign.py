@@ -75,7 +75,7 @@ def test_the_table_has_every_run_in_order(local: tuple[Path, dict[str, np.ndarra
     for f in ("spec.json", "runs.jsonl", "report.csv", "campaign.svg"):
         assert (out / f).exists(), f
     report = (out / "report.csv").read_text().splitlines()
-    assert report[0].startswith("parameter,value,slave,runs,successes,success_rate")
+    assert report[0].startswith("parameter,value,slave,runs,refused,successes,success_rate")
     # Per law: 2 calibration errors and the box masses in their bins.
     assert len(report) > 1 + 2 * 2
 

@@ -51,8 +51,15 @@ pub(crate) fn _campaign_run(
     let stop = AtomicBool::new(false);
     let mut interrupted = None;
     let result = std::thread::scope(|scope| {
-        let worker =
-            scope.spawn(|| run_campaign_until(&s, &out, CampaignOptions { jobs, progress }, &stop));
+        let worker = scope.spawn(|| {
+            // Refused runs warned about on stderr, as `melarm campaign` does.
+            let opts = CampaignOptions {
+                jobs,
+                progress,
+                warn: true,
+            };
+            run_campaign_until(&s, &out, opts, &stop)
+        });
         // The calling thread waits with the GIL released and looks at
         // Python's signals between naps.
         while !worker.is_finished() {

@@ -80,12 +80,18 @@ impl CampaignDir {
     /// [`ToolError::Read`]; [`ToolError::CampaignSpec`] (key `runs.jsonl`) for
     /// a line that is not a result.
     pub fn results(&self) -> Result<Vec<RunResult>, ToolError> {
-        let path = self.runs_path();
-        let Ok(f) = File::open(&path) else {
-            return Ok(Vec::new());
-        };
         let mut out = Vec::new();
-        for (n, line) in BufReader::new(f).lines().enumerate() {
+        self.for_each_result(|r| out.push(r))?;
+        Ok(out)
+    }
+
+    /// Hands each result of `runs.jsonl` to `f`, one line at a time.
+    fn for_each_result(&self, mut f: impl FnMut(RunResult)) -> Result<(), ToolError> {
+        let path = self.runs_path();
+        let Ok(file) = File::open(&path) else {
+            return Ok(());
+        };
+        for (n, line) in BufReader::new(file).lines().enumerate() {
             let line = line.map_err(read_err(&path))?;
             let r = serde_json::from_str(&line).map_err(|e| {
                 spec_err(
@@ -93,23 +99,54 @@ impl CampaignDir {
                     format!("line {} is not a run result: {e}", n + 1),
                 )
             })?;
-            out.push(r);
+            f(r);
+        }
+        Ok(())
+    }
+
+    /// The ids of the runs in `runs.jsonl` (each line read for its id
+    /// alone, so that a large campaign resumes without holding its
+    /// results).
+    fn done_ids(&self) -> Result<HashSet<String>, ToolError> {
+        #[derive(serde::Deserialize)]
+        struct Id {
+            id: String,
+        }
+        let path = self.runs_path();
+        let Ok(f) = File::open(&path) else {
+            return Ok(HashSet::new());
+        };
+        let mut out = HashSet::new();
+        for (n, line) in BufReader::new(f).lines().enumerate() {
+            let line = line.map_err(read_err(&path))?;
+            let r: Id = serde_json::from_str(&line).map_err(|e| {
+                spec_err(
+                    "runs.jsonl",
+                    format!("line {} is not a run result: {e}", n + 1),
+                )
+            })?;
+            out.insert(r.id);
         }
         Ok(out)
     }
 
-    /// The runs of `spec` not yet in `runs.jsonl`, in index order.
+    /// The indices of the runs of `spec` not yet in `runs.jsonl`, in
+    /// order; the runs are built one at a time for their ids, none kept.
     ///
     /// # Errors
-    /// As [`CampaignDir::results`] and [`CampaignSpec::runs`];
-    /// [`ToolError::CampaignSpec`] (key `runs.jsonl`) when the file holds a
-    /// run that is not one of the spec's (a campaign written by a melarm
-    /// whose run ids differ), so that nothing is run twice or counted twice.
-    pub fn pending(&self, spec: &CampaignSpec) -> Result<Vec<Run>, ToolError> {
-        let done: HashSet<String> = self.results()?.into_iter().map(|r| r.id).collect();
-        let runs = spec.runs()?;
-        let known: HashSet<&str> = runs.iter().map(|r| r.id.as_str()).collect();
-        if let Some(stray) = done.iter().find(|id| !known.contains(id.as_str())) {
+    /// As [`CampaignDir::results`]; [`ToolError::CampaignSpec`] (key
+    /// `runs.jsonl`) when the file holds a run that is not one of the
+    /// spec's (a campaign written by a melarm whose run ids differ), so
+    /// that nothing is run twice or counted twice.
+    pub fn pending_indices(&self, spec: &CampaignSpec) -> Result<Vec<usize>, ToolError> {
+        let mut done = self.done_ids()?;
+        let mut pending = Vec::new();
+        for i in 0..spec.len() {
+            if !done.remove(&spec.build(i)?.id) {
+                pending.push(i);
+            }
+        }
+        if let Some(stray) = done.iter().next() {
             return Err(spec_err(
                 "runs.jsonl",
                 format!(
@@ -119,7 +156,19 @@ impl CampaignDir {
                 ),
             ));
         }
-        Ok(runs.into_iter().filter(|r| !done.contains(&r.id)).collect())
+        Ok(pending)
+    }
+
+    /// The runs of `spec` not yet in `runs.jsonl`, in index order (all in
+    /// memory: [`CampaignDir::pending_indices`] is what a campaign uses).
+    ///
+    /// # Errors
+    /// As [`CampaignDir::pending_indices`].
+    pub fn pending(&self, spec: &CampaignSpec) -> Result<Vec<Run>, ToolError> {
+        self.pending_indices(spec)?
+            .into_iter()
+            .map(|i| spec.build(i))
+            .collect()
     }
 
     /// Appends result lines and flushes them to the file.
@@ -142,12 +191,71 @@ impl CampaignDir {
         f.flush().map_err(io_err(&path))
     }
 
-    /// Writes `report.csv` and `campaign.svg` from `runs.jsonl`.
+    /// Writes `refused.csv`: a line per run refused before it started
+    /// (index, seed, id, why, the command that replays it), in index order.
+    /// Returns how many.
+    ///
+    /// # Errors
+    /// [`ToolError::Io`], and as [`CampaignDir::results`].
+    pub fn write_refused(&self) -> Result<usize, ToolError> {
+        let mut refused = Vec::new();
+        self.for_each_result(|r| {
+            if r.refused {
+                refused.push(r);
+            }
+        })?;
+        self.write_refused_csv(refused)
+    }
+
+    fn write_refused_csv(&self, mut refused: Vec<RunResult>) -> Result<usize, ToolError> {
+        refused.sort_by_key(|r| r.index);
+        let path = self.dir.join("refused.csv");
+        let mut text = String::from("index,seed,id,reason,command\n");
+        for r in &refused {
+            text.push_str(&format!(
+                "{},{},{},{},{}\n",
+                r.index,
+                r.seed,
+                r.id,
+                csv_field(r.error.as_deref().unwrap_or("")),
+                csv_field(&r.command)
+            ));
+        }
+        std::fs::write(&path, text).map_err(io_err(&path))?;
+        Ok(refused.len())
+    }
+
+    /// Writes `report.csv`, `refused.csv` and `campaign.svg` from
+    /// `runs.jsonl`.
     ///
     /// # Errors
     /// [`ToolError::Io`], and as [`CampaignDir::results`].
     pub fn write_report(&self, spec: &CampaignSpec) -> Result<Vec<ReportRow>, ToolError> {
-        let rows = report(spec, &self.results()?);
+        self.write_all(spec).map(|(rows, _)| rows)
+    }
+
+    /// [`CampaignDir::write_report`], and how many runs were refused.
+    pub(super) fn write_all(
+        &self,
+        spec: &CampaignSpec,
+    ) -> Result<(Vec<ReportRow>, usize), ToolError> {
+        // Each result kept with what the report reads alone, so that a
+        // large campaign's report does not hold every summary.
+        let mut results = Vec::new();
+        let mut refused = Vec::new();
+        self.for_each_result(|mut r| {
+            if r.refused {
+                refused.push(r.clone());
+            } else {
+                r.command = String::new();
+            }
+            if let Some(serde_json::Value::Object(m)) = &mut r.summary {
+                m.retain(|k, _| REPORTED.contains(&k.as_str()));
+            }
+            results.push(r);
+        })?;
+        let rows = report(spec, &results);
+        drop(results);
         let csv = self.dir.join("report.csv");
         let mut text = String::from(ReportRow::HEADER);
         text.push('\n');
@@ -156,8 +264,21 @@ impl CampaignDir {
             text.push('\n');
         }
         std::fs::write(&csv, text).map_err(io_err(&csv))?;
+        let n = self.write_refused_csv(refused)?;
         super::plot::write_svg(&rows, &self.dir.join("campaign.svg"))?;
-        Ok(rows)
+        Ok((rows, n))
+    }
+}
+
+/// The summary fields the report reads.
+const REPORTED: [&str; 3] = ["success", "internal_force_rms_n", "internal_force_peak_n"];
+
+/// A CSV field: quoted when it holds a comma, a quote or a line break.
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
     }
 }
 
@@ -182,6 +303,7 @@ mod tests {
             command: r.command(),
             summary: None,
             error: Some("not run".into()),
+            refused: false,
             wall_time_s: 0.0,
         };
         dir.append(&[fake(&runs[0]).to_line(), fake(&runs[5]).to_line()])
@@ -219,6 +341,7 @@ mod tests {
             command: run.command(),
             summary: None,
             error: Some("not run".into()),
+            refused: false,
             wall_time_s: 0.0,
         };
         dir.append(&[stray.to_line()]).unwrap();

@@ -8,7 +8,7 @@
 //! base   = { sensor_noise = 0.5 }                 # fixed for every run
 //! grid   = { slave = ["secant", "open-loop"], calibration_error = [0.0, 0.005] }
 //! random = { box_mass = { uniform = [5.0, 15.0] } }
-//! seeds  = 3                                      # or a list: [1000, 1001]
+//! seeds  = 3                                      # or { first = 1000, count = 3 }, or a list: [1000, 1001]
 //! ```
 //!
 //! The parameters are the run options ([`melarm_sim::RUN_OPTIONS`], the
@@ -29,10 +29,29 @@
 //! normalised parameters and seed (not of the command's spelling, so a
 //! renamed flag keeps every stored campaign).
 //!
+//! **Size.** A campaign has at most [`MAX_RUNS`] runs (a million: some
+//! 40 core-hours); a larger one is refused from its sizes alone (grid
+//! points x seeds), before a run is built, with how to split it: the same
+//! spec in several directories, each with its own range of seeds
+//! (`seeds = { first = 0, count = 4629 }`, then `{ first = 4629, count =
+//! 4629 }`, ...). A run's id does not depend on how the seeds are given, so
+//! the parts' runs are the whole campaign's. The runs are built one at a
+//! time as they start, never all at once.
+//!
+//! **Refused runs.** Before any run starts, every pending run's goal is
+//! checked as `melarm transfer` checks it (the planning of its whole path,
+//! [`melarm_sim::check_goal`], on the worker threads: the calibration
+//! error's direction depends on the seed, so each run is checked). A
+//! refused run is written to `runs.jsonl` as refused (`"refused": true`,
+//! the reason in `error`), listed in `DIR/refused.csv`, counted in the
+//! report's `refused` column and left out of its success rates and
+//! statistics; [`CampaignOptions::warn`] says so on stderr at the start.
+//!
 //! **Files.** `DIR/spec.json` (the spec, normalised), `DIR/runs.jsonl` (a
 //! line per finished run, appended and flushed as each finishes, in the
-//! order they finish), `DIR/report.csv` and `DIR/campaign.svg` (success
-//! rate and internal force against each swept parameter, per law). Rerun
+//! order they finish), `DIR/report.csv`, `DIR/refused.csv` and
+//! `DIR/campaign.svg` (success rate and internal force against each swept
+//! parameter, per law). Rerun
 //! with the same spec and directory, a campaign skips the runs already in
 //! `runs.jsonl` (a line cut short by a kill is dropped and rerun), so an
 //! interrupted campaign loses nothing that finished.
@@ -56,7 +75,7 @@ pub use dir::CampaignDir;
 pub use pool::{CampaignOptions, CampaignOutcome, run_campaign, run_campaign_until};
 pub use report::{ReportRow, report};
 pub use run::{Run, RunResult};
-pub use spec::{CampaignSpec, UniformDraw};
+pub use spec::{CampaignSpec, MAX_RUNS, Seeds, UniformDraw};
 
 /// One parameter's value (the run options' values).
 pub use melarm_sim::OptionValue as Value;

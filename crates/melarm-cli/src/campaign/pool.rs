@@ -6,7 +6,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 
-use super::{CampaignDir, CampaignSpec, ReportRow, Run};
+use super::{CampaignDir, CampaignSpec, ReportRow};
 use crate::error::ToolError;
 
 /// Options of [`run_campaign`].
@@ -16,6 +16,9 @@ pub struct CampaignOptions {
     pub jobs: usize,
     /// A progress bar with an ETA on stderr (when it is a terminal).
     pub progress: bool,
+    /// A warning on stderr before the runs start when some are refused
+    /// (how many, the first one's reason, and `refused.csv`).
+    pub warn: bool,
 }
 
 /// What a campaign did.
@@ -25,8 +28,12 @@ pub struct CampaignOutcome {
     pub total: usize,
     /// Runs already done before this call.
     pub skipped: usize,
-    /// Runs done by this call (fewer than the pending ones when stopped).
+    /// Runs done by this call, refused ones included (fewer than the
+    /// pending ones when stopped).
     pub ran: usize,
+    /// Runs refused before they started, this call's and earlier ones
+    /// (listed in `refused.csv`, left out of the report's success rates).
+    pub refused: usize,
     /// The report's rows.
     pub report: Vec<ReportRow>,
 }
@@ -56,44 +63,122 @@ pub fn run_campaign_until(
     stop: &AtomicBool,
 ) -> Result<CampaignOutcome, ToolError> {
     let dir = CampaignDir::open(out, spec)?;
-    let pending = dir.pending(spec)?;
+    let pending = dir.pending_indices(spec)?;
     let total = spec.len();
-    let bar = (opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
-        let b = indicatif::ProgressBar::new(total as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "{bar:40} {pos}/{len} runs, {elapsed} elapsed, eta {eta}",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b.set_position((total - pending.len()) as u64);
-        b.reset_eta();
-        b
-    });
     let jobs = match opts.jobs {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         n => n,
     };
+    let bar = |what: &str, len: usize, done: usize| {
+        (opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
+            let b = indicatif::ProgressBar::new(len as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(&format!(
+                    "{{bar:40}} {{pos}}/{{len}} {what}, {{elapsed}} elapsed, eta {{eta}}"
+                ))
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b.set_position(done as u64);
+            b.reset_eta();
+            b
+        })
+    };
     let mut written = Ok(());
-    let mut ran = 0;
-    for_each_parallel(&pending, jobs, stop, Run::execute, |r| {
-        if written.is_ok() {
-            written = dir.append(&[r.to_line()]);
+    // First every pending run's goal checked (the planning of its whole
+    // path, on the worker threads), so that a refused run is known and
+    // written before any run starts.
+    let checking = bar("runs checked", pending.len(), 0);
+    let mut refused = Vec::new();
+    let mut first_refusal = None;
+    for_each_parallel(
+        &pending,
+        jobs,
+        stop,
+        |&i| spec.build(i).map(|r| r.check()),
+        |r| {
+            match r {
+                Ok(Some(r)) => {
+                    if written.is_ok() {
+                        written = dir.append(&[r.to_line()]);
+                    }
+                    if first_refusal.as_ref().is_none_or(|(i, _)| *i > r.index) {
+                        first_refusal = Some((r.index, r.error.clone().unwrap_or_default()));
+                    }
+                    refused.push(r.index);
+                }
+                Ok(None) => {}
+                Err(e) => {
+                    if written.is_ok() {
+                        written = Err(e);
+                    }
+                }
+            }
+            if let Some(b) = &checking {
+                b.inc(1);
+            }
+        },
+    );
+    if let Some(b) = &checking {
+        b.finish_and_clear();
+    }
+    std::mem::replace(&mut written, Ok(()))?;
+    let mut ran = refused.len();
+    if !refused.is_empty() {
+        dir.write_refused()?;
+        if opts.warn {
+            let (i, why) = first_refusal.unwrap_or_default();
+            eprintln!(
+                "melarm: {} of {} runs refused before starting (left out of the success rates; \
+                 the first, run {i}: {why}); see {}",
+                refused.len(),
+                pending.len(),
+                out.join("refused.csv").display()
+            );
         }
-        ran += 1;
-        if let Some(b) = &bar {
-            b.inc(1);
-        }
-    });
-    if let Some(b) = &bar {
+    }
+    refused.sort_unstable();
+    let accepted: Vec<usize> = pending
+        .iter()
+        .copied()
+        .filter(|i| refused.binary_search(i).is_err())
+        .collect();
+    drop(refused);
+    let running = bar("runs", total, total - accepted.len());
+    for_each_parallel(
+        &accepted,
+        jobs,
+        stop,
+        |&i| spec.build(i).map(|r| r.execute()),
+        |r| {
+            match r {
+                Ok(r) => {
+                    if written.is_ok() {
+                        written = dir.append(&[r.to_line()]);
+                    }
+                    ran += 1;
+                }
+                Err(e) => {
+                    if written.is_ok() {
+                        written = Err(e);
+                    }
+                }
+            }
+            if let Some(b) = &running {
+                b.inc(1);
+            }
+        },
+    );
+    if let Some(b) = &running {
         b.finish_and_clear();
     }
     written?;
+    let (report, refused) = dir.write_all(spec)?;
     Ok(CampaignOutcome {
         total,
         skipped: total - pending.len(),
         ran,
-        report: dir.write_report(spec)?,
+        refused,
+        report,
     })
 }
 

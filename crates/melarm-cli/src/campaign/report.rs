@@ -1,12 +1,14 @@
 //! The report of a campaign: the runs grouped by swept parameter, law and
 //! value, with their success rate and internal-force statistics (the rows
-//! of `report.csv`).
+//! of `report.csv`): the runs refused before they started counted apart,
+//! in no rate or statistic.
 
 use std::collections::BTreeMap;
 
 use serde::Serialize;
 
 use super::{CampaignSpec, RunResult, Value};
+use crate::svg::tick;
 use melarm_sim::options::SLAVE_LAWS;
 
 /// One row of `report.csv`: the runs of one law at one value of one swept
@@ -15,14 +17,21 @@ use melarm_sim::options::SLAVE_LAWS;
 pub struct ReportRow {
     /// The swept parameter (empty when nothing but the law varies).
     pub parameter: String,
-    /// Its value (a bin's centre for a random parameter), as text.
+    /// Its value as text (a random parameter's bin as `LOW to HIGH`).
     pub value: String,
-    /// The value as a number where it is one (NaN otherwise).
+    /// The value as a number where it is one, a bin's centre (NaN
+    /// otherwise).
     pub x: f64,
+    /// A random parameter's bin, `[low, high]` (the last bin includes its
+    /// high end).
+    pub bin: Option<[f64; 2]>,
     /// The slave law.
     pub slave: String,
-    /// Runs.
+    /// Runs that ran (the refused ones aside).
     pub runs: usize,
+    /// Runs refused before they started (an unreachable goal, a path the
+    /// planner refuses): in no rate or statistic.
+    pub refused: usize,
     /// Successful runs.
     pub successes: usize,
     /// Internal force RMS over the successful runs: quartiles, N.
@@ -33,21 +42,26 @@ pub struct ReportRow {
 
 impl ReportRow {
     /// The CSV header.
-    pub const HEADER: &'static str = "parameter,value,slave,runs,successes,success_rate,internal_rms_p25_n,internal_rms_median_n,internal_rms_p75_n,internal_peak_median_n";
+    pub const HEADER: &'static str = "parameter,value,slave,runs,refused,successes,success_rate,internal_rms_p25_n,internal_rms_median_n,internal_rms_p75_n,internal_peak_median_n";
 
-    /// Success rate, 0 to 1.
+    /// Success rate over the runs that ran, 0 to 1 (NaN when every run
+    /// was refused).
     pub fn success_rate(&self) -> f64 {
-        self.successes as f64 / self.runs.max(1) as f64
+        if self.runs == 0 {
+            return f64::NAN;
+        }
+        self.successes as f64 / self.runs as f64
     }
 
     pub(super) fn csv(&self) -> String {
         let [a, b, c] = self.internal_rms_n;
         format!(
-            "{},{},{},{},{},{},{a},{b},{c},{}",
+            "{},{},{},{},{},{},{},{a},{b},{c},{}",
             self.parameter,
             self.value.replace(',', " "),
             self.slave,
             self.runs,
+            self.refused,
             self.successes,
             self.success_rate(),
             self.internal_peak_median_n
@@ -55,8 +69,15 @@ impl ReportRow {
     }
 }
 
-/// A swept parameter's label and number of a run, if the run has it.
-type SweptValue = Box<dyn Fn(&RunResult) -> Option<(String, f64)>>;
+/// A swept parameter's label, number and bin of a run, if the run has it.
+type SweptValue = Box<dyn Fn(&RunResult) -> Option<Swept>>;
+
+/// A run's value of a swept parameter: its label, its number (NaN for a
+/// value that is not one) and, for a random parameter, its bin.
+type Swept = (String, f64, Option<[f64; 2]>);
+
+/// The bins a random parameter's range is cut into.
+pub(super) const BINS: usize = 5;
 
 /// The slave law of a run.
 fn law_of(r: &RunResult) -> String {
@@ -77,9 +98,9 @@ fn swept(spec: &CampaignSpec) -> Vec<(String, SweptValue)> {
             name.clone(),
             Box::new(move |r| {
                 r.params.get(&n).map(|v| match v {
-                    Value::Number(x) => (format!("{x}"), *x),
-                    Value::Flag(b) => (b.to_string(), f64::from(u8::from(*b))),
-                    other => (other.arg(), f64::NAN),
+                    Value::Number(x) => (format!("{x}"), *x, None),
+                    Value::Flag(b) => (b.to_string(), f64::from(u8::from(*b)), None),
+                    other => (other.arg(), f64::NAN, None),
                 })
             }),
         ));
@@ -90,28 +111,34 @@ fn swept(spec: &CampaignSpec) -> Vec<(String, SweptValue)> {
             name.clone(),
             Box::new(move |r| match r.params.get(&n) {
                 Some(Value::Number(x)) => {
-                    let w = (hi - lo) / 5.0;
+                    let n = BINS as f64;
+                    let w = (hi - lo) / n;
                     let bin = if w > 0.0 {
-                        ((x - lo) / w).floor().clamp(0.0, 4.0)
+                        ((x - lo) / w).floor().clamp(0.0, n - 1.0)
                     } else {
                         0.0
                     };
-                    let c = lo + (bin + 0.5) * w;
-                    Some((format!("{c}"), c))
+                    let (a, b) = (lo + bin * w, lo + (bin + 1.0) * w);
+                    let label = format!("{} to {}", tick(&a), tick(&b));
+                    Some((label, 0.5 * (a + b), Some([a, b])))
                 }
                 _ => None,
             }),
         ));
     }
     if out.is_empty() {
-        out.push((String::new(), Box::new(|_| Some((String::new(), f64::NAN)))));
+        out.push((
+            String::new(),
+            Box::new(|_| Some((String::new(), f64::NAN, None))),
+        ));
     }
     out
 }
 
 /// The statistics of one group of runs.
-fn group_row(parameter: &str, value: (&str, f64), slave: &str, runs: &[&RunResult]) -> ReportRow {
-    let ok: Vec<&&RunResult> = runs.iter().filter(|r| r.success()).collect();
+fn group_row(parameter: &str, value: &Swept, slave: &str, all: &[&RunResult]) -> ReportRow {
+    let runs: Vec<&&RunResult> = all.iter().filter(|r| !r.refused).collect();
+    let ok: Vec<&&&RunResult> = runs.iter().filter(|r| r.success()).collect();
     let finite = |key: &str| -> Vec<f64> {
         ok.iter()
             .map(|r| r.summary_f64(key))
@@ -131,10 +158,12 @@ fn group_row(parameter: &str, value: (&str, f64), slave: &str, runs: &[&RunResul
     };
     ReportRow {
         parameter: parameter.to_string(),
-        value: value.0.to_string(),
+        value: value.0.clone(),
         x: value.1,
+        bin: value.2,
         slave: slave.to_string(),
         runs: runs.len(),
+        refused: all.len() - runs.len(),
         successes: ok.len(),
         internal_rms_n: [q(&rms, 0.25), q(&rms, 0.5), q(&rms, 0.75)],
         internal_peak_median_n: q(&peak, 0.5),
@@ -149,21 +178,21 @@ pub fn report(spec: &CampaignSpec, results: &[RunResult]) -> Vec<ReportRow> {
     laws.dedup();
     let mut rows = Vec::new();
     for (param, key) in &swept(spec) {
-        // (law, numeric order, label) -> (number, runs)
-        let mut groups: BTreeMap<(usize, u64, String), (f64, Vec<&RunResult>)> = BTreeMap::new();
+        // (law, numeric order, label) -> (value, runs)
+        let mut groups: BTreeMap<(usize, u64, String), (Swept, Vec<&RunResult>)> = BTreeMap::new();
         for r in results {
-            if let Some((label, x)) = key(r) {
+            if let Some(v) = key(r) {
                 let law = laws.iter().position(|l| *l == law_of(r)).unwrap_or(0);
-                let order = if x.is_nan() { 0 } else { monotonic(x) };
+                let order = if v.1.is_nan() { 0 } else { monotonic(v.1) };
                 groups
-                    .entry((law, order, label))
-                    .or_insert((x, Vec::new()))
+                    .entry((law, order, v.0.clone()))
+                    .or_insert((v, Vec::new()))
                     .1
                     .push(r);
             }
         }
-        for ((law, _, label), (x, runs)) in &groups {
-            rows.push(group_row(param, (label, *x), &laws[*law], runs));
+        for ((law, _, _), (v, runs)) in &groups {
+            rows.push(group_row(param, v, &laws[*law], runs));
         }
     }
     rows
@@ -200,6 +229,7 @@ mod tests {
                     "internal_force_peak_n": 1.0,
                 })),
                 error: None,
+                refused: false,
                 wall_time_s: 0.0,
             })
             .collect();
@@ -229,5 +259,58 @@ mod tests {
             .map(|r| r.runs)
             .sum();
         assert_eq!(mass, 12);
+    }
+
+    #[test]
+    fn refused_runs_are_counted_apart_and_in_no_rate() {
+        let spec = CampaignSpec::from_toml(TOML).unwrap();
+        let results: Vec<RunResult> = spec
+            .runs()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                // Seed 2 refused before it started, seed 1 failed.
+                let refused = r.seed == 2;
+                RunResult {
+                    id: r.id.clone(),
+                    index: r.index,
+                    seed: r.seed,
+                    params: r.params.clone(),
+                    command: r.command(),
+                    summary: (!refused).then(|| {
+                        serde_json::json!({
+                            "success": r.seed == 0,
+                            "internal_force_rms_n": 3.0,
+                            "internal_force_peak_n": 4.0,
+                        })
+                    }),
+                    error: refused.then(|| "goal refused".to_string()),
+                    refused,
+                    wall_time_s: 0.0,
+                }
+            })
+            .collect();
+        for row in report(&spec, &results)
+            .iter()
+            .filter(|r| r.parameter == "calibration_error")
+        {
+            assert_eq!((row.runs, row.refused, row.successes), (2, 1, 1));
+            assert_eq!(row.success_rate(), 0.5);
+            assert!(row.csv().contains(",2,1,1,0.5,"), "{}", row.csv());
+        }
+        // A group of refused runs alone has no rate (not 0 %).
+        let all: Vec<RunResult> = results
+            .into_iter()
+            .map(|mut r| {
+                r.refused = true;
+                r.summary = None;
+                r
+            })
+            .collect();
+        let rows = report(&spec, &all);
+        assert!(
+            rows.iter()
+                .all(|r| r.runs == 0 && r.success_rate().is_nan())
+        );
     }
 }

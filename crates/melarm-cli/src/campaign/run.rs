@@ -11,8 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{Value, spec_err};
 use crate::error::ToolError;
-use melarm_sim::simulate_transfer;
-use melarm_sim::{RunOptions, TransferConfig};
+use melarm_sim::{RunOptions, Transfer, TransferConfig, check_goal};
 
 /// A run's id: 16 hex digits of a hash of its normalised parameters
 /// (sorted by name, numbers as shortest round-trip decimals) and its seed.
@@ -72,11 +71,28 @@ impl Run {
         Ok(options.to_config()?)
     }
 
-    /// Runs it: the line of `runs.jsonl`.
+    /// Checks the run as `melarm transfer` does before anything moves
+    /// (its values, and the planning of its whole path for its goal and
+    /// seed: [`check_goal`]): `Some` line of `runs.jsonl` saying why, for a
+    /// run refused.
+    pub fn check(&self) -> Option<RunResult> {
+        let start = std::time::Instant::now();
+        let outcome = self.config().and_then(|cfg| Ok(check_goal(&cfg)?));
+        outcome
+            .err()
+            .map(|e| self.result(None, Some(e.to_string()), true, start))
+    }
+
+    /// Runs it: the line of `runs.jsonl` (`refused` when the transfer
+    /// refuses it before it moves, as [`Run::check`] does).
     pub fn execute(&self) -> RunResult {
         let start = std::time::Instant::now();
-        let outcome = self.config().and_then(|cfg| Ok(simulate_transfer(&cfg)?));
-        let (summary, error) = match outcome {
+        let transfer = match self.config().and_then(|cfg| Ok(Transfer::new(&cfg)?)) {
+            Ok(t) => t,
+            // A refused goal is a result of the campaign, not its end.
+            Err(e) => return self.result(None, Some(e.to_string()), true, start),
+        };
+        let (summary, error) = match transfer.run() {
             Ok(o) => match serde_json::to_value(&o.summary) {
                 Ok(mut v) => {
                     if let Some(m) = v.as_object_mut() {
@@ -90,9 +106,19 @@ impl Run {
                 }
                 Err(e) => (None, Some(e.to_string())),
             },
-            // A refused goal is a result of the campaign, not its end.
+            // Stopped while it ran: a run that failed, not one refused.
             Err(e) => (None, Some(e.to_string())),
         };
+        self.result(summary, error, false, start)
+    }
+
+    fn result(
+        &self,
+        summary: Option<serde_json::Value>,
+        error: Option<String>,
+        refused: bool,
+        start: std::time::Instant,
+    ) -> RunResult {
         RunResult {
             id: self.id.clone(),
             index: self.index,
@@ -101,6 +127,7 @@ impl Run {
             command: self.command(),
             summary,
             error,
+            refused,
             wall_time_s: start.elapsed().as_secs_f64(),
         }
     }
@@ -122,8 +149,15 @@ pub struct RunResult {
     /// `summary.json` of `melarm transfer` without the wall-clock fields
     /// and the configuration; `None` for a run refused before it started.
     pub summary: Option<serde_json::Value>,
-    /// Why the run was refused (an unreachable goal, ...), if it was.
+    /// Why the run was refused (an unreachable goal, ...) or stopped, if
+    /// it was.
     pub error: Option<String>,
+    /// Refused before it started (an unreachable goal, a path the planner
+    /// refuses): not a run that failed, left out of the success rates and
+    /// listed in `refused.csv`. A line without it (an older melarm) reads
+    /// as not refused.
+    #[serde(default)]
+    pub refused: bool,
     /// Wall-clock seconds the run took (the one field that differs from
     /// one execution to the next).
     pub wall_time_s: f64,

@@ -37,7 +37,99 @@ pub struct CampaignSpec {
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub random: BTreeMap<String, UniformDraw>,
     /// The seeds every grid point runs.
-    pub seeds: Vec<u64>,
+    pub seeds: Seeds,
+}
+
+/// The most runs a campaign may have (grid points times seeds): a million
+/// runs is some 40 core-hours; a larger campaign is refused before anything
+/// is built, with how to split it.
+pub const MAX_RUNS: u64 = 1_000_000;
+
+/// A campaign's seeds: `seeds = N` (seeds 0 to N - 1), `{ first = F, count
+/// = N }` (F to F + N - 1) or a list of distinct seeds. A range is kept as
+/// its bounds, never as a list.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(from = "SeedsText", into = "SeedsText")]
+pub enum Seeds {
+    /// `count` seeds from `first`.
+    Range {
+        /// The first seed.
+        first: u64,
+        /// How many.
+        count: u64,
+    },
+    /// These seeds, in this order.
+    List(Vec<u64>),
+}
+
+/// [`Seeds`] as `spec.json` writes them: a range from 0 as its count.
+#[derive(Clone, Serialize, Deserialize)]
+#[serde(untagged)]
+enum SeedsText {
+    Count(u64),
+    Range { first: u64, count: u64 },
+    List(Vec<u64>),
+}
+
+impl From<SeedsText> for Seeds {
+    fn from(t: SeedsText) -> Seeds {
+        match t {
+            SeedsText::Count(count) => Seeds::Range { first: 0, count },
+            SeedsText::Range { first, count } => Seeds::Range { first, count },
+            SeedsText::List(l) => Seeds::List(l),
+        }
+    }
+}
+
+impl From<Seeds> for SeedsText {
+    fn from(s: Seeds) -> SeedsText {
+        match s {
+            Seeds::Range { first: 0, count } => SeedsText::Count(count),
+            Seeds::Range { first, count } => SeedsText::Range { first, count },
+            Seeds::List(l) => SeedsText::List(l),
+        }
+    }
+}
+
+impl Seeds {
+    /// How many seeds.
+    pub fn len(&self) -> u64 {
+        match self {
+            Seeds::Range { count, .. } => *count,
+            Seeds::List(l) => l.len() as u64,
+        }
+    }
+
+    /// Whether there are none (never, once checked).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The `k`-th seed (`k` below [`Seeds::len`]).
+    pub fn get(&self, k: u64) -> u64 {
+        match self {
+            Seeds::Range { first, .. } => first.wrapping_add(k),
+            Seeds::List(l) => usize::try_from(k)
+                .ok()
+                .and_then(|k| l.get(k).copied())
+                .unwrap_or_default(),
+        }
+    }
+}
+
+/// Two seed sets are equal when they give the same seeds in the same order
+/// (`3`, `{ first = 0, count = 3 }` and `[0, 1, 2]` are one campaign, so a
+/// directory written with one resumes with another).
+impl PartialEq for Seeds {
+    fn eq(&self, other: &Seeds) -> bool {
+        match (self, other) {
+            (Seeds::Range { first: a, count: n }, Seeds::Range { first: b, count: m }) => {
+                n == m && (a == b || *n == 0)
+            }
+            (Seeds::List(a), Seeds::List(b)) => a == b,
+            _ => self.len() == other.len() && (0..self.len()).all(|k| self.get(k) == other.get(k)),
+        }
+    }
 }
 
 /// The campaign parameters: the run options a spec may set.
@@ -156,8 +248,20 @@ impl CampaignSpec {
     /// # Errors
     /// [`ToolError::CampaignSpec`] naming the first bad key.
     pub fn from_toml(text: &str) -> Result<CampaignSpec, ToolError> {
-        let v: serde_json::Value = toml::from_str(text)
-            .map_err(|e| spec_err("file", format!("not TOML: {}", e.message())))?;
+        let table: toml::Table = toml::from_str(text).map_err(|e| {
+            let at = e
+                .span()
+                .map(|s| line_column(text, s.start))
+                .unwrap_or_default();
+            spec_err("file", format!("not TOML: {at}{}", e.message()))
+        })?;
+        // JSON has no NaN nor infinity: converted, they would read as
+        // `null`, so they are refused here, by their key.
+        for (k, v) in &table {
+            finite(k, v)?;
+        }
+        let v = serde_json::to_value(&table)
+            .map_err(|e| spec_err("file", format!("not a spec: {e}")))?;
         CampaignSpec::from_value(&v)
     }
 
@@ -187,7 +291,7 @@ impl CampaignSpec {
             base: BTreeMap::new(),
             grid: BTreeMap::new(),
             random: BTreeMap::new(),
-            seeds: vec![0],
+            seeds: Seeds::Range { first: 0, count: 1 },
         };
         let mut seen = HashSet::new();
         let mut once = |key: &str, name: &str| {
@@ -235,9 +339,14 @@ impl CampaignSpec {
         if let Some(s) = top.get("seeds") {
             spec.seeds = parse_seeds(s)?;
         }
+        // From the sizes alone, before a single run is built.
+        check_size(spec.points(), &spec.seeds)?;
         // Every run checked as `melarm transfer` checks it (values in
-        // their domains, the planning margin's bound), before any runs.
-        spec.runs()?;
+        // their domains, the planning margin's bound), before any runs;
+        // one at a time, none kept.
+        for i in 0..spec.len() {
+            spec.run(i)?;
+        }
         Ok(spec)
     }
 
@@ -247,9 +356,18 @@ impl CampaignSpec {
         serde_json::to_string_pretty(self).unwrap_or_default()
     }
 
-    /// How many runs: grid points times seeds.
+    /// How many runs: grid points times seeds (at most [`MAX_RUNS`] once
+    /// checked).
     pub fn len(&self) -> usize {
-        self.grid.values().map(Vec::len).product::<usize>() * self.seeds.len()
+        let n = self.points().saturating_mul(self.seeds.len());
+        usize::try_from(n).unwrap_or(usize::MAX)
+    }
+
+    /// How many grid points: the product of the grid lists' lengths.
+    pub fn points(&self) -> u64 {
+        self.grid
+            .values()
+            .fold(1u64, |n, v| n.saturating_mul(v.len() as u64))
     }
 
     /// Whether the spec has no runs (never, once checked).
@@ -257,7 +375,8 @@ impl CampaignSpec {
         self.len() == 0
     }
 
-    /// Every run, in index order, each checked.
+    /// Every run, in index order, each checked: all of them in memory at
+    /// once (the campaign itself builds each run when it starts it).
     ///
     /// # Errors
     /// [`ToolError::CampaignSpec`] naming the key that makes a run invalid.
@@ -272,15 +391,27 @@ impl CampaignSpec {
     /// [`ToolError::CampaignSpec`] for an index past the end or a run that
     /// `melarm transfer` would refuse as invalid.
     pub fn run(&self, index: usize) -> Result<Run, ToolError> {
+        let run = self.build(index)?;
+        let cfg = run.config().map_err(|e| self.blame(&run, e))?;
+        cfg.validate().map_err(|e| self.blame(&run, e.into()))?;
+        Ok(run)
+    }
+
+    /// Run `index`, not checked.
+    ///
+    /// # Errors
+    /// [`ToolError::CampaignSpec`] for an index past the end.
+    pub(super) fn build(&self, index: usize) -> Result<Run, ToolError> {
         if index >= self.len() {
             return Err(spec_err(
                 "index",
                 format!("{index} past the {} runs", self.len()),
             ));
         }
-        let k = index % self.seeds.len();
-        let mut point = index / self.seeds.len();
-        let seed = self.seeds[k];
+        let n = usize::try_from(self.seeds.len()).unwrap_or(usize::MAX);
+        let k = index % n;
+        let mut point = index / n;
+        let seed = self.seeds.get(k as u64);
         let mut params = self.base.clone();
         // The last grid key varies fastest.
         for (name, values) in self.grid.iter().rev() {
@@ -299,16 +430,13 @@ impl CampaignSpec {
             }
         }
         args.extend(["--seed".to_string(), seed.to_string()]);
-        let run = Run {
+        Ok(Run {
             index,
             id: run_id(&params, seed),
             seed,
             params,
             args,
-        };
-        let cfg = run.config().map_err(|e| self.blame(&run, e))?;
-        cfg.validate().map_err(|e| self.blame(&run, e.into()))?;
-        Ok(run)
+        })
     }
 
     /// An invalid run's error, as the spec key that set the value.
@@ -326,6 +454,41 @@ impl CampaignSpec {
             None => format!("run {}", run.index),
         };
         spec_err(key, format!("{e} (in `{}`)", run.command()))
+    }
+}
+
+/// `line L, column C: ` of byte `offset` of `text`, both from 1.
+fn line_column(text: &str, offset: usize) -> String {
+    let before = text.get(..offset).unwrap_or(text);
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    format!("line {line}, column {column}: ")
+}
+
+/// Refuses a NaN or an infinity anywhere in `v` (at `key`, dotted).
+fn finite(key: &str, v: &toml::Value) -> Result<(), ToolError> {
+    match v {
+        toml::Value::Float(x) if !x.is_finite() => {
+            let what = if x.is_nan() {
+                "nan"
+            } else if *x > 0.0 {
+                "inf"
+            } else {
+                "-inf"
+            };
+            Err(spec_err(
+                key,
+                format!("{what} is not a valid value for {key}: give a finite number"),
+            ))
+        }
+        toml::Value::Array(a) => a
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, v)| finite(&format!("{key}[{i}]"), v)),
+        toml::Value::Table(t) => t
+            .iter()
+            .try_for_each(|(k, v)| finite(&format!("{key}.{k}"), v)),
+        _ => Ok(()),
     }
 }
 
@@ -368,33 +531,108 @@ fn parse_uniform(key: &str, kind: Kind, v: &serde_json::Value) -> Result<[f64; 2
     Ok(lh)
 }
 
-fn parse_seeds(s: &serde_json::Value) -> Result<Vec<u64>, ToolError> {
-    if let Some(n) = s.as_u64() {
-        if n == 0 || n > 100_000_000 {
+/// `seeds`: a count (seeds from 0), `{ first = F, count = N }` or a list
+/// of distinct seeds; a range is kept as its bounds.
+fn parse_seeds(s: &serde_json::Value) -> Result<Seeds, ToolError> {
+    let count = |key: &str, v: &serde_json::Value| match v.as_u64() {
+        Some(0) | None => Err(spec_err(
+            key,
+            format!("must be a positive number of seeds, got {v}"),
+        )),
+        Some(n) => Ok(n),
+    };
+    if s.is_number() {
+        return Ok(Seeds::Range {
+            first: 0,
+            count: count("seeds", s)?,
+        });
+    }
+    if let Some(o) = s.as_object() {
+        if let Some(k) = o.keys().find(|k| *k != "first" && *k != "count") {
             return Err(spec_err(
-                "seeds",
-                format!("must be 1 to 1e8 seeds, got {n}"),
+                format!("seeds.{k}"),
+                "unknown key (a range of seeds is { first = F, count = N })",
             ));
         }
-        return Ok((0..n).collect());
+        let n = count(
+            "seeds.count",
+            o.get("count").unwrap_or(&serde_json::Value::Null),
+        )?;
+        let first = match o.get("first") {
+            None => 0,
+            Some(v) => v
+                .as_u64()
+                .ok_or_else(|| spec_err("seeds.first", format!("not a seed: {v}")))?,
+        };
+        if first.checked_add(n - 1).is_none() {
+            return Err(spec_err(
+                "seeds",
+                format!(
+                    "{first} + {n} seeds run past the largest seed, {}",
+                    u64::MAX
+                ),
+            ));
+        }
+        return Ok(Seeds::Range { first, count: n });
     }
     let list = s.as_array().filter(|a| !a.is_empty()).ok_or_else(|| {
         spec_err(
             "seeds",
-            format!("must be a count or a list of seeds, got {s}"),
+            format!("must be a count, {{ first = F, count = N }} or a list of seeds, got {s}"),
         )
     })?;
     let mut out = Vec::with_capacity(list.len());
+    let mut seen = HashSet::with_capacity(list.len());
     for (i, v) in list.iter().enumerate() {
         let seed = v
             .as_u64()
             .ok_or_else(|| spec_err(format!("seeds[{i}]"), format!("not a seed: {v}")))?;
-        if out.contains(&seed) {
+        if !seen.insert(seed) {
             return Err(spec_err(format!("seeds[{i}]"), "repeats an earlier seed"));
         }
         out.push(seed);
     }
-    Ok(out)
+    Ok(Seeds::List(out))
+}
+
+/// Refuses a campaign of more than [`MAX_RUNS`] runs, saying how to split
+/// it into campaigns that are not.
+fn check_size(points: u64, seeds: &Seeds) -> Result<(), ToolError> {
+    let n = seeds.len();
+    let runs = u128::from(points) * u128::from(n);
+    if runs <= u128::from(MAX_RUNS) {
+        return Ok(());
+    }
+    let what = format!(
+        "{points} grid point(s) x {n} seeds = {runs} runs, more than the {MAX_RUNS} a campaign \
+         may have"
+    );
+    if points > MAX_RUNS {
+        return Err(spec_err(
+            "grid",
+            format!(
+                "{what}: split the grid into campaigns of at most {MAX_RUNS} points each (each \
+                 with some of the values of a grid list), one directory each, and use fewer seeds"
+            ),
+        ));
+    }
+    let per = MAX_RUNS / points;
+    let parts = n.div_ceil(per);
+    let how = match seeds {
+        Seeds::Range { first, .. } => format!(
+            "seeds = {{ first = {first}, count = {per} }} in the first, \
+             seeds = {{ first = {}, count = {per} }} in the second, and so on: {parts} parts",
+            first.saturating_add(per)
+        ),
+        Seeds::List(_) => format!("the list of seeds cut into {parts} lists"),
+    };
+    Err(spec_err(
+        "seeds",
+        format!(
+            "{what}: split it into campaigns of at most {per} seeds each, the same base, grid \
+             and random in each, one directory (--out) each ({how})"
+        ),
+    ))
 }
 
 #[cfg(test)]
@@ -503,5 +741,171 @@ mod tests {
         // Regression: the normalised text of a spec without a grid wrote
         // `"grid": {}`, which reads back as an empty grid.
         assert_eq!(CampaignSpec::from_json(&two.to_json()).unwrap(), two);
+    }
+
+    fn reason_of(e: ToolError) -> (String, String) {
+        match e {
+            ToolError::CampaignSpec { key, reason } => (key, reason),
+            other => panic!("not a spec error: {other}"),
+        }
+    }
+
+    #[test]
+    fn a_campaign_above_the_maximum_is_refused_from_its_sizes_with_how_to_split_it() {
+        // A hundred million seeds: refused at once, nothing built (the old
+        // spec held them as a list of 800 MB and built every run).
+        let (key, reason) = reason_of(CampaignSpec::from_toml("seeds = 100000000\n").unwrap_err());
+        assert_eq!(key, "seeds");
+        assert!(
+            reason.contains("1 grid point(s) x 100000000 seeds = 100000000 runs"),
+            "{reason}"
+        );
+        assert!(reason.contains(&MAX_RUNS.to_string()), "{reason}");
+        assert!(
+            reason.contains("seeds = { first = 0, count = 1000000 }"),
+            "{reason}"
+        );
+        assert!(reason.contains("100 parts"), "{reason}");
+        // The user's 6 x 6 x 6 grid with a million seeds.
+        let six = "[0.0, 0.001, 0.002, 0.003, 0.004, 0.005]";
+        let grid = format!(
+            "grid = {{ calibration_error = {six}, sensor_noise = {six}, sensor_bias = {six} }}\n"
+        );
+        let (key, reason) =
+            reason_of(CampaignSpec::from_toml(&format!("{grid}seeds = 1000000\n")).unwrap_err());
+        assert_eq!(key, "seeds");
+        assert!(
+            reason.contains("216 grid point(s) x 1000000 seeds = 216000000 runs"),
+            "{reason}"
+        );
+        assert!(reason.contains("at most 4629 seeds each"), "{reason}");
+        assert!(
+            reason.contains("seeds = { first = 4629, count = 4629 } in the second"),
+            "{reason}"
+        );
+        // A list of seeds is split as lists.
+        let hundred = (1..=100)
+            .map(|m| m.to_string())
+            .collect::<Vec<_>>()
+            .join(", ");
+        let (_, reason) = reason_of(
+            CampaignSpec::from_json(&format!(
+                r#"{{"grid": {{"box_mass": [{hundred}], "sensor_noise": [{hundred}],
+                   "sensor_bias": [{hundred}]}}, "seeds": [1, 2, 3]}}"#
+            ))
+            .unwrap_err(),
+        );
+        assert!(reason.contains("= 3000000 runs"), "{reason}");
+        assert!(reason.contains("cut into 3 lists"), "{reason}");
+        // At the maximum, not refused for its size.
+        assert!(
+            check_size(
+                1,
+                &Seeds::Range {
+                    first: 0,
+                    count: MAX_RUNS
+                }
+            )
+            .is_ok()
+        );
+        assert!(
+            check_size(
+                216,
+                &Seeds::Range {
+                    first: 7,
+                    count: 4629
+                }
+            )
+            .is_ok()
+        );
+        assert!(
+            check_size(
+                1,
+                &Seeds::Range {
+                    first: 0,
+                    count: MAX_RUNS + 1
+                }
+            )
+            .is_err()
+        );
+        let (key, _) = reason_of(check_size(MAX_RUNS + 1, &Seeds::List(vec![1])).unwrap_err());
+        assert_eq!(key, "grid");
+    }
+
+    #[test]
+    fn seeds_are_a_count_a_range_or_a_list_and_a_range_is_never_a_list() {
+        let range = CampaignSpec::from_json(r#"{"seeds": {"first": 10, "count": 3}}"#).unwrap();
+        assert_eq!(
+            range.seeds,
+            Seeds::Range {
+                first: 10,
+                count: 3
+            }
+        );
+        let seeds: Vec<u64> = (0..range.len())
+            .map(|i| range.run(i).unwrap().seed)
+            .collect();
+        assert_eq!(seeds, [10, 11, 12]);
+        // The same seeds however given: one campaign, the same run ids.
+        let list = CampaignSpec::from_json(r#"{"seeds": [10, 11, 12]}"#).unwrap();
+        assert_eq!(list, range);
+        assert_eq!(list.run(2).unwrap().id, range.run(2).unwrap().id);
+        let count = CampaignSpec::from_toml("seeds = 3").unwrap();
+        assert_eq!(count.to_json(), "{\n  \"seeds\": 3\n}");
+        assert_eq!(CampaignSpec::from_json(&range.to_json()).unwrap(), range);
+        assert_eq!(CampaignSpec::from_json(&count.to_json()).unwrap(), count);
+        // A spec.json written when the seeds were a list still matches.
+        let old: CampaignSpec = serde_json::from_str(r#"{"seeds": [0, 1, 2]}"#).unwrap();
+        assert_eq!(old, count);
+        assert_eq!(json_err(r#"{"seeds": {"count": 0}}"#), "seeds.count");
+        assert_eq!(
+            json_err(r#"{"seeds": {"first": -1, "count": 2}}"#),
+            "seeds.first"
+        );
+        assert_eq!(
+            json_err(r#"{"seeds": {"frist": 1, "count": 2}}"#),
+            "seeds.frist"
+        );
+        assert_eq!(
+            json_err(&format!(
+                r#"{{"seeds": {{"first": {}, "count": 2}}}}"#,
+                u64::MAX
+            )),
+            "seeds"
+        );
+    }
+
+    #[test]
+    fn toml_errors_give_their_line_and_column_and_nan_is_named() {
+        let (key, reason) =
+            reason_of(CampaignSpec::from_toml("seeds = 2\nbase = { box_mass = }\n").unwrap_err());
+        assert_eq!(key, "file");
+        assert!(reason.starts_with("not TOML: line 2, column "), "{reason}");
+        for (text, key, what) in [
+            ("base = { box_mass = nan }", "base.box_mass", "nan"),
+            (
+                "grid = { box_mass = [5.0, inf] }",
+                "grid.box_mass[1]",
+                "inf",
+            ),
+            (
+                "random = { box_mass = { uniform = [-inf, 5.0] } }",
+                "random.box_mass.uniform[0]",
+                "-inf",
+            ),
+        ] {
+            let (k, reason) = reason_of(CampaignSpec::from_toml(text).unwrap_err());
+            assert_eq!(k, key, "{text}");
+            assert_eq!(
+                reason,
+                format!("{what} is not a valid value for {key}: give a finite number")
+            );
+        }
+    }
+
+    #[test]
+    fn line_column_counts_from_one() {
+        assert_eq!(line_column("ab\ncd", 0), "line 1, column 1: ");
+        assert_eq!(line_column("ab\ncd", 4), "line 2, column 2: ");
     }
 }

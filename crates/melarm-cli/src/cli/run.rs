@@ -287,7 +287,9 @@ pub(super) fn run_teleop(a: &TeleopArgs) -> Result<i32, ToolError> {
         Box::new(std::io::stdin().lock())
     } else {
         let p = PathBuf::from(&a.targets);
-        Box::new(std::io::BufReader::new(File::open(&p).map_err(read_err(&p))?))
+        Box::new(std::io::BufReader::new(
+            File::open(&p).map_err(read_err(&p))?,
+        ))
     };
     let mut reader = TargetReader::new(input);
     // The first line is read before anything is written: a stream that is

@@ -4,6 +4,7 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Args, ValueEnum};
 use melarm_sim::{SimError, SlaveMode, TransferConfig};
@@ -329,8 +330,24 @@ pub(super) struct CampaignArgs {
     quiet: bool,
 }
 
+/// Set by the first Ctrl-C of `melarm campaign`: no new run starts.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Ctrl-C during a campaign: the first lets the runs under way finish and
+/// be written (the campaign then says how to resume), the second stops at
+/// once (a line cut short is dropped on the resume).
+fn on_ctrl_c() {
+    if STOP.swap(true, Ordering::SeqCst) {
+        eprintln!("melarm: stopped; the runs that finished are kept");
+        std::process::exit(INTERRUPTED);
+    }
+    eprintln!(
+        "melarm: stopping: the runs under way finish and are written (Ctrl-C again to stop at once)"
+    );
+}
+
 pub(super) fn run_campaign(a: &CampaignArgs) -> Result<i32, ToolError> {
-    use crate::campaign::{CampaignOptions, CampaignSpec};
+    use crate::campaign::{CampaignOptions, CampaignSpec, run_campaign_until};
     let spec = CampaignSpec::from_path(&a.spec)?;
     if a.jobs == Some(0) {
         return Err(ToolError::CampaignSpec {
@@ -341,13 +358,27 @@ pub(super) fn run_campaign(a: &CampaignArgs) -> Result<i32, ToolError> {
     let opts = CampaignOptions {
         jobs: a.jobs.unwrap_or(0),
         progress: !a.quiet,
+        warn: true,
     };
-    let done = crate::campaign::run_campaign(&spec, &a.out, opts)?;
+    // Without a handler Ctrl-C ends the process silently; the results are
+    // flushed line by line either way. A handler already set (a second
+    // campaign in one process) keeps working.
+    let _ = ctrlc::set_handler(on_ctrl_c);
+    let done = run_campaign_until(&spec, &a.out, opts, &STOP)?;
+    let refused = if done.refused > 0 {
+        format!(
+            "; {} refused before starting (not in the success rates; listed in {})",
+            done.refused,
+            a.out.join("refused.csv").display()
+        )
+    } else {
+        String::new()
+    };
     if !a.quiet {
         let mut o = std::io::stdout().lock();
         let _ = writeln!(
             o,
-            "{} runs: {} done before, {} now; wrote {}",
+            "{} runs: {} done before, {} now{refused}; wrote {}",
             done.total,
             done.skipped,
             done.ran,
@@ -355,21 +386,46 @@ pub(super) fn run_campaign(a: &CampaignArgs) -> Result<i32, ToolError> {
         );
         let _ = writeln!(
             o,
-            "{:<18} {:<14} {:<11} {:>5} {:>8} {:>12}",
-            "parameter", "value", "slave", "runs", "success", "median RMS N"
+            "{:<18} {:<14} {:<11} {:>5} {:>7} {:>8} {:>12}",
+            "parameter", "value", "slave", "runs", "refused", "success", "median RMS N"
         );
         for r in &done.report {
+            let rate = r.success_rate();
+            let rate = if rate.is_finite() {
+                format!("{:.0}%", 100.0 * rate)
+            } else {
+                "-".to_string()
+            };
+            let rms = r.internal_rms_n[1];
+            let rms = if rms.is_finite() {
+                format!("{rms:.2}")
+            } else {
+                "-".to_string()
+            };
             let _ = writeln!(
                 o,
-                "{:<18} {:<14} {:<11} {:>5} {:>7.0}% {:>12.2}",
-                r.parameter,
-                r.value,
-                r.slave,
-                r.runs,
-                100.0 * r.success_rate(),
-                r.internal_rms_n[1]
+                "{:<18} {:<14} {:<11} {:>5} {:>7} {:>8} {:>12}",
+                r.parameter, r.value, r.slave, r.runs, r.refused, rate, rms
             );
         }
     }
+    if STOP.load(Ordering::SeqCst) {
+        let finished = done.skipped + done.ran;
+        eprintln!(
+            "melarm: interrupted: {finished} of {} runs finished ({} in this call), kept in {}; \
+             to resume, run the same command again (`melarm campaign {} --out {}`): the \
+             finished runs are skipped",
+            done.total,
+            done.ran,
+            a.out.join("runs.jsonl").display(),
+            a.spec.display(),
+            a.out.display()
+        );
+        return Ok(INTERRUPTED);
+    }
     Ok(0)
 }
+
+/// The exit code of a campaign stopped by Ctrl-C (128 + SIGINT, as a
+/// shell reports a process that SIGINT ended).
+const INTERRUPTED: i32 = 130;
