@@ -4,7 +4,10 @@ draws and seeds, on every local core or on a Ray cluster.
 A spec is a dict, or a TOML or JSON file (by its extension), with the keys
 ``base`` (fixed parameters), ``grid`` (lists: every combination runs),
 ``random`` (``{"box_mass": {"uniform": [5.0, 15.0]}}``: drawn for each run
-from its seed) and ``seeds`` (a count, or a list of seeds)::
+from its seed) and ``seeds`` (a count: seeds 0 to N - 1, a range
+``{"first": F, "count": N}``, or a list of seeds); at most
+1,000,000 runs (grid points times seeds) in all, a larger spec is refused
+with how to split it::
 
     spec = {
         "base": {"sensor_noise": 0.5},
@@ -24,7 +27,13 @@ the key (``err.name``, e.g. ``"grid.box_mass"``) before anything runs or is
 written.
 
 ``out`` receives ``runs.jsonl`` (one line per finished run, appended as it
-finishes), ``spec.json``, ``report.csv`` and ``campaign.svg``; running the
+finishes), ``spec.json``, ``report.csv``, ``refused.csv`` and
+``campaign.svg``. A run that ``melarm transfer`` would refuse (an
+unreachable goal, a path the planner refuses) is written as refused
+(``"refused": true``, the reason in ``error``), listed in ``refused.csv``,
+counted in the report's ``refused`` column and left out of its success
+rates; the local backend checks every run's goal before any run starts and
+warns on stderr, the Ray backend finds them as it runs them. Running the
 same spec into the same ``out`` again skips what is there, so an
 interrupted campaign loses nothing that finished.
 

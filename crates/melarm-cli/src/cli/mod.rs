@@ -3,7 +3,8 @@
 //!
 //! Exit codes: 0 success; 1 a transfer that ran and failed (its log and
 //! summary are written); 2 input refused before simulating (unreachable
-//! goal, invalid value, bad usage); 3 anything else (I/O).
+//! goal, invalid value, bad usage); 3 anything else (I/O); 130 a campaign
+//! stopped by Ctrl-C (what finished is kept; rerun to resume).
 //!
 //! This module holds the parser, the dispatch and the error printing; each
 //! command's arguments and code live with their job: [`run`] (the
@@ -96,7 +97,8 @@ enum Command {
 /// Runs the `melarm` command line on `args` (the first item is the program
 /// name, as in [`std::env::args`]) and returns the process exit code: 0
 /// success, 1 a transfer that ran and failed, 2 input refused (unreachable
-/// goal, invalid value, bad usage), 3 other errors. `--help` and
+/// goal, invalid value, bad usage), 3 other errors, 130 a campaign stopped
+/// by Ctrl-C. `--help` and
 /// `--version` print and return 0.
 ///
 /// This is the one entry point of both the `melarm` binary and the Python
