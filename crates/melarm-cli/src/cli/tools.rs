@@ -364,6 +364,9 @@ pub(super) fn run_campaign(a: &CampaignArgs) -> Result<i32, ToolError> {
     // flushed line by line either way. A handler already set (a second
     // campaign in one process) keeps working.
     let _ = ctrlc::set_handler(on_ctrl_c);
+    // An earlier campaign of this process (`cli_main` from Python) may have
+    // been stopped.
+    STOP.store(false, Ordering::SeqCst);
     let done = run_campaign_until(&spec, &a.out, opts, &STOP)?;
     let refused = if done.refused > 0 {
         format!(
