@@ -265,7 +265,7 @@ impl CampaignDir {
         }
         std::fs::write(&csv, text).map_err(io_err(&csv))?;
         let n = self.write_refused_csv(refused)?;
-        super::plot::write_svg(&rows, &self.dir.join("campaign.svg"))?;
+        super::plot::write_svg(spec, &rows, &self.dir.join("campaign.svg"))?;
         Ok((rows, n))
     }
 }

@@ -7,7 +7,8 @@ use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::ReportRow;
+use super::report::BINS;
+use super::{CampaignSpec, ReportRow};
 use crate::compare::stats::{Z95, wilson};
 use crate::error::ToolError;
 use crate::palette;
@@ -44,7 +45,11 @@ const DODGE: f64 = 0.12;
 ///
 /// # Errors
 /// [`ToolError::Io`] when the file cannot be written.
-pub(super) fn write_svg(rows: &[ReportRow], path: &Path) -> Result<(), ToolError> {
+pub(super) fn write_svg(
+    spec: &CampaignSpec,
+    rows: &[ReportRow],
+    path: &Path,
+) -> Result<(), ToolError> {
     let mut params: Vec<&str> = Vec::new();
     for r in rows {
         if !params.contains(&r.parameter.as_str()) {
@@ -62,8 +67,11 @@ pub(super) fn write_svg(rows: &[ReportRow], path: &Path) -> Result<(), ToolError
             let Some(p) = params.get(col) else { break };
             let mine: Vec<&ReportRow> = rows.iter().filter(|r| r.parameter == *p).collect();
             let (top, bottom) = area.split_vertically(PANEL);
-            draw(&top, p, &mine, &laws, true)?;
-            draw(&bottom, p, &mine, &laws, false)?;
+            // A random parameter's whole range, so that every bin has its
+            // place, a bin without runs too.
+            let range = spec.random.get(*p).map(|d| d.uniform);
+            draw(&top, p, &mine, &laws, range, true)?;
+            draw(&bottom, p, &mine, &laws, range, false)?;
         }
         draw_legend(&legend, &laws)?;
         draw_note(&note)
@@ -122,13 +130,22 @@ pub(super) fn axis_label(param: &str) -> String {
 /// labels of the ranks; then every law shifted by its own small offset
 /// ([`DODGE`] of the smallest step between values), so that two laws at
 /// one value are drawn side by side.
-pub(super) fn xs(rows: &[&ReportRow], laws: &[&str]) -> (Vec<f64>, Vec<String>) {
+pub(super) fn xs(
+    rows: &[&ReportRow],
+    laws: &[&str],
+    range: Option<[f64; 2]>,
+) -> (Vec<f64>, Vec<String>) {
     let bins: Vec<[f64; 2]> = rows.iter().filter_map(|r| r.bin).collect();
     let (x, labels): (Vec<f64>, Vec<String>) = if bins.len() == rows.len() && !bins.is_empty() {
         // A random parameter's bins at their places among all the bins
         // (an empty bin keeps its place), labelled as ranges.
-        let first = bins.iter().map(|b| b[0]).fold(f64::INFINITY, f64::min);
-        let width = bins[0][1] - bins[0][0];
+        let (first, width) = match range {
+            Some([lo, hi]) => (lo, (hi - lo) / BINS as f64),
+            None => (
+                bins.iter().map(|b| b[0]).fold(f64::INFINITY, f64::min),
+                bins[0][1] - bins[0][0],
+            ),
+        };
         let place = |b: [f64; 2]| {
             if width > 0.0 {
                 ((b[0] - first) / width).round().max(0.0)
@@ -136,7 +153,10 @@ pub(super) fn xs(rows: &[&ReportRow], laws: &[&str]) -> (Vec<f64>, Vec<String>) 
                 0.0
             }
         };
-        let last = bins.iter().map(|b| place(*b)).fold(0.0, f64::max) as usize;
+        let last = match range {
+            Some(_) => BINS - 1,
+            None => bins.iter().map(|b| place(*b)).fold(0.0, f64::max) as usize,
+        };
         let labels = (0..=last)
             .map(|k| {
                 let a = first + k as f64 * width;
@@ -198,15 +218,22 @@ fn draw(
     param: &str,
     rows: &[&ReportRow],
     laws: &[&str],
+    range: Option<[f64; 2]>,
     success: bool,
 ) -> DrawResult {
-    let (x, labels) = xs(rows, laws);
+    let (x, labels) = xs(rows, laws, range);
     let (lo, hi) = x
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
             (a.min(*v), b.max(*v))
         });
     let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 0.0) };
+    // Ranks: every label on the axis, one without runs too.
+    let (lo, hi) = if labels.is_empty() {
+        (lo, hi)
+    } else {
+        (lo.min(0.0), hi.max((labels.len() - 1) as f64))
+    };
     let pad = if hi > lo { (hi - lo) * 0.08 } else { 0.5 };
     let top = if success {
         1.05
@@ -381,7 +408,7 @@ mod tests {
 
     /// Rows of a campaign over calibration_error with a random box mass
     /// and two laws, every run a success.
-    fn rows() -> Vec<ReportRow> {
+    fn rows() -> (CampaignSpec, Vec<ReportRow>) {
         let spec = CampaignSpec::from_json(
             r#"{"grid": {"slave": ["secant", "open-loop"], "calibration_error": [0.0, 0.005]},
                 "random": {"box_mass": {"uniform": [5.0, 15.0]}}, "seeds": 10}"#,
@@ -407,7 +434,8 @@ mod tests {
                 wall_time_s: 0.0,
             })
             .collect();
-        report(&spec, &results)
+        let rows = report(&spec, &results);
+        (spec, rows)
     }
 
     /// Every `<text>` element: (x, y, text).
@@ -428,10 +456,10 @@ mod tests {
 
     #[test]
     fn the_figure_has_units_a_legend_beside_the_data_and_a_note() {
-        let rows = rows();
+        let (spec, rows) = rows();
         let path =
             std::env::temp_dir().join(format!("melarm-campaign-plot-{}.svg", std::process::id()));
-        write_svg(&rows, &path).unwrap();
+        write_svg(&spec, &rows, &path).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
         std::fs::remove_file(&path).unwrap();
         let t = texts(&svg);
@@ -455,14 +483,14 @@ mod tests {
 
     #[test]
     fn the_laws_are_drawn_apart_and_a_random_parameter_in_bins() {
-        let rows = rows();
+        let (_, rows) = rows();
         let laws = laws(&rows);
         assert_eq!(laws, ["secant", "open-loop"]);
         let cal: Vec<&ReportRow> = rows
             .iter()
             .filter(|r| r.parameter == "calibration_error")
             .collect();
-        let (x, labels) = xs(&cal, &laws);
+        let (x, labels) = xs(&cal, &laws, None);
         assert!(labels.is_empty());
         for (i, a) in cal.iter().enumerate() {
             for (j, b) in cal.iter().enumerate() {
@@ -475,8 +503,13 @@ mod tests {
         }
         let mass: Vec<&ReportRow> = rows.iter().filter(|r| r.parameter == "box_mass").collect();
         assert!(mass.iter().all(|r| r.bin.is_some()));
-        let (_, labels) = xs(&mass, &laws);
+        let (_, labels) = xs(&mass, &laws, Some([5.0, 15.0]));
         assert_eq!(labels, ["5–7", "7–9", "9–11", "11–13", "13–15"]);
+        // A first bin without runs keeps its place (and its label).
+        let later: Vec<&ReportRow> = mass.iter().copied().filter(|r| r.x > 7.0).collect();
+        let (x, labels) = xs(&later, &laws, Some([5.0, 15.0]));
+        assert_eq!(labels[0], "5–7");
+        assert!(x.iter().all(|x| *x > 0.5), "{x:?}");
         assert_eq!(mass[0].value, "5 to 7");
         assert_eq!(mass[0].x, 6.0);
         assert_eq!(style("secant"), Style::Circle);
