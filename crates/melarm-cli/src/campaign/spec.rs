@@ -246,7 +246,9 @@ impl CampaignSpec {
     /// Parses a TOML spec.
     ///
     /// # Errors
-    /// [`ToolError::CampaignSpec`] naming the first bad key.
+    /// [`ToolError::CampaignSpec`] naming the first bad key (key `file` for
+    /// a TOML syntax error, with its line and column; a `nan` or `inf` by
+    /// its key).
     pub fn from_toml(text: &str) -> Result<CampaignSpec, ToolError> {
         let table: toml::Table = toml::from_str(text).map_err(|e| {
             let at = e
@@ -272,8 +274,9 @@ impl CampaignSpec {
     /// [`ToolError::CampaignSpec`] naming the first bad key: an unknown key
     /// or parameter, a value of the wrong type or out of its domain, an
     /// empty grid or grid list, a repeated grid value, a parameter set
-    /// twice, seeds that are not a positive count or a list of distinct
-    /// seeds.
+    /// twice, seeds that are not a positive count, a range or a list of
+    /// distinct seeds, more than [`MAX_RUNS`] runs (refused from the sizes,
+    /// before a run is built, with how to split the campaign).
     pub fn from_value(v: &serde_json::Value) -> Result<CampaignSpec, ToolError> {
         let top = v
             .as_object()
