@@ -1,8 +1,8 @@
 //! `melarm figures`: the figure data are checked, not just produced.
 
 use melarm_cli::figures::{
-    FIG5_WRISTS, FiguresConfig, carry_span, joint4_sweep, lowest_elbow_cases, mode_runs, transfer_rows,
-    workspace, workspace_slices, wrist_of, write_figures,
+    FIG5_WRISTS, FiguresConfig, carry_span, joint4_sweep, lowest_elbow_cases, mode_runs,
+    transfer_rows, workspace, workspace_slices, wrist_of, write_figures,
 };
 use melarm_core::{Side, Swivel, Vec3, ik_wrist, within_limits};
 use melarm_sim::sim_arm_model;
@@ -285,7 +285,10 @@ fn every_figure_file_is_written_and_non_trivial() {
         }
         for law in ["secant slave", "open-loop slave", "admittance slave"] {
             let x = text_x(&svg, law).unwrap_or_else(|| panic!("{name} lacks {law:?}"));
-            assert!(x > plots_width, "{name}: {law:?} at x = {x}, over the plots");
+            assert!(
+                x > plots_width,
+                "{name}: {law:?} at x = {x}, over the plots"
+            );
         }
     }
     for r in &reports {

@@ -57,7 +57,7 @@ pub(crate) fn _campaign_run(
     let skipped = match &on_run {
         Some(_) => {
             let dir = CampaignDir::open(&out, &s).map_err(|e| err(py, e))?;
-            total - dir.pending(&s).map_err(|e| err(py, e))?.len()
+            total - dir.pending_indices(&s).map_err(|e| err(py, e))?.len()
         }
         None => 0,
     };
@@ -80,13 +80,13 @@ pub(crate) fn _campaign_run(
     };
     let result = std::thread::scope(|scope| {
         let worker = scope.spawn(|| {
-            run_campaign_until(
-                &s,
-                &out,
-                CampaignOptions { jobs, progress },
-                &stop,
-                &written,
-            )
+            // Refused runs warned about on stderr, as `melarm campaign` does.
+            let opts = CampaignOptions {
+                jobs,
+                progress,
+                warn: true,
+            };
+            run_campaign_until(&s, &out, opts, &stop, &written)
         });
         // The calling thread waits with the GIL released and looks at
         // Python's signals between naps.
