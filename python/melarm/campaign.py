@@ -318,7 +318,9 @@ def load(out: str | os.PathLike[str], *, dataframe: bool = False) -> Any:
     DataFrame with ``dataframe=True``).
 
     Columns: ``id``, ``index``, ``seed``, ``command``, ``error`` (str: why a
-    run was refused before it started, or ``""``), ``wall_time_s``, one per
+    run was refused before it started, or ``""``), ``refused`` (bool: the
+    run was refused before it started, and is in no success rate),
+    ``wall_time_s``, one per
     spec parameter (``slave`` as str, ``goal`` as ``goal_x``, ``goal_y``,
     ``goal_z``, ``ideal`` as bool, numbers as float64), and the summary
     fields of :data:`SUMMARY_COLUMNS` (NaN or ``""`` for a refused run).
@@ -337,6 +339,7 @@ def load(out: str | os.PathLike[str], *, dataframe: bool = False) -> Any:
         "seed": np.array([r["seed"] for r in records], dtype=np.uint64),
         "command": np.array([r["command"] for r in records], dtype=str),
         "error": np.array([r["error"] or "" for r in records], dtype=str),
+        "refused": np.array([bool(r.get("refused")) for r in records], dtype=bool),
         "wall_time_s": np.array([r["wall_time_s"] for r in records], dtype=float),
     }
     names = sorted({k for r in records for k in r["params"]})

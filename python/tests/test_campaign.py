@@ -350,3 +350,19 @@ def test_a_ray_melarm_started_stays_up_for_the_next_call(tmp_path: Path) -> None
         assert ray.is_initialized()
     finally:
         ray.shutdown()
+
+
+def test_a_refused_run_is_marked_and_in_no_rate_of_the_plot(tmp_path: Path) -> None:
+    import melarm.plot
+
+    spec = {"grid": {"goal": [[0.0, 0.6, -1.25], [0.0, 1.5, -1.2]]}, "seeds": 1}
+    table = melarm.campaign.run(spec, tmp_path / "c")
+    assert table["refused"].tolist() == [False, True]
+    assert table["error"][0] == "" and table["error"][1] != ""
+    assert table["success"].tolist() == [True, False]
+    assert (tmp_path / "c" / "refused.csv").exists()
+    assert melarm.campaign.load(tmp_path / "c")["refused"].tolist() == [False, True]
+    # The refused goal has no success rate (NaN), not a rate of 0.
+    fig = melarm.plot.campaign(table, "goal_y")
+    rate = fig.axes[0].lines[0].get_ydata()
+    assert rate[0] == 1.0 and np.isnan(rate[1])

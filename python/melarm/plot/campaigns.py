@@ -43,7 +43,7 @@ def campaign(
     cols = {k: np.asarray(v) for k, v in t.items()}
     n = len(cols["index"])
     laws = cols["slave"] if "slave" in cols else np.full(n, "secant")
-    skip = {"id", "index", "seed", "command", "error", "wall_time_s", "slave"}
+    skip = {"id", "index", "seed", "command", "error", "refused", "wall_time_s", "slave"}
     from melarm.campaign import SUMMARY_COLUMNS
 
     candidates = [
@@ -66,8 +66,11 @@ def campaign(
     top, bottom = fig.subplots(2, 1, sharex=True)
     ok = cols["success"].astype(bool)
     rms = cols["internal_force_rms_n"].astype(float)
+    # A run refused before it started is no failure of its law: it is in
+    # no rate.
+    ran = ~cols["refused"].astype(bool) if "refused" in cols else np.ones(n, dtype=bool)
     for law in dict.fromkeys(laws.tolist()):
-        mine = laws == law
+        mine = (laws == law) & ran
         rate, q = [], []
         for v in values:
             at = mine & (x == v)
