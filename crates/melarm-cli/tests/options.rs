@@ -45,7 +45,7 @@ fn each_command_offers_the_declared_run_options() {
         (
             "teleop",
             surface::TELEOP,
-            &["--targets", "--out", "--quiet"][..],
+            &["--targets", "--realtime", "--out", "--quiet"][..],
         ),
         (
             "compare",

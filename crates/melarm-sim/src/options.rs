@@ -621,6 +621,9 @@ mod tests {
                 OptionKind::Point => OptionValue::Point([0.05, 0.55, -1.2]),
                 OptionKind::Flag => OptionValue::Flag(true),
                 OptionKind::Push => OptionValue::Pushes(vec![[1.0, 1.5, 0.0, 0.0, -100.0]]),
+                // The physics rate must be a multiple of the task rates
+                // (to_config refuses another, naming the value typed).
+                OptionKind::Number { .. } if o.name == "physics_hz" => OptionValue::Number(960.0),
                 // 0.3: a value no default has, inside every relative
                 // error's domain.
                 OptionKind::Number { .. } => OptionValue::Number(0.3),
