@@ -6,7 +6,7 @@ use std::process::Command;
 use melarm_cli::cli_main;
 
 mod common;
-use common::run_bin;
+use common::{run_bin, run_bin_stdin};
 
 fn args(v: &[&str]) -> Vec<String> {
     std::iter::once("melarm")
@@ -269,7 +269,6 @@ fn teleop_follows_a_stream_file_and_logs_the_refused_target() {
 
 #[test]
 fn teleop_stops_safely_at_a_malformed_line_and_keeps_its_log() {
-    use std::io::Write;
     // A file is checked whole before the run: a bad fifth line is refused
     // before anything is simulated or written.
     let out = tmp("teleop-bad");
@@ -287,21 +286,11 @@ fn teleop_stops_safely_at_a_malformed_line_and_keeps_its_log() {
     assert!(!out.exists());
     // On standard input the lines come as the run goes: the run stops
     // safely at the bad line and keeps every row up to the stop.
-    let mut child = Command::new(env!("CARGO_BIN_EXE_melarm"))
-        .args(["teleop", "--targets", "-", "--quiet", "--out", o])
-        .stdin(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(bad.as_bytes())
-        .unwrap();
-    let done = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&done.stderr);
-    assert_eq!(done.status.code(), Some(2), "{err}");
+    let (code, _, err) = run_bin_stdin(
+        &["teleop", "--targets", "-", "--quiet", "--out", o],
+        bad.as_bytes(),
+    );
+    assert_eq!(code, 2, "{err}");
     assert!(err.contains("standard input, line 5:"), "{err}");
     let s = read_summary(&out);
     assert_eq!(s["failure"]["kind"], "teleop_input");
@@ -337,23 +326,13 @@ fn teleop_stops_safely_at_a_malformed_line_and_keeps_its_log() {
 
 #[test]
 fn teleop_reads_standard_input() {
-    use std::io::Write;
     let out = tmp("teleop-stdin");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_melarm"))
-        .args(["teleop", "--targets", "-", "--quiet", "--out"])
-        .arg(&out)
-        .stdin(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(b"{\"t\": 0.0, \"position\": [0.0, 0.40, -1.22]}\n{\"t\": 2.0, \"position\": [0.0, 0.40, -1.25]}\n")
-        .unwrap();
-    let status = child.wait().unwrap();
+    let (code, _, err) = run_bin_stdin(
+        &["teleop", "--targets", "-", "--quiet", "--out", out.to_str().unwrap()],
+        b"{\"t\": 0.0, \"position\": [0.0, 0.40, -1.22]}\n{\"t\": 2.0, \"position\": [0.0, 0.40, -1.25]}\n",
+    );
     let s = read_summary(&out);
-    assert!(status.success(), "{s:#}");
+    assert_eq!(code, 0, "{err}\n{s:#}");
     assert_eq!(s["goal"], serde_json::json!([0.0, 0.4, -1.25]));
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 mod common;
-use common::run_bin;
+use common::{run_bin, run_bin_stdin};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("melarm-teleop-test-{name}-{}", std::process::id()));
@@ -40,27 +40,18 @@ fn teleop_file(name: &str, text: &str, extra: &[&str]) -> (i32, String, String, 
 /// Runs `melarm teleop --targets -` with `text` on standard input.
 fn teleop_stdin(name: &str, text: &str) -> (i32, String, String, PathBuf) {
     let out = tmp(name);
-    let mut child = Command::new(env!("CARGO_BIN_EXE_melarm"))
-        .args(["teleop", "--targets", "-", "--quiet", "--out"])
-        .arg(&out)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child
-        .stdin
-        .take()
-        .unwrap()
-        .write_all(text.as_bytes())
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
-    (
-        o.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-        out,
-    )
+    let (code, o, e) = run_bin_stdin(
+        &[
+            "teleop",
+            "--targets",
+            "-",
+            "--quiet",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        text.as_bytes(),
+    );
+    (code, o, e, out)
 }
 
 #[test]

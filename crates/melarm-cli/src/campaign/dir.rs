@@ -286,7 +286,7 @@ fn csv_field(s: &str) -> String {
 mod tests {
     //! Resuming: another spec, a torn line, a stray run id.
     use super::*;
-    use crate::campaign::fixtures::{TOML, key_of};
+    use crate::campaign::fixtures::{TOML, key_of, result_of};
 
     #[test]
     fn the_directory_refuses_another_spec_and_drops_a_torn_line() {
@@ -295,17 +295,7 @@ mod tests {
         let spec = CampaignSpec::from_toml(TOML).unwrap();
         let dir = CampaignDir::open(&out, &spec).unwrap();
         let runs = spec.runs().unwrap();
-        let fake = |r: &Run| RunResult {
-            id: r.id.clone(),
-            index: r.index,
-            seed: r.seed,
-            params: r.params.clone(),
-            command: r.command(),
-            summary: None,
-            error: Some("not run".into()),
-            refused: false,
-            wall_time_s: 0.0,
-        };
+        let fake = |r: &Run| result_of(r, None, Some("not run".into()), false);
         dir.append(&[fake(&runs[0]).to_line(), fake(&runs[5]).to_line()])
             .unwrap();
         // A kill in the middle of the third line.

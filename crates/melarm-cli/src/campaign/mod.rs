@@ -92,7 +92,28 @@ fn spec_err(key: impl Into<String>, reason: impl Into<String>) -> ToolError {
 /// the key of a spec error.
 #[cfg(test)]
 mod fixtures {
+    use super::{Run, RunResult};
     use crate::error::ToolError;
+
+    /// A result of `r` made up for a test, without running it.
+    pub(super) fn result_of(
+        r: &Run,
+        summary: Option<serde_json::Value>,
+        error: Option<String>,
+        refused: bool,
+    ) -> RunResult {
+        RunResult {
+            id: r.id.clone(),
+            index: r.index,
+            seed: r.seed,
+            params: r.params.clone(),
+            command: r.command(),
+            summary,
+            error,
+            refused,
+            wall_time_s: 0.0,
+        }
+    }
 
     pub(super) const TOML: &str = r#"
 base   = { sensor_noise = 0.5 }

@@ -404,6 +404,7 @@ mod tests {
     //! The figure's layout: units, the legend's place, the laws apart,
     //! random parameters in bins.
     use super::*;
+    use crate::campaign::fixtures::result_of;
     use crate::campaign::{CampaignSpec, RunResult, report};
 
     /// Rows of a campaign over calibration_error with a random box mass
@@ -418,20 +419,17 @@ mod tests {
             .runs()
             .unwrap()
             .iter()
-            .map(|r| RunResult {
-                id: r.id.clone(),
-                index: r.index,
-                seed: r.seed,
-                params: r.params.clone(),
-                command: r.command(),
-                summary: Some(serde_json::json!({
-                    "success": true,
-                    "internal_force_rms_n": 10.0,
-                    "internal_force_peak_n": 20.0,
-                })),
-                error: None,
-                refused: false,
-                wall_time_s: 0.0,
+            .map(|r| {
+                result_of(
+                    r,
+                    Some(serde_json::json!({
+                        "success": true,
+                        "internal_force_rms_n": 10.0,
+                        "internal_force_peak_n": 20.0,
+                    })),
+                    None,
+                    false,
+                )
             })
             .collect();
         let rows = report(&spec, &results);

@@ -208,7 +208,7 @@ fn monotonic(x: f64) -> u64 {
 mod tests {
     //! Grouping and statistics.
     use super::*;
-    use crate::campaign::fixtures::TOML;
+    use crate::campaign::fixtures::{TOML, result_of};
 
     #[test]
     fn the_report_groups_by_law_and_swept_value() {
@@ -217,20 +217,17 @@ mod tests {
             .runs()
             .unwrap()
             .iter()
-            .map(|r| RunResult {
-                id: r.id.clone(),
-                index: r.index,
-                seed: r.seed,
-                params: r.params.clone(),
-                command: r.command(),
-                summary: Some(serde_json::json!({
-                    "success": r.seed != 2,
-                    "internal_force_rms_n": r.index as f64,
-                    "internal_force_peak_n": 1.0,
-                })),
-                error: None,
-                refused: false,
-                wall_time_s: 0.0,
+            .map(|r| {
+                result_of(
+                    r,
+                    Some(serde_json::json!({
+                        "success": r.seed != 2,
+                        "internal_force_rms_n": r.index as f64,
+                        "internal_force_peak_n": 1.0,
+                    })),
+                    None,
+                    false,
+                )
             })
             .collect();
         let rows = report(&spec, &results);
@@ -271,23 +268,18 @@ mod tests {
             .map(|r| {
                 // Seed 2 refused before it started, seed 1 failed.
                 let refused = r.seed == 2;
-                RunResult {
-                    id: r.id.clone(),
-                    index: r.index,
-                    seed: r.seed,
-                    params: r.params.clone(),
-                    command: r.command(),
-                    summary: (!refused).then(|| {
+                result_of(
+                    r,
+                    (!refused).then(|| {
                         serde_json::json!({
                             "success": r.seed == 0,
                             "internal_force_rms_n": 3.0,
                             "internal_force_peak_n": 4.0,
                         })
                     }),
-                    error: refused.then(|| "goal refused".to_string()),
+                    refused.then(|| "goal refused".to_string()),
                     refused,
-                    wall_time_s: 0.0,
-                }
+                )
             })
             .collect();
         for row in report(&spec, &results)
