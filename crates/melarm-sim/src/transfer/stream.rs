@@ -34,7 +34,7 @@ pub fn check_box_rotation(r: &Mat3) -> Result<(), SimError> {
             name: "rotation",
             value: r.determinant(),
             reason: "is a reflection, not a rotation (the value is its determinant; a rotation's \
-                     is +1): flip the sign of one row and one column, or of all three rows",
+                     is +1): are its axes a left-handed frame?",
         });
     }
     Err(SimError::InvalidParameter {
