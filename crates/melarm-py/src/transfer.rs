@@ -355,7 +355,9 @@ impl PyTransfer {
     }
 
     /// Refused targets so far, in order: a list of dicts with ``"t"``
-    /// (simulated time, s), ``"kind"`` (``"target_refused"``), ``"target"``
+    /// (simulated time since the start, s), ``"after_grip"`` (seconds after
+    /// the grips closed, the time base of a target stream; ``None`` before),
+    /// ``"kind"`` (``"target_refused"``), ``"target"``
     /// (the box centre asked for, [x, y, z], m) and ``"reason"`` (a
     /// sentence), as in ``summary["events"]``.
     #[getter]
