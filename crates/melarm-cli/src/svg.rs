@@ -205,12 +205,16 @@ pub(crate) fn panel(
     )
 }
 
+/// The colour of [`panel_marked`]'s vertical marks: a purple no slave law
+/// is drawn in.
+pub(crate) const MARK_COLOUR: RGBColor = RGBColor(140, 80, 180);
+
 /// A vertical mark across a panel: its x, and the label written beside
 /// its top.
 pub(crate) type VMark<'a> = (f64, &'a str);
 
-/// [`panel`] with vertical marks at given x (thin grey lines, labelled at
-/// the top), and the legend inside the panel at `legend_at` or, for `None`,
+/// [`panel`] with vertical marks at given x (thin dashed lines, labelled
+/// at the top), and the legend inside the panel at `legend_at` or, for `None`,
 /// left to the caller (drawn outside the data with [`draw_legend`]).
 pub(crate) fn panel_marked(
     area: &Panel<'_>,
@@ -248,18 +252,19 @@ pub(crate) fn panel_marked(
         .light_line_style(WHITE.mix(0.0))
         .draw()?;
     let (y0, y1) = (chart.y_range().start, chart.y_range().end);
-    let grey = BLACK.mix(0.45);
     for &(x, text) in marks {
-        chart.draw_series(std::iter::once(PathElement::new(
-            vec![(x, y0), (x, y1)],
-            grey.stroke_width(1),
-        )))?;
+        // Dashed, in a colour no law has, so a mark is never read as data.
+        let dash = (y1 - y0) / 80.0;
+        chart.draw_series((0..40).map(|k| {
+            let a = y0 + 2.0 * f64::from(k) * dash;
+            PathElement::new(vec![(x, a), (x, a + dash)], MARK_COLOUR.stroke_width(1))
+        }))?;
         chart.draw_series(std::iter::once(Text::new(
             text.to_string(),
             (x, y1),
             ("sans-serif", 11)
                 .into_font()
-                .color(&grey)
+                .color(&MARK_COLOUR)
                 .pos(Pos::new(HPos::Left, VPos::Top)),
         )))?;
     }

@@ -4,14 +4,13 @@
 
 use melarm_core::Vec3;
 use melarm_sim::{Phase, SlaveMode, TransferConfig, TransferOutcome, simulate_transfer};
-use plotters::prelude::*;
 
 use super::{FigureReport, FiguresConfig};
 use crate::error::ToolError;
 use crate::files::write_csv;
 use crate::svg::{
-    DrawResult, LEGEND, LegendEntry, Mark, Panel, Series, VMark, draw_legend, law_colour,
-    panel_marked, svg,
+    DrawResult, LEGEND, LegendEntry, MARK_COLOUR, Mark, Panel, Series, VMark, draw_legend,
+    law_colour, panel_marked, svg,
 };
 
 /// The three slave modes on the same disturbance (Fig 11 and the
@@ -157,11 +156,10 @@ fn mode_legend(
         .map(|(m, _)| (Mark::Line, law_colour(*m), format!("{} slave", m.name())))
         .collect();
     if marked {
-        // The marks' grey: black at 45 % on white.
         entries.push((
-            Mark::Line,
-            RGBColor(140, 140, 140),
-            "lift ends / set-down starts".to_string(),
+            Mark::Segments,
+            MARK_COLOUR,
+            "purple: lift ends, set-down starts".to_string(),
         ));
     }
     draw_legend(area, (8, 60), LEGEND, &entries)
