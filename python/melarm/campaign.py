@@ -277,6 +277,10 @@ def _run_ray(
     except ImportError:
         raise ImportError('backend="ray" needs Ray: pip install "melarm[ray]"') from None
     _ensure_ray(ray, address)
+    # Every run's goal is checked here first, on this machine's cores, as
+    # the local backend does: refused runs are written as refused (and
+    # warned about) and never sent to the cluster.
+    _melarm._campaign_refuse(text, out, 0)
     pending = _melarm._campaign_pending(text, out)
     total = _melarm._campaign_len(text)
     done = total - len(pending)

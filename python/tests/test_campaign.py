@@ -366,3 +366,19 @@ def test_a_refused_run_is_marked_and_in_no_rate_of_the_plot(tmp_path: Path) -> N
     fig = melarm.plot.campaign(table, "goal_y")
     rate = fig.axes[0].lines[0].get_ydata()
     assert rate[0] == 1.0 and np.isnan(rate[1])
+
+
+def test_ray_refuses_the_same_runs_before_sending_any(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
+    ray = pytest.importorskip("ray")
+    spec = {"grid": {"goal": [[0.0, 0.6, -1.25], [0.0, 1.5, -1.2]]}, "seeds": 2}
+    melarm.campaign.run(spec, tmp_path / "local")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        capfd.readouterr()
+        melarm.campaign.run(spec, tmp_path / "ray", backend="ray", batch_size=1)
+        err = capfd.readouterr().err
+    finally:
+        ray.shutdown()
+    assert "2 of 4 runs refused before starting" in err
+    assert lines(tmp_path / "ray") == lines(tmp_path / "local")
+    assert (tmp_path / "ray" / "refused.csv").read_text() == (tmp_path / "local" / "refused.csv").read_text()

@@ -135,6 +135,25 @@ pub(crate) fn _campaign_pending(
         .collect())
 }
 
+/// Checks the goal of every pending run of the spec in ``out`` on
+/// ``jobs`` threads (0: every core) with the GIL released, writes the
+/// refused ones as refused (``runs.jsonl``, ``refused.csv``) and warns on
+/// stderr as ``melarm campaign`` does; returns how many were refused. The
+/// Ray backend calls it before ``_campaign_pending``, which then holds the
+/// accepted runs only.
+#[pyfunction]
+pub(crate) fn _campaign_refuse(
+    py: Python<'_>,
+    spec_json: &str,
+    out: PathBuf,
+    jobs: usize,
+) -> PyResult<usize> {
+    let s = spec(py, spec_json)?;
+    let stop = AtomicBool::new(false);
+    py.detach(|| melarm_cli::campaign::refuse_pending(&s, &out, jobs, true, &stop))
+        .map_err(|e| err(py, e))
+}
+
 /// Executes runs given as JSON (from ``_campaign_pending``), one after
 /// the other with the GIL released; returns their ``runs.jsonl`` lines.
 #[pyfunction]

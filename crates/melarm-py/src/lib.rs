@@ -70,6 +70,7 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(campaign::_campaign_run, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::_campaign_len, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::_campaign_pending, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::_campaign_refuse, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::_campaign_execute, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::_campaign_append, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::_campaign_report, m)?)?;

@@ -72,7 +72,9 @@ mod run;
 mod spec;
 
 pub use dir::CampaignDir;
-pub use pool::{CampaignOptions, CampaignOutcome, run_campaign, run_campaign_until};
+pub use pool::{
+    CampaignOptions, CampaignOutcome, refuse_pending, run_campaign, run_campaign_until,
+};
 pub use report::{ReportRow, report};
 pub use run::{Run, RunResult};
 pub use spec::{CampaignSpec, MAX_RUNS, Seeds, UniformDraw};

@@ -92,67 +92,25 @@ pub fn run_campaign_until(
             b
         })
     };
-    let mut written = Ok(());
-    // First every pending run's goal checked (the planning of its whole
-    // path, on the worker threads), so that a refused run is known and
-    // written before any run starts.
     let checking = bar("runs checked", pending.len(), 0);
-    let mut refused = Vec::new();
-    let mut first_refusal = None;
-    for_each_parallel(
+    let refused = check_pending(
+        spec,
+        &dir,
         &pending,
         jobs,
         stop,
-        |&i| spec.build(i).map(|r| r.check()),
-        |r| {
-            match r {
-                Ok(Some(r)) => {
-                    if written.is_ok() {
-                        written = dir.append(&[r.to_line()]);
-                        if written.is_ok() {
-                            written_runs.fetch_add(1, Ordering::Release);
-                        }
-                    }
-                    if first_refusal.as_ref().is_none_or(|(i, _)| *i > r.index) {
-                        first_refusal = Some((r.index, r.error.clone().unwrap_or_default()));
-                    }
-                    refused.push(r.index);
-                }
-                Ok(None) => {}
-                Err(e) => {
-                    if written.is_ok() {
-                        written = Err(e);
-                    }
-                }
-            }
-            if let Some(b) = &checking {
-                b.inc(1);
-            }
-        },
-    );
-    if let Some(b) = &checking {
-        b.finish_and_clear();
-    }
-    std::mem::replace(&mut written, Ok(()))?;
+        written_runs,
+        checking.as_ref(),
+    )?;
     let mut ran = refused.len();
-    if !refused.is_empty() {
-        dir.write_refused()?;
-        if opts.warn {
-            let (i, why) = first_refusal.unwrap_or_default();
-            eprintln!(
-                "melarm: {} of {} runs refused before starting (left out of the success rates; \
-                 the first, run {i}: {why}); see {}",
-                refused.len(),
-                pending.len(),
-                out.join("refused.csv").display()
-            );
-        }
+    if !refused.is_empty() && opts.warn {
+        warn_refused(&refused, pending.len(), out);
     }
-    refused.sort_unstable();
+    let mut written = Ok(());
     let accepted: Vec<usize> = pending
         .iter()
         .copied()
-        .filter(|i| refused.binary_search(i).is_err())
+        .filter(|i| refused.binary_search_by_key(i, |r| r.0).is_err())
         .collect();
     drop(refused);
     let running = bar("runs", total, total - accepted.len());
@@ -195,6 +153,102 @@ pub fn run_campaign_until(
         refused,
         report,
     })
+}
+
+/// Checks the goal of every run of `pending` (the planning of its whole
+/// path, as `melarm transfer` checks it) on `jobs` threads, before any run
+/// starts; each refused run is appended to `runs.jsonl` as refused (adding
+/// one to `written_runs`) and `refused.csv` is written. Returns the refused
+/// runs' indices and reasons, by index.
+fn check_pending(
+    spec: &CampaignSpec,
+    dir: &CampaignDir,
+    pending: &[usize],
+    jobs: usize,
+    stop: &AtomicBool,
+    written_runs: &AtomicUsize,
+    bar: Option<&indicatif::ProgressBar>,
+) -> Result<Vec<(usize, String)>, ToolError> {
+    let mut written = Ok(());
+    let mut refused = Vec::new();
+    for_each_parallel(
+        pending,
+        jobs,
+        stop,
+        |&i| spec.build(i).map(|r| r.check()),
+        |r| {
+            match r {
+                Ok(Some(r)) => {
+                    if written.is_ok() {
+                        written = dir.append(&[r.to_line()]);
+                        if written.is_ok() {
+                            written_runs.fetch_add(1, Ordering::Release);
+                        }
+                    }
+                    refused.push((r.index, r.error.clone().unwrap_or_default()));
+                }
+                Ok(None) => {}
+                Err(e) => {
+                    if written.is_ok() {
+                        written = Err(e);
+                    }
+                }
+            }
+            if let Some(b) = bar {
+                b.inc(1);
+            }
+        },
+    );
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    written?;
+    refused.sort_unstable();
+    if !refused.is_empty() {
+        dir.write_refused()?;
+    }
+    Ok(refused)
+}
+
+/// The warning on stderr of runs refused before starting.
+fn warn_refused(refused: &[(usize, String)], checked: usize, out: &Path) {
+    if let Some((i, why)) = refused.first() {
+        eprintln!(
+            "melarm: {} of {checked} runs refused before starting (left out of the success \
+             rates; the first, run {i}: {why}); see {}",
+            refused.len(),
+            out.join("refused.csv").display()
+        );
+    }
+}
+
+/// The first part of a campaign alone, for a runner of its own (the Ray
+/// backend): every pending run's goal checked on `jobs` threads (0: every
+/// core), the refused runs written as refused and listed in `refused.csv`,
+/// and, with `warn`, the warning on stderr. The runs left pending are the
+/// accepted ones. Returns how many runs were refused.
+///
+/// # Errors
+/// As [`CampaignDir::open`], [`CampaignDir::pending_indices`] and the
+/// writes.
+pub fn refuse_pending(
+    spec: &CampaignSpec,
+    out: &Path,
+    jobs: usize,
+    warn: bool,
+    stop: &AtomicBool,
+) -> Result<usize, ToolError> {
+    let dir = CampaignDir::open(out, spec)?;
+    let pending = dir.pending_indices(spec)?;
+    let jobs = match jobs {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
+    let refused = check_pending(spec, &dir, &pending, jobs, stop, &AtomicUsize::new(0), None)?;
+    if warn {
+        warn_refused(&refused, pending.len(), out);
+    }
+    Ok(refused.len())
 }
 
 /// Runs `work` on every item on `jobs` threads and hands each result to
