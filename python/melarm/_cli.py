@@ -29,7 +29,8 @@ def main(argv: list[str] | None = None) -> None:
     # cli_main takes the arguments without the program name (it names the
     # program "melarm", as the binary, whether started as a console script
     # or as `python -m melarm`).
-    code = _melarm.cli_main(args)
+    # The process is the command line: it owns Ctrl-C, as the binary does.
+    code = _melarm.cli_main(args, own_signals=True)
     sys.stdout.flush()
     sys.exit(code)
 

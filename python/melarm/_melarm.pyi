@@ -462,9 +462,11 @@ def simulate_transfer(
 def run_options() -> list[dict[str, Any]]:
     """The run options, declared once in the simulator: ``name``, ``flag``,
     ``kind``, ``default``, ``unit``, ``doc`` and ``surfaces`` of each."""
-def cli_main(args: list[str]) -> int:
+def cli_main(args: list[str], own_signals: bool = False) -> int:
     """Run the ``melarm`` command line on ``args`` (without the program
-    name, as ``sys.argv[1:]``) and return its exit code."""
+    name, as ``sys.argv[1:]``) and return its exit code; with
+    ``own_signals`` it handles Ctrl-C as the binary does, else the
+    process's Ctrl-C stays Python's."""
 def goal_map(
     step: float = 0.05,
     *,

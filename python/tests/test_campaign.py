@@ -382,3 +382,13 @@ def test_ray_refuses_the_same_runs_before_sending_any(tmp_path: Path, capfd: pyt
     assert "2 of 4 runs refused before starting" in err
     assert lines(tmp_path / "ray") == lines(tmp_path / "local")
     assert (tmp_path / "ray" / "refused.csv").read_text() == (tmp_path / "local" / "refused.csv").read_text()
+
+
+def test_an_in_process_campaign_leaves_ctrl_c_to_python(tmp_path: Path) -> None:
+    # melarm.cli_main in a Python session installs no signal handler (one
+    # could never be removed): a Ctrl-C afterwards is Python's own.
+    (tmp_path / "spec.json").write_text(json.dumps({"seeds": 1}))
+    assert melarm.cli_main(["campaign", str(tmp_path / "spec.json"), "--out", str(tmp_path / "c"), "--quiet"]) == 0
+    with pytest.raises(KeyboardInterrupt):
+        signal.raise_signal(signal.SIGINT)
+        time.sleep(5)

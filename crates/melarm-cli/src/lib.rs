@@ -25,7 +25,7 @@ pub mod palette;
 mod svg;
 pub mod teleop;
 
-pub use cli::{cli_main, write_summary};
+pub use cli::{cli_main, cli_main_embedded, write_summary};
 pub use compare::{
     CompareOptions, CompareReport, LawReport, RunRecord, SweepPoint, compare, write_compare,
 };

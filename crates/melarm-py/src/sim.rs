@@ -28,12 +28,27 @@ use crate::transfer::PyTransfer;
 /// GIL is released while it runs.
 ///
 /// Exit codes: 0 success; 1 a transfer that ran and failed; 2 input refused
-/// (unreachable goal, invalid value, bad usage); 3 other errors (I/O).
+/// (unreachable goal, invalid value, bad usage); 3 other errors (I/O); 130
+/// a campaign stopped by Ctrl-C (with ``own_signals=True``).
+///
+/// With ``own_signals=False`` (the default) the process's Ctrl-C stays
+/// Python's: no signal handler is installed, and a campaign runs to its end
+/// before a ``KeyboardInterrupt`` is raised. The ``melarm`` console script
+/// passes ``True``: a campaign then handles Ctrl-C as the binary does (the
+/// runs under way finish, and it says how to resume).
 #[pyfunction]
-pub(crate) fn cli_main(py: Python<'_>, args: Vec<String>) -> i32 {
+#[pyo3(signature = (args, own_signals = false))]
+pub(crate) fn cli_main(py: Python<'_>, args: Vec<String>, own_signals: bool) -> i32 {
     // clap names the program after the first item: "melarm", as the
     // binary's, however the Python side was started.
-    py.detach(|| melarm_cli::cli_main(std::iter::once("melarm".to_string()).chain(args)))
+    let args = std::iter::once("melarm".to_string()).chain(args);
+    py.detach(|| {
+        if own_signals {
+            melarm_cli::cli_main(args)
+        } else {
+            melarm_cli::cli_main_embedded(args)
+        }
+    })
 }
 
 /// The result of ``simulate_transfer`` or ``Transfer.result()``: one

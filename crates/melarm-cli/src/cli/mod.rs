@@ -102,8 +102,23 @@ enum Command {
 /// `--version` print and return 0.
 ///
 /// This is the one entry point of both the `melarm` binary and the Python
-/// package's `melarm` console script.
+/// package's `melarm` console script. It owns the process's Ctrl-C: a
+/// campaign installs its handler (the first Ctrl-C lets the runs under way
+/// finish and says how to resume). A caller that keeps its own Ctrl-C uses
+/// [`cli_main_embedded`].
 pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
+    run(args, true)
+}
+
+/// [`cli_main`] for a caller that keeps its own Ctrl-C (a Python session
+/// calling `melarm.cli_main`): no signal handler is installed, so the
+/// caller's Ctrl-C stays its own once the call returns; a campaign then
+/// runs to its end (the caller's interrupt comes after it).
+pub fn cli_main_embedded<I: IntoIterator<Item = String>>(args: I) -> i32 {
+    run(args, false)
+}
+
+fn run<I: IntoIterator<Item = String>>(args: I, own_ctrl_c: bool) -> i32 {
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
         Err(e) => {
@@ -122,7 +137,7 @@ pub fn cli_main<I: IntoIterator<Item = String>>(args: I) -> i32 {
         Command::Goals(a) => run_goals(&a),
         Command::Compare(a) => run_compare(&a),
         Command::Export(a) => run_export(&a),
-        Command::Campaign(a) => run_campaign(&a),
+        Command::Campaign(a) => run_campaign(&a, own_ctrl_c),
     };
     match result {
         Ok(code) => code,

@@ -346,7 +346,7 @@ fn on_ctrl_c() {
     );
 }
 
-pub(super) fn run_campaign(a: &CampaignArgs) -> Result<i32, ToolError> {
+pub(super) fn run_campaign(a: &CampaignArgs, own_ctrl_c: bool) -> Result<i32, ToolError> {
     use crate::campaign::{CampaignOptions, CampaignSpec, run_campaign_until};
     let spec = CampaignSpec::from_path(&a.spec)?;
     if a.jobs == Some(0) {
@@ -362,8 +362,11 @@ pub(super) fn run_campaign(a: &CampaignArgs) -> Result<i32, ToolError> {
     };
     // Without a handler Ctrl-C ends the process silently; the results are
     // flushed line by line either way. A handler already set (a second
-    // campaign in one process) keeps working.
-    let _ = ctrlc::set_handler(on_ctrl_c);
+    // campaign in one process) keeps working. An embedded call leaves the
+    // caller's Ctrl-C alone: the handler could not be removed again.
+    if own_ctrl_c {
+        let _ = ctrlc::set_handler(on_ctrl_c);
+    }
     // An earlier campaign of this process (`cli_main` from Python) may have
     // been stopped.
     STOP.store(false, Ordering::SeqCst);
