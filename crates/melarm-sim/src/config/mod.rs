@@ -41,9 +41,10 @@
 //! lowest elbow itself keeps the margin everywhere, with room. Through the
 //! slave's believed geometry with a 5 mm error (seeds 100-119) the left
 //! arm's least distances are 23.2, 25.0, 6.7, 6.4, 102.1, 12.4, 12.4.
-//! `melarm goals` maps the goals this layout accepts: 145 of its 2,448 grid
-//! goals, a band through the start from `y = 0.15` on the table to
-//! `y = 1.0` at `z = -1.05` (at 45 degrees no goal kept the margin).
+//! `melarm goals` maps the goals this layout accepts (the README quotes
+//! the count, which its test checks against the map): a band through the
+//! start from `y = 0.15` on the table to `y = 1.0` at `z = -1.05` (at 45
+//! degrees no goal kept the margin).
 //!
 //! # Servo stiffness
 //! Joints 1-4 (electro-hydraulic) default to 1e5 N m/rad and joints 5-7
