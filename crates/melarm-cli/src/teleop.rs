@@ -122,11 +122,6 @@ impl<R: BufRead> TargetReader<R> {
         }
     }
 
-    /// Lines read so far (blank lines included).
-    pub fn lines_read(&self) -> usize {
-        self.line
-    }
-
     /// The next target and its line number, `Ok(None)` at the end of the
     /// stream.
     ///
@@ -314,11 +309,6 @@ impl<R: BufRead> Feed<R> {
         }
     }
 
-    /// Whether this feed paces the simulation to the wall clock.
-    fn is_paced(&self) -> bool {
-        matches!(self, Feed::Live { .. })
-    }
-
     /// The target due at `after_grip` seconds after the grip, if any. A
     /// target is checked against the end of the run (`end` seconds after
     /// the grip) as it is taken.
@@ -388,7 +378,7 @@ impl<R: BufRead> Feed<R> {
     }
 
     /// Sleeps until the wall clock has caught up with the simulation (a
-    /// live feed only).
+    /// live feed; any other does not wait).
     fn pace(&mut self, sim_time: f64) {
         if let Feed::Live { start, .. } = self {
             let (wall0, sim0) = *start.get_or_insert((Instant::now(), sim_time));
@@ -405,6 +395,9 @@ impl<R: BufRead> Feed<R> {
 pub(crate) struct Taken {
     /// Targets handed to the master (accepted or refused).
     pub targets: usize,
+    /// The stream ended and the box was sent to be placed (a run stopped
+    /// earlier, by a failure or a bad line, has not seen the stream's end).
+    pub ended: bool,
 }
 
 /// Drives `transfer` from `feed`: each target is handed to the master
@@ -419,11 +412,10 @@ pub(crate) fn drive<R: BufRead>(
     after_step: &mut dyn FnMut(&Transfer) -> Result<(), ToolError>,
 ) -> Result<TeleopEnd, ToolError> {
     transfer.use_stream();
-    let mut placed = false;
     loop {
         if let Some(g) = transfer.grip_time()
             && transfer.phase() == Phase::Transfer
-            && !placed
+            && !taken.ended
         {
             let after = transfer.time() - g;
             loop {
@@ -440,7 +432,7 @@ pub(crate) fn drive<R: BufRead>(
                     Ok(Due::NotYet) => break,
                     Ok(Due::End) => {
                         transfer.place();
-                        placed = true;
+                        taken.ended = true;
                         break;
                     }
                     Err((line, message)) => {
@@ -450,9 +442,7 @@ pub(crate) fn drive<R: BufRead>(
                 }
             }
         }
-        if feed.is_paced() {
-            feed.pace(transfer.time());
-        }
+        feed.pace(transfer.time());
         let status = transfer.step()?;
         after_step(transfer)?;
         if status.is_done() {

@@ -27,7 +27,9 @@ fn results(out: &Path) -> Vec<RunResult> {
 #[test]
 fn a_malformed_spec_exits_2_naming_the_key_and_writes_nothing() {
     let d = tmp("bad");
-    for (spec, key) in [
+    // Each names its key; TOML errors give their line and column; NaN is
+    // named, not `null`.
+    for (spec, want) in [
         ("bsae = { box_mass = 5.0 }\n", "bsae"),
         ("base = { box_mass = -5.0 }\n", "base.box_mass"),
         ("grid = {}\n", "grid"),
@@ -36,22 +38,6 @@ fn a_malformed_spec_exits_2_naming_the_key_and_writes_nothing() {
             "random = { box_mass = { uniform = [-1.0, 5.0] } }\n",
             "random.box_mass",
         ),
-    ] {
-        let path = d.join("spec.toml");
-        std::fs::write(&path, spec).unwrap();
-        let out = d.join("out");
-        let (code, _, err) = melarm(&[
-            "campaign",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert_eq!(code, 2, "{spec}: {err}");
-        assert!(err.contains(key), "{spec}: {err}");
-        assert!(!out.exists(), "{spec}: wrote {}", out.display());
-    }
-    // TOML errors give their line and column; NaN is named, not `null`.
-    for (spec, want) in [
         (
             "seeds = 2\nbase = { box_mass = }\n",
             "not TOML: line 2, column",
@@ -73,7 +59,7 @@ fn a_malformed_spec_exits_2_naming_the_key_and_writes_nothing() {
         ]);
         assert_eq!(code, 2, "{spec}: {err}");
         assert!(err.contains(want), "{spec}: {err}");
-        assert!(!out.exists());
+        assert!(!out.exists(), "{spec}: wrote {}", out.display());
     }
     let path = d.join("spec.yaml");
     std::fs::write(&path, "seeds: 2\n").unwrap();

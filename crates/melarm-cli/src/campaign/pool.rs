@@ -74,10 +74,7 @@ pub fn run_campaign_until(
     let dir = CampaignDir::open(out, spec)?;
     let pending = dir.pending_indices(spec)?;
     let total = spec.len();
-    let jobs = match opts.jobs {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    };
+    let jobs = threads(opts.jobs);
     let bar = |what: &str, len: usize, done: usize| {
         (opts.progress && std::io::IsTerminal::is_terminal(&std::io::stderr())).then(|| {
             let b = indicatif::ProgressBar::new(len as u64);
@@ -240,15 +237,20 @@ pub fn refuse_pending(
 ) -> Result<usize, ToolError> {
     let dir = CampaignDir::open(out, spec)?;
     let pending = dir.pending_indices(spec)?;
-    let jobs = match jobs {
-        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
-        n => n,
-    };
+    let jobs = threads(jobs);
     let refused = check_pending(spec, &dir, &pending, jobs, stop, &AtomicUsize::new(0), None)?;
     if warn {
         warn_refused(&refused, pending.len(), out);
     }
     Ok(refused.len())
+}
+
+/// Worker threads for `jobs`: 0 means every core.
+fn threads(jobs: usize) -> usize {
+    match jobs {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    }
 }
 
 /// Runs `work` on every item on `jobs` threads and hands each result to

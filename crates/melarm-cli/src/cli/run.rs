@@ -144,15 +144,11 @@ fn ideal_of(c: &TransferConfig) -> TransferConfig {
 /// Whether the run logged any tick of the transfer phase (the internal
 /// force's figures measure only that phase).
 fn carried(outcome: &TransferOutcome) -> bool {
-    let log = &outcome.log;
-    log.names
-        .iter()
-        .position(|n| n == "phase")
-        .and_then(|k| log.columns.get(k))
-        .is_some_and(|phases| {
-            let transfer = f64::from(melarm_sim::Phase::Transfer as u8);
-            phases.contains(&transfer)
-        })
+    let transfer = f64::from(melarm_sim::Phase::Transfer as u8);
+    outcome
+        .log
+        .column("phase")
+        .is_some_and(|phases| phases.contains(&transfer))
 }
 
 /// The failure of a run on stderr: printed even with `--quiet`, which
@@ -403,7 +399,8 @@ pub(super) fn run_teleop(a: &TeleopArgs) -> Result<i32, ToolError> {
     );
     let log_path = log.finish()?;
     let end = result?;
-    if from_stdin && taken.targets == 0 && end != TeleopEnd::BadInput {
+    // (A file without targets was warned about before the run.)
+    if from_stdin && taken.ended && taken.targets == 0 {
         eprintln!(
             "melarm teleop: warning: {source} held no targets: the box was gripped, placed \
              where it was and released"

@@ -145,20 +145,22 @@ fn urdf_segment(x: &mut Xml, a: &ArmSpec, k: usize) {
     // joint never report a collision), and the joint at the segment's top
     // (shoulder, elbow, wrist) as a darker, larger sphere.
     for end in [top, bottom] {
-        urdf_visual(
+        urdf_element(
             x,
+            "visual",
             &end,
             "sphere",
             &[("radius", num(LINK_RADIUS[k]))],
-            "link",
+            Some("link"),
         );
     }
-    urdf_visual(
+    urdf_element(
         x,
+        "visual",
         &top,
         "sphere",
         &[("radius", num(JOINT_SPHERE * LINK_RADIUS[k]))],
-        "joint",
+        Some("joint"),
     );
     if k == 2 {
         let size = Vec3::new(PAD_THICKNESS, 2.0 * PAD_HALF_SIDE, 2.0 * PAD_HALF_SIDE);
@@ -180,33 +182,34 @@ fn urdf_shape(
     attrs: &[(&str, String)],
     material: Option<&str>,
 ) {
-    for tag in ["visual", "collision"] {
-        x.open(tag, &[]);
-        x.empty("origin", &[("xyz", vec3(origin))]);
-        x.open("geometry", &[]);
-        x.empty(shape, attrs);
-        x.close();
-        if let (Some(m), "visual") = (material, tag) {
-            x.empty("material", &[("name", m.into())]);
-        }
-        x.close();
+    urdf_element(x, "visual", origin, shape, attrs, material);
+    urdf_element(x, "collision", origin, shape, attrs, None);
+}
+
+/// One `<visual>` or `<collision>` (`tag`) of one shape at `origin`, with
+/// a material (visuals only).
+fn urdf_element(
+    x: &mut Xml,
+    tag: &'static str,
+    origin: &Vec3,
+    shape: &str,
+    attrs: &[(&str, String)],
+    material: Option<&str>,
+) {
+    x.open(tag, &[]);
+    x.empty("origin", &[("xyz", vec3(origin))]);
+    x.open("geometry", &[]);
+    x.empty(shape, attrs);
+    x.close();
+    if let Some(m) = material {
+        x.empty("material", &[("name", m.into())]);
     }
+    x.close();
 }
 
 /// The radius of a joint's sphere, in link radii: large enough to show
 /// past the link.
 const JOINT_SPHERE: f64 = 1.3;
-
-/// A `<visual>` alone (no collision) of one shape at `origin`.
-fn urdf_visual(x: &mut Xml, origin: &Vec3, shape: &str, attrs: &[(&str, String)], material: &str) {
-    x.open("visual", &[]);
-    x.empty("origin", &[("xyz", vec3(origin))]);
-    x.open("geometry", &[]);
-    x.empty(shape, attrs);
-    x.close();
-    x.empty("material", &[("name", material.into())]);
-    x.close();
-}
 
 fn urdf_joint(x: &mut Xml, name: &str, kind: &str, parent: &str, child: &str, at: &Vec3) {
     x.open("joint", &[("name", name.into()), ("type", kind.into())]);
