@@ -12,6 +12,15 @@ use melarm_core::Short;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
+    /// The physics engine failed (not a physical outcome, however bad: a
+    /// broken engine, a lost connection to one). The run stops with it.
+    #[error("the {engine} engine failed: {message}")]
+    Engine {
+        /// The engine's name ([`crate::Engine::name`]).
+        engine: &'static str,
+        /// What went wrong, as the engine says it.
+        message: String,
+    },
     /// A configuration value is outside its domain.
     #[error("invalid parameter {name} = {}: {reason}", Short(*.value))]
     InvalidParameter {

@@ -124,6 +124,7 @@
 #![forbid(unsafe_code)]
 
 pub mod config;
+pub mod engine;
 mod envelope;
 mod error;
 pub mod export;
@@ -150,6 +151,7 @@ pub use config::{
     SlaveConfig, SlaveMode, TORQUE_LIMIT_MARGIN, TaskRates, TransferConfig,
 };
 pub use config::{MAX_PUSHES, Push, Pushes};
+pub use engine::{Engine, JointDrive};
 pub use envelope::static_torque_envelope;
 pub use error::SimError;
 pub use log::{LogRow, TransferLog, log_columns};
@@ -167,4 +169,4 @@ pub use slave::{
 pub use summary::{FailureReason, TransferOutcome, TransferSummary};
 pub use sweep::{Joint4Sweep, SweepConfig, joint4_sweep};
 pub use transfer::{Status, Transfer, check_box_rotation, simulate_transfer};
-pub use world::{CONTACT_BOX, CONTACT_OTHER_ARM, CONTACT_TABLE};
+pub use world::{CONTACT_BOX, CONTACT_OTHER_ARM, CONTACT_TABLE, RapierEngine};

@@ -269,6 +269,12 @@ pub struct TransferSummary {
     /// What the master followed: `"path"` (the planned path to the goal)
     /// or `"teleop"` (streamed targets).
     pub master: String,
+    /// The physics engine the run was stepped on ([`crate::Engine::name`]:
+    /// `"rapier"` unless the caller gave one to
+    /// [`crate::Transfer::with_engine`]); `"rapier"` when a summary written
+    /// before the field existed is read.
+    #[serde(default = "rapier_name")]
+    pub engine: String,
     /// Calibration error magnitude, metres.
     pub calibration_error: f64,
     /// Torque sensor noise, N m.
@@ -283,4 +289,10 @@ pub struct TransferSummary {
     pub events: Vec<Event>,
     /// Every parameter used.
     pub config: TransferConfig,
+}
+
+/// What [`TransferSummary::engine`] reads as when absent: every summary
+/// was rapier's before the field existed.
+fn rapier_name() -> String {
+    "rapier".to_string()
 }

@@ -112,7 +112,7 @@ pub fn joint4_sweep(cfg: &SweepConfig) -> Result<Joint4Sweep, SimError> {
         q[3] = target_at(t);
         world.set_target(Side::Right, &q);
         world.set_target(Side::Left, &Joints::zeros());
-        world.step();
+        world.step()?;
         if k % every == 0 && t >= 0.5 {
             let qm = world.joint_angles(Side::Right);
             let reading = world.read_torques(Side::Right);

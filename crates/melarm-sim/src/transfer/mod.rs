@@ -51,6 +51,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::{SlaveMode, TransferConfig, steps_per_tick};
+use crate::engine::Engine;
 use crate::error::SimError;
 use crate::log::{LogRow, PerJoint, Rpy, Scalar, TransferLog, Xyz};
 use crate::master::{Event, Master, MasterMode};
@@ -61,7 +62,7 @@ use crate::safety::SafetyMonitor;
 use crate::sensors::{Sensors, Truth};
 use crate::slave::{Slave, SlaveLaw, builtin_law};
 use crate::summary::{FailureReason, TransferOutcome, TransferSummary};
-use crate::world::World;
+use crate::world::{RapierEngine, World};
 use delay::{DelayLine, late_time};
 use stage::Stage;
 
@@ -96,7 +97,7 @@ impl Status {
 /// logs, metrics and monitoring.
 pub struct Transfer {
     cfg: TransferConfig,
-    world: World,
+    world: World<Box<dyn Engine>>,
     plan: Plan,
     master: Master,
     slave: Slave,
@@ -154,7 +155,8 @@ impl Transfer {
     /// included).
     pub fn new(cfg: &TransferConfig) -> Result<Transfer, SimError> {
         cfg.validate()?;
-        Transfer::build(cfg, builtin_law(cfg)?)
+        let law = builtin_law(cfg)?;
+        Transfer::build(cfg, law, None)
     }
 
     /// As [`Transfer::new`] with a slave law of the caller's;
@@ -169,12 +171,57 @@ impl Transfer {
         let mut cfg = *cfg;
         cfg.slave.mode = SlaveMode::User;
         cfg.validate()?;
-        Transfer::build(&cfg, law)
+        Transfer::build(&cfg, law, None)
     }
 
-    fn build(cfg: &TransferConfig, law: Box<dyn SlaveLaw>) -> Result<Transfer, SimError> {
+    /// As [`Transfer::new`] (`law` `None`: the built-in law of
+    /// `cfg.slave.mode`) or [`Transfer::with_slave_law`] (`Some`), on a
+    /// physics engine of the caller's instead of [`RapierEngine`].
+    ///
+    /// The caller builds `engine` from the same `cfg`, and it must hold
+    /// the scene as freshly built: both arms hanging at home (all angles
+    /// zero), the box resting on the table at `cfg.layout.box_start`,
+    /// nothing gripped. The transfer places the arms, drives them and
+    /// reads the engine through [`Engine`] alone; the servo law, the
+    /// sensors' errors and noise and every random stream stay on this
+    /// side, so an engine that moved the bodies as rapier does would give
+    /// the same run bit for bit.
+    ///
+    /// # Errors
+    /// As [`Transfer::new`].
+    pub fn with_engine(
+        cfg: &TransferConfig,
+        law: Option<Box<dyn SlaveLaw>>,
+        engine: Box<dyn Engine>,
+    ) -> Result<Transfer, SimError> {
+        let mut cfg = *cfg;
+        let law = match law {
+            Some(law) => {
+                cfg.slave.mode = SlaveMode::User;
+                cfg.validate()?;
+                law
+            }
+            None => {
+                cfg.validate()?;
+                builtin_law(&cfg)?
+            }
+        };
+        Transfer::build(&cfg, law, Some(engine))
+    }
+
+    /// Sets up a transfer on `engine`, or on a rapier engine built from
+    /// `cfg` (`None`).
+    fn build(
+        cfg: &TransferConfig,
+        law: Box<dyn SlaveLaw>,
+        engine: Option<Box<dyn Engine>>,
+    ) -> Result<Transfer, SimError> {
         let wall = Instant::now();
-        let mut world = World::new(cfg)?;
+        let engine = match engine {
+            Some(e) => e,
+            None => Box::new(RapierEngine::new(cfg)?),
+        };
+        let mut world = World::with_engine(cfg, engine)?;
         // The controllers plan, feed forward and estimate with their own
         // (believed) models, not the simulated arms.
         let right = world.arms[0].believed;
@@ -378,7 +425,7 @@ impl Transfer {
         if !self.cfg.push.is_empty() {
             self.world.push_box(self.cfg.push.force_at(self.world.time));
         }
-        self.world.step();
+        self.world.step()?;
         self.steps += 1;
         self.phase_time += dt;
         let sense = self.steps.is_multiple_of(self.n_sense);
@@ -569,6 +616,7 @@ impl Transfer {
                 MasterMode::Stream { .. } => "teleop",
             }
             .to_string(),
+            engine: self.world.engine.name().to_string(),
             calibration_error: cfg.calibration_error,
             sensor_noise: cfg.sensors.torque_noise,
             box_mass: cfg.box_mass,

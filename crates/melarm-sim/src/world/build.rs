@@ -28,12 +28,11 @@
 //! its links touch; the safety monitor fails a run when a touch persists
 //! past a debounce.
 
-use melarm_core::{Arm, ArmParams, Joints, Side, Vec3, joint_axes};
-use rand_chacha::ChaCha8Rng;
+use melarm_core::{ArmParams, Joints, Side, Vec3, joint_axes};
 use rapier3d_f64::prelude::*;
 
-use super::sense::draw_errors;
-use super::{ArmRig, gv, nv};
+use super::rapier::RapierArm;
+use super::{gv, nv};
 use crate::config::{Layout, TransferConfig};
 use crate::error::SimError;
 use crate::rig::{
@@ -144,16 +143,14 @@ fn colliders(
     (links, pad)
 }
 
-/// One arm hanging from its `shoulder` point (in R) at home, its servos
-/// set from `cfg` and its sensor errors drawn from `rng`.
+/// One arm hanging from its `shoulder` point (in R) at home, its joints'
+/// friction set from `cfg`.
 pub(super) fn build_arm(
     physics: &mut PhysicsWorld,
     side: Side,
     shoulder: Vec3,
     cfg: &TransferConfig,
-    believed: Arm,
-    rng: &mut ChaCha8Rng,
-) -> Result<ArmRig, SimError> {
+) -> Result<RapierArm, SimError> {
     let model = sim_arm_model(side);
     let table1 = ArmParams::melarm(side);
     let [l1, l2, l3] = table1.lengths;
@@ -219,15 +216,11 @@ pub(super) fn build_arm(
 
     let limits = model.limits().copied();
     let mut joints = [MultibodyJointHandle::invalid(); 7];
-    let mut stiffness = [0.0; 7];
-    let mut damping = [0.0; 7];
     for i in 0..7 {
         let anchor = s + ax.points[i];
         let parent = if i == 0 { torso } else { bodies[i - 1] };
         let parent_pos = nv(physics.bodies[parent].translation());
         let child_pos = specs[i].0;
-        stiffness[i] = cfg.servo.stiffness[i];
-        damping[i] = cfg.servo.stiffness[i] * cfg.servo.damping_time;
         let mut b = RevoluteJointBuilder::new(gv(&ax.axes[i]))
             .local_anchor1(gv(&(anchor - parent_pos)))
             .local_anchor2(gv(&(anchor - child_pos)))
@@ -255,37 +248,15 @@ pub(super) fn build_arm(
             }
         }
     }
-    let lag_alpha = cfg
-        .servo
-        .actuator_lag
-        .map(|tau| lag_gain(tau, cfg.physics.dt));
     let prehension = gv(&(hpt - hand_com));
-    Ok(ArmRig {
-        model,
-        believed,
+    Ok(RapierArm {
         bodies,
         torso,
         joints,
         pad,
         links,
         prehension,
-        command: zero,
-        command_rate: zero,
-        setpoint: zero,
-        feed_forward: zero,
-        lag_alpha,
         viscous: cfg.servo.viscous_friction,
-        target: zero,
-        stiffness,
-        damping,
-        torque_limit: cfg.servo.torque_limit,
-        saturated: [false; 7],
-        rest: zero,
-        applied: zero,
-        ramp_rate: zero,
-        ramp_delay: 0.0,
-        expected_load: Vec3::zeros(),
-        errors: draw_errors(cfg, rng),
     })
 }
 
@@ -362,7 +333,7 @@ mod tests {
         w.set_target(Side::Left, &q);
         let mut seen = [0u8; 2];
         while w.time < 2.0 {
-            w.step();
+            w.step().unwrap();
             seen[0] |= w.contacts(Side::Right);
             seen[1] |= w.contacts(Side::Left);
         }

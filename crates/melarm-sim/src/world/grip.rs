@@ -50,7 +50,7 @@
 //! were made: LuGre's and Dahl's states creep under any oscillating load
 //! below breakaway, and a load below the cap must leave no permanent
 //! offset); at the limit the elastic state stays on it and the rest of the
-//! motion is slip. After each physics step ([`World::slide_grips`]), if
+//! motion is slip. After each physics step ([`RapierEngine::slide_grips`]), if
 //! the rubber's elastic load (the spring part, `k` times the deflection
 //! of the box's grip point from the hand's) lies outside the limit
 //! surface, the grip point is moved along the pad so that the load lands
@@ -60,7 +60,7 @@
 //! limit surface, the maximum-dissipation rule by which Goyal et al.
 //! define it. The elastic deflection therefore never exceeds
 //! `F_max / k` (`2 M_max / k_a` in twist: rapier applies half of `k_a`,
-//! see [`World::twist_stiffness`]) after a step, a slide is
+//! see [`RapierEngine::twist_stiffness`]) after a step, a slide is
 //! permanent, and the energy a slide dissipates is the limit times the
 //! slide. Within a step rapier's motors are capped at the surface's point
 //! along the direction of the last step's load (with a 5 % floor per axis
@@ -93,8 +93,10 @@ use melarm_core::{Side, Vec3};
 use rand_distr::{Distribution, StandardNormal};
 use rapier3d_f64::prelude::*;
 
+use super::rapier::side_of;
 use super::sense::quantise;
-use super::{Grip, World, nm, nv};
+use super::{Grip, RapierEngine, World, nm, nv};
+use crate::engine::Engine;
 use crate::rig::{PAD_HALF_SIDE, arm_index};
 
 /// The mean friction radius of a uniformly pressed square pad of side
@@ -116,11 +118,6 @@ fn rotation_vector(r: &Rotation) -> Vec3 {
         angle
     };
     nv(axis) * angle
-}
-
-/// The side of arm index `k`.
-fn side_of(k: usize) -> Side {
-    if k == 0 { Side::Right } else { Side::Left }
 }
 
 /// The return mapping onto the limit surface. `p = (F_t / F_max)^2` and
@@ -153,12 +150,49 @@ fn return_map(p: f64, q: f64, c: f64) -> (f64, f64) {
     (a / s, b / s)
 }
 
-impl World {
-    /// Closes an arm's vise on the box where the hand is now: the grip joint
-    /// is anchored at the prehension point, and the pad stops colliding
-    /// with the box.
+impl<E: Engine> World<E> {
+    /// Closes an arm's vise on the box where the hand is now (see
+    /// [`RapierEngine::close_vise`] for how rapier does it).
     pub fn grip(&mut self, side: Side) {
+        self.engine.grip(arm_index(side));
+    }
+
+    /// Opens both vises.
+    pub fn release(&mut self) {
+        self.engine.release();
+    }
+
+    /// The slip sensor of one pad: how far the box has slid on the pad
+    /// since the vise closed (metres) and turned about the pad's normal
+    /// (radians), with the sensor's noise (drawn from its own stream) and
+    /// quantisation; `(0, 0)` while the vise is open (no draw).
+    pub fn read_slip(&mut self, side: Side) -> (f64, f64) {
         let k = arm_index(side);
+        if !self.engine.gripped(k) {
+            return (0.0, 0.0);
+        }
+        let ([mut y, mut z], mut turn) = self.engine.slide(k);
+        let sd = self.grip_cfg.slip_noise;
+        let step = self.grip_cfg.slip_resolution;
+        if sd > 0.0 {
+            let rng = &mut self.slip_rng;
+            let mut draw = || -> f64 { StandardNormal.sample(rng) };
+            y += sd * draw();
+            z += sd * draw();
+            turn += sd / FRICTION_RADIUS * draw();
+        }
+        let y = quantise(y, step);
+        let z = quantise(z, step);
+        let turn = quantise(turn, step / FRICTION_RADIUS);
+        (y.hypot(z), turn.abs())
+    }
+}
+
+impl RapierEngine {
+    /// Closes arm `k`'s vise on the box where the hand is now: the grip
+    /// joint is anchored at the prehension point, and the pad stops
+    /// colliding with the box.
+    pub(super) fn close_vise(&mut self, k: usize) {
         if self.grips[k].is_some() {
             return;
         }
@@ -203,7 +237,7 @@ impl World {
     /// Opens both vises. The pads stay out of contact with the box: they
     /// start inside the rubber's compression and would kick the box as
     /// the hands back away (nothing after the release needs their touch).
-    pub fn release(&mut self) {
+    pub(super) fn open_vises(&mut self) {
         for g in &mut self.grips {
             if let Some(g) = g.take() {
                 self.physics.impulse_joints.remove(g.joint, true);
@@ -346,39 +380,14 @@ impl World {
 
     /// Physics sub-step, seconds: the impulses rapier reports are those of
     /// one sub-step.
-    pub fn substep(&self) -> f64 {
+    fn substep(&self) -> f64 {
         let p = &self.physics.integration_parameters;
         p.dt / p.num_solver_iterations as f64
     }
 
-    /// The slip sensor of one pad: how far the box has slid on the pad
-    /// since the vise closed (metres) and turned about the pad's normal
-    /// (radians), with the sensor's noise (drawn from its own stream) and
-    /// quantisation; `(0, 0)` while the vise is open (no draw).
-    pub fn read_slip(&mut self, side: Side) -> (f64, f64) {
-        let Some(g) = self.grips[arm_index(side)] else {
-            return (0.0, 0.0);
-        };
-        let sd = self.grip_cfg.slip_noise;
-        let step = self.grip_cfg.slip_resolution;
-        let [mut y, mut z] = g.slid;
-        let mut turn = g.turned;
-        if sd > 0.0 {
-            let rng = &mut self.slip_rng;
-            let mut draw = || -> f64 { StandardNormal.sample(rng) };
-            y += sd * draw();
-            z += sd * draw();
-            turn += sd / FRICTION_RADIUS * draw();
-        }
-        let y = quantise(y, step);
-        let z = quantise(z, step);
-        let turn = quantise(turn, step / FRICTION_RADIUS);
-        (y.hypot(z), turn.abs())
-    }
-
     /// The force one hand applies on the box through its grip (robot frame),
     /// newtons; zero when not gripped.
-    pub fn grip_force(&self, side: Side) -> Vec3 {
+    pub(super) fn grip_force(&self, side: Side) -> Vec3 {
         let k = arm_index(side);
         let Some(g) = self.grips[k] else {
             return Vec3::zeros();
@@ -417,11 +426,12 @@ mod tests {
     fn one_hand(cfg: &TransferConfig) -> (World, f64, f64) {
         let q = Joints::from(POSTURES[0]);
         let mut w = held(cfg, &q, 0.3);
-        let hand = w.arms[0].bodies[6];
-        let hp = *w.physics.bodies[hand].position() * Pose::from_translation(w.arms[0].prehension);
-        let c = w.box_collider;
-        w.physics.colliders[c].set_collision_groups(InteractionGroups::none());
-        let b = &mut w.physics.bodies[w.box_body];
+        let hand = w.engine.arms[0].bodies[6];
+        let hp = *w.engine.physics.bodies[hand].position()
+            * Pose::from_translation(w.engine.arms[0].prehension);
+        let c = w.engine.box_collider;
+        w.engine.physics.colliders[c].set_collision_groups(InteractionGroups::none());
+        let b = &mut w.engine.physics.bodies[w.engine.box_body];
         b.set_position(hp, true);
         b.set_linvel(Vector::ZERO, true);
         b.set_angvel(Vector::ZERO, true);
@@ -429,9 +439,9 @@ mod tests {
         w.grip(Side::Right);
         let end = w.time + 0.2;
         while w.time < end {
-            w.step();
+            w.step().unwrap();
         }
-        let (fl, ml) = w.friction_limits(0.0);
+        let (fl, ml) = w.engine.friction_limits(0.0);
         (w, fl, ml)
     }
 
@@ -443,15 +453,15 @@ mod tests {
 
     /// The pad's first tangential axis and its normal, robot frame.
     fn pad_axes(w: &World) -> (Vector, Vector) {
-        let hand = w.arms[0].bodies[6];
-        let r = *w.physics.bodies[hand].rotation();
+        let hand = w.engine.arms[0].bodies[6];
+        let r = *w.engine.physics.bodies[hand].rotation();
         (r * Vector::Y, r * Vector::X)
     }
 
     /// Holds the force `f` and torque `m` on the box (robot frame) for
     /// the next step.
     fn load(w: &mut World, f: Vector, m: Vector) {
-        let b = &mut w.physics.bodies[w.box_body];
+        let b = &mut w.engine.physics.bodies[w.engine.box_body];
         b.reset_forces(true);
         b.reset_torques(true);
         b.add_force(f, true);
@@ -462,22 +472,23 @@ mod tests {
     /// hand's prehension frame, along the pad (metres): the box's whole
     /// displacement on the pad, elastic and slid.
     fn offset(w: &World, frame2: Pose) -> f64 {
-        let g = w.grips[0].unwrap();
-        let j = w.physics.impulse_joints.get(g.joint).unwrap();
-        let p1 = *w.physics.bodies[j.body1()].position() * j.data.local_frame1;
-        let p2 = *w.physics.bodies[j.body2()].position() * frame2;
+        let g = w.engine.grips[0].unwrap();
+        let j = w.engine.physics.impulse_joints.get(g.joint).unwrap();
+        let p1 = *w.engine.physics.bodies[j.body1()].position() * j.data.local_frame1;
+        let p2 = *w.engine.physics.bodies[j.body2()].position() * frame2;
         let d = (p1.inverse() * p2).translation;
         d.y.hypot(d.z)
     }
 
     fn slid(w: &World) -> f64 {
-        let g = w.grips[0].unwrap();
+        let g = w.engine.grips[0].unwrap();
         g.slid[0].hypot(g.slid[1])
     }
 
     fn frame2(w: &World) -> Pose {
-        let g = w.grips[0].unwrap();
-        w.physics
+        let g = w.engine.grips[0].unwrap();
+        w.engine
+            .physics
             .impulse_joints
             .get(g.joint)
             .unwrap()
@@ -523,13 +534,13 @@ mod tests {
                 Vector::ZERO
             };
             load(&mut w, push, Vector::ZERO);
-            let before = w.grips[0].unwrap().slid;
-            w.step();
-            let after = w.grips[0].unwrap().slid;
+            let before = w.engine.grips[0].unwrap().slid;
+            w.step().unwrap();
+            let after = w.engine.grips[0].unwrap().slid;
             let step = Vec3::new(0.0, after[0] - before[0], after[1] - before[1]);
-            let (fg, _) = w.grip_wrench_local(Side::Right);
+            let (fg, _) = w.engine.grip_wrench_local(Side::Right);
             work -= fg.dot(&step);
-            expected += w.friction_limits(fg.x).0 * step.norm();
+            expected += w.engine.friction_limits(fg.x).0 * step.norm();
             peak = peak.max(offset(&w, lf2));
         }
         let slide = slid(&w);
@@ -573,10 +584,10 @@ mod tests {
                 Vector::ZERO
             };
             load(&mut w, push, Vector::ZERO);
-            w.step();
+            w.step().unwrap();
             peak = peak.max(offset(&w, lf2));
         }
-        let g = w.grips[0].unwrap();
+        let g = w.engine.grips[0].unwrap();
         assert_eq!((g.slid, g.turned), ([0.0; 2], 0.0));
         // It moved elastically, and came back.
         assert!(peak > 1e-4, "{peak}");
@@ -604,7 +615,7 @@ mod tests {
                     if on { y * (1.5 * fl) } else { Vector::ZERO },
                     Vector::ZERO,
                 );
-                w.step();
+                w.step().unwrap();
             }
             after_pulse.push(slid(&w));
         }
@@ -628,7 +639,7 @@ mod tests {
         for i in 1..=4 {
             while w.time < start + 0.05 * f64::from(i) {
                 load(&mut w, y * (1.1 * fl), Vector::ZERO);
-                w.step();
+                w.step().unwrap();
             }
             at.push(slid(&w));
         }
@@ -650,9 +661,9 @@ mod tests {
             while w.time < start + 0.3 {
                 let s = ((w.time - start) / 0.15).min(1.0);
                 load(&mut w, y * (s * tangential * fl), n * (s * twist * ml));
-                w.step();
+                w.step().unwrap();
             }
-            let g = w.grips[0].unwrap();
+            let g = w.engine.grips[0].unwrap();
             (slid(&w), g.turned.abs())
         };
         assert_eq!(run(0.8, 0.0), (0.0, 0.0));
@@ -673,15 +684,15 @@ mod tests {
         while w.time < start + 0.6 {
             let s = ((w.time - start) / 0.2).min(1.0);
             load(&mut w, Vector::ZERO, n * (0.5 * s * ml));
-            w.step();
+            w.step().unwrap();
         }
-        let g = w.grips[0].unwrap();
-        let j = w.physics.impulse_joints.get(g.joint).unwrap();
-        let twist = rotation_vector(&w.deflection(j).rotation).x;
-        let (_, m) = w.grip_wrench_local(Side::Right);
+        let g = w.engine.grips[0].unwrap();
+        let j = w.engine.physics.impulse_joints.get(g.joint).unwrap();
+        let twist = rotation_vector(&w.engine.deflection(j).rotation).x;
+        let (_, m) = w.engine.grip_wrench_local(Side::Right);
         let k = (m.x / twist).abs();
         assert!(
-            (k - w.twist_stiffness()).abs() < 0.02 * w.twist_stiffness(),
+            (k - w.engine.twist_stiffness()).abs() < 0.02 * w.engine.twist_stiffness(),
             "{k} N m/rad"
         );
     }
@@ -694,10 +705,10 @@ mod tests {
         cfg.grip.slip_noise = 0.0;
         let (mut w, _, _) = one_hand(&cfg);
         let set = |w: &mut World, y: f64, turn: f64| {
-            let mut g = w.grips[0].unwrap();
+            let mut g = w.engine.grips[0].unwrap();
             g.slid = [y, 0.0];
             g.turned = turn;
-            w.grips[0] = Some(g);
+            w.engine.grips[0] = Some(g);
         };
         // Noise off: the slide quantised to whole counts of 63.5 um.
         set(&mut w, 1e-3, 0.01);

@@ -1,39 +1,53 @@
-//! The rapier3d world: a torso and two 7-joint arms as reduced-coordinate
-//! multibodies with series-elastic, torque-limited servos, vise hands that
-//! hold the box by friction, colliders on every link, a table and a box;
-//! and the sensors on top of it.
+//! The world: a torso and two 7-joint arms with series-elastic,
+//! torque-limited servos, vise hands that hold the box by friction, a
+//! table and a box; and the sensors on top of it.
+//!
+//! It is split at the plant boundary ([`crate::Engine`]): the [`World`]
+//! is melarm's side (the servo law with its ramps, actuator lag,
+//! feed-forward and saturation; the sensors' error models; the ground
+//! truth's assembly; the time and every random stream), and it drives an
+//! engine that moves the bodies: [`RapierEngine`], the rapier3d one, or
+//! a caller's own. Out to the engine go each joint's drive for the coming
+//! step, the push on the box, closing and opening the vises; back come the
+//! joints' true state, the pads' raw force, the vises' permanent slide,
+//! the grip wrenches, the grasp points, the box pose and what the links
+//! touch. So every engine gets the same sensor noise from the same seed.
 //!
 //! This module holds the [`World`] and its arms' state, builds it and ties
 //! the parts together; each part, by job, is a module of its own:
-//! - [`build`]: how an arm is built (its multibody joints, bodies and
-//!   colliders), the collision groups, the table and the box;
+//! - [`rapier`]: the [`RapierEngine`] and its [`crate::Engine`] methods;
+//! - [`build`]: how the rapier arms are built (their multibody joints,
+//!   bodies and colliders), the collision groups, the table and the box;
 //! - [`servo`]: the servos' targets, slew, feed-forward and torque limits,
-//!   and the physics step;
-//! - [`grip`]: the vises, their elasto-plastic friction, the slip
-//!   sensors and the grip force;
+//!   the physics step, and how rapier applies the drives;
+//! - [`grip`]: the vises in rapier, their elasto-plastic friction, the
+//!   slip sensors and the grip force;
 //! - [`sense`]: the sensors with their errors (encoders, torque sensors,
-//!   tactile pads), the ground truth and what the links touch.
+//!   tactile pads), the ground truth, and (rapier) what the links touch.
 //!
 //! The model of the rig the world is built from (link radii, pads,
 //! friction, the table, the arm models) is [`crate::rig`]'s.
 
 mod build;
 mod grip;
+mod rapier;
 mod sense;
 mod servo;
 
-use melarm_core::{Arm, Joints, Mat3, STANDARD_GRAVITY, Side, Vec3};
+use melarm_core::{Arm, Joints, Mat3, Side, Vec3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::Normal;
 use rapier3d_f64::prelude::*;
 
 use crate::config::{GripConfig, TransferConfig};
+use crate::engine::Engine;
 use crate::error::SimError;
-use crate::rig::believed_models;
-use build::{build_arm, build_box, build_table};
-use sense::{SensorErrors, torque_noise};
+use crate::rig::{believed_models, sim_arm_model};
+use build::lag_gain;
+use sense::{SensorErrors, draw_errors, torque_noise};
 
+pub use rapier::RapierEngine;
 pub use sense::{CONTACT_BOX, CONTACT_OTHER_ARM, CONTACT_TABLE};
 
 /// Multibody joint coordinate of a revolute joint's angle (the angular x
@@ -56,7 +70,7 @@ pub(crate) fn nm(r: &Rotation) -> Mat3 {
     Mat3::from_columns(&[nv(m.x_axis), nv(m.y_axis), nv(m.z_axis)])
 }
 
-/// One arm in the world, with its servo state.
+/// One arm's servo state (melarm's side of the boundary).
 #[derive(Debug, Clone)]
 pub(crate) struct ArmRig {
     /// The core model matching the built arm (see
@@ -64,18 +78,6 @@ pub(crate) struct ArmRig {
     pub model: Arm,
     /// The arm's controller's model of itself ([`believed_models`]).
     pub believed: Arm,
-    /// Bodies after joints 1..7 (the last is the hand).
-    pub bodies: [RigidBodyHandle; 7],
-    /// The fixed torso body the arm hangs from.
-    pub torso: RigidBodyHandle,
-    /// Joints 1..7.
-    pub joints: [MultibodyJointHandle; 7],
-    /// The tactile pad's collider.
-    pub pad: ColliderHandle,
-    /// The links' capsules: upper arm, forearm, hand.
-    pub links: [ColliderHandle; 3],
-    /// The hand's prehension point in the hand body's frame.
-    pub prehension: Vector,
     /// The servo's current (slewed, clamped) command, radians.
     pub command: Joints,
     /// The command's rate over the last step, rad/s.
@@ -88,8 +90,6 @@ pub(crate) struct ArmRig {
     pub feed_forward: Joints,
     /// Each actuator's lag gain per physics step (1: no lag).
     pub lag_alpha: [f64; 7],
-    /// Each joint's viscous friction, N m s/rad.
-    pub viscous: [f64; 7],
     /// Where the servo is heading, radians (clamped to the limits).
     pub target: Joints,
     /// Servo stiffness, N m/rad.
@@ -117,7 +117,42 @@ pub(crate) struct ArmRig {
     errors: SensorErrors,
 }
 
-/// One closed vise and its friction element's state (see [`grip`]).
+impl ArmRig {
+    /// One arm's servos at home, set from `cfg`, its sensor errors drawn
+    /// from `rng`.
+    fn new(side: Side, cfg: &TransferConfig, believed: Arm, rng: &mut ChaCha8Rng) -> ArmRig {
+        let zero = Joints::zeros();
+        let stiffness = cfg.servo.stiffness;
+        let damping = stiffness.map(|k| k * cfg.servo.damping_time);
+        let lag_alpha = cfg
+            .servo
+            .actuator_lag
+            .map(|tau| lag_gain(tau, cfg.physics.dt));
+        ArmRig {
+            model: sim_arm_model(side),
+            believed,
+            command: zero,
+            command_rate: zero,
+            setpoint: zero,
+            feed_forward: zero,
+            lag_alpha,
+            target: zero,
+            stiffness,
+            damping,
+            torque_limit: cfg.servo.torque_limit,
+            saturated: [false; 7],
+            rest: zero,
+            applied: zero,
+            ramp_rate: zero,
+            ramp_delay: 0.0,
+            expected_load: Vec3::zeros(),
+            errors: draw_errors(cfg, rng),
+        }
+    }
+}
+
+/// One closed vise in rapier and its friction element's state (see
+/// [`grip`]).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Grip {
     joint: ImpulseJointHandle,
@@ -130,22 +165,17 @@ pub(crate) struct Grip {
     turned: f64,
 }
 
-/// The simulated world.
-pub(crate) struct World {
-    /// The rapier state. Gravity is set along -z.
-    pub physics: PhysicsWorld,
+/// The simulated world: melarm's side of the plant boundary, driving the
+/// engine `E`.
+pub(crate) struct World<E: Engine = RapierEngine> {
+    /// The physics.
+    pub engine: E,
     /// `[right, left]`.
     pub arms: [ArmRig; 2],
-    /// The box.
-    pub box_body: RigidBodyHandle,
-    /// The box's collider.
-    pub box_collider: ColliderHandle,
-    /// The table's collider.
-    table: ColliderHandle,
-    /// The vises while closed, `[right, left]`.
-    pub grips: [Option<Grip>; 2],
     /// Simulated time, seconds.
     pub time: f64,
+    /// The physics step, seconds.
+    dt: f64,
     grip_cfg: GripConfig,
     feed_forward: bool,
     interpolation: f64,
@@ -170,54 +200,36 @@ pub(crate) struct World {
 }
 
 impl World {
-    /// Builds the world of `cfg`: arms at home (hanging), the box resting on
-    /// the table at `layout.box_start`, nothing gripped.
+    /// Builds the world of `cfg` on rapier: arms at home (hanging), the
+    /// box resting on the table at `layout.box_start`, nothing gripped.
+    ///
+    /// # Errors
+    /// As [`RapierEngine::new`] and [`World::with_engine`].
+    pub fn new(cfg: &TransferConfig) -> Result<World, SimError> {
+        World::with_engine(cfg, RapierEngine::new(cfg)?)
+    }
+}
+
+impl<E: Engine> World<E> {
+    /// The world of `cfg` on `engine`, which must hold the scene of `cfg`
+    /// as freshly built: arms at home (hanging), the box resting on the
+    /// table at `layout.box_start`, nothing gripped.
     ///
     /// # Errors
     /// [`SimError::Core`] if a core model cannot be built, or
     /// [`SimError::InvalidParameter`] for a bad noise setting.
-    pub fn new(cfg: &TransferConfig) -> Result<World, SimError> {
-        // PhysicsWorld's default gravity points along -y; the robot's up is z.
-        let mut physics = PhysicsWorld {
-            gravity: Vector::new(0.0, 0.0, -STANDARD_GRAVITY),
-            ..PhysicsWorld::default()
-        };
-        let ip = &mut physics.integration_parameters;
-        ip.dt = cfg.physics.dt;
-        ip.num_solver_iterations = cfg.physics.solver_iterations;
-        ip.num_internal_pgs_iterations = cfg.physics.pgs_iterations;
-        ip.max_ccd_substeps = usize::from(cfg.physics.ccd);
-        ip.num_internal_stabilization_iterations = cfg.physics.stabilization_iterations;
+    pub fn with_engine(cfg: &TransferConfig, engine: E) -> Result<World<E>, SimError> {
         let believed = believed_models(cfg)?;
+        // The right arm's errors first, then the left's, from one stream.
         let mut rng_err = ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x6d65_6c61_726d_0004);
-        let half = 0.5 * cfg.layout.shoulder_separation;
-        let right = build_arm(
-            &mut physics,
-            Side::Right,
-            Vec3::new(half, 0.0, 0.0),
-            cfg,
-            believed[0],
-            &mut rng_err,
-        )?;
-        let left = build_arm(
-            &mut physics,
-            Side::Left,
-            Vec3::new(-half, 0.0, 0.0),
-            cfg,
-            believed[1],
-            &mut rng_err,
-        )?;
-        let table = build_table(&mut physics, &cfg.layout);
-        let (box_body, box_collider) = build_box(&mut physics, cfg);
+        let right = ArmRig::new(Side::Right, cfg, believed[0], &mut rng_err);
+        let left = ArmRig::new(Side::Left, cfg, believed[1], &mut rng_err);
         let noise = torque_noise(cfg.sensors.torque_noise)?;
         Ok(World {
-            physics,
+            engine,
             arms: [right, left],
-            box_body,
-            box_collider,
-            table,
-            grips: [None, None],
             time: 0.0,
+            dt: cfg.physics.dt,
             grip_cfg: cfg.grip,
             feed_forward: cfg.servo.feed_forward,
             interpolation: 1.0 / cfg.rates.master,
@@ -244,27 +256,7 @@ impl World {
     /// Sets the external force on the box's centre for the coming physics
     /// steps (robot frame, newtons; zero: none), replacing the last one.
     pub fn push_box(&mut self, force: [f64; 3]) {
-        let b = &mut self.physics.bodies[self.box_body];
-        b.reset_forces(false);
-        if force != [0.0; 3] {
-            b.add_force(Vector::new(force[0], force[1], force[2]), true);
-        }
-    }
-
-    /// Joint `i`'s true angle and rate, radians and rad/s.
-    fn joint_state(&self, k: usize, i: usize) -> (f64, f64) {
-        // Every handle used here was created by this World; multibody
-        // joints are never removed.
-        let (mb, id) = self
-            .physics
-            .multibody_joints
-            .get(self.arms[k].joints[i])
-            .expect("joint handle owned by World");
-        let link = mb.link(id).expect("link of an owned joint");
-        (
-            link.joint.coords()[REVOLUTE_DOF],
-            mb.joint_velocity(link)[0],
-        )
+        self.engine.push_box(force);
     }
 }
 
@@ -286,7 +278,7 @@ mod tests {
         w.place_arm(Side::Right, q);
         w.place_arm(Side::Left, q);
         while w.time < seconds {
-            w.step();
+            w.step().unwrap();
         }
         w
     }

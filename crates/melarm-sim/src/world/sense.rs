@@ -35,8 +35,9 @@ use rand_distr::{Distribution, Normal, StandardNormal};
 
 use rapier3d_f64::prelude::{ImpulseJoint, Pose};
 
-use super::{World, nm, nv};
+use super::{RapierEngine, World, nm, nv};
 use crate::config::TransferConfig;
+use crate::engine::Engine;
 use crate::error::SimError;
 use crate::rig::arm_index;
 use crate::sensors::{Sensors, Truth};
@@ -107,11 +108,13 @@ pub(super) fn drift_step(b: &mut Joints, sigma: f64, dt: f64, rng: &mut ChaCha8R
     }
 }
 
-impl World {
-    /// The true joint angles of one arm, radians.
+impl<E: Engine> World<E> {
+    /// The true joint angles of one arm, radians (for the tests: the
+    /// controllers read the encoders).
+    #[cfg(test)]
     pub fn true_angles(&self, side: Side) -> Joints {
-        let k = arm_index(side);
-        Joints::from_fn(|i, _| self.joint_state(k, i).0)
+        let s = self.engine.joint_state(arm_index(side));
+        Joints::from_fn(|i, _| s[i].0)
     }
 
     /// The encoders of one arm: the true angles plus each encoder's offset,
@@ -119,7 +122,8 @@ impl World {
     pub fn joint_angles(&self, side: Side) -> Joints {
         let k = arm_index(side);
         let off = self.arms[k].errors.encoder_offset;
-        Joints::from_fn(|i, _| quantise(self.joint_state(k, i).0 + off[i], self.encoder_quantum))
+        let s = self.engine.joint_state(k);
+        Joints::from_fn(|i, _| quantise(s[i].0 + off[i], self.encoder_quantum))
     }
 
     /// The torque each actuator applied over the last step, in the paper's
@@ -127,11 +131,12 @@ impl World {
     pub fn transmitted_torques(&self, side: Side) -> Joints {
         let k = arm_index(side);
         let a = &self.arms[k];
+        let s = self.engine.joint_state(k);
         Joints::from_fn(|i, _| {
             if a.saturated[i] {
                 return -a.applied[i];
             }
-            let (q, v) = self.joint_state(k, i);
+            let (q, v) = s[i];
             // The implicit spring's force at the end of the step is what
             // the integrator applied: -k (q - rest) - d v.
             a.stiffness[i] * (q - a.rest[i]) + a.damping[i] * v
@@ -158,28 +163,6 @@ impl World {
         t
     }
 
-    /// The tactile signal of an arm's pad, newtons: the normal contact force
-    /// between pad and box over the last step while the vise is open, the
-    /// clamping force plus the pad's normal load while it is closed.
-    pub fn pad_force(&self, side: Side) -> f64 {
-        let k = arm_index(side);
-        if self.grips[k].is_some() {
-            let (f, _) = self.grip_wrench_local(side);
-            // The pad faces the box along -x (right hand) or +x (left).
-            let push = match side {
-                Side::Right => -f.x,
-                Side::Left => f.x,
-            };
-            return (self.grip_cfg.clamp_force + push).max(0.0);
-        }
-        let pad = self.arms[k].pad;
-        self.physics
-            .narrow_phase
-            .contact_pair(pad, self.box_collider)
-            .map_or(0.0, |p| p.total_impulse_magnitude())
-            / self.physics.integration_parameters.dt
-    }
-
     /// One reading of every sensor the robot has: both arms' encoders and
     /// torque sensors (with their errors and noise), both tactile pads and
     /// slip sensors, and which actuators are saturated. The left arm's
@@ -204,8 +187,8 @@ impl World {
             t: self.time,
             q: [q_right, q_left],
             tau: [tau_right, tau_left],
-            tactile: [self.pad_force(Side::Right), self.pad_force(Side::Left)],
-            gripped: [self.grips[0].is_some(), self.grips[1].is_some()],
+            tactile: [self.engine.pad_force(0), self.engine.pad_force(1)],
+            gripped: [self.engine.gripped(0), self.engine.gripped(1)],
             slip: [slip_r, slip_l],
             slip_angle: [turn_r, turn_l],
             saturated: [self.arms[0].saturated, self.arms[1].saturated],
@@ -229,11 +212,11 @@ impl World {
     /// What the robot cannot sense: the box pose, the grip wrenches and
     /// grasp points, the internal wrench and what the links touch.
     pub fn truth(&self) -> Truth {
-        let (box_position, box_rotation) = self.box_pose();
-        let sides = [Side::Right, Side::Left];
-        let grip_force = sides.map(|s| self.grip_force(s));
-        let grip_moment = sides.map(|s| self.grip_moment(s));
-        let grasp_point = sides.map(|s| self.grasp_point(s));
+        let (box_position, box_rotation) = self.engine.box_pose();
+        let wrench = [0, 1].map(|k| self.engine.grip_wrench(k));
+        let grip_force = wrench.map(|w| w.0);
+        let grip_moment = wrench.map(|w| w.1);
+        let grasp_point = [0, 1].map(|k| self.engine.grasp_point(k));
         let w = [0, 1].map(|k| Wrench::new(grip_force[k], grip_moment[k]));
         let split = GraspSplit::of(&w, grasp_point);
         Truth {
@@ -245,19 +228,55 @@ impl World {
             grasp_point,
             internal: split.internal_force,
             internal_moment: split.internal_moment,
-            contact: [self.contacts(Side::Right), self.contacts(Side::Left)],
+            contact: [self.engine.contacts(0), self.engine.contacts(1)],
         }
     }
 
+    /// What one arm's links touch now ([`CONTACT_TABLE`], [`CONTACT_BOX`],
+    /// [`CONTACT_OTHER_ARM`] bits; for the tests: [`World::truth`] has it).
+    #[cfg(test)]
+    pub fn contacts(&self, side: Side) -> u8 {
+        self.engine.contacts(arm_index(side))
+    }
+
+    /// The box pose: centre in the robot frame and rotation.
+    pub fn box_pose(&self) -> (Vec3, Mat3) {
+        self.engine.box_pose()
+    }
+}
+
+impl RapierEngine {
+    /// The tactile signal of an arm's pad, newtons: the normal contact force
+    /// between pad and box over the last step while the vise is open, the
+    /// clamping force plus the pad's normal load while it is closed.
+    pub(super) fn pad_signal(&self, k: usize) -> f64 {
+        let side = super::rapier::side_of(k);
+        if self.grips[k].is_some() {
+            let (f, _) = self.grip_wrench_local(side);
+            // The pad faces the box along -x (right hand) or +x (left).
+            let push = match side {
+                Side::Right => -f.x,
+                Side::Left => f.x,
+            };
+            return (self.grip_cfg.clamp_force + push).max(0.0);
+        }
+        let pad = self.arms[k].pad;
+        self.physics
+            .narrow_phase
+            .contact_pair(pad, self.box_collider)
+            .map_or(0.0, |p| p.total_impulse_magnitude())
+            / self.physics.integration_parameters.dt
+    }
+
     /// The moment one hand's vise applies on the box (robot frame), about
-    /// its grasp point ([`World::grasp_point`]), newton metres; zero when
-    /// not gripped.
+    /// its grasp point ([`RapierEngine::grasp_point_of`]), newton metres;
+    /// zero when not gripped.
     ///
     /// The grip joint's linear impulses act at its anchor on the box and
     /// its angular ones are pure torques about the axes of the hand's grip
     /// frame, so this is the torque part of the joint's wrench turned into
-    /// the robot frame the way [`World::grip_force`] turns the force.
-    pub fn grip_moment(&self, side: Side) -> Vec3 {
+    /// the robot frame the way [`RapierEngine::grip_force`] turns the force.
+    pub(super) fn grip_moment(&self, side: Side) -> Vec3 {
         let Some(j) = self.grip_joint(side) else {
             return Vec3::zeros();
         };
@@ -269,12 +288,12 @@ impl World {
     /// One hand's grasp point, robot frame, metres: the grip joint's anchor
     /// on the box while the vise is closed (where rapier applies the
     /// joint's force), the hand's prehension point while it is open.
-    pub fn grasp_point(&self, side: Side) -> Vec3 {
-        if let Some(j) = self.grip_joint(side) {
+    pub(super) fn grasp_point_of(&self, k: usize) -> Vec3 {
+        if let Some(j) = self.grip_joint(super::rapier::side_of(k)) {
             let p2 = *self.physics.bodies[j.body2()].position() * j.data.local_frame2;
             return nv(p2.translation);
         }
-        let a = &self.arms[arm_index(side)];
+        let a = &self.arms[k];
         let hand = *self.physics.bodies[a.bodies[6]].position();
         nv((hand * Pose::from_translation(a.prehension)).translation)
     }
@@ -285,10 +304,9 @@ impl World {
         self.physics.impulse_joints.get(g.joint)
     }
 
-    /// What one arm's links touch now ([`CONTACT_TABLE`], [`CONTACT_BOX`],
+    /// What arm `k`'s links touch now ([`CONTACT_TABLE`], [`CONTACT_BOX`],
     /// [`CONTACT_OTHER_ARM`] bits).
-    pub fn contacts(&self, side: Side) -> u8 {
-        let k = arm_index(side);
+    pub(super) fn link_contacts(&self, k: usize) -> u8 {
         let other = &self.arms[1 - k];
         let mut bits = 0;
         for &c in &self.arms[k].links {
@@ -311,12 +329,6 @@ impl World {
             }
         }
         bits
-    }
-
-    /// The box pose: centre in the robot frame and rotation.
-    pub fn box_pose(&self) -> (Vec3, Mat3) {
-        let b = &self.physics.bodies[self.box_body];
-        (nv(b.translation()), nm(b.rotation()))
     }
 }
 
@@ -407,8 +419,8 @@ mod tests {
         let mut last = (Joints::zeros(), Joints::zeros());
         while a.time < 1.0 {
             for _ in 0..4 {
-                a.step();
-                b.step();
+                a.step().unwrap();
+                b.step().unwrap();
             }
             last = (a.sense().tau[1], b.sense().tau[1]);
         }
@@ -426,7 +438,7 @@ mod tests {
         let mut w = held(&cfg, &q, 0.0);
         w.set_target(Side::Right, &q);
         while w.time < 1.0 {
-            w.step();
+            w.step().unwrap();
         }
         let e = w.arms[0].errors.encoder_offset;
         let read = w.joint_angles(Side::Right);

@@ -56,10 +56,12 @@
 
 use melarm_core::{Joints, Side, Vec3, external_torques, gravity_torques};
 
-use super::{REVOLUTE_DOF, World};
+use super::{REVOLUTE_DOF, RapierEngine, World};
+use crate::engine::{Engine, JointDrive};
+use crate::error::SimError;
 use crate::rig::arm_index;
 
-impl World {
+impl<E: Engine> World<E> {
     /// Sets where an arm's servos head (clamped to the joint limits; the
     /// servos slew toward it at Table 1's rates).
     pub fn set_target(&mut self, side: Side, q: &Joints) {
@@ -93,19 +95,7 @@ impl World {
     /// servo holding it there: for the start of a run, before any step.
     pub fn place_arm(&mut self, side: Side, q: &Joints) {
         let k = arm_index(side);
-        let now = self.true_angles(side);
-        let handles = self.arms[k].joints;
-        for (i, h) in handles.iter().enumerate() {
-            if let Some((mb, id)) = self.physics.multibody_joints.get_mut(*h)
-                && let Some(link) = mb.link_mut(id)
-            {
-                link.joint.apply_displacement(&[q[i] - now[i]]);
-            }
-        }
-        if let Some((mb, _)) = self.physics.multibody_joints.get_mut(handles[0]) {
-            mb.forward_kinematics(&self.physics.bodies, true);
-            mb.update_rigid_bodies(&mut self.physics.bodies, false);
-        }
+        self.engine.place_arm(k, q);
         let feed_forward = self.feed_forward;
         let arm = &mut self.arms[k];
         let measured = *q + arm.errors.encoder_offset;
@@ -130,26 +120,29 @@ impl World {
         self.arms[arm_index(side)].expected_load = f;
     }
 
-    /// One physics step: slew the servo commands, set the springs (with the
-    /// feed-forward and the torque limits), cap the grips by friction, step
-    /// rapier.
-    pub fn step(&mut self) {
-        let dt = self.physics.integration_parameters.dt;
+    /// One physics step: slew the servo commands, work out the drives
+    /// (with the feed-forward and the torque limits), hand them to the
+    /// engine and step it.
+    ///
+    /// # Errors
+    /// [`SimError::Engine`] when the engine fails.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let dt = self.dt;
         for k in 0..2 {
             self.servo_law(k, dt);
-            self.set_actuators(k);
+            let drives = self.drives(k);
+            self.engine.drive(k, &drives);
         }
-        self.cap_grips();
-        self.physics.step();
-        self.slide_grips();
+        self.engine.step()?;
         self.time += dt;
+        Ok(())
     }
 
     /// Arm `k`'s servo law for the coming step: slews its command toward
     /// the target, and works out each actuator's torque (with the
     /// feed-forward), whether it saturates, and the spring's rest point.
     fn servo_law(&mut self, k: usize, dt: f64) {
-        let state: [(f64, f64); 7] = core::array::from_fn(|i| self.joint_state(k, i));
+        let state = self.engine.joint_state(k);
         let arm = &mut self.arms[k];
         let rates = arm.model.rates();
         let prev = arm.command;
@@ -225,49 +218,28 @@ impl World {
         }
     }
 
-    /// Sets arm `k`'s actuators in rapier for the coming step: each joint's
-    /// spring and damping, or the constant torque of a saturated actuator.
-    fn set_actuators(&mut self, k: usize) {
+    /// Arm `k`'s drives for the coming step, from the servo law's last
+    /// turn: each joint's spring and damping, or the constant torque of a
+    /// saturated actuator with the spring off.
+    fn drives(&self, k: usize) -> [JointDrive; 7] {
         let arm = &self.arms[k];
-        for i in 0..7 {
-            let (on, kp, kd) = if arm.saturated[i] {
-                (false, 0.0, 0.0)
+        core::array::from_fn(|i| {
+            if arm.saturated[i] {
+                JointDrive {
+                    stiffness: 0.0,
+                    damping: 0.0,
+                    rest: 0.0,
+                    torque: arm.applied[i],
+                }
             } else {
-                (true, arm.stiffness[i], arm.damping[i])
-            };
-            let (mb, id) = self
-                .physics
-                .multibody_joints
-                .get_mut(arm.joints[i])
-                .expect("joint handle owned by World");
-            let (assembly, axis) = {
-                let link = mb.link_mut(id).expect("link of an owned joint");
-                link.joint
-                    .set_spring(REVOLUTE_DOF, kp, if on { arm.rest[i] } else { 0.0 });
-                (link.assembly_id(), link.joint.data.local_axis1())
-            };
-            // The joint's viscous friction is an implicit damper too; it
-            // stays on when the actuator saturates.
-            mb.damping_mut()[assembly] = kd + arm.viscous[i];
-            // The constant torque of a saturated actuator, on the link
-            // and (opposite) on its parent: it acts on this joint alone.
-            let child = arm.bodies[i];
-            let parent = if i == 0 { arm.torso } else { arm.bodies[i - 1] };
-            let world_axis = *self.physics.bodies[parent].rotation() * axis;
-            let tau = world_axis * arm.applied[i];
-            self.physics.bodies[child].reset_torques(false);
-            if arm.saturated[i] {
-                self.physics.bodies[child].add_torque(tau, true);
+                JointDrive {
+                    stiffness: arm.stiffness[i],
+                    damping: arm.damping[i],
+                    rest: arm.rest[i],
+                    torque: 0.0,
+                }
             }
-            if i == 0 {
-                continue;
-            }
-            // The parent's reaction is added after its own reset (the
-            // parent's loop turn came first).
-            if arm.saturated[i] {
-                self.physics.bodies[parent].add_torque(-tau, true);
-            }
-        }
+        })
     }
 
     /// Whether an arm's servo has reached its target: the slewed command
@@ -277,6 +249,49 @@ impl World {
         let a = &self.arms[arm_index(side)];
         let q = self.joint_angles(side);
         (a.command - a.target).amax() < 1e-9 && (q - a.target).amax() < tol
+    }
+}
+
+impl RapierEngine {
+    /// Sets arm `k`'s actuators in rapier for the coming step: each joint's
+    /// spring and damping (its viscous friction added), and the constant
+    /// torque of a saturated actuator.
+    pub(super) fn set_actuators(&mut self, k: usize, drives: &[JointDrive; 7]) {
+        let arm = &self.arms[k];
+        for (i, d) in drives.iter().enumerate() {
+            let (mb, id) = self
+                .physics
+                .multibody_joints
+                .get_mut(arm.joints[i])
+                .expect("joint handle owned by RapierEngine");
+            let (assembly, axis) = {
+                let link = mb.link_mut(id).expect("link of an owned joint");
+                link.joint.set_spring(REVOLUTE_DOF, d.stiffness, d.rest);
+                (link.assembly_id(), link.joint.data.local_axis1())
+            };
+            // The joint's viscous friction is an implicit damper too; it
+            // stays on when the actuator saturates.
+            mb.damping_mut()[assembly] = d.damping + arm.viscous[i];
+            // The constant torque of a saturated actuator, on the link
+            // and (opposite) on its parent: it acts on this joint alone.
+            let child = arm.bodies[i];
+            let parent = if i == 0 { arm.torso } else { arm.bodies[i - 1] };
+            let world_axis = *self.physics.bodies[parent].rotation() * axis;
+            let tau = world_axis * d.torque;
+            let on = d.torque != 0.0;
+            self.physics.bodies[child].reset_torques(false);
+            if on {
+                self.physics.bodies[child].add_torque(tau, true);
+            }
+            if i == 0 {
+                continue;
+            }
+            // The parent's reaction is added after its own reset (the
+            // parent's loop turn came first).
+            if on {
+                self.physics.bodies[parent].add_torque(-tau, true);
+            }
+        }
     }
 }
 
@@ -341,7 +356,7 @@ mod tests {
         let q = Joints::from(POSTURES[0]);
         let mut w = World::new(&cfg).unwrap();
         w.place_arm(Side::Right, &q);
-        w.step();
+        w.step().unwrap();
         assert!(w.arms[0].saturated[0]);
         assert!(!w.arms[0].saturated[1]);
         // The torque applied in that step is the limit, with gravity's
@@ -350,7 +365,7 @@ mod tests {
         assert_eq!(t[0], -100.0);
         let q1 = w.true_angles(Side::Right)[0];
         for _ in 0..50 {
-            w.step();
+            w.step().unwrap();
             assert_eq!(w.transmitted_torques(Side::Right)[0], -100.0);
         }
         // The arm gives way, downhill: gravity's torque on t1 is negative
@@ -381,7 +396,7 @@ mod tests {
             w.arms[0].target = c;
             let t0 = w.time;
             for _ in 0..(0.02 * hz) as usize {
-                w.step();
+                w.step().unwrap();
                 let t = w.time - t0;
                 for i in [3, 5] {
                     let lag = cfg.servo.actuator_lag[i];
@@ -393,7 +408,7 @@ mod tests {
             // The other joints' setpoints have not moved.
             assert_eq!(w.arms[0].setpoint[0], start[0]);
             while w.time < t0 + 0.5 {
-                w.step();
+                w.step().unwrap();
             }
             // The joint has followed, to the servo's static error (its
             // damping against rapier's sub-step, a few tenths of a mrad:
@@ -419,7 +434,7 @@ mod tests {
             w.place_arm(Side::Right, &q);
             let q0 = w.true_angles(Side::Right)[3];
             while w.time < 0.5 {
-                w.step();
+                w.step().unwrap();
             }
             let moved = (w.true_angles(Side::Right)[3] - q0).abs();
             // What the torque sensor reads of it: the actuator's torque
@@ -454,7 +469,7 @@ mod tests {
         let dt = cfg.physics.dt;
         let mut prev = w.arms[0].command;
         while w.time < 12.0 {
-            w.step();
+            w.step().unwrap();
             let c = w.arms[0].command;
             for i in 0..7 {
                 assert!(
