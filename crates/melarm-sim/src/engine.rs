@@ -21,20 +21,28 @@
 //! caller's own runs a transfer through [`crate::Transfer::with_engine`].
 //!
 //! # Calls per physics step
-//! Per physics step, a [`crate::Transfer`] calls, in this order:
-//! [`Engine::push_box`] once (only when the configuration has pushes),
-//! then for each arm (right, then left) [`Engine::joint_state`] once and
-//! [`Engine::drive`] once, then [`Engine::step`] once. On a sensing tick
-//! (every few steps, `rates.sensing`) it then reads, in order:
-//! [`Engine::joint_state`] (twice per arm: encoders, then torque sensors),
-//! [`Engine::gripped`], [`Engine::slide`], [`Engine::pad_force`] (each
-//! once or twice per arm), and the truth: [`Engine::box_pose`],
+//! Every physics step a [`crate::Transfer`] calls, in this order:
+//! [`Engine::push_box`] once (only once the configuration has a push),
+//! then for the right arm and then the left [`Engine::joint_state`] once
+//! (the servo law's feedback) and [`Engine::drive`] once, then
+//! [`Engine::step`] once. On a sensing tick (every `1 / (physics.dt *
+//! rates.sensing)`-th step: every 4th by default) it then reads, per arm,
+//! [`Engine::joint_state`] twice (encoders, torque sensors),
+//! [`Engine::gripped`] twice, [`Engine::slide`] once while the vise is
+//! closed, [`Engine::pad_force`] once, and for the ground truth
 //! [`Engine::grip_wrench`], [`Engine::grasp_point`] and
-//! [`Engine::contacts`]. The phase logic may call [`Engine::grip`],
-//! [`Engine::release`], [`Engine::joint_state`] and [`Engine::box_pose`]
-//! between steps. Every reading is of the state after the last
-//! [`Engine::step`]: an engine may compute them all once per step and
-//! serve them from a cache.
+//! [`Engine::contacts`] once, and [`Engine::box_pose`] once. The phase
+//! logic adds a few reads between steps ([`Engine::joint_state`] while it
+//! waits for the servos to settle, [`Engine::box_pose`] for the goal
+//! error) and calls [`Engine::grip`] (each arm once), [`Engine::release`]
+//! (once) and, before the first step, [`Engine::place_arm`] (each arm
+//! once). A default run of 5402 steps made 16665 `joint_state` calls,
+//! 10804 `drive`s, 5402 `step`s, 5400 `gripped`, 2700 `pad_force`, 2702
+//! each of `grip_wrench`, `grasp_point` and `contacts`, and 1353
+//! `box_pose`. Every reading is of the state after the last
+//! [`Engine::step`] (or [`Engine::place_arm`], [`Engine::grip`],
+//! [`Engine::release`]): an engine may compute them once and serve them
+//! from a cache until the next of those calls.
 
 use melarm_core::{Joints, Mat3, Vec3};
 
@@ -181,5 +189,180 @@ impl<E: Engine + ?Sized> Engine for Box<E> {
     }
     fn contacts(&self, arm: usize) -> u8 {
         (**self).contacts(arm)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The boundary holds: a transfer on an engine that only forwards to
+    //! rapier through the trait (and counts the calls) is the transfer of
+    //! [`crate::Transfer::new`], bit for bit, with a push that makes the
+    //! box slide in the hands; and the calls per physics step are those
+    //! the module docs list.
+    use std::sync::{Arc, Mutex};
+
+    use super::*;
+    use crate::{Phase, RapierEngine, Transfer, TransferConfig, TransferOutcome};
+
+    /// How often each method was called.
+    #[derive(Debug, Default, Clone, Copy)]
+    struct Calls {
+        place_arm: u64,
+        joint_state: u64,
+        drive: u64,
+        push_box: u64,
+        step: u64,
+        grip: u64,
+        release: u64,
+        gripped: u64,
+        slide: u64,
+        pad_force: u64,
+        grip_wrench: u64,
+        grasp_point: u64,
+        box_pose: u64,
+        contacts: u64,
+    }
+
+    /// Rapier behind the trait, counting.
+    struct Counting {
+        inner: RapierEngine,
+        calls: Arc<Mutex<Calls>>,
+    }
+
+    impl Counting {
+        fn count(&self, f: impl FnOnce(&mut Calls)) {
+            f(&mut self.calls.lock().unwrap());
+        }
+    }
+
+    impl Engine for Counting {
+        fn name(&self) -> &'static str {
+            self.inner.name()
+        }
+        fn place_arm(&mut self, arm: usize, q: &Joints) {
+            self.count(|c| c.place_arm += 1);
+            self.inner.place_arm(arm, q);
+        }
+        fn joint_state(&self, arm: usize) -> [(f64, f64); 7] {
+            self.count(|c| c.joint_state += 1);
+            self.inner.joint_state(arm)
+        }
+        fn drive(&mut self, arm: usize, drive: &[JointDrive; 7]) {
+            self.count(|c| c.drive += 1);
+            self.inner.drive(arm, drive);
+        }
+        fn push_box(&mut self, force: [f64; 3]) {
+            self.count(|c| c.push_box += 1);
+            self.inner.push_box(force);
+        }
+        fn step(&mut self) -> Result<(), SimError> {
+            self.count(|c| c.step += 1);
+            self.inner.step()
+        }
+        fn grip(&mut self, arm: usize) {
+            self.count(|c| c.grip += 1);
+            self.inner.grip(arm);
+        }
+        fn release(&mut self) {
+            self.count(|c| c.release += 1);
+            self.inner.release();
+        }
+        fn gripped(&self, arm: usize) -> bool {
+            self.count(|c| c.gripped += 1);
+            self.inner.gripped(arm)
+        }
+        fn slide(&self, arm: usize) -> ([f64; 2], f64) {
+            self.count(|c| c.slide += 1);
+            self.inner.slide(arm)
+        }
+        fn pad_force(&self, arm: usize) -> f64 {
+            self.count(|c| c.pad_force += 1);
+            self.inner.pad_force(arm)
+        }
+        fn grip_wrench(&self, arm: usize) -> (Vec3, Vec3) {
+            self.count(|c| c.grip_wrench += 1);
+            self.inner.grip_wrench(arm)
+        }
+        fn grasp_point(&self, arm: usize) -> Vec3 {
+            self.count(|c| c.grasp_point += 1);
+            self.inner.grasp_point(arm)
+        }
+        fn box_pose(&self) -> (Vec3, Mat3) {
+            self.count(|c| c.box_pose += 1);
+            self.inner.box_pose()
+        }
+        fn contacts(&self, arm: usize) -> u8 {
+            self.count(|c| c.contacts += 1);
+            self.inner.contacts(arm)
+        }
+    }
+
+    /// Runs `t` to the end with a 300 N downward push for 25 ms, a second
+    /// into the carry (past what the vises hold: the box slides).
+    fn pushed(mut t: Transfer) -> (TransferOutcome, u64) {
+        while t.phase() < Phase::Transfer {
+            t.step().unwrap();
+        }
+        let t0 = t.time() + 1.0;
+        t.push(t0, t0 + 0.025, [0.0, 0.0, -300.0]).unwrap();
+        while !t.step().unwrap().is_done() {}
+        let steps = (t.time() / t.config().physics.dt).round() as u64;
+        (t.into_outcome(), steps)
+    }
+
+    #[test]
+    fn a_summary_without_an_engine_was_rapiers() {
+        let s = Transfer::new(&TransferConfig::default()).unwrap().summary();
+        let mut v = serde_json::to_value(&s).unwrap();
+        assert_eq!(v["engine"], "rapier");
+        v.as_object_mut().unwrap().remove("engine");
+        let old: crate::TransferSummary = serde_json::from_value(v).unwrap();
+        assert_eq!(old.engine, "rapier");
+    }
+
+    /// The summary without its wall-clock fields, as JSON.
+    fn deterministic(o: &TransferOutcome) -> String {
+        let mut v = serde_json::to_value(&o.summary).unwrap();
+        let m = v.as_object_mut().unwrap();
+        m.remove("wall_time_s");
+        m.remove("real_time_factor");
+        v.to_string()
+    }
+
+    #[test]
+    fn a_transfer_through_the_trait_is_rapiers_bit_for_bit() {
+        let cfg = TransferConfig::default();
+        let calls = Arc::new(Mutex::new(Calls::default()));
+        let engine = Counting {
+            inner: RapierEngine::new(&cfg).unwrap(),
+            calls: Arc::clone(&calls),
+        };
+        let (through, steps) = pushed(Transfer::with_engine(&cfg, None, Box::new(engine)).unwrap());
+        let (direct, _) = pushed(Transfer::new(&cfg).unwrap());
+        assert_eq!(through.summary.engine, "rapier");
+        assert_eq!(deterministic(&through), deterministic(&direct));
+        assert_eq!(through.log.names, direct.log.names);
+        for (x, y) in through.log.columns.iter().zip(&direct.log.columns) {
+            assert_eq!(x.len(), y.len());
+            assert!(x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits()));
+        }
+        // The push made the box slide: the slide crossed the boundary.
+        let most = |name: &str| {
+            let col = through.log.column(name).unwrap();
+            col.iter().fold(0.0_f64, |m, v| m.max(*v))
+        };
+        assert!(most("slip_right").max(most("slip_left")) > 1e-3);
+        let c = *calls.lock().unwrap();
+        eprintln!(
+            "{steps} physics steps, {} log rows: {c:?}",
+            through.log.rows()
+        );
+        // Per physics step: one step, one drive per arm, the servo law's
+        // joint state per arm; a push on every step once there is one.
+        assert_eq!(c.step, steps);
+        assert_eq!(c.drive, 2 * steps);
+        assert!(c.push_box > 0 && c.push_box < steps);
+        assert!(c.joint_state >= 2 * steps);
+        assert_eq!((c.place_arm, c.grip, c.release), (2, 2, 1));
     }
 }

@@ -6,7 +6,7 @@
 //!
 //! | paper | what | here |
 //! |---|---|---|
-//! | Table 1 | two 7-joint arms, servo rates and ranges | `world` (private: physics) |
+//! | Table 1 | two 7-joint arms, servo rates and ranges | `world` (private: servos, sensors), [`RapierEngine`] (physics) |
 //! | Fig 4 | torsion-bar torque sensors | [`Sensors::tau`] |
 //! | Fig 8 | joint-4 torque reading against Eq 15 | [`joint4_sweep`] |
 //! | Section 4 | tactile search and vise grip | [`Phase::Search`], [`Sensors::tactile`] |
@@ -88,7 +88,22 @@
 //!   ([`melarm_core::estimate_force`], selectable) reads as force.
 //!
 //! ## The shape
-//! - `World` (private): the rapier physics, servos and raw sensors.
+//! - [`Engine`] ([`engine`]): the plant boundary, a trait a physics engine
+//!   implements; [`RapierEngine`] is the rapier one, the default, and
+//!   [`Transfer::with_engine`] runs a transfer on a caller's own. Out to
+//!   the engine go each joint's drive for the coming step
+//!   ([`JointDrive`]: spring, damper, rest point, constant torque), the
+//!   push on the box, closing and opening the vises; back come the
+//!   joints' true angles and rates, the pads' raw force, the vises' true
+//!   permanent slide, the grip wrenches, the grasp points, the box pose
+//!   and what the links touch.
+//! - `World` (private): melarm's side of the boundary: the servo law
+//!   (ramps and slew, the actuators' lag, the feed-forward from the
+//!   believed models, saturation), the sensors' error models (encoder
+//!   offsets, torque bias and gain, noise, quantisation, drift, the slip
+//!   sensors' noise and resolution), the ground truth's assembly, the time
+//!   and every random stream: every engine gets the same noise from the
+//!   same seed.
 //! - [`Sensors`]: a snapshot of what the robot can measure (encoders,
 //!   torque sensors with their errors, tactile pads, slip sensors, which
 //!   actuators are saturated): the only input a controller gets. [`Truth`]:
