@@ -62,7 +62,8 @@ pub(crate) fn cli_main(py: Python<'_>, args: Vec<String>, own_signals: bool) -> 
 ///         parts ``squeeze_rms_n``, ``load_share_error_rms_n``,
 ///         ``shear_horizontal_rms_n``, ``internal_moment_rms_nm``,
 ///         ``sim_time_s``, ``wall_time_s``, ``real_time_factor``, ``seed``,
-///         the parameters, and ``config``: every parameter used).
+///         ``engine`` (the physics engine, ``"rapier"``), the parameters,
+///         and ``config``: every parameter used).
 ///     log: a dict of column name to 1-D float64 array, one entry per
 ///         column of ``log.csv`` in the same order (``t``, ``phase``,
 ///         ``q_right_1..7``, ``q_left_1..7``, ``tau_left_1..7``,
