@@ -2,6 +2,11 @@
 //! the servo law with its feed-forward and torque limits, and the physics
 //! step that applies them.
 //!
+//! The servo law is the [`World`]'s, the same on every engine: it hands
+//! the engine each joint's [`JointDrive`] (spring, damper, rest point,
+//! constant torque) for the coming step. How rapier applies a drive is
+//! [`RapierEngine::set_actuators`]'s.
+//!
 //! # Servos
 //! Each joint is a series-elastic position servo: a spring of stiffness `k`
 //! and a damper `d` between the joint and its setpoint, integrated
