@@ -100,6 +100,9 @@ Pictures (optional extras; neither is imported by ``import melarm``):
   figures (working space, lowest elbow, theory against the sensor, the
   correction path) and a transfer's plots, as matplotlib figures, from a
   transfer result, a ``melarm transfer --out DIR`` folder or arrays.
+- :mod:`melarm.engines` (``pip install melarm[mujoco]``): the transfer on
+  MuJoCo beside rapier, ``melarm.compare_engines(seeds=range(20))``; every
+  run takes ``engine="mujoco"``.
 - :mod:`melarm.viz` (``pip install melarm[viz]``, meshcat's three.js
   viewer): ``melarm.viz.save_html(result_or_dir, "run.html")`` writes one
   self-contained HTML file that plays a transfer in 3D offline;
@@ -151,6 +154,7 @@ __all__ = [
     "TransferResult",
     "cli_main",
     "goal_map",
+    "compare_engines",
     # The file formats and the colours, as Rust defines them.
     "log_columns",
     "summary_keys",
@@ -174,8 +178,13 @@ __all__ = [
 def __getattr__(name: str) -> _Any:
     # ``melarm.plot`` and ``melarm.viz`` load on first use (they import
     # nothing heavy themselves; matplotlib and meshcat only when drawing).
-    if name in ("plot", "viz"):
+    if name in ("plot", "viz", "engines"):
         import importlib
 
         return importlib.import_module(f"melarm.{name}")
+    # The engine comparison loads with its module (``melarm.engines``).
+    if name == "compare_engines":
+        from melarm.engines import compare_engines
+
+        return compare_engines
     raise AttributeError(f"module 'melarm' has no attribute {name!r}")

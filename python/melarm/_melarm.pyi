@@ -31,6 +31,8 @@ class _SlaveLaw(Protocol):
     def step(self, observation: dict[str, Any], /) -> npt.ArrayLike: ...
 
 _Slave = Literal["secant", "open-loop", "admittance"] | _SlaveLaw
+#: The physics engines: rapier (built in) and MuJoCo (``melarm[mujoco]``).
+_Engine = Literal["rapier", "mujoco"]
 
 __all__ = [
     "Arm",
@@ -382,6 +384,7 @@ class Transfer:
         goal: npt.ArrayLike | None = None,
         slave: _Slave = "secant",
         *,
+        engine: _Engine | None = None,
         ideal: bool | None = None,
         calibration_error: float | None = None,
         sensor_noise: float | None = None,
@@ -394,6 +397,7 @@ class Transfer:
         sensor_drift: float | None = None,
         control_jitter: float | None = None,
         physics_hz: float | None = None,
+        joint_friction: float | None = None,
         box_mass: float | None = None,
         seed: int | None = None,
         duration: float | None = None,
@@ -441,6 +445,7 @@ def simulate_transfer(
     goal: npt.ArrayLike | None = None,
     slave: _Slave = "secant",
     *,
+    engine: _Engine | None = None,
     ideal: bool | None = None,
     calibration_error: float | None = None,
     sensor_noise: float | None = None,
@@ -453,6 +458,7 @@ def simulate_transfer(
     sensor_drift: float | None = None,
     control_jitter: float | None = None,
     physics_hz: float | None = None,
+    joint_friction: float | None = None,
     box_mass: float | None = None,
     seed: int | None = None,
     duration: float | None = None,

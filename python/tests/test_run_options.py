@@ -38,6 +38,7 @@ def _sample(o: dict[str, Any]) -> Any:
         "flag": True,
         "seed": 3,
         "law": "open-loop",
+        "engine": "mujoco",
         "point": [0.0, 0.6, -1.25],
         "push": [(1.0, 1.5, 0.0, 0.0, -100.0)],
     }

@@ -108,7 +108,8 @@ pub fn sim_exit_code(e: &SimError) -> i32 {
         | SimError::GoalBelowTable { .. }
         | SimError::PathDiscontinuous { .. }
         | SimError::StartUnreachable { .. }
-        | SimError::SearchOutOfStroke { .. } => 2,
+        | SimError::SearchOutOfStroke { .. }
+        | SimError::EngineUnavailable { .. } => 2,
         _ => 3,
     }
 }

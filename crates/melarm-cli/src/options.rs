@@ -6,6 +6,7 @@
 use clap::builder::PossibleValuesParser;
 use clap::{Arg, ArgAction, ArgMatches, Args, Command, FromArgMatches};
 use melarm_core::{Joints, Vec3};
+use melarm_sim::ENGINES;
 use melarm_sim::options::{OptionKind, RunOption, SLAVE_LAWS, for_config_field, surface};
 use melarm_sim::{OptionValue, RUN_OPTIONS, RunOptions};
 
@@ -85,6 +86,7 @@ fn arg_of(o: &RunOption) -> Arg {
     match o.kind {
         OptionKind::Flag => arg.action(ArgAction::SetTrue),
         OptionKind::Law => arg.value_parser(PossibleValuesParser::new(SLAVE_LAWS.map(|(n, _)| n))),
+        OptionKind::Engine => arg.value_parser(PossibleValuesParser::new(ENGINES.map(|(n, _)| n))),
         OptionKind::Point => arg
             .value_name("X,Y,Z")
             .allow_hyphen_values(true)
@@ -131,7 +133,7 @@ impl<const S: u8> FromArgMatches for RunOptionArgs<S> {
         for o in offered(S) {
             let value = match o.kind {
                 OptionKind::Flag => m.get_flag(o.name).then_some(OptionValue::Flag(true)),
-                OptionKind::Law => m
+                OptionKind::Law | OptionKind::Engine => m
                     .get_one::<String>(o.name)
                     .map(|s| OptionValue::Text(s.clone())),
                 OptionKind::Point => m

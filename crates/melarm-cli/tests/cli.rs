@@ -744,3 +744,31 @@ fn a_goal_through_the_table_exits_2_and_writes_nothing() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!out.join("log.csv").exists() && !out.join("summary.json").exists());
 }
+
+#[test]
+fn mujoco_from_the_binary_says_where_it_runs() {
+    // The binary has no Python: the MuJoCo engine runs from the Python
+    // package, and the refusal says how, before anything is written.
+    let out = std::env::temp_dir().join("melarm-cli-engine-mujoco");
+    let _ = std::fs::remove_dir_all(&out);
+    let (code, _, err) = run_bin(&[
+        "transfer",
+        "--engine",
+        "mujoco",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("the mujoco engine is not available"), "{err}");
+    assert!(err.contains("pip install 'melarm[mujoco]'"), "{err}");
+    assert!(
+        err.contains("python -m melarm transfer --engine mujoco"),
+        "{err}"
+    );
+    assert!(!out.join("summary.json").exists());
+    // An engine it does not know is clap's to refuse, naming the two.
+    let (code, _, err) = run_bin(&["transfer", "--engine", "bullet"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("rapier") && err.contains("mujoco"), "{err}");
+}

@@ -27,6 +27,7 @@ fn flags(command: &str) -> Vec<String> {
 fn sample(o: &RunOption) -> serde_json::Value {
     match o.kind {
         OptionKind::Law => "open-loop".into(),
+        OptionKind::Engine => "rapier".into(),
         OptionKind::Point => serde_json::json!([0.0, 0.6, -1.25]),
         OptionKind::Flag => true.into(),
         // A multiple of the control rates.

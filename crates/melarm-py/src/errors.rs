@@ -542,6 +542,11 @@ fn build_sim(
         SimError::Core(cause) => {
             return simulation_error(py, msg, exit_code, Some(cause));
         }
+        // The engine's package (or the engine) is missing: what an import
+        // of it raises, its message naming the extra to install.
+        SimError::EngineUnavailable { .. } => {
+            return Ok(pyo3::exceptions::PyImportError::new_err(msg));
+        }
         // A slave law's failure whose original exception is not at hand
         // (see `step_to_pyerr`).
         _ => return simulation_error(py, msg, exit_code, None),

@@ -15,6 +15,9 @@
 //!   (observation, teleoperation targets, result so far);
 //! - [`slave_law`]: the `slave=` argument and `PySlaveLaw`, a Python object
 //!   as the slave's correction law;
+//! - [`engine`]: MuJoCo behind the simulator's engine boundary
+//!   (`engine="mujoco"`), registered when the module is imported: one call
+//!   per physics step into `melarm._mujoco`;
 //! - [`schema`]: `log_columns`, `summary_keys`, `phase_names` and
 //!   `palette`, the file formats and the colours as Rust defines them, for
 //!   the Python package's loader and figures.
@@ -27,6 +30,7 @@ use pyo3::prelude::*;
 mod arm;
 mod campaign;
 mod convert;
+mod engine;
 mod errors;
 mod export;
 mod schema;
@@ -51,6 +55,7 @@ fn simd_level() -> &'static str {
 #[pymodule(gil_used = false)]
 fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
+    engine::register();
     m.add_class::<arm::PyArm>()?;
     m.add_class::<arm::PyPose>()?;
     m.add_class::<arm::PyForceEstimate>()?;

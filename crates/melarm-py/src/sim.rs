@@ -177,6 +177,11 @@ pub(crate) fn transfer_config(
         };
         let v = match option.kind {
             OptionKind::Flag => OptionValue::Flag(value.extract().map_err(|_| wrong("a bool"))?),
+            OptionKind::Engine => OptionValue::Text(
+                value
+                    .extract()
+                    .map_err(|_| wrong("an engine's name (\"rapier\" or \"mujoco\")"))?,
+            ),
             OptionKind::Seed => {
                 o.seed = Some(seed_arg(value.extract().map_err(|_| wrong("an int"))?)?);
                 continue;
@@ -195,7 +200,7 @@ pub(crate) fn transfer_config(
 }
 
 /// The run options, declared once in the simulator: a list of dicts with
-/// ``name``, ``flag``, ``kind`` (``"law"``, ``"point"``, ``"flag"``,
+/// ``name``, ``flag``, ``kind`` (``"law"``, ``"engine"``, ``"point"``, ``"flag"``,
 /// ``"number"``, ``"positive"``, ``"seed"``, ``"push"``), ``default`` (as
 /// documentation), ``unit``, ``doc`` and ``surfaces`` (a list of
 /// ``"transfer"``, ``"teleop"``, ``"compare"``, ``"campaign"``,
@@ -210,6 +215,7 @@ pub(crate) fn run_options(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
         d.set_item("flag", o.flag())?;
         let kind = match o.kind {
             OptionKind::Law => "law",
+            OptionKind::Engine => "engine",
             OptionKind::Point => "point",
             OptionKind::Flag => "flag",
             OptionKind::Number { positive: false } => "number",

@@ -44,9 +44,61 @@
 //! [`Engine::release`]): an engine may compute them once and serve them
 //! from a cache until the next of those calls.
 
+use std::sync::RwLock;
+
 use melarm_core::{Joints, Mat3, Vec3};
 
+use crate::config::{EngineKind, TransferConfig};
 use crate::error::SimError;
+
+/// Builds an engine for a configuration: what [`register_engine`] takes.
+pub type EngineFactory = fn(&TransferConfig) -> Result<Box<dyn Engine>, SimError>;
+
+/// The engines registered from outside the crate, by kind.
+static FACTORIES: RwLock<Vec<(EngineKind, EngineFactory)>> = RwLock::new(Vec::new());
+
+/// Registers the constructor of an engine that lives outside this crate,
+/// for the runs whose [`TransferConfig::engine`] is `kind`: the Python
+/// bindings register MuJoCo when they are imported. A later registration
+/// of the same kind replaces the earlier one. [`EngineKind::Rapier`] is
+/// built in and cannot be replaced (registering it does nothing).
+pub fn register_engine(kind: EngineKind, factory: EngineFactory) {
+    if kind == EngineKind::Rapier {
+        return;
+    }
+    // A poisoned lock only means a registration panicked half way; the
+    // list itself is always whole.
+    let mut list = FACTORIES.write().unwrap_or_else(|p| p.into_inner());
+    list.retain(|(k, _)| *k != kind);
+    list.push((kind, factory));
+}
+
+/// The engine of `cfg.engine` built for `cfg`: rapier, or a registered one.
+///
+/// # Errors
+/// [`SimError::EngineUnavailable`] for an engine nobody has registered
+/// here; the registered constructor's own errors.
+pub fn build_engine(cfg: &TransferConfig) -> Result<Box<dyn Engine>, SimError> {
+    if cfg.engine == EngineKind::Rapier {
+        return Ok(Box::new(crate::RapierEngine::new(cfg)?));
+    }
+    let factory = FACTORIES
+        .read()
+        .unwrap_or_else(|p| p.into_inner())
+        .iter()
+        .find(|(k, _)| *k == cfg.engine)
+        .map(|(_, f)| *f);
+    match factory {
+        Some(f) => f(cfg),
+        None => Err(SimError::EngineUnavailable {
+            engine: cfg.engine.name(),
+            reason: "it runs from Python: pip install 'melarm[mujoco]', then \
+                     melarm.simulate_transfer(engine=\"mujoco\") or python -m melarm transfer \
+                     --engine mujoco"
+                .to_string(),
+        }),
+    }
+}
 
 /// What a servo asks of one joint's actuator over the coming physics step.
 ///
@@ -142,6 +194,23 @@ pub trait Engine: Send {
     /// What the arm's links touch now: [`crate::CONTACT_TABLE`],
     /// [`crate::CONTACT_BOX`], [`crate::CONTACT_OTHER_ARM`] bits.
     fn contacts(&self, arm: usize) -> u8;
+
+    /// The torque each of the arm's actuators applied over the last step,
+    /// in the joint's positive sense, N m, when the engine knows it better
+    /// than the drive's force at the end of the step; `None` (the default)
+    /// reads that force, `stiffness * (rest - q) - damping * qdot + torque`
+    /// at the step's end.
+    ///
+    /// An implicit integrator (rapier's) applies exactly the end-of-step
+    /// force. An engine that integrates the spring explicitly in sub-steps
+    /// (MuJoCo) applies it at each sub-step's start, where the joint
+    /// stood: a joint moving at `v` then pulls `stiffness * v * dt` less at
+    /// the step's end than it did at its start (17 N m on t3 at 0.08
+    /// rad/s), so the torque sensor must read the mean over the sub-steps.
+    fn actuator_torques(&self, arm: usize) -> Option<[f64; 7]> {
+        let _ = arm;
+        None
+    }
 }
 
 impl<E: Engine + ?Sized> Engine for Box<E> {
@@ -189,6 +258,9 @@ impl<E: Engine + ?Sized> Engine for Box<E> {
     }
     fn contacts(&self, arm: usize) -> u8 {
         (**self).contacts(arm)
+    }
+    fn actuator_torques(&self, arm: usize) -> Option<[f64; 7]> {
+        (**self).actuator_torques(arm)
     }
 }
 

@@ -21,6 +21,16 @@ pub enum SimError {
         /// What went wrong, as the engine says it.
         message: String,
     },
+    /// The configuration asks for an engine that is not available here:
+    /// MuJoCo runs only where the Python bindings have registered it
+    /// ([`crate::register_engine`]), or its package is missing.
+    #[error("the {engine} engine is not available: {reason}")]
+    EngineUnavailable {
+        /// The engine's name ([`crate::EngineKind::name`]).
+        engine: &'static str,
+        /// Why, and what to do about it.
+        reason: String,
+    },
     /// A configuration value is outside its domain.
     #[error("invalid parameter {name} = {}: {reason}", Short(*.value))]
     InvalidParameter {

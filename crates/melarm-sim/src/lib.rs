@@ -161,12 +161,13 @@ pub mod wrench;
 
 pub use config::{
     DEFAULT_ACTUATOR_LAG, DEFAULT_COULOMB_FRICTION, DEFAULT_PLAN_MARGIN, DEFAULT_TORQUE_LIMIT,
-    DEFAULT_VISCOUS_FRICTION, DESIGN_PAYLOAD, ForceEstimator, GripConfig, Layout, MAX_PLAN_MARGIN,
-    MAX_SENSOR_LATENCY, ModelError, PhysicsConfig, SafetyLimits, SensorConfig, ServoConfig,
-    SlaveConfig, SlaveMode, TORQUE_LIMIT_MARGIN, TaskRates, TransferConfig,
+    DEFAULT_VISCOUS_FRICTION, DESIGN_PAYLOAD, ENGINES, EngineKind, ForceEstimator, GripConfig,
+    Layout, MAX_PLAN_MARGIN, MAX_SENSOR_LATENCY, ModelError, PhysicsConfig, SafetyLimits,
+    SensorConfig, ServoConfig, SlaveConfig, SlaveMode, TORQUE_LIMIT_MARGIN, TaskRates,
+    TransferConfig,
 };
 pub use config::{MAX_PUSHES, Push, Pushes};
-pub use engine::{Engine, JointDrive};
+pub use engine::{Engine, EngineFactory, JointDrive, build_engine, register_engine};
 pub use envelope::static_torque_envelope;
 pub use error::SimError;
 pub use log::{LogRow, TransferLog, log_columns};

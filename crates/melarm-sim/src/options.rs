@@ -19,7 +19,10 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{MAX_PLAN_MARGIN, ModelError, Push, SlaveMode, TransferConfig, steps_per_tick};
+use crate::config::{
+    DEFAULT_COULOMB_FRICTION, DEFAULT_VISCOUS_FRICTION, ENGINES, EngineKind, MAX_PLAN_MARGIN,
+    ModelError, Push, SlaveMode, TransferConfig, steps_per_tick,
+};
 use crate::error::SimError;
 
 /// What an option holds.
@@ -27,6 +30,8 @@ use crate::error::SimError;
 pub enum OptionKind {
     /// A slave law by its name ([`SLAVE_LAWS`]).
     Law,
+    /// A physics engine by its name ([`crate::ENGINES`]).
+    Engine,
     /// `[x, y, z]`, metres.
     Point,
     /// On or off.
@@ -103,7 +108,7 @@ const ALL: u8 = surface::TRANSFER | surface::TELEOP | surface::CAMPAIGN | surfac
 const DISTURBANCE: u8 = ALL | surface::COMPARE;
 
 /// Every run option, in command-line order.
-pub const RUN_OPTIONS: [RunOption; 19] = [
+pub const RUN_OPTIONS: [RunOption; 21] = [
     RunOption {
         name: "slave",
         kind: OptionKind::Law,
@@ -113,6 +118,16 @@ pub const RUN_OPTIONS: [RunOption; 19] = [
               admittance.",
         config: &["slave.mode"],
         surfaces: ALL,
+    },
+    RunOption {
+        name: "engine",
+        kind: OptionKind::Engine,
+        default: "rapier",
+        unit: "",
+        doc: "Physics engine: rapier (built in) or mujoco (from Python, with the melarm[mujoco] \
+              extra); the controllers and the sensor models are the same on both.",
+        config: &["engine"],
+        surfaces: DISTURBANCE,
     },
     RunOption {
         name: "goal",
@@ -258,6 +273,17 @@ pub const RUN_OPTIONS: [RunOption; 19] = [
         surfaces: DISTURBANCE,
     },
     RunOption {
+        name: "joint_friction",
+        kind: OptionKind::Number { positive: false },
+        default: "1",
+        unit: "",
+        doc: "The joints' Coulomb and viscous friction as a multiple of the defaults (1 N m and \
+              2 N m s/rad on t1-t4, 0.2 N m and 0.2 N m s/rad on t5-t7); 0: frictionless \
+              joints.",
+        config: &["servo.coulomb_friction", "servo.viscous_friction"],
+        surfaces: DISTURBANCE,
+    },
+    RunOption {
         name: "box_mass",
         kind: OptionKind::Number { positive: true },
         default: "10",
@@ -360,6 +386,8 @@ impl OptionValue {
 pub struct RunOptions {
     /// `slave`.
     pub slave: Option<SlaveMode>,
+    /// `engine`.
+    pub engine: Option<EngineKind>,
     /// `goal`, metres.
     pub goal: Option<[f64; 3]>,
     /// `ideal`.
@@ -386,6 +414,8 @@ pub struct RunOptions {
     pub control_jitter: Option<f64>,
     /// `physics_hz`.
     pub physics_hz: Option<f64>,
+    /// `joint_friction`, relative to the defaults.
+    pub joint_friction: Option<f64>,
     /// `box_mass`, kg.
     pub box_mass: Option<f64>,
     /// `seed`.
@@ -397,6 +427,19 @@ pub struct RunOptions {
     /// `push`: each `[t0, t1, fx, fy, fz]`, added to the configuration's
     /// (none by default).
     pub push: Vec<[f64; 5]>,
+}
+
+/// The value named `s` in `table`, or a sentence naming the option and
+/// listing the names.
+fn by_name<T: Copy>(option: &str, s: &str, table: &[(&str, T)]) -> Result<T, String> {
+    table
+        .iter()
+        .find(|(n, _)| *n == s)
+        .map(|(_, v)| *v)
+        .ok_or_else(|| {
+            let names: Vec<_> = table.iter().map(|(n, _)| *n).collect();
+            format!("{option} must be one of {}, got {s:?}", names.join(", "))
+        })
 }
 
 impl RunOptions {
@@ -414,14 +457,12 @@ impl RunOptions {
             v => Err(format!("{name} must be a number, got {}", v.arg())),
         };
         match (option.name, value) {
-            ("slave", OptionValue::Text(s)) => {
-                let mode = SLAVE_LAWS.iter().find(|(n, _)| n == s).map(|(_, m)| *m);
-                self.slave = Some(mode.ok_or_else(|| {
-                    let names: Vec<_> = SLAVE_LAWS.iter().map(|(n, _)| *n).collect();
-                    format!("slave must be one of {}, got {s:?}", names.join(", "))
-                })?);
-            }
+            ("slave", OptionValue::Text(s)) => self.slave = Some(by_name("slave", s, &SLAVE_LAWS)?),
             ("slave", v) => return Err(format!("slave must be a law's name, got {}", v.arg())),
+            ("engine", OptionValue::Text(s)) => self.engine = Some(by_name("engine", s, &ENGINES)?),
+            ("engine", v) => {
+                return Err(format!("engine must be an engine's name, got {}", v.arg()));
+            }
             ("goal", OptionValue::Point(p)) => self.goal = Some(*p),
             ("goal", v) => return Err(format!("goal must be [x, y, z], got {}", v.arg())),
             ("ideal", OptionValue::Flag(b)) => self.ideal = *b,
@@ -444,6 +485,7 @@ impl RunOptions {
             ("sensor_drift", _) => self.sensor_drift = Some(number()?),
             ("control_jitter", _) => self.control_jitter = Some(number()?),
             ("physics_hz", _) => self.physics_hz = Some(number()?),
+            ("joint_friction", _) => self.joint_friction = Some(number()?),
             ("box_mass", _) => self.box_mass = Some(number()?),
             ("duration", _) => self.duration = Some(number()?),
             ("plan_margin", _) => self.plan_margin = Some(number()?),
@@ -489,6 +531,9 @@ impl RunOptions {
         }
         if let Some(m) = self.slave {
             cfg.slave.mode = m;
+        }
+        if let Some(e) = self.engine {
+            cfg.engine = e;
         }
         if let Some(g) = self.goal {
             cfg.goal = g;
@@ -548,6 +593,13 @@ impl RunOptions {
                              control rates (20 Hz), e.g. 480, 960 or 1920",
                 });
             }
+        }
+        if let Some(v) = self.joint_friction {
+            // The defaults scaled (not the configuration's, which --ideal
+            // zeroes): --ideal --joint-friction 1 is the ideal robot with
+            // its joints' friction.
+            cfg.servo.coulomb_friction = DEFAULT_COULOMB_FRICTION.map(|f| f * v);
+            cfg.servo.viscous_friction = DEFAULT_VISCOUS_FRICTION.map(|f| f * v);
         }
         if let Some(v) = self.box_mass {
             cfg.box_mass = v;
@@ -618,6 +670,7 @@ mod tests {
         for o in &RUN_OPTIONS {
             let v = match o.kind {
                 OptionKind::Law => OptionValue::Text("open-loop".into()),
+                OptionKind::Engine => OptionValue::Text("mujoco".into()),
                 OptionKind::Point => OptionValue::Point([0.05, 0.55, -1.2]),
                 OptionKind::Flag => OptionValue::Flag(true),
                 OptionKind::Push => OptionValue::Pushes(vec![[1.0, 1.5, 0.0, 0.0, -100.0]]),

@@ -27,6 +27,21 @@ pub(crate) const BOX_FRICTION: f64 = 0.5;
 pub(crate) const PAD_THICKNESS: f64 = 0.02;
 /// Half side of the square pads, metres.
 pub(crate) const PAD_HALF_SIDE: f64 = 0.05;
+/// The mean friction radius of a uniformly pressed square pad of side
+/// `2 h`, metres.
+pub(crate) const PAD_FRICTION_RADIUS: f64 = 0.383 * 2.0 * PAD_HALF_SIDE;
+/// Mechanical stops sit this far outside Table 1's ranges, radians, so that
+/// the servos (which clamp to the ranges) never lean on them in normal work.
+pub(crate) const STOP_MARGIN: f64 = 0.05;
+
+/// Where the link body's own centre of mass must sit (fraction of its
+/// length from the proximal joint) for the link plus `extra` kilograms at
+/// its distal end (`at_end = true`) or at its proximal end to keep total
+/// mass `m` with centre of gravity at `ratio`.
+pub(crate) fn carved_ratio(m: f64, ratio: f64, extra: f64, at_end: bool) -> f64 {
+    let end = if at_end { extra } else { 0.0 };
+    (m * ratio - end) / (m - extra)
+}
 
 /// The core model of one arm as the simulation builds it.
 ///

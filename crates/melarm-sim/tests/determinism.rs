@@ -53,9 +53,7 @@ fn the_default_run_is_bit_for_bit_the_recorded_one() {
     let o = summary.as_object_mut().unwrap();
     o.remove("wall_time_s");
     o.remove("real_time_factor");
-    // The engine's name is no figure of the run, and the recorded hash
-    // predates the key: it is checked here and left out of the hash.
-    assert_eq!(o.remove("engine"), Some(serde_json::json!("rapier")));
+    assert_eq!(o["engine"], serde_json::json!("rapier"));
     let mut h = fnv1a(0xcbf2_9ce4_8422_2325, out.log.names.join(",").as_bytes());
     for col in &out.log.columns {
         for v in col {

@@ -11,6 +11,7 @@ use super::run::{draw, run_id};
 use super::{Run, Value, spec_err};
 use crate::error::ToolError;
 use crate::files::read_err;
+use melarm_sim::ENGINES;
 use melarm_sim::RUN_OPTIONS;
 use melarm_sim::SimError;
 use melarm_sim::options::{OptionKind as Kind, RunOption, SLAVE_LAWS, for_config_field, surface};
@@ -159,18 +160,21 @@ fn number(key: &str, v: &serde_json::Value) -> Result<f64, ToolError> {
         .ok_or_else(|| spec_err(key, format!("must be a finite number, got {v}")))
 }
 
+/// One of `names`, or an error naming `key` and listing them.
+fn named(key: &str, v: &serde_json::Value, names: &[&str]) -> Result<Value, ToolError> {
+    match v.as_str() {
+        Some(s) if names.contains(&s) => Ok(Value::Text(s.to_string())),
+        _ => Err(spec_err(
+            key,
+            format!("must be one of {}, got {v}", names.join(", ")),
+        )),
+    }
+}
+
 fn parse_value(key: &str, kind: Kind, v: &serde_json::Value) -> Result<Value, ToolError> {
     match kind {
-        Kind::Law => match v.as_str() {
-            Some(s) if SLAVE_LAWS.iter().any(|(n, _)| *n == s) => Ok(Value::Text(s.to_string())),
-            _ => Err(spec_err(
-                key,
-                format!(
-                    "must be one of {}, got {v}",
-                    SLAVE_LAWS.map(|(n, _)| n).join(", ")
-                ),
-            )),
-        },
+        Kind::Law => named(key, v, &SLAVE_LAWS.map(|(n, _)| n)),
+        Kind::Engine => named(key, v, &ENGINES.map(|(n, _)| n)),
         // Not a campaign parameter (each run's seed is its own).
         Kind::Seed => Err(spec_err(key, "the seeds come from the key `seeds`")),
         // Not a campaign parameter (a list per run, not a value to grid).

@@ -89,6 +89,7 @@
 //! together, and [`TransferConfig::validate`], which calls each part's
 //! checks.
 
+mod engine;
 mod grip;
 mod layout;
 mod model_error;
@@ -104,6 +105,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
 
+pub use engine::{ENGINES, EngineKind};
 pub use grip::GripConfig;
 pub use layout::Layout;
 pub use model_error::ModelError;
@@ -190,6 +192,10 @@ pub struct TransferConfig {
     /// along one axis (the README's stiffness sensitivity table).
     #[serde(default)]
     pub calibration_direction: [f64; 3],
+    /// The physics engine (default rapier; older configurations without
+    /// the field ran on rapier).
+    #[serde(default)]
+    pub engine: EngineKind,
 }
 
 /// The default [`TransferConfig::plan_margin`]: 2 degrees, radians.
@@ -230,6 +236,7 @@ impl Default for TransferConfig {
             plan_margin: DEFAULT_PLAN_MARGIN,
             push: Pushes::NONE,
             calibration_direction: [0.0; 3],
+            engine: EngineKind::Rapier,
         }
     }
 }

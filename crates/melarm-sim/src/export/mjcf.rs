@@ -75,6 +75,38 @@ fn contact_bits(c: Contact) -> [(&'static str, String); 2] {
 /// (with the scene) a layout whose approach posture cannot be planned;
 /// [`SimError::Core`] for an invalid model.
 pub fn mjcf(cfg: &TransferConfig, opts: &ExportOptions) -> Result<String, SimError> {
+    mjcf_with(cfg, opts, None)
+}
+
+/// The pads' rubber as bodies on springs, for the MuJoCo engine's scene
+/// (see [`super::mujoco_rig`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct PadRubber {
+    /// Stiffness per linear axis, N/m.
+    pub stiffness: f64,
+    /// Stiffness per rotation axis, N m/rad.
+    pub angular_stiffness: f64,
+    /// Damping as a time constant (damping = stiffness x this), s.
+    pub damping_time: f64,
+    /// The pad's mass, kilograms (carved out of the hand's).
+    pub mass: f64,
+    /// The pad's rotational inertia about each axis (as joint armature),
+    /// kg m^2.
+    pub inertia: f64,
+}
+
+/// As [`mjcf`], the pads on their rubber when `rubber` is given: each pad
+/// a body of its own hanging from the hand by three slides and three
+/// hinges (about the pad's face) with the rubber's stiffness and damping,
+/// its mass carved out of the hand's so that the hand and pad together
+/// keep the model's mass and centre of gravity, a site `right_pad_face`
+/// at its face (the prehension point at rest), and the keyframes with the
+/// pads at rest.
+pub(super) fn mjcf_with(
+    cfg: &TransferConfig,
+    opts: &ExportOptions,
+    rubber: Option<PadRubber>,
+) -> Result<String, SimError> {
     let spec = Spec::new(cfg, opts)?;
     let masses = opts.model.masses();
     if let Some(k) = masses.iter().position(|&m| m <= 0.0) {
@@ -112,7 +144,7 @@ pub fn mjcf(cfg: &TransferConfig, opts: &ExportOptions) -> Result<String, SimErr
         &[("pos", "0 -1 1".into()), ("dir", "0 1 -1".into())],
     );
     for a in &spec.arms {
-        mjcf_arm(&mut x, a);
+        mjcf_arm(&mut x, a, rubber.as_ref());
     }
     if spec.scene {
         mjcf_scene(&mut x, &spec.cfg);
@@ -137,13 +169,13 @@ pub fn mjcf(cfg: &TransferConfig, opts: &ExportOptions) -> Result<String, SimErr
             }
         }
         x.close();
-        mjcf_keyframes(&mut x, &spec)?;
+        mjcf_keyframes(&mut x, &spec, rubber.is_some())?;
     }
     x.close();
     Ok(x.text)
 }
 
-fn mjcf_arm(x: &mut Xml, a: &ArmSpec) {
+fn mjcf_arm(x: &mut Xml, a: &ArmSpec, rubber: Option<&PadRubber>) {
     let p = a.prefix;
     let l = a.arm.lengths();
     // Bodies 3, 4 and 7 carry joints 1-3, 4 and 5-7: MuJoCo composes a
@@ -169,11 +201,18 @@ fn mjcf_arm(x: &mut Xml, a: &ArmSpec) {
             x.empty("joint", &attrs);
         }
         let i = a.inertia[k];
+        let (mut com, mut mass) = (down(a.com_depth(k)), a.arm.masses()[k]);
+        if let (2, Some(r)) = (k, rubber) {
+            // The hand without its pad, the two together keeping the
+            // hand's mass and centre of gravity.
+            com = (com * mass - a.pad_centre() * r.mass) / (mass - r.mass);
+            mass -= r.mass;
+        }
         x.empty(
             "inertial",
             &[
-                ("pos", vec3(&down(a.com_depth(k)))),
-                ("mass", num(a.arm.masses()[k])),
+                ("pos", vec3(&com)),
+                ("mass", num(mass)),
                 ("diaginertia", vec3(&i)),
             ],
         );
@@ -197,18 +236,72 @@ fn mjcf_arm(x: &mut Xml, a: &ArmSpec) {
         x.empty("site", &[("name", format!("{p}_{site}"))]);
     }
     let half = Vec3::new(0.5 * PAD_THICKNESS, PAD_HALF_SIDE, PAD_HALF_SIDE);
+    let mut pad_pos = a.pad_centre();
+    if let Some(r) = rubber {
+        x.open(
+            "body",
+            &[("name", format!("{p}_pad")), ("pos", vec3(&pad_pos))],
+        );
+        // The face (the prehension point at rest) relative to the pad's
+        // centre: the hinges turn about it, as the grip joint does.
+        let face = down(l[2]) - pad_pos;
+        let axes = ["x", "y", "z"].iter().zip(["1 0 0", "0 1 0", "0 0 1"]);
+        // Three slides, then three hinges about the face.
+        for (hinge, (axis, dir)) in axes
+            .clone()
+            .map(|a| (false, a))
+            .chain(axes.map(|a| (true, a)))
+        {
+            let k = if hinge {
+                r.angular_stiffness
+            } else {
+                r.stiffness
+            };
+            let mut attrs = vec![
+                (
+                    "name",
+                    format!("{p}_pad_{}{axis}", if hinge { "r" } else { "" }),
+                ),
+                ("type", if hinge { "hinge" } else { "slide" }.into()),
+                ("axis", dir.into()),
+                ("stiffness", num(k)),
+                ("damping", num(k * r.damping_time)),
+            ];
+            if hinge {
+                attrs.insert(3, ("pos", vec3(&face)));
+                attrs.push(("armature", num(r.inertia)));
+            }
+            x.empty("joint", &attrs);
+        }
+        x.empty(
+            "inertial",
+            &[
+                ("pos", "0 0 0".into()),
+                ("mass", num(r.mass)),
+                ("diaginertia", vec3(&Vec3::repeat(r.inertia))),
+            ],
+        );
+        x.empty(
+            "site",
+            &[("name", format!("{p}_pad_face")), ("pos", vec3(&face))],
+        );
+        pad_pos = Vec3::zeros();
+    }
     geom(
         x,
         Contact::Pad,
         vec![
             ("name", format!("{p}_pad")),
             ("type", "box".into()),
-            ("pos", vec3(&a.pad_centre())),
+            ("pos", vec3(&pad_pos)),
             ("size", vec3(&half)),
             ("rgba", "0.2 0.2 0.2 1".into()),
             ("friction", "1".into()),
         ],
     );
+    if rubber.is_some() {
+        x.close();
+    }
     x.empty(
         "site",
         &[("name", format!("{p}_hand")), ("pos", vec3(&down(l[2])))],
@@ -260,7 +353,7 @@ fn mjcf_scene(x: &mut Xml, cfg: &TransferConfig) {
 
 /// `home` (hanging, controls zero) and `approach` (the planned pre-grasp
 /// posture of an ideal robot, controls with the gravity feed-forward).
-fn mjcf_keyframes(x: &mut Xml, spec: &Spec) -> Result<(), SimError> {
+fn mjcf_keyframes(x: &mut Xml, spec: &Spec, pads: bool) -> Result<(), SimError> {
     let mut ideal = spec.cfg;
     ideal.make_ideal();
     let model = spec.arms[0].arm;
@@ -284,6 +377,13 @@ fn mjcf_keyframes(x: &mut Xml, spec: &Spec) -> Result<(), SimError> {
             let _ = write!(ctrl_home, "0 ");
             let _ = write!(q_approach, "{} ", num(q[i]));
             let _ = write!(ctrl_approach, "{} ", num(ff));
+        }
+        if pads {
+            // The pad's six rubber joints, at rest.
+            for _ in 0..6 {
+                let _ = write!(q_home, "0 ");
+                let _ = write!(q_approach, "0 ");
+            }
         }
     }
     x.open("keyframe", &[]);

@@ -46,6 +46,7 @@
 //! its own (URDF, MJCF), through a small XML writer.
 
 mod mjcf;
+mod mujoco;
 mod urdf;
 mod xml;
 
@@ -56,6 +57,7 @@ use crate::error::SimError;
 use crate::rig::{HAND_CAPSULE_SHORT, LINK_RADIUS, PAD_THICKNESS, rod_inertia};
 
 pub use mjcf::mjcf;
+pub use mujoco::{BodyInertial, MUJOCO_SUBSTEPS, MujocoRig, PAD_INERTIA, PAD_MASS, mujoco_rig};
 pub use urdf::urdf;
 
 /// Which arms an export holds.

@@ -51,7 +51,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::config::{SlaveMode, TransferConfig, steps_per_tick};
-use crate::engine::Engine;
+use crate::engine::{Engine, build_engine};
 use crate::error::SimError;
 use crate::log::{LogRow, PerJoint, Rpy, Scalar, TransferLog, Xyz};
 use crate::master::{Event, Master, MasterMode};
@@ -62,7 +62,7 @@ use crate::safety::SafetyMonitor;
 use crate::sensors::{Sensors, Truth};
 use crate::slave::{Slave, SlaveLaw, builtin_law};
 use crate::summary::{FailureReason, TransferOutcome, TransferSummary};
-use crate::world::{RapierEngine, World};
+use crate::world::World;
 use delay::{DelayLine, late_time};
 use stage::Stage;
 
@@ -141,7 +141,7 @@ impl std::fmt::Debug for Transfer {
 impl Transfer {
     /// Plans and sets up a transfer with the built-in slave law of
     /// `cfg.slave.mode`, the master following the planned path to
-    /// `cfg.goal`.
+    /// `cfg.goal`, on the physics engine of `cfg.engine`.
     ///
     /// # Errors
     /// [`SimError::InvalidParameter`] for a bad configuration (including
@@ -152,7 +152,8 @@ impl Transfer {
     /// when the goal, the start or the search is refused, before
     /// simulating: exactly what [`crate::check_goal`] refuses (both run the
     /// same planning, the slave's believed geometry and the planning margin
-    /// included).
+    /// included); [`SimError::EngineUnavailable`] when `cfg.engine` names
+    /// an engine that is not registered here ([`crate::build_engine`]).
     pub fn new(cfg: &TransferConfig) -> Result<Transfer, SimError> {
         cfg.validate()?;
         let law = builtin_law(cfg)?;
@@ -176,7 +177,7 @@ impl Transfer {
 
     /// As [`Transfer::new`] (`law` `None`: the built-in law of
     /// `cfg.slave.mode`) or [`Transfer::with_slave_law`] (`Some`), on a
-    /// physics engine of the caller's instead of [`RapierEngine`].
+    /// physics engine of the caller's instead of the one `cfg.engine` names.
     ///
     /// The caller builds `engine` from the same `cfg`, and it must hold
     /// the scene as freshly built: both arms hanging at home (all angles
@@ -219,7 +220,7 @@ impl Transfer {
         let wall = Instant::now();
         let engine = match engine {
             Some(e) => e,
-            None => Box::new(RapierEngine::new(cfg)?),
+            None => build_engine(cfg)?,
         };
         let mut world = World::with_engine(cfg, engine)?;
         // The controllers plan, feed forward and estimate with their own

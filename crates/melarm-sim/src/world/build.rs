@@ -36,13 +36,9 @@ use super::{gv, nv};
 use crate::config::{Layout, TransferConfig};
 use crate::error::SimError;
 use crate::rig::{
-    BOX_FRICTION, HAND_CAPSULE_SHORT, LINK_RADIUS, PAD_HALF_SIDE, PAD_THICKNESS, TABLE_FRICTION,
-    box_inertia, rod_inertia, sim_arm_model, table_slab,
+    BOX_FRICTION, HAND_CAPSULE_SHORT, LINK_RADIUS, PAD_HALF_SIDE, PAD_THICKNESS, STOP_MARGIN,
+    TABLE_FRICTION, box_inertia, carved_ratio, rod_inertia, sim_arm_model, table_slab,
 };
-
-/// Mechanical stops sit this far outside Table 1's ranges, radians, so that
-/// the servos (which clamp to the ranges) never lean on them in normal work.
-const STOP_MARGIN: f64 = 0.05;
 
 const GROUP_BOX: Group = Group::GROUP_1;
 const GROUP_PAD: Group = Group::GROUP_2;
@@ -51,15 +47,6 @@ const GROUP_RIGHT: Group = Group::GROUP_4;
 const GROUP_LEFT: Group = Group::GROUP_5;
 /// Upper arms and forearms (these touch the box; hands do not).
 const GROUP_LINK: Group = Group::GROUP_6;
-
-/// Where the link body's own centre of mass must sit (fraction of its
-/// length from the proximal joint) for the link plus `extra` kilograms at
-/// its distal end (`at_end = true`) or at its proximal end to keep total
-/// mass `m` with centre of gravity at `ratio`.
-fn carved_ratio(m: f64, ratio: f64, extra: f64, at_end: bool) -> f64 {
-    let end = if at_end { extra } else { 0.0 };
-    (m * ratio - end) / (m - extra)
-}
 
 /// The pads' collision groups: they touch the box alone.
 fn pad_groups() -> InteractionGroups {

@@ -97,11 +97,7 @@ use super::rapier::side_of;
 use super::sense::quantise;
 use super::{Grip, RapierEngine, World, nm, nv};
 use crate::engine::Engine;
-use crate::rig::{PAD_HALF_SIDE, arm_index};
-
-/// The mean friction radius of a uniformly pressed square pad of side
-/// `2 h`, metres.
-const FRICTION_RADIUS: f64 = 0.383 * 2.0 * PAD_HALF_SIDE;
+use crate::rig::{PAD_FRICTION_RADIUS as FRICTION_RADIUS, PAD_HALF_SIDE, arm_index};
 
 /// The smallest share of its limit a rapier motor cap keeps on an axis
 /// that carried nothing in the last step, so that its spring still acts

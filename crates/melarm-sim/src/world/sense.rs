@@ -131,6 +131,10 @@ impl<E: Engine> World<E> {
     pub fn transmitted_torques(&self, side: Side) -> Joints {
         let k = arm_index(side);
         let a = &self.arms[k];
+        if let Some(u) = self.engine.actuator_torques(k) {
+            // In the paper's sign: the load's torque on the joint.
+            return Joints::from_fn(|i, _| -u[i]);
+        }
         let s = self.engine.joint_state(k);
         Joints::from_fn(|i, _| {
             if a.saturated[i] {
