@@ -83,8 +83,8 @@ class MujocoEngine:
             ``coulomb``, ``viscous`` and ``armature`` (per joint),
             ``stop_margin`` (rad outside the ranges), ``clamp_force`` (N,
             each jaw's), ``pad_friction`` (sliding, torsional, rolling),
-            ``contact_solref`` and ``contact_solimp`` (the pads', the box's
-            and the table's), ``noslip`` (MuJoCo's noslip iterations),
+            ``constraint_solref`` and ``constraint_solimp`` (the pads', the
+            box's and the table's contacts, the joints' dry friction), ``noslip`` (MuJoCo's noslip iterations),
             ``closing_time`` (s) and ``bodies``: ``(body name, mass, centre
             of mass in the body frame, diagonal inertia)`` to set.
     """
@@ -142,8 +142,13 @@ class MujocoEngine:
             m.geom_condim[g] = 6
             m.geom_friction[g] = params["pad_friction"]
         for g in (*self.pads, self.box_geom, self.table_geom):
-            m.geom_solref[g] = params["contact_solref"]
-            m.geom_solimp[g, :3] = params["contact_solimp"]
+            m.geom_solref[g] = params["constraint_solref"]
+            m.geom_solimp[g, :3] = params["constraint_solimp"]
+        # The joints' dry friction as stiff: it sticks while the load stays
+        # under it, as rapier's does (MuJoCo's default lets it creep).
+        dofs = self.vadr.reshape(-1)
+        m.dof_solref[dofs] = params["constraint_solref"]
+        m.dof_solimp[dofs, :3] = params["constraint_solimp"]
         # Which arm each link geom belongs to (-1: not a link; pads are
         # apart, they touch only the box).
         self.link_arm = np.full(m.ngeom, -1)

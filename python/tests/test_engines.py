@@ -50,23 +50,21 @@ def test_the_sensor_draws_are_the_same_on_both_engines(both: dict[str, Any]) -> 
 
 
 def test_the_engines_agree_on_a_few_seeds(tmp_path: Path) -> None:
-    # At the defaults: the same successes and goal errors within 1 mm on
-    # every seed (the README's table gives all twenty).
+    # At the defaults, seed by seed: the same successes, the goal errors
+    # within 1 mm, the internal force's RMS within 20 %, the load share
+    # within 0.05 (the README's table gives all twenty seeds).
     c = melarm.engines.compare_engines(seeds=[1, 2], out=tmp_path)
     s = c.summary
     tol = melarm.engines.TOLERANCES
     assert s["same_success"] and s["successes_mujoco"] == 2, c.pairs
     assert s["goal_error_diff_max_mm"] <= tol["goal_error_diff_mm"], c.pairs
+    assert s["internal_rms_rel_max"] <= tol["internal_rms_rel"], c.pairs
+    assert s["load_share_diff_max"] <= tol["load_share_diff"], c.pairs
     for name in ("engines.csv", "engines.json", "engines.md"):
         assert (tmp_path / name).stat().st_size > 0, name
     doc = json.loads((tmp_path / "engines.json").read_text())
     assert len(doc["rows"]) == 4 and len(doc["pairs"]) == 2
     assert "| successes |" in (tmp_path / "engines.md").read_text()
-    # With frictionless joints the internal force and the load split agree
-    # seed by seed too: what differs at the defaults is the joints' friction.
-    f = melarm.engines.compare_engines(seeds=[1, 2], joint_friction=0.0)
-    assert f.summary["internal_rms_rel_max"] <= tol["internal_rms_rel"], f.pairs
-    assert f.summary["load_share_diff_max"] <= tol["load_share_diff"], f.pairs
     pytest.importorskip("matplotlib")
     assert (tmp_path / "engines.svg").read_text().count("<path") > 2
 

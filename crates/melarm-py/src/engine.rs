@@ -86,8 +86,8 @@ fn build(cfg: &TransferConfig) -> Result<Box<dyn Engine>, SimError> {
             p.set_item("stop_margin", rig.stop_margin)?;
             p.set_item("clamp_force", rig.clamp_force)?;
             p.set_item("pad_friction", rig.pad_friction)?;
-            p.set_item("contact_solref", rig.contact_solref)?;
-            p.set_item("contact_solimp", rig.contact_solimp)?;
+            p.set_item("constraint_solref", rig.constraint_solref)?;
+            p.set_item("constraint_solimp", rig.constraint_solimp)?;
             p.set_item("noslip", rig.noslip_iterations)?;
             p.set_item("closing_time", rig.closing_time)?;
             let bodies: Vec<_> = rig

@@ -79,17 +79,20 @@ pub struct MujocoRig {
     /// wall rocks onto the pad's edge, the simulator's tipping cap).
     pub pad_friction: [f64; 3],
     /// MuJoCo's `solref` of the contacts of the pads, the box and the
-    /// table (time constant, s, and damping ratio): stiff, as rapier's
-    /// contacts are, twice the sub-step at the least MuJoCo allows a
-    /// stable constraint.
-    pub contact_solref: [f64; 2],
-    /// MuJoCo's `solimp` of the same contacts (`dmin`, `dmax`, width):
-    /// near 1, so that a constant load makes MuJoCo's soft contacts
-    /// neither sink (normal) nor creep (friction) as far as a solver
-    /// allows: with the default 0.9-0.95 a pad on its rubber sinks a
-    /// millimetre into the box under the clamp and the grip creeps
-    /// millimetres a second under the box's weight.
-    pub contact_solimp: [f64; 3],
+    /// table, and of the arms' joint friction (time constant, s, and
+    /// damping ratio): stiff, as rapier's contacts and its joint friction
+    /// are, twice the sub-step at the least MuJoCo allows a stable
+    /// constraint.
+    pub constraint_solref: [f64; 2],
+    /// MuJoCo's `solimp` of the same constraints (`dmin`, `dmax`, width):
+    /// near 1, so that a constant load makes MuJoCo's soft constraints
+    /// neither sink (contact normal) nor creep (friction) as far as a
+    /// solver allows. With MuJoCo's defaults a pad on its rubber sinks
+    /// into the box under the clamp, the grip creeps under the box's
+    /// weight, and a joint's dry friction never sticks: it slides at its
+    /// full torque on every joint that moves at all, where rapier's holds
+    /// a joint whose load stays under it.
+    pub constraint_solimp: [f64; 3],
     /// MuJoCo's noslip iterations: the post-pass that removes what creep
     /// the soft friction leaves.
     pub noslip_iterations: u32,
@@ -178,8 +181,8 @@ pub fn mujoco_rig(cfg: &TransferConfig) -> Result<MujocoRig, SimError> {
         stop_margin: STOP_MARGIN,
         clamp_force: cfg.grip.clamp_force,
         pad_friction: [g.friction, g.friction * PAD_FRICTION_RADIUS, PAD_HALF_SIDE],
-        contact_solref: [0.004, 1.0],
-        contact_solimp: [0.99, 0.999, 0.001],
+        constraint_solref: [0.004, 1.0],
+        constraint_solimp: [0.99, 0.999, 0.001],
         noslip_iterations: 3,
         closing_time: 0.05,
         bodies,
