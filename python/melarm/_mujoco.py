@@ -215,7 +215,8 @@ class MujocoEngine:
         stiffness, servo damping, rest point and constant torque; ``push``
         the force on the box's centre; ``grip`` closes the vises flagged
         (where the hands are now), ``release`` opens both first. Returns
-        :meth:`state` after the step."""
+        :meth:`joints` after the step (the simulator asks for the rest of
+        :meth:`state` only on the steps it reads the sensors)."""
         m, d = self.model, self.data
         if release:
             self.grips = [None, None]
@@ -266,7 +267,15 @@ class MujocoEngine:
             raise RuntimeError(f"MuJoCo's accelerations became non-finite at t = {d.time:.4f} s")
         # mj_step leaves the contacts of the step's last sub-step, their
         # forces solved; the positions have moved on since, by one sub-step.
-        return self.state()
+        return self.joints()
+
+    def joints(self) -> npt.NDArray[np.float64]:
+        """The joints' true angles (right 7, left 7), rates (14) and the
+        torque each actuator applied over the last step (14): what the
+        servo law reads on every step, the first 28 and the last 14 numbers
+        of :meth:`state`."""
+        d = self.data
+        return np.concatenate([d.qpos[self.qadr.reshape(-1)], d.qvel[self.vadr.reshape(-1)], self._applied])
 
     def _grasp_point(self, k: int) -> npt.NDArray[np.float64]:
         d = self.data
@@ -304,7 +313,10 @@ class MujocoEngine:
             force[k] += f
             # The force about the grasp point, and the contact's torsional
             # and rolling friction torques (its last three components).
-            moment[k] += np.cross(c.pos - points[k], f)
+            r = c.pos - points[k]
+            # r x f, written out: numpy's cross costs more than the rest of
+            # the loop on three-vectors.
+            moment[k] += (r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0])
             if c.dim > 3:
                 moment[k] += frame.T @ f6[3:6] * sign
         return normal, force, moment

@@ -7,9 +7,13 @@
 //! (`simulate_transfer`, `Transfer`, the gym environment, `python -m melarm
 //! transfer --engine mujoco`, campaigns) runs on it alike. One Python call
 //! crosses per physics step: it takes the drives, the push and the vise
-//! commands, and returns the whole raw state as one float64 vector, which
-//! [`PyEngine`] keeps and answers the simulator's queries from until the
-//! next step.
+//! commands, and returns the joints' state (what the servo law reads on
+//! every step); the rest of the raw state (pads, grips, box, contacts),
+//! which the simulator reads on its sensing ticks alone, is fetched in one
+//! more call the first time it is asked for after a step. [`PyEngine`]
+//! answers every query from what it fetched until the next step.
+
+use std::cell::{Cell, RefCell};
 
 use melarm_core::{Joints, Mat3, Vec3};
 use melarm_sim::export::mujoco_rig;
@@ -22,13 +26,27 @@ use pyo3::types::PyDict;
 /// is documented there).
 const STATE_LEN: usize = 84;
 
+/// Length of `MujocoEngine.joints()`: the state's angles and rates (its
+/// first 28 numbers) and applied torques (its last 14).
+const JOINTS_LEN: usize = 42;
+
+/// Where the applied torques start in the state.
+const APPLIED_AT: usize = 70;
+
 /// The Python module of the engine.
 const MODULE: &str = "melarm._mujoco";
 
 /// The MuJoCo engine behind the simulator's boundary.
 pub(crate) struct PyEngine {
     obj: Py<PyAny>,
-    state: [f64; STATE_LEN],
+    /// The raw state; its joints part is fresh after every step, the rest
+    /// once `stale` is false.
+    state: RefCell<[f64; STATE_LEN]>,
+    /// Whether the non-joint part predates the last step.
+    stale: Cell<bool>,
+    /// An error of a fetch made for a query (which cannot fail), returned
+    /// by the next step.
+    pending: RefCell<Option<SimError>>,
     drive: [[JointDrive; 7]; 2],
     push: [f64; 3],
     /// Vises to close at the next step.
@@ -51,8 +69,8 @@ fn engine_err(py: Python<'_>, e: &PyErr) -> SimError {
     }
 }
 
-/// The state vector of a Python call's result, checked for its length.
-fn read_state(py: Python<'_>, v: &Bound<'_, PyAny>) -> Result<[f64; STATE_LEN], SimError> {
+/// The `N` numbers of a Python call's result, checked for their count.
+fn read_vec<const N: usize>(py: Python<'_>, v: &Bound<'_, PyAny>) -> Result<[f64; N], SimError> {
     let a: PyReadonlyArray1<'_, f64> = v.extract().map_err(|e| engine_err(py, &e))?;
     let s = a.as_slice().map_err(|e| SimError::Engine {
         engine: "mujoco",
@@ -60,7 +78,7 @@ fn read_state(py: Python<'_>, v: &Bound<'_, PyAny>) -> Result<[f64; STATE_LEN], 
     })?;
     s.try_into().map_err(|_| SimError::Engine {
         engine: "mujoco",
-        message: format!("the state has {} numbers, not {STATE_LEN}", s.len()),
+        message: format!("the state has {} numbers, not {N}", s.len()),
     })
 }
 
@@ -103,10 +121,12 @@ fn build(cfg: &TransferConfig) -> Result<Box<dyn Engine>, SimError> {
             Ok((obj.unbind(), state))
         };
         let (obj, state) = go().map_err(|e| engine_err(py, &e))?;
-        let state = read_state(py, &state)?;
+        let state = read_vec::<STATE_LEN>(py, &state)?;
         Ok(Box::new(PyEngine {
             obj,
-            state,
+            state: RefCell::new(state),
+            stale: Cell::new(false),
+            pending: RefCell::new(None),
             drive: [[JointDrive::default(); 7]; 2],
             push: [0.0; 3],
             grip: [false; 2],
@@ -123,8 +143,29 @@ pub(crate) fn register() {
 }
 
 impl PyEngine {
+    /// The whole state, fetched first if the last step has left it stale.
+    fn full(&self) -> std::cell::Ref<'_, [f64; STATE_LEN]> {
+        if self.stale.get() {
+            let r = Python::attach(|py| {
+                self.obj
+                    .call_method0(py, "state")
+                    .map_err(|e| engine_err(py, &e))
+                    .and_then(|s| read_vec::<STATE_LEN>(py, s.bind(py)))
+            });
+            match r {
+                Ok(s) => *self.state.borrow_mut() = s,
+                // The query is answered from the state before the step;
+                // the error stops the run at the next step.
+                Err(e) => *self.pending.borrow_mut() = Some(e),
+            }
+            self.stale.set(false);
+        }
+        self.state.borrow()
+    }
+
     fn v3(&self, at: usize) -> Vec3 {
-        Vec3::new(self.state[at], self.state[at + 1], self.state[at + 2])
+        let s = self.full();
+        Vec3::new(s[at], s[at + 1], s[at + 2])
     }
 }
 
@@ -143,15 +184,17 @@ impl Engine for PyEngine {
                 .call_method1(py, "place_arm", (arm, q))
                 .and_then(|_| self.obj.call_method0(py, "state"));
             if let Ok(s) = r
-                && let Ok(s) = read_state(py, s.bind(py))
+                && let Ok(s) = read_vec::<STATE_LEN>(py, s.bind(py))
             {
-                self.state = s;
+                *self.state.get_mut() = s;
+                self.stale.set(false);
             }
         });
     }
 
     fn joint_state(&self, arm: usize) -> [(f64, f64); 7] {
-        core::array::from_fn(|i| (self.state[7 * arm + i], self.state[14 + 7 * arm + i]))
+        let s = self.state.borrow();
+        core::array::from_fn(|i| (s[7 * arm + i], s[14 + 7 * arm + i]))
     }
 
     fn drive(&mut self, arm: usize, drive: &[JointDrive; 7]) {
@@ -163,6 +206,9 @@ impl Engine for PyEngine {
     }
 
     fn step(&mut self) -> Result<(), SimError> {
+        if let Some(e) = self.pending.get_mut().take() {
+            return Err(e);
+        }
         let mut d = [0.0; 56];
         for (k, arm) in self.drive.iter().enumerate() {
             for (i, j) in arm.iter().enumerate() {
@@ -172,7 +218,7 @@ impl Engine for PyEngine {
         }
         let grip = self.grip.map(|g| f64::from(u8::from(g)));
         let release = self.release;
-        let state = Python::attach(|py| -> Result<[f64; STATE_LEN], SimError> {
+        let joints = Python::attach(|py| -> Result<[f64; JOINTS_LEN], SimError> {
             let drive = PyArray1::from_slice(py, &d)
                 .reshape([2, 7, 4])
                 .map_err(|e| engine_err(py, &e))?;
@@ -182,9 +228,12 @@ impl Engine for PyEngine {
                 .obj
                 .call_method1(py, "step", (drive, push, grip, release))
                 .map_err(|e| engine_err(py, &e))?;
-            read_state(py, s.bind(py))
+            read_vec::<JOINTS_LEN>(py, s.bind(py))
         })?;
-        self.state = state;
+        let state = self.state.get_mut();
+        state[..28].copy_from_slice(&joints[..28]);
+        state[APPLIED_AT..].copy_from_slice(&joints[28..]);
+        self.stale.set(true);
         self.grip = [false; 2];
         self.release = false;
         Ok(())
@@ -212,11 +261,12 @@ impl Engine for PyEngine {
             return ([0.0; 2], 0.0);
         }
         let at = 32 + 3 * arm;
-        ([self.state[at], self.state[at + 1]], self.state[at + 2])
+        let s = self.full();
+        ([s[at], s[at + 1]], s[at + 2])
     }
 
     fn pad_force(&self, arm: usize) -> f64 {
-        self.state[28 + arm]
+        self.full()[28 + arm]
     }
 
     fn grip_wrench(&self, arm: usize) -> (Vec3, Vec3) {
@@ -231,17 +281,18 @@ impl Engine for PyEngine {
     }
 
     fn box_pose(&self) -> (Vec3, Mat3) {
-        let r = &self.state[59..68];
-        (self.v3(56), Mat3::from_row_slice(r))
+        let r = Mat3::from_row_slice(&self.full()[59..68]);
+        (self.v3(56), r)
     }
 
     fn contacts(&self, arm: usize) -> u8 {
-        self.state[68 + arm] as u8
+        self.full()[68 + arm] as u8
     }
 
     fn actuator_torques(&self, arm: usize) -> Option<[f64; 7]> {
         // MuJoCo integrates the servo springs explicitly in sub-steps: the
         // torque applied is the sub-steps' mean, not the end-of-step force.
-        Some(core::array::from_fn(|i| self.state[70 + 7 * arm + i]))
+        let s = self.state.borrow();
+        Some(core::array::from_fn(|i| s[APPLIED_AT + 7 * arm + i]))
     }
 }
