@@ -5,10 +5,11 @@ Rust core of the simulator; what crosses to this module is what crosses the
 engine boundary there. Once per physics step the simulator hands over each
 joint's drive (spring stiffness, servo damping, rest point, constant torque
 of a saturated actuator), the push on the box and the vise commands, and
-gets back the raw state: the joints' true angles and rates, the pads'
-normal force, each pad's slide and turn since its vise closed, the hands'
-wrenches on the box, the grasp points, the box pose and what the links
-touch. So MuJoCo runs with the very noise, bias, latency and quantisation
+gets back the joints' true angles and rates and the torques the actuators
+applied; on the steps it reads its sensors it asks for the rest of the raw
+state too: the pads' normal force, each pad's slide and turn since its
+vise closed, the hands' wrenches on the box, the grasp points, the box pose
+and what the links touch. So MuJoCo runs with the very noise, bias, latency and quantisation
 draws that rapier runs with, from the same seeds.
 
 The model is the project's own MJCF export of the scene (the arms, the
@@ -121,8 +122,6 @@ class MujocoEngine:
         self.box_body = m.body("box").id
         self.box_geom = m.geom("box").id
         self.table_geom = m.geom("table").id
-        self.box_qadr = m.jnt_qposadr[m.joint("box").id]
-        self.box_vadr = m.jnt_dofadr[m.joint("box").id]
         self.pads = [m.geom(f"{s}_pad").id for s in _SIDES]
         # The pads hang from the hands on their rubber: the far jaw's force
         # acts between the box and the pad, the slide is the box's on the
@@ -133,7 +132,6 @@ class MujocoEngine:
             [m.jnt_qposadr[m.joint(f"{s}_pad_{a}").id] for a in ("x", "y", "z", "rx", "ry", "rz")]
             for s in _SIDES
         ]
-        self.hands = [m.body(f"{s}_link7").id for s in _SIDES]
         self.hand_sites = [m.site(f"{s}_hand").id for s in _SIDES]
         self.sites = [m.site(f"{s}_pad_face").id for s in _SIDES]
         # Six-dimensional pad contacts (sliding, torsional and rolling
@@ -171,9 +169,8 @@ class MujocoEngine:
         self._bad_qacc = 0
         self._applied = np.zeros(14)
         # The grip of each closed vise: the grasp point in the box's frame,
-        # the hand's rotation relative to the box when it closed.
+        # the pad face's rotation relative to the box when it closed.
         self.grips: list[tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]] | None] = [None, None]
-        self.force = np.zeros(6)
         self._wrench = np.zeros(6)
         mujoco.mj_forward(m, self.data)
 
@@ -187,10 +184,11 @@ class MujocoEngine:
     def _clamp_forces(self) -> None:
         """Sets and applies each closed vise's clamp for the coming step:
         on the box at the grasp point, toward the pad, and its reaction on
-        the hand (the vise's frame, which the far jaw is part of). It is
-        both jaws' preload ``2 N``, the pad carrying both jaws' normal load
-        (see the module docs); the vise closes over ``closing_time``, its
-        preload rising smoothly from nothing."""
+        the pad (the jaws squeeze the wall between them: neither the hand
+        nor the rubber carries the preload). It is both jaws' preload
+        ``2 N``, the pad carrying both jaws' normal load (see the module
+        docs); the vise closes over ``closing_time``, its preload rising
+        smoothly from nothing."""
         d = self.data
         for k, g in enumerate(self.grips):
             if g is None:
@@ -230,9 +228,9 @@ class MujocoEngine:
         for k in range(2):
             if grip[k] and self.grips[k] is None:
                 r_box = d.xmat[self.box_body].reshape(3, 3)
-                r_hand = d.site_xmat[self.sites[k]].reshape(3, 3)
+                r_face = d.site_xmat[self.sites[k]].reshape(3, 3)
                 anchor = r_box.T @ (d.site_xpos[self.sites[k]] - d.xpos[self.box_body])
-                self.grips[k] = (anchor, r_hand.T @ r_box)
+                self.grips[k] = (anchor, r_face.T @ r_box)
                 self._closed_at[k] = d.time
                 self.clamp[k] = 0.0
                 # The grip starts at rest, as the simulator's grip joint
@@ -361,16 +359,16 @@ class MujocoEngine:
             tactile = normal[k]
             slide = np.zeros(3)
             if g is not None:
-                r_hand = d.site_xmat[self.sites[k]].reshape(3, 3)
+                r_face = d.site_xmat[self.sites[k]].reshape(3, 3)
                 # The near jaw's reading: its preload plus the push (less
                 # the stretch), as the simulator's pad reads.
                 tactile = tactile - self.clamp[k] + self.preload
                 # The clamp acts at the grasp point: no moment about it.
-                force[k] += -self.clamp[k] * (r_hand @ self.normal[k])
+                force[k] += -self.clamp[k] * (r_face @ self.normal[k])
                 point = d.xpos[self.box_body] + r_box @ g[0]
-                rel = r_hand.T @ (point - d.site_xpos[self.sites[k]])
-                turn = r_hand.T @ r_box @ g[1].T
-                # The turn about the pad's normal (the hand's x axis).
+                rel = r_face.T @ (point - d.site_xpos[self.sites[k]])
+                turn = r_face.T @ r_box @ g[1].T
+                # The turn about the pad's normal (its face's x axis).
                 angle = np.arctan2(turn[2, 1] - turn[1, 2], turn[1, 1] + turn[2, 2])
                 slide = np.array([rel[1], rel[2], angle])
             out[28 + k] = max(tactile, 0.0)
