@@ -283,7 +283,9 @@ class MujocoEngine:
         r_box = d.xmat[self.box_body].reshape(3, 3)
         return d.xpos[self.box_body] + r_box @ g[0]
 
-    def _pad_contacts(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    def _pad_contacts(
+        self, points: list[npt.NDArray[np.float64]]
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """Per arm: the normal force on the pad, and the force and moment
         (about the grasp point) the pad's contacts apply on the box, robot
         frame."""
@@ -292,7 +294,6 @@ class MujocoEngine:
         force = np.zeros((2, 3))
         moment = np.zeros((2, 3))
         f6 = self._wrench
-        points = [self._grasp_point(k) for k in range(2)]
         for i in range(d.ncon):
             c = d.contact[i]
             g1, g2 = c.geom1, c.geom2
@@ -352,7 +353,8 @@ class MujocoEngine:
         out = np.empty(STATE_LEN)
         out[0:14] = d.qpos[self.qadr.reshape(-1)]
         out[14:28] = d.qvel[self.vadr.reshape(-1)]
-        normal, force, moment = self._pad_contacts()
+        points = [self._grasp_point(k) for k in range(2)]
+        normal, force, moment = self._pad_contacts(points)
         r_box = d.xmat[self.box_body].reshape(3, 3)
         for k in range(2):
             g = self.grips[k]
@@ -365,8 +367,7 @@ class MujocoEngine:
                 tactile = tactile - self.clamp[k] + self.preload
                 # The clamp acts at the grasp point: no moment about it.
                 force[k] += -self.clamp[k] * (r_face @ self.normal[k])
-                point = d.xpos[self.box_body] + r_box @ g[0]
-                rel = r_face.T @ (point - d.site_xpos[self.sites[k]])
+                rel = r_face.T @ (points[k] - d.site_xpos[self.sites[k]])
                 turn = r_face.T @ r_box @ g[1].T
                 # The turn about the pad's normal (its face's x axis).
                 angle = np.arctan2(turn[2, 1] - turn[1, 2], turn[1, 1] + turn[2, 2])
@@ -376,7 +377,7 @@ class MujocoEngine:
             out[32 + 3 * k : 35 + 3 * k] = slide
         out[38:44] = force.reshape(-1)
         out[44:50] = moment.reshape(-1)
-        out[50:56] = np.concatenate([self._grasp_point(0), self._grasp_point(1)])
+        out[50:56] = np.concatenate(points)
         out[56:59] = d.xpos[self.box_body]
         out[59:68] = r_box.reshape(-1)
         out[68:70] = self._contacts()

@@ -31,6 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 import melarm
+from melarm._run import Run, load_run
 
 #: The engines compared, rapier first (the reference).
 ENGINES: tuple[Literal["rapier"], Literal["mujoco"]] = ("rapier", "mujoco")
@@ -93,6 +94,11 @@ def _row(seed: int, engine: str, result: Any, seconds: float) -> dict[str, Any]:
     }
 
 
+def _mean(rows: Iterable[Mapping[str, Any]], engine: str, key: str) -> float:
+    """The mean of ``key`` over the rows of ``engine``."""
+    return float(np.mean([r[key] for r in rows if r["engine"] == engine]))
+
+
 def _rel(a: float, b: float) -> float:
     """``|a - b| / |b|`` (NaN for b 0)."""
     return abs(a - b) / abs(b) if b != 0 else math.nan
@@ -122,6 +128,8 @@ class EngineComparison:
             within :data:`TOLERANCES`.
         traces: the internal force's magnitude against time on
             ``trace_seed``, per engine (``t``, ``internal``).
+        runs: the trace seed's run on each engine, as
+            :func:`melarm.plot.load_run` gives it.
     """
 
     rows: list[dict[str, Any]]
@@ -130,6 +138,7 @@ class EngineComparison:
     traces: dict[str, dict[str, npt.NDArray[np.float64]]] = field(default_factory=dict)
     trace_seed: int = 0
     options: dict[str, Any] = field(default_factory=dict)
+    runs: dict[str, Run] = field(default_factory=dict)
 
     def table(self) -> str:
         """The agreement as a Markdown table: each figure's mean on each
@@ -139,7 +148,7 @@ class EngineComparison:
         n = s["seeds"]
 
         def mean(engine: str, key: str) -> float:
-            return float(np.mean([r[key] for r in self.rows if r["engine"] == engine]))
+            return _mean(self.rows, engine, key)
 
         def pct(v: float) -> str:
             return f"{100 * v:.1f} %"
@@ -233,6 +242,7 @@ def compare_engines(
     rows: list[dict[str, Any]] = []
     pairs: list[dict[str, Any]] = []
     traces: dict[str, dict[str, npt.NDArray[np.float64]]] = {}
+    runs: dict[str, Run] = {}
     for seed in seeds:
         by: dict[str, dict[str, Any]] = {}
         for engine in ENGINES:
@@ -244,7 +254,9 @@ def compare_engines(
             if seed == trace_seed:
                 log = r.log
                 f = np.sqrt(log["internal_x"] ** 2 + log["internal_y"] ** 2 + log["internal_z"] ** 2)
-                traces[engine] = {"t": log["t"].copy(), "internal": f, "phase": log["phase"].copy()}
+                traces[engine] = {"t": log["t"].copy(), "internal": f}
+                # The run itself, for the figure's phase bands.
+                runs[engine] = load_run(r)
         a, b = by["mujoco"], by["rapier"]
         held = math.nan
         if a["held_torques"] is not None and b["held_torques"] is not None:
@@ -267,9 +279,6 @@ def compare_engines(
         vals = [p[key] for p in pairs]
         return math.nan if any(math.isnan(v) for v in vals) else max(vals)
 
-    def wall(engine: str) -> float:
-        return float(np.mean([r["wall_s"] for r in rows if r["engine"] == engine]))
-
     summary: dict[str, Any] = {
         "seeds": len(seeds),
         "successes_rapier": sum(r["success"] for r in rows if r["engine"] == "rapier"),
@@ -281,11 +290,12 @@ def compare_engines(
         "internal_peak_rel_max": worst("internal_peak_rel"),
         "load_share_diff_max": worst("load_share_diff"),
         "held_torque_rel_max": worst("held_torque_rel"),
-        "wall_s_rapier": wall("rapier"),
-        "wall_s_mujoco": wall("mujoco"),
+        "wall_s_rapier": _mean(rows, "rapier", "wall_s"),
+        "wall_s_mujoco": _mean(rows, "mujoco", "wall_s"),
     }
+
     def mean(engine: str, key: str) -> float:
-        return float(np.mean([r[key] for r in rows if r["engine"] == engine]))
+        return _mean(rows, engine, key)
 
     # Over the seeds: the engines' means against each other (what a study
     # of many seeds reports), beside the worst seed above.
@@ -300,7 +310,7 @@ def compare_engines(
         and summary["load_share_diff_max"] <= TOLERANCES["load_share_diff"]
         and summary["held_torque_rel_max"] <= TOLERANCES["held_torque_rel"]
     )
-    c = EngineComparison(rows, pairs, summary, traces, trace_seed, {"seeds": seeds, **options})
+    c = EngineComparison(rows, pairs, summary, traces, trace_seed, {"seeds": seeds, **options}, runs)
     if out is not None:
         c.write(out)
     return c
@@ -312,7 +322,7 @@ def slave_gain(comparisons: Mapping[str, EngineComparison]) -> str:
     (``comparisons`` by law name) and the ratio of open loop's to the
     law's."""
     def mean(c: EngineComparison, engine: str) -> float:
-        return float(np.mean([r["internal_rms_n"] for r in c.rows if r["engine"] == engine]))
+        return _mean(c.rows, engine, "internal_rms_n")
 
     laws = [k for k in comparisons if k != "open-loop"]
     lines = ["| law | rapier: internal force RMS (N) | MuJoCo: internal force RMS (N) |", "|---|---|---|"]

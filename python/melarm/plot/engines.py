@@ -5,10 +5,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from melarm._run import PHASES
-from melarm.plot._style import PHASE_COLORS, figure
+from melarm.plot._style import figure, shade_phases
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
@@ -23,20 +20,9 @@ def internal_force_traces(comparison: Any) -> "Figure":
     fig = figure(figsize=(8.0, 3.6), layout="constrained")
     ax = fig.add_subplot()
     traces = comparison.traces
-    ref = traces.get("rapier")
+    ref = comparison.runs.get("rapier")
     if ref is not None:
-        phase = ref["phase"].astype(int)
-        t = ref["t"]
-        edges = np.flatnonzero(np.diff(phase)) + 1
-        starts = np.concatenate([[0], edges])
-        ends = np.concatenate([edges, [len(t) - 1]])
-        for a, b in zip(starts, ends):
-            code = phase[a]
-            if 0 <= code < len(PHASE_COLORS):
-                ax.axvspan(t[a], t[b], color=PHASE_COLORS[code], lw=0, zorder=0)
-                if b > a:
-                    ax.text(0.5 * (t[a] + t[b]), 1.01, PHASES[code], transform=ax.get_xaxis_transform(),
-                            ha="center", va="bottom", fontsize=8)
+        shade_phases(ax, ref, label=True)
     for engine, tr in traces.items():
         color, dash = ENGINE_STYLE.get(engine, ("k", ":"))
         name = "MuJoCo" if engine == "mujoco" else engine
