@@ -72,13 +72,16 @@ fn flat_len(expected: usize, actual: usize) -> core::result::Result<(), BatchErr
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn run_kernel<const N: usize, const E: usize, const W: usize>(
+    vector: bool,
     n: usize,
     get: &impl Fn(usize) -> ([f64; 7], [f64; E]),
     kernel: &impl Fn(&Trig<Lanes<N>>, &[Lanes<N>; E]) -> [Lanes<N>; W],
     single: &impl Fn(usize) -> Result<[f64; W]>,
     put: &mut impl FnMut(usize, Result<[f64; W]>),
 ) {
-    let groups = n / N;
+    // The kernels are MELARM's chain; an arm built from a chain goes item
+    // by item through the single calls.
+    let groups = if vector { n / N } else { 0 };
     for g in 0..groups {
         let base = g * N;
         // x[j].0[l]: joint j of posture base + l.
@@ -217,6 +220,10 @@ fn put_row<const W: usize>(
 /// sine/cosine pass saves.
 #[inline(always)]
 fn jacobian_rows(arm: &Arm, q: &Joints) -> Result<[f64; 21]> {
+    if arm.is_chain() {
+        let j = crate::jacobian(arm, q)?;
+        return Ok(core::array::from_fn(|k| j[(k / 7, k % 7)]));
+    }
     let mut j = jacobian_rows_right(&arm.lengths(), &Links::new(&Trig::checked(q)?));
     if arm.side() == Side::Left {
         for v in &mut j[..7] {
@@ -271,7 +278,7 @@ pub fn gravity_torques_into_at(
     let get = |i: usize| (q[i], []);
     let single = |i: usize| crate::gravity_torques(arm, &Joints::from(q[i])).map(Into::into);
     let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
-    dispatch!(level, N => run_kernel::<N, 0, 7>(q.len(), &get, &gravity_kernel::<N>(arm), &single, &mut put));
+    dispatch!(level, N => run_kernel::<N, 0, 7>(!arm.is_chain(), q.len(), &get, &gravity_kernel::<N>(arm), &single, &mut put));
     first.map_or(Ok(()), Err)
 }
 
@@ -305,7 +312,7 @@ pub fn jacobian_into_at(
     let get = |i: usize| (q[i], []);
     let single = |i: usize| jacobian_rows(arm, &Joints::from(q[i]));
     let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
-    dispatch!(level, N => run_kernel::<N, 0, 21>(q.len(), &get, &jacobian_kernel::<N>(arm), &single, &mut put));
+    dispatch!(level, N => run_kernel::<N, 0, 21>(!arm.is_chain(), q.len(), &get, &jacobian_kernel::<N>(arm), &single, &mut put));
     first.map_or(Ok(()), Err)
 }
 
@@ -343,7 +350,7 @@ pub fn fk_into_at(
     let get = |i: usize| (q[i], []);
     let single = |i: usize| fk_single(arm, &q[i]);
     let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
-    dispatch!(level, N => run_kernel::<N, 0, POSE_ROW>(q.len(), &get, &fk_kernel::<N>(arm), &single, &mut put));
+    dispatch!(level, N => run_kernel::<N, 0, POSE_ROW>(!arm.is_chain(), q.len(), &get, &fk_kernel::<N>(arm), &single, &mut put));
     first.map_or(Ok(()), Err)
 }
 
@@ -407,7 +414,7 @@ pub fn external_torques_into_at(
         crate::external_torques(arm, &Joints::from(q[i]), &Vec3::from(force[i])).map(Into::into)
     };
     let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
-    dispatch!(level, N => run_kernel::<N, 3, 7>(q.len(), &get, &external_kernel::<N>(arm), &single, &mut put));
+    dispatch!(level, N => run_kernel::<N, 3, 7>(!arm.is_chain(), q.len(), &get, &external_kernel::<N>(arm), &single, &mut put));
     first.map_or(Ok(()), Err)
 }
 
@@ -476,6 +483,7 @@ pub fn ik_into_at(
     // single solver's first step); the others fall back to it.
     let limits = arm.limits().copied();
     let plan = match swivel {
+        _ if arm.is_chain() => None,
         Swivel::Lowest => Some((0.0, limits)),
         Swivel::Angle(phi) if crate::ik::check_swivel(phi).is_ok() => Some((phi, limits)),
         Swivel::LowestFeasible { margin } if margin.is_finite() && margin >= 0.0 => {
@@ -667,7 +675,7 @@ pub fn fk_batch(arm: &Arm, q: &[Joints], out: &mut [Result<Pose>]) -> Result<()>
     let get = |i: usize| (q[i].into(), []);
     let single = |i: usize| fk_single(arm, &q[i].into());
     let mut put = |i: usize, r: Result<[f64; POSE_ROW]>| out[i] = r.map(|r| row_pose(&r));
-    dispatch!(SimdLevel::current(), N => run_kernel::<N, 0, POSE_ROW>(q.len(), &get, &fk_kernel::<N>(arm), &single, &mut put));
+    dispatch!(SimdLevel::current(), N => run_kernel::<N, 0, POSE_ROW>(!arm.is_chain(), q.len(), &get, &fk_kernel::<N>(arm), &single, &mut put));
     Ok(())
 }
 
@@ -762,6 +770,7 @@ pub fn ik_path(
 ) -> Result<()> {
     same_len("rotations", positions.len(), rotations.len())?;
     same_len("out", positions.len(), out.len())?;
+    arm.melarm_form("ik_path")?;
     let mut prev: Option<(Joints, Vec3, Mat3)> = None;
     let mut failed = false;
     for ((o, p), r) in out.iter_mut().zip(positions).zip(rotations) {
@@ -845,7 +854,7 @@ pub fn gravity_torques_batch(arm: &Arm, q: &[Joints], out: &mut [Result<Joints>]
     let get = |i: usize| (q[i].into(), []);
     let single = |i: usize| crate::gravity_torques(arm, &q[i]).map(Into::into);
     let mut put = |i: usize, r: Result<[f64; 7]>| out[i] = r.map(Joints::from);
-    dispatch!(SimdLevel::current(), N => run_kernel::<N, 0, 7>(q.len(), &get, &gravity_kernel::<N>(arm), &single, &mut put));
+    dispatch!(SimdLevel::current(), N => run_kernel::<N, 0, 7>(!arm.is_chain(), q.len(), &get, &gravity_kernel::<N>(arm), &single, &mut put));
     Ok(())
 }
 
@@ -865,7 +874,7 @@ pub fn external_torques_batch(
     let get = |i: usize| (q[i].into(), forces[i].into());
     let single = |i: usize| crate::external_torques(arm, &q[i], &forces[i]).map(Into::into);
     let mut put = |i: usize, r: Result<[f64; 7]>| out[i] = r.map(Joints::from);
-    dispatch!(SimdLevel::current(), N => run_kernel::<N, 3, 7>(q.len(), &get, &external_kernel::<N>(arm), &single, &mut put));
+    dispatch!(SimdLevel::current(), N => run_kernel::<N, 3, 7>(!arm.is_chain(), q.len(), &get, &external_kernel::<N>(arm), &single, &mut put));
     Ok(())
 }
 
@@ -879,7 +888,7 @@ pub fn jacobian_batch(arm: &Arm, q: &[Joints], out: &mut [Result<Jacobian>]) -> 
     let get = |i: usize| (q[i].into(), []);
     let single = |i: usize| jacobian_rows(arm, &q[i]);
     let mut put = |i: usize, r: Result<[f64; 21]>| out[i] = r.map(|j| Jacobian::from_row_slice(&j));
-    dispatch!(SimdLevel::current(), N => run_kernel::<N, 0, 21>(q.len(), &get, &jacobian_kernel::<N>(arm), &single, &mut put));
+    dispatch!(SimdLevel::current(), N => run_kernel::<N, 0, 21>(!arm.is_chain(), q.len(), &get, &jacobian_kernel::<N>(arm), &single, &mut put));
     Ok(())
 }
 

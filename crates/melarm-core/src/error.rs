@@ -208,6 +208,33 @@ pub enum Error {
         /// What it must satisfy.
         reason: &'static str,
     },
+    /// A chain given to [`crate::Arm::from_chain`] is not a
+    /// spherical-revolute-spherical arm within [`crate::SRS_TOLERANCE`].
+    #[error(
+        "not a spherical-revolute-spherical arm: joints {} and {}: {what}: {} \
+         (tolerance {} of the reach)",
+        .joints[0],
+        .joints[1],
+        Short(*.value),
+        Short(*.tolerance)
+    )]
+    NotSrs {
+        /// The two joints (1 to 7) whose axes miss the form.
+        joints: [u8; 2],
+        /// What they miss, with the unit of `value`.
+        what: &'static str,
+        /// By how much: a cosine, or metres.
+        value: f64,
+        /// The tolerance, as a fraction of the arm's reach for distances.
+        tolerance: f64,
+    },
+    /// A function that does not yet serve an arm built from a chain
+    /// ([`crate::Arm::from_chain`]).
+    #[error("{function} does not yet serve an arm built from a chain; it serves MELARM-form arms")]
+    ChainUnsupported {
+        /// The function.
+        function: &'static str,
+    },
     /// Batch inputs and outputs of different lengths.
     #[error("length mismatch: {what} has {actual} items, expected {expected}")]
     LengthMismatch {

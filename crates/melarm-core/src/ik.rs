@@ -375,6 +375,7 @@ pub(crate) fn hand_args<T: Real>(cw: &[V3<T>; 3], k: &[[T; 3]; 3]) -> ([T; 3], [
 /// [`Error::NonFinite`] or [`Error::NotARotation`] if either matrix is not a
 /// finite proper rotation (tolerance [`ROTATION_TOLERANCE`]).
 pub fn hand_angles(arm: &Arm, wrist_rotation: &Mat3, hand_rotation: &Mat3) -> Result<[f64; 3]> {
+    arm.melarm_form("hand_angles")?;
     check_rotation(wrist_rotation, ROTATION_TOLERANCE)?;
     check_rotation(hand_rotation, ROTATION_TOLERANCE)?;
     Ok(match arm.side() {
@@ -393,6 +394,7 @@ pub fn hand_angles(arm: &Arm, wrist_rotation: &Mat3, hand_rotation: &Mat3) -> Re
 /// `|l1 - l2| <= R <= l1 + l2`; [`Error::Singular`] with
 /// [`Singularity::WristAtShoulder`] for a wrist at the shoulder point.
 pub fn elbow_circle(arm: &Arm, wrist: &Vec3) -> Result<ElbowCircle> {
+    arm.melarm_form("elbow_circle")?;
     finite3(wrist, "wrist")?;
     match arm.side() {
         Side::Right => right_circle(&arm.lengths(), wrist),
@@ -661,6 +663,7 @@ pub fn lowest_feasible_swivel(
     hand_rotation: Option<&Mat3>,
     margin: f64,
 ) -> Result<f64> {
+    arm.melarm_form("lowest_feasible_swivel")?;
     finite3(wrist, "wrist")?;
     if let Some(r) = hand_rotation {
         check_rotation(r, ROTATION_TOLERANCE)?;
@@ -816,6 +819,7 @@ fn solve(
 /// assert!((sol.elbow.norm() - 0.630).abs() < 1e-12);
 /// ```
 pub fn ik_wrist(arm: &Arm, wrist: &Vec3, swivel: Swivel) -> Result<WristSolution> {
+    arm.melarm_form("ik_wrist")?;
     // The same code built for each SIMD level (see crate::simd), at most
     // AVX2 for one posture (SimdLevel::single); every level gives the same
     // bits.
@@ -870,6 +874,7 @@ pub fn ik(
     rotation: &Mat3,
     swivel: Swivel,
 ) -> Result<IkSolution> {
+    arm.melarm_form("ik")?;
     // The same code built for each SIMD level (see crate::simd), at most
     // AVX2 for one posture (SimdLevel::single); every level gives the same
     // bits.

@@ -350,6 +350,11 @@ impl Pose {
 /// Joint limits are not checked here (see [`crate::within_limits`]): FK is
 /// defined for every angle.
 ///
+/// For an arm built from a chain ([`Arm::from_chain`]) everything is in the
+/// chain's base frame: `elbow_rotation` and `wrist_rotation` are melarm's
+/// frames of the upper arm and forearm (`z` along minus the link, `x` the
+/// elbow axis), `hand_rotation` the tool frame and `hand` the tool point.
+///
 /// # Errors
 /// [`crate::Error::NonFinite`] if `q` holds a NaN or an infinity.
 ///
@@ -362,6 +367,22 @@ impl Pose {
 /// assert!((pose.hand.z + 0.630 + 0.550 + 0.300).abs() < 1e-12);
 /// ```
 pub fn fk(arm: &Arm, q: &Joints) -> Result<Pose> {
+    if let Some(srs) = arm.chain() {
+        finite_joints(q, "q")?;
+        let p = srs.pose(&arm.lengths(), &(*q).into());
+        let pose = Pose {
+            elbow_rotation: p.frames[2],
+            wrist_rotation: p.frames[3],
+            hand_rotation: p.tip_rotation,
+            elbow: p.elbow,
+            wrist: p.wrist,
+            hand: p.tip,
+        };
+        return Ok(match arm.side() {
+            Side::Right => pose,
+            Side::Left => pose.mirrored(),
+        });
+    }
     // The same code built for each SIMD level (see crate::simd), at most
     // AVX2 for one posture (SimdLevel::single); every level gives the same
     // bits.
@@ -391,12 +412,16 @@ fn fk_impl(arm: &Arm, q: &Joints) -> Result<Pose> {
 /// [`crate::Error::NonFinite`] if `q` holds a NaN or an infinity.
 pub fn joint_axes(arm: &Arm, q: &Joints) -> Result<JointAxes> {
     finite_joints(q, "q")?;
-    let ch = Chain::new(&arm.lengths(), q);
-    let mut axes = ch.axes;
-    let mut points = [Vec3::zeros(); 7];
-    for (i, p) in points.iter_mut().enumerate() {
-        *p = ch.point(i);
-    }
+    let (mut axes, mut points) = match arm.chain() {
+        Some(srs) => {
+            let p = srs.pose(&arm.lengths(), &(*q).into());
+            (p.axes, core::array::from_fn(|i| p.centre(i)))
+        }
+        None => {
+            let ch = Chain::new(&arm.lengths(), q);
+            (ch.axes, core::array::from_fn(|i| ch.point(i)))
+        }
+    };
     if arm.side() == Side::Left {
         for a in &mut axes {
             *a = -mirror_vector(a);

@@ -53,6 +53,7 @@ mod kinematics;
 mod math;
 mod model;
 pub mod simd;
+mod srs;
 mod statics;
 mod swivel;
 pub mod transfer;
@@ -68,6 +69,7 @@ pub use model::{
     Arm, ArmParams, JointLimits, LIMIT_SNAP, MAX_GRAVITY, MAX_LENGTH, MAX_MASS, STANDARD_GRAVITY,
     Side,
 };
+pub use srs::{ChainJoint, ChainSpec, Frame, SRS_TOLERANCE};
 pub use statics::{
     ForceEstimate, MAX_FORCE_CONDITION, estimate_force, external_torques, gravity_torques,
     jacobian, jacobian_condition, potential_energy,

@@ -1,6 +1,7 @@
 //! The arm model: a small `Copy` value with the parameters of Table 1.
 
 use crate::error::{Error, Result};
+use crate::srs::Srs;
 
 /// Standard gravity, m/s^2.
 pub const STANDARD_GRAVITY: f64 = 9.80665;
@@ -186,6 +187,9 @@ impl Default for ArmParams {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Arm {
     p: ArmParams,
+    /// The fixed transforms of an arm built from a chain; `None` for a
+    /// MELARM-form arm (Table 1's chain with its own lengths and masses).
+    chain: Option<Srs>,
 }
 
 impl Default for Arm {
@@ -236,6 +240,7 @@ impl Arm {
     pub const fn melarm(side: Side) -> Arm {
         Arm {
             p: ArmParams::melarm(side),
+            chain: None,
         }
     }
 
@@ -331,24 +336,79 @@ impl Arm {
                 }
             }
         }
-        Ok(Arm { p })
+        Ok(Arm { p, chain: None })
     }
 
     /// The same arm with the other [`Side`] (every other parameter kept).
     pub const fn with_side(self, side: Side) -> Arm {
         let mut p = self.p;
         p.side = side;
-        Arm { p }
+        Arm {
+            p,
+            chain: self.chain,
+        }
     }
 
     /// The same arm without joint limits.
     pub const fn without_limits(self) -> Arm {
         let mut p = self.p;
         p.limits = None;
-        Arm { p }
+        Arm {
+            p,
+            chain: self.chain,
+        }
     }
 
-    /// All parameters.
+    /// An arm of the given parameters on a chain's fixed transforms.
+    pub(crate) const fn with_chain(p: ArmParams, chain: Srs) -> Arm {
+        Arm {
+            p,
+            chain: Some(chain),
+        }
+    }
+
+    /// The chain's fixed transforms, for an arm built by
+    /// [`Arm::from_chain`].
+    pub(crate) const fn chain(&self) -> Option<&Srs> {
+        self.chain.as_ref()
+    }
+
+    /// Whether the arm was built from a chain ([`Arm::from_chain`]) rather
+    /// than in MELARM's form ([`Arm::melarm`], [`Arm::new`]).
+    pub const fn is_chain(&self) -> bool {
+        self.chain.is_some()
+    }
+
+    /// For an arm built from a chain, the largest distance (metres) between
+    /// the chain's points (tool, joint axes, centres of gravity) and those
+    /// of the exact S-R-S arm it is solved as, over a few check postures;
+    /// 0 for a MELARM-form arm.
+    pub fn chain_residual(&self) -> f64 {
+        match &self.chain {
+            Some(c) => c.residual,
+            None => 0.0,
+        }
+    }
+
+    /// The error for a function that does not yet serve an arm built from
+    /// a chain.
+    ///
+    /// # Errors
+    /// [`Error::ChainUnsupported`] naming `function` for such an arm.
+    #[inline(always)]
+    pub(crate) fn melarm_form(&self, function: &'static str) -> Result<()> {
+        if self.chain.is_some() {
+            Err(Error::ChainUnsupported { function })
+        } else {
+            Ok(())
+        }
+    }
+
+    /// All parameters. For an arm built from a chain: `lengths` are `l1`,
+    /// `l2` and the tool offset's length; `masses` the totals of bodies
+    /// 1-3, 4 and 5-7; `com_ratios` where each total's centre of gravity
+    /// projects onto its link, as a fraction of the link (it may lie
+    /// outside `[0, 1]`; the statics use the bodies themselves).
     pub const fn params(&self) -> &ArmParams {
         &self.p
     }

@@ -14,6 +14,7 @@ use crate::simd::{Real, SimdLevel, dispatch};
 
 const SQRT_3: f64 = 1.732_050_807_568_877_2;
 use crate::model::{Arm, Side};
+use crate::srs::{chain_energy, chain_gravity, chain_jacobian_columns};
 use crate::{Jacobian, Joints, Vec3};
 
 /// Gravity torques of the right arm from its frame columns.
@@ -164,6 +165,11 @@ pub fn gravity_torques(arm: &Arm, q: &Joints) -> Result<Joints> {
 
 #[inline(always)]
 fn gravity_torques_impl(arm: &Arm, q: &Joints) -> Result<Joints> {
+    if let Some(srs) = arm.chain() {
+        finite_joints(q, "q")?;
+        let p = srs.pose(&arm.lengths(), &(*q).into());
+        return Ok(chain_gravity(srs, &p, arm.gravity()).into());
+    }
     Ok(gravity_right(arm, &Links::new(&Trig::checked(q)?)).into())
 }
 
@@ -175,6 +181,10 @@ fn gravity_torques_impl(arm: &Arm, q: &Joints) -> Result<Joints> {
 /// [`Error::NonFinite`] if `q` holds a NaN or an infinity.
 pub fn potential_energy(arm: &Arm, q: &Joints) -> Result<f64> {
     finite_joints(q, "q")?;
+    if let Some(srs) = arm.chain() {
+        let p = srs.pose(&arm.lengths(), &(*q).into());
+        return Ok(chain_energy(srs, &p, arm.gravity()));
+    }
     let ch = Chain::new(&arm.lengths(), q);
     let [m1, m2, m3] = arm.masses();
     let [k1, k2, k3] = arm.com_ratios();
@@ -199,6 +209,15 @@ pub fn jacobian(arm: &Arm, q: &Joints) -> Result<Jacobian> {
 
 #[inline(always)]
 fn jacobian_impl(arm: &Arm, q: &Joints) -> Result<Jacobian> {
+    if let Some(srs) = arm.chain() {
+        finite_joints(q, "q")?;
+        let c = chain_jacobian_columns(&srs.pose(&arm.lengths(), &(*q).into()));
+        let mut j = Jacobian::from_columns(&c);
+        if arm.side() == Side::Left {
+            j.row_mut(0).neg_mut();
+        }
+        return Ok(j);
+    }
     let mut j = jacobian_right(&arm.lengths(), &Links::new(&Trig::checked(q)?));
     if arm.side() == Side::Left {
         j.row_mut(0).neg_mut();
@@ -241,7 +260,13 @@ fn external_torques_impl(arm: &Arm, q: &Joints, force: &Vec3) -> Result<Joints> 
         Side::Right => *force,
         Side::Left => mirror_vector(force),
     };
-    let tau = Joints::from(external_right(&arm.lengths(), &l, &f));
+    let tau = match arm.chain() {
+        Some(srs) => {
+            let c = chain_jacobian_columns(&srs.pose(&arm.lengths(), &(*q).into()));
+            Joints::from(core::array::from_fn::<f64, 7, _>(|i| c[i].dot(&f)))
+        }
+        None => Joints::from(external_right(&arm.lengths(), &l, &f)),
+    };
     if !tau.iter().all(|t| t.is_finite()) {
         return Err(Error::InvalidParameter {
             name: "force",
@@ -332,8 +357,16 @@ fn estimate_force_impl(arm: &Arm, q: &Joints, measured: &Joints) -> Result<Force
     // One chain serves the gravity torques and the Jacobian; the normal
     // equations are written out on the columns `c_i` of J (nalgebra's 3x7
     // products and generic inverse cost more than the arithmetic itself).
-    let g = gravity_right(arm, &l);
-    let c = jacobian_columns(&arm.lengths(), &l);
+    let (g, c) = match arm.chain() {
+        Some(srs) => {
+            let p = srs.pose(&arm.lengths(), &(*q).into());
+            (
+                chain_gravity(srs, &p, arm.gravity()),
+                chain_jacobian_columns(&p),
+            )
+        }
+        None => (gravity_right(arm, &l), jacobian_columns(&arm.lengths(), &l)),
+    };
     let b: [f64; 7] = core::array::from_fn(|i| measured[i] - g[i]);
     // A = J J^T = sum c_i c_i^T (symmetric: six entries); r = J b.
     let (mut a00, mut a01, mut a02, mut a11, mut a12, mut a22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
@@ -414,7 +447,10 @@ fn estimate_force_impl(arm: &Arm, q: &Joints, measured: &Joints) -> Result<Force
 /// # Errors
 /// [`Error::NonFinite`] if `q` holds a NaN or an infinity.
 pub fn jacobian_condition(arm: &Arm, q: &Joints) -> Result<f64> {
-    let j = jacobian_right(&arm.lengths(), &Links::new(&Trig::checked(q)?));
+    let j = match arm.chain() {
+        Some(_) => jacobian(arm, q)?,
+        None => jacobian_right(&arm.lengths(), &Links::new(&Trig::checked(q)?)),
+    };
     let (lmax, lmin) = sym3_extreme_eigenvalues(&(j * j.transpose()));
     Ok(if lmin > 0.0 {
         sqrt(lmax / lmin)

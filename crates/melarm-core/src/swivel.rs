@@ -767,6 +767,7 @@ pub fn feasible_swivels(
     rotation: Option<&Mat3>,
     margin: f64,
 ) -> Result<FeasibleSwivels> {
+    arm.melarm_form("feasible_swivels")?;
     check_margin(margin)?;
     let p = prepare(arm, target, position, rotation)?;
     let Some(lim) = arm.limits() else {
@@ -834,6 +835,7 @@ pub fn ik_all(
     rotation: &Mat3,
     phi: f64,
 ) -> Result<Solutions> {
+    arm.melarm_form("ik_all")?;
     crate::ik::check_swivel(phi)?;
     let p = prepare(arm, target, position, Some(rotation))?;
     let cand = p.candidates(phi);
