@@ -819,7 +819,9 @@ fn solve(
 /// assert!((sol.elbow.norm() - 0.630).abs() < 1e-12);
 /// ```
 pub fn ik_wrist(arm: &Arm, wrist: &Vec3, swivel: Swivel) -> Result<WristSolution> {
-    arm.melarm_form("ik_wrist")?;
+    if let Some(srs) = arm.chain() {
+        return crate::chain_ik::ik_wrist(arm, srs, wrist, swivel);
+    }
     // The same code built for each SIMD level (see crate::simd), at most
     // AVX2 for one posture (SimdLevel::single); every level gives the same
     // bits.
@@ -874,7 +876,9 @@ pub fn ik(
     rotation: &Mat3,
     swivel: Swivel,
 ) -> Result<IkSolution> {
-    arm.melarm_form("ik")?;
+    if let Some(srs) = arm.chain() {
+        return crate::chain_ik::ik(arm, srs, target, position, rotation, swivel);
+    }
     // The same code built for each SIMD level (see crate::simd), at most
     // AVX2 for one posture (SimdLevel::single); every level gives the same
     // bits.

@@ -47,6 +47,7 @@
 extern crate std;
 
 pub mod batch;
+mod chain_ik;
 mod error;
 mod ik;
 mod kinematics;

@@ -351,7 +351,7 @@ fn check_joint(i: usize, j: &ChainJoint, limited: bool) -> Result<()> {
     }
     crate::math::check_rotation(&j.origin.rotation, 1e-9)?;
     let n = j.axis.norm();
-    if !(n > 1e-12) {
+    if n.is_nan() || n <= 1e-12 {
         return bad(axis, n, "must not be zero");
     }
     if j.origin.translation.amax() > MAX_LENGTH || j.com.amax() > MAX_LENGTH {
@@ -420,7 +420,12 @@ impl Arm {
                 reason: "must lie in [0, 1e3] m/s^2",
             });
         }
-        let unit: [Vec3; 7] = core::array::from_fn(|i| spec.joints[i].axis.normalize());
+        // Scaled by the largest entry first, so that an axis of 1e300 does
+        // not overflow its norm.
+        let unit: [Vec3; 7] = core::array::from_fn(|i| {
+            let a = spec.joints[i].axis;
+            (a / a.amax()).normalize()
+        });
         let (f0, tip0) = chain_frames(spec, &unit, &[0.0; 7]);
         let a: [Vec3; 7] = core::array::from_fn(|i| f0[i].rotation * unit[i]);
         let o: [Vec3; 7] = core::array::from_fn(|i| f0[i].translation);
@@ -429,7 +434,7 @@ impl Arm {
         // neighbour).
         for i in 0..6 {
             let c = a[i].dot(&a[i + 1]).abs();
-            if !(c <= SRS_TOLERANCE) {
+            if c.is_nan() || c > SRS_TOLERANCE {
                 return Err(not_srs(
                     [i as u8 + 1, i as u8 + 2],
                     "consecutive axes are not perpendicular (the value is their angle's cosine)",
@@ -467,7 +472,7 @@ impl Arm {
             ),
         ];
         for (joints, what, value) in offsets {
-            if !(value <= tol) {
+            if value.is_nan() || value > tol {
                 return Err(not_srs(joints, what, value));
             }
         }
@@ -537,12 +542,15 @@ impl Arm {
             }
             d = d.max(line_distance(&p.elbow, &f[3].translation, &(f[3].rotation * unit[3])));
             d = d.max(line_distance(&p.wrist, &f[4].translation, &(f[4].rotation * unit[4])));
-            residual = residual.max(d);
+            // Not `f64::max`, which drops a NaN.
+            if d.is_nan() || d > residual {
+                residual = d;
+            }
         }
         // Within a hundred times the tolerance (the rounding of the fixed
         // transforms grows with the chain); beyond it the solved form is
         // not the chain's.
-        if !(residual <= 100.0 * tol) {
+        if residual.is_nan() || residual > 100.0 * tol {
             return Err(not_srs([1, 7], "the solved S-R-S arm does not reproduce the chain (m)", residual));
         }
         srs.residual = residual;

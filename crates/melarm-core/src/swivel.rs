@@ -818,6 +818,14 @@ impl Solutions {
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
+
+    /// Appends a solution (at most eight).
+    pub(crate) fn push(&mut self, c: Choice) {
+        if self.len < self.items.len() {
+            self.items[self.len] = c;
+            self.len += 1;
+        }
+    }
 }
 
 /// Every IK solution of a hand (or wrist) pose at swivel `phi`: both elbow
@@ -835,7 +843,9 @@ pub fn ik_all(
     rotation: &Mat3,
     phi: f64,
 ) -> Result<Solutions> {
-    arm.melarm_form("ik_all")?;
+    if let Some(srs) = arm.chain() {
+        return crate::chain_ik::ik_all(arm, srs, target, position, rotation, phi);
+    }
     crate::ik::check_swivel(phi)?;
     let p = prepare(arm, target, position, Some(rotation))?;
     let cand = p.candidates(phi);

@@ -1,0 +1,292 @@
+//! Arms built from a chain of joints: the S-R-S form against the chain's own
+//! product of transforms (an independent computation with nalgebra's
+//! rotations), finite differences, and IK round trips.
+
+use melarm_core::{
+    Arm, ArmParams, ChainJoint, ChainSpec, Error, Frame, Joints, Mat3, Side, Swivel, Target, Vec3,
+    external_torques, fk, gravity_torques, ik, ik_all, ik_wrist, jacobian, joint_axes,
+    potential_energy, within_limits,
+};
+use nalgebra::{Isometry3, Rotation3, Translation3, Unit, UnitQuaternion};
+use proptest::prelude::*;
+
+// The file's 11-digit right angle and half turn, not the constants.
+#[allow(clippy::approx_constant)]
+const HALF_PI: f64 = 1.57079632679;
+#[allow(clippy::approx_constant)]
+const PI_ISH: f64 = 3.14159265359;
+
+/// A seven-joint arm shaped as the KUKA LBR iiwa 7 of pybullet's model
+/// (its joint origins, axes, limits, masses and centres of gravity, with
+/// the same 11-digit right angles, so the S-R-S form holds to about 5e-12).
+fn iiwa() -> ChainSpec {
+    iiwa_with(HALF_PI, PI_ISH)
+}
+
+/// [`iiwa`] with its right angles and half turns given as `half_pi` and
+/// `pi`.
+fn iiwa_with(half_pi: f64, pi: f64) -> ChainSpec {
+    let j = |xyz: [f64; 3], rpy: [f64; 3], lim: f64, mass: f64, com: [f64; 3]| ChainJoint {
+        origin: Frame::from_xyz_rpy(xyz, rpy),
+        axis: Vec3::z(),
+        lower: -lim,
+        upper: lim,
+        rate: 10.0,
+        mass,
+        com: Vec3::from(com),
+    };
+    let (a, b) = (2.96705972839, 2.09439510239);
+    ChainSpec {
+        joints: [
+            j([0.0, 0.0, 0.1575], [0.0; 3], a, 4.0, [0.0, -0.03, 0.12]),
+            j([0.0, 0.0, 0.2025], [half_pi, 0.0, pi], b, 4.0, [0.0003, 0.059, 0.042]),
+            j([0.0, 0.2045, 0.0], [half_pi, 0.0, pi], a, 3.0, [0.0, 0.03, 0.13]),
+            j([0.0, 0.0, 0.2155], [half_pi, 0.0, 0.0], b, 2.7, [0.0, 0.067, 0.034]),
+            j([0.0, 0.1845, 0.0], [-half_pi, pi, 0.0], a, 1.7, [0.0001, 0.021, 0.076]),
+            j([0.0, 0.0, 0.2155], [half_pi, 0.0, 0.0], b, 1.8, [0.0, 0.0006, 0.0004]),
+            j([0.0, 0.081, 0.0], [-half_pi, pi, 0.0], 3.05432619099, 0.3, [0.0, 0.0, 0.02]),
+        ],
+        tip: Frame::from_xyz_rpy([0.0, 0.0, 0.045], [0.0, 0.0, 0.0]),
+        limited: true,
+        gravity: 9.81,
+    }
+}
+
+/// Table 1's right arm as a chain.
+fn melarm_chain() -> ChainSpec {
+    let p = ArmParams::melarm(Side::Right);
+    let lim = p.limits.unwrap();
+    let axes = [
+        Vec3::x(),
+        Vec3::y(),
+        Vec3::z(),
+        Vec3::x(),
+        Vec3::z(),
+        Vec3::y(),
+        Vec3::x(),
+    ];
+    let mut joints = [ChainJoint::default(); 7];
+    for i in 0..7 {
+        joints[i] = ChainJoint {
+            origin: Frame::IDENTITY,
+            axis: axes[i],
+            lower: lim.lower[i],
+            upper: lim.upper[i],
+            rate: p.rates[i],
+            mass: 0.0,
+            com: Vec3::zeros(),
+        };
+    }
+    let [l1, l2, l3] = p.lengths;
+    joints[3].origin.translation = Vec3::new(0.0, 0.0, -l1);
+    joints[4].origin.translation = Vec3::new(0.0, 0.0, -l2);
+    for (i, (m, l)) in [(2, (0, l1)), (3, (1, l2)), (6, (2, l3))] {
+        joints[i].mass = p.masses[m];
+        joints[i].com = Vec3::new(0.0, 0.0, -p.com_ratios[m] * l);
+    }
+    ChainSpec {
+        joints,
+        tip: Frame {
+            rotation: Mat3::identity(),
+            translation: Vec3::new(0.0, 0.0, -l3),
+        },
+        limited: true,
+        gravity: p.gravity,
+    }
+}
+
+/// The chain's own frames at `q`: each joint's frame, then the tool's
+/// (nalgebra isometries, independent of melarm's rotations).
+fn chain_fk(spec: &ChainSpec, q: &[f64; 7]) -> ([Isometry3<f64>; 7], Isometry3<f64>) {
+    let iso = |f: &Frame| {
+        let r = Rotation3::from_matrix_unchecked(f.rotation);
+        Isometry3::from_parts(
+            Translation3::from(f.translation),
+            UnitQuaternion::from_rotation_matrix(&r),
+        )
+    };
+    let mut t = Isometry3::identity();
+    let mut frames = [Isometry3::identity(); 7];
+    for i in 0..7 {
+        let j = &spec.joints[i];
+        let turn = UnitQuaternion::from_axis_angle(&Unit::new_normalize(j.axis), q[i]);
+        t = t * iso(&j.origin) * Isometry3::from_parts(Translation3::identity(), turn);
+        frames[i] = t;
+    }
+    (frames, t * iso(&spec.tip))
+}
+
+fn in_limits(spec: &ChainSpec) -> impl Strategy<Value = [f64; 7]> {
+    let r: [std::ops::RangeInclusive<f64>; 7] =
+        core::array::from_fn(|i| spec.joints[i].lower..=spec.joints[i].upper);
+    r
+}
+
+#[test]
+fn table_1_as_a_chain_is_exactly_the_melarm_arm() {
+    let arm = Arm::from_chain(&melarm_chain()).unwrap();
+    assert_eq!(arm, Arm::melarm(Side::Right));
+    assert!(!arm.is_chain());
+}
+
+#[test]
+fn the_iiwa_is_an_srs_arm_within_rounding() {
+    let arm = Arm::from_chain(&iiwa()).unwrap();
+    assert!(arm.is_chain());
+    assert!(arm.chain_residual() < 1e-10, "{}", arm.chain_residual());
+    // S at joint 2's origin, E at joint 4's, W at joint 6's.
+    let [l1, l2, l3] = arm.lengths();
+    assert!((l1 - 0.42).abs() < 1e-12 && (l2 - 0.4).abs() < 1e-12, "{l1} {l2}");
+    assert!((l3 - 0.126).abs() < 1e-12, "{l3}");
+}
+
+#[test]
+fn a_chain_off_the_srs_form_names_its_joints() {
+    let mut spec = iiwa();
+    spec.joints[3].origin.translation.x += 1e-3;
+    match Arm::from_chain(&spec) {
+        Err(Error::NotSrs { joints, value, .. }) => {
+            assert_eq!(joints, [3, 4], "{value}");
+            assert!((value - 1e-3).abs() < 1e-9, "{value}");
+        }
+        other => panic!("{other:?}"),
+    }
+    let mut spec = iiwa();
+    spec.joints[5].origin = Frame::from_xyz_rpy([0.0, 0.0, 0.2155], [1.4, 0.0, 0.0]);
+    assert!(matches!(
+        Arm::from_chain(&spec),
+        Err(Error::NotSrs { joints: [5, 6], .. })
+    ));
+    let mut spec = iiwa();
+    spec.joints[2].rate = 0.0;
+    assert!(matches!(
+        Arm::from_chain(&spec),
+        Err(Error::InvalidParameter { name: "joints[2].rate", .. })
+    ));
+}
+
+#[test]
+fn the_feasible_set_refuses_a_chain_arm_rather_than_answer_for_melarm() {
+    let arm = Arm::from_chain(&iiwa()).unwrap();
+    let q = Joints::from([0.3, 0.5, -0.2, -1.0, 0.4, 0.8, 0.1]);
+    let p = fk(&arm, &q).unwrap();
+    let e = melarm_core::feasible_swivels(&arm, Target::Hand, &p.hand, Some(&p.hand_rotation), 0.0);
+    assert!(matches!(e, Err(Error::ChainUnsupported { .. })), "{e:?}");
+    let e = ik(&arm, Target::Hand, &p.hand, &p.hand_rotation, Swivel::LOWEST_FEASIBLE);
+    assert!(matches!(e, Err(Error::ChainUnsupported { .. })), "{e:?}");
+}
+
+/// The swivel of a posture: its elbow about the shoulder-wrist line, from
+/// the lowest direction (base frame `-z`).
+fn swivel_of(arm: &Arm, q: &Joints) -> f64 {
+    let pose = fk(arm, q).unwrap();
+    let s = joint_axes(arm, q).unwrap().points[0];
+    let u = (pose.wrist - s).normalize();
+    let down = -Vec3::z();
+    let low = (down - u * u.dot(&down)).normalize();
+    let bin = u.cross(&low);
+    let e = pose.elbow - s;
+    e.dot(&bin).atan2(e.dot(&low))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn fk_and_axes_are_the_chains(q in in_limits(&iiwa())) {
+        // The file's right angles (11 digits) put its axes 5e-12 rad off
+        // the exact S-R-S arm melarm solves it as; with exact right angles
+        // the two agree to rounding.
+        for (spec, tol) in [(iiwa(), 1e-10), (iiwa_with(core::f64::consts::FRAC_PI_2, core::f64::consts::PI), 1e-14)] {
+            let arm = Arm::from_chain(&spec).unwrap();
+            let pose = fk(&arm, &Joints::from(q)).unwrap();
+            let (frames, tip) = chain_fk(&spec, &q);
+            let d = (pose.hand - tip.translation.vector).norm();
+            prop_assert!(d < tol, "{}", d);
+            prop_assert!((pose.hand_rotation - tip.rotation.to_rotation_matrix().into_inner()).amax() < tol);
+            prop_assert!((pose.elbow - frames[3].translation.vector).norm() < tol);
+            prop_assert!((pose.wrist - frames[5].translation.vector).norm() < tol);
+            let ax = joint_axes(&arm, &Joints::from(q)).unwrap();
+            for (i, f) in frames.iter().enumerate() {
+                let a = f.rotation * Vec3::z();
+                prop_assert!((ax.axes[i] - a).norm() < tol, "joint {}", i + 1);
+            }
+        }
+    }
+
+    #[test]
+    fn statics_are_the_bodies_weights(q in in_limits(&iiwa())) {
+        let spec = iiwa();
+        let arm = Arm::from_chain(&spec).unwrap();
+        let q = Joints::from(q);
+        // Gravity torques are minus the gradient of the potential energy,
+        // sum m g z of the chain's own centres of gravity.
+        let energy = |q: &Joints| -> f64 {
+            let (frames, _) = chain_fk(&spec, &(*q).into());
+            (0..7).map(|i| spec.joints[i].mass * spec.gravity * (frames[i] * nalgebra::Point3::from(spec.joints[i].com)).z).sum()
+        };
+        let g = gravity_torques(&arm, &q).unwrap();
+        let h = 1e-6;
+        for i in 0..7 {
+            let mut a = q;
+            let mut b = q;
+            a[i] += h;
+            b[i] -= h;
+            let d = -(energy(&a) - energy(&b)) / (2.0 * h);
+            prop_assert!((g[i] - d).abs() < 1e-7, "joint {}: {} vs {}", i + 1, g[i], d);
+            let du = -(potential_energy(&arm, &a).unwrap() - potential_energy(&arm, &b).unwrap()) / (2.0 * h);
+            prop_assert!((g[i] - du).abs() < 1e-7);
+        }
+        // The Jacobian is the tool point's derivative; external torques J^T F.
+        let j = jacobian(&arm, &q).unwrap();
+        for i in 0..7 {
+            let mut a = q;
+            let mut b = q;
+            a[i] += h;
+            b[i] -= h;
+            let d = (fk(&arm, &a).unwrap().hand - fk(&arm, &b).unwrap().hand) / (2.0 * h);
+            prop_assert!((j.column(i) - d).norm() < 1e-8);
+        }
+        let f = Vec3::new(3.0, -1.0, 2.0);
+        prop_assert!((external_torques(&arm, &q, &f).unwrap() - j.transpose() * f).norm() < 1e-12);
+    }
+
+    #[test]
+    fn every_posture_is_among_the_solutions_at_its_swivel(q in in_limits(&iiwa())) {
+        let arm = Arm::from_chain(&iiwa()).unwrap();
+        let q = Joints::from(q);
+        let pose = fk(&arm, &q).unwrap();
+        let phi = swivel_of(&arm, &q);
+        let all = ik_all(&arm, Target::Hand, &pose.hand, &pose.hand_rotation, phi).unwrap();
+        prop_assert_eq!(all.len(), 8);
+        for c in all.as_slice() {
+            prop_assert!(c.fk_error < 1e-9, "{}", c.fk_error);
+        }
+        let best = all.as_slice().iter().map(|c| (c.q - q).amax()).fold(f64::INFINITY, f64::min);
+        prop_assert!(best < 1e-7, "{}", best);
+        // IK at that swivel finds a posture within the limits there.
+        let sol = ik(&arm, Target::Hand, &pose.hand, &pose.hand_rotation, Swivel::Angle(phi)).unwrap();
+        prop_assert!(within_limits(&arm, &sol.q));
+        let back = fk(&arm, &sol.q).unwrap();
+        prop_assert!((back.hand - pose.hand).norm() < 1e-9);
+        prop_assert!((back.hand_rotation - pose.hand_rotation).amax() < 1e-9);
+        prop_assert!((sol.elbow - pose.elbow).norm() < 1e-9);
+        let w = ik_wrist(&arm, &pose.wrist, Swivel::Angle(phi)).unwrap();
+        prop_assert!((w.elbow - pose.elbow).norm() < 1e-9);
+    }
+
+    #[test]
+    fn the_left_arm_is_the_mirror_image(q in in_limits(&iiwa())) {
+        let right = Arm::from_chain(&iiwa()).unwrap();
+        let left = right.with_side(Side::Left);
+        let q = Joints::from(q);
+        let (pr, pl) = (fk(&right, &q).unwrap(), fk(&left, &q).unwrap());
+        prop_assert!((pr.mirrored().hand - pl.hand).norm() < 1e-15);
+        prop_assert!((gravity_torques(&right, &q).unwrap() - gravity_torques(&left, &q).unwrap()).amax() < 1e-12);
+        let sol = ik(&left, Target::Hand, &pl.hand, &pl.hand_rotation, Swivel::Lowest);
+        if let Ok(sol) = sol {
+            let back = fk(&left, &sol.q).unwrap();
+            prop_assert!((back.hand - pl.hand).norm() < 1e-9);
+        }
+    }
+}
