@@ -739,7 +739,8 @@ pub struct PathPoint {
     /// Its swivel angle, radians.
     pub swivel: f64,
     /// Its elbow branch: 0 for `t4 >= 0` (as the solver computes it at
-    /// swivel 0), 1 for the flip `(t3 + pi, -t4, t5 + pi)`.
+    /// swivel 0), 1 for the flip `(t3 + pi, -t4, t5 + pi)`; for an arm built
+    /// from a chain, 1 where its own `q4` is negative.
     pub branch: u8,
     /// A jump could not be avoided here: the feasible set the path was on
     /// ended or split (or the path passed a singular posture), so the
@@ -770,7 +771,6 @@ pub fn ik_path(
 ) -> Result<()> {
     same_len("rotations", positions.len(), rotations.len())?;
     same_len("out", positions.len(), out.len())?;
-    arm.melarm_form("ik_path")?;
     let mut prev: Option<(Joints, Vec3, Mat3)> = None;
     let mut failed = false;
     for ((o, p), r) in out.iter_mut().zip(positions).zip(rotations) {

@@ -25,7 +25,10 @@ use crate::ik::{Candidates, ElbowCircle, IkSolution, Swivel, Target, WristSoluti
 use crate::math::{check_rotation, finite3, mirror_rotation, mirror_vector, wrap_angle};
 use crate::model::{Arm, JointLimits, Side};
 use crate::srs::Srs;
-use crate::swivel::{Choice, Solutions};
+use crate::swivel::{
+    Arc, CHAIN_BRANCHES, Choice, FeasibleSwivels, Solutions, SwivelMap, SwivelSet, chain_feasible,
+    shrink,
+};
 use crate::{Joints, Mat3, ROTATION_TOLERANCE, Vec3, Vec4};
 
 /// A chain arm's target in melarm's right-arm shoulder frame.
@@ -124,6 +127,238 @@ impl ChainTarget {
         (out, m, cand.elbow, n)
     }
 
+    /// The swivel map of this target (melarm's angles as functions of the
+    /// swivel).
+    fn map(&self) -> SwivelMap {
+        let c0 = Candidates::at(&self.circle, &self.wrist, 0.0, self.k.as_ref());
+        SwivelMap::new(&self.circle, &c0, self.k.as_ref())
+    }
+
+    /// Each branch's feasible set within `lim` (the order of
+    /// [`crate::ik_all`]).
+    fn sets(&self, srs: &Srs, lim: &JointLimits) -> [SwivelSet; CHAIN_BRANCHES] {
+        self.map().chain_sets(srs, lim)
+    }
+
+    /// The solution at `phi` within `lim` (of branch `branch`, or the first
+    /// within), or a hair inside `arc` when rounding puts its end a hair
+    /// outside a limit.
+    fn settle(
+        &self,
+        arm: &Arm,
+        srs: &Srs,
+        lim: &JointLimits,
+        phi: f64,
+        arc: &Arc,
+        branch: Option<usize>,
+    ) -> Option<(f64, [f64; 7], Vec3)> {
+        let inward = if phi - arc.start < arc.end - phi {
+            1.0
+        } else {
+            -1.0
+        };
+        let mut step = 0.0;
+        for _ in 0..26 {
+            let p = (phi + inward * step).clamp(arc.start, arc.end);
+            let (mut qs, m, elbow, n) = self.solutions(arm, srs, p);
+            let found = match branch {
+                None => select(&mut qs[..m], n, Some(lim)).ok(),
+                Some(b) => {
+                    // Without a hand rotation there is no wrist branch.
+                    let i = if n == 7 { b } else { b / 2 };
+                    select(&mut qs[i..i + 1], n, Some(lim)).ok()
+                }
+            };
+            if let Some(q) = found {
+                return Some((p, q, elbow));
+            }
+            step = if step == 0.0 { 1e-14 } else { step * 4.0 };
+        }
+        None
+    }
+
+    /// The limit violated where the arm comes closest to feasible (the
+    /// smallest total violation over 720 swivels).
+    fn binding_limit(&self, arm: &Arm, srs: &Srs, lim: &JointLimits) -> Error {
+        let mut best: Option<(Error, f64)> = None;
+        for i in 0..720 {
+            let phi = -PI + (i as f64 + 0.5) * (PI / 360.0);
+            let (qs, m, _, n) = self.solutions(arm, srs, phi);
+            for q in &qs[..m] {
+                if let Err(e) = lim.check(&q[..n], 0) {
+                    let v = lim.violation(&q[..n], 0);
+                    if best.as_ref().is_none_or(|b| v < b.1) {
+                        best = Some((e, v));
+                    }
+                }
+            }
+        }
+        best.map_or(Error::NonFinite { what: "q" }, |b| b.0)
+    }
+
+    /// The solution at the feasible swivel of smallest `|phi|` within the
+    /// limits shrunk by `margin`.
+    fn lowest_feasible(&self, arm: &Arm, srs: &Srs, margin: f64) -> Result<(f64, [f64; 7], Vec3)> {
+        if !(margin.is_finite() && margin >= 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "margin",
+                value: margin,
+                reason: "must be finite and not negative",
+            });
+        }
+        let Some(limits) = arm.limits() else {
+            let (mut qs, m, elbow, n) = self.solutions(arm, srs, 0.0);
+            return Ok((0.0, select(&mut qs[..m], n, None)?, elbow));
+        };
+        let lim = shrink(limits, margin);
+        let (mut qs, m, elbow, n) = self.solutions(arm, srs, 0.0);
+        if let Ok(q) = select(&mut qs[..m], n, Some(&lim)) {
+            return Ok((0.0, q, elbow));
+        }
+        let union = chain_feasible(&self.sets(srs, &lim)).union;
+        let mut arcs = [(0.0f64, Arc::default()); crate::swivel::MAX_ARCS];
+        let mut k = 0;
+        for a in union.arcs() {
+            arcs[k] = (a.nearest_to_zero(), *a);
+            k += 1;
+        }
+        arcs[..k]
+            .sort_unstable_by(|x, y| x.0.abs().total_cmp(&y.0.abs()).then(y.0.total_cmp(&x.0)));
+        arcs[..k]
+            .iter()
+            .find_map(|(p, a)| self.settle(arm, srs, &lim, *p, a, None))
+            .ok_or_else(|| self.binding_limit(arm, srs, &lim))
+    }
+
+    /// The swivel of a posture's elbow on this target's circle.
+    fn swivel_of(&self, arm: &Arm, srs: &Srs, q: &Joints) -> Option<f64> {
+        let p = srs.pose(&arm.lengths(), &(*q).into());
+        let e = srs.base.transpose() * (p.elbow - srs.shoulder) - self.circle.center;
+        let (x, y) = (e.dot(&self.circle.lowest), e.dot(&self.circle.binormal));
+        (x.abs() + y.abs() > 1e-12).then(|| crate::math::atan2(y, x))
+    }
+
+    /// The solution within the limits nearest to `seed` in weighted joint
+    /// distance, over every feasible swivel of every branch: each arc
+    /// sampled (at least every 0.1 rad, and at the seed's own swivel), the
+    /// best sample refined by golden-section search (48 steps), as for
+    /// MELARM-form arms.
+    fn nearest(
+        &self,
+        arm: &Arm,
+        srs: &Srs,
+        seed: &Joints,
+        weights: &Joints,
+    ) -> Result<(f64, [f64; 7], Vec3)> {
+        crate::math::finite_joints(seed, "seed")?;
+        if let Some(w) = weights.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
+            return Err(Error::InvalidParameter {
+                name: "weights",
+                value: *w,
+                reason: "must be finite and not negative",
+            });
+        }
+        let none = JointLimits {
+            lower: [-PI; 7],
+            upper: [PI; 7],
+        };
+        let lim = arm.limits().copied().unwrap_or(none);
+        let map = self.map();
+        let n = if self.k.is_some() { 7 } else { 4 };
+        let limits = arm.limits();
+        let cost = |b: usize, phi: f64| -> f64 {
+            let q = own_angles(srs, &map.chain_values(b, phi), n, limits);
+            (0..n)
+                .map(|i| {
+                    let d = wrap_angle(wrap_angle(q[i] - seed[i]));
+                    weights[i] * d * d
+                })
+                .sum()
+        };
+        let seed_phi = self.swivel_of(arm, srs, seed);
+        let mut sets = self.sets(srs, &lim);
+        loop {
+            let mut best: Option<(f64, f64, usize, Arc)> = None;
+            for (b, set) in sets.iter().enumerate() {
+                for arc in set.arcs() {
+                    let k = libm::ceil(arc.len() / 0.1).clamp(1.0, 64.0) as usize;
+                    let mut consider = |phi: f64| {
+                        let phi = phi.clamp(arc.start, arc.end);
+                        let c = cost(b, phi);
+                        if best.is_none_or(|x| c < x.0) {
+                            best = Some((c, phi, b, *arc));
+                        }
+                    };
+                    for i in 0..=k {
+                        consider(arc.start + arc.len() * (i as f64 / k as f64));
+                    }
+                    if let Some(sp) = seed_phi
+                        && arc.contains(sp)
+                    {
+                        consider(sp);
+                    }
+                }
+            }
+            let Some((_, phi0, b, arc)) = best else {
+                return Err(self.binding_limit(arm, srs, &lim));
+            };
+            let h = (arc.len() / 64.0).max(0.1);
+            let (mut lo, mut hi) = ((phi0 - h).max(arc.start), (phi0 + h).min(arc.end));
+            const G: f64 = 0.618_033_988_749_894_9;
+            let mut x1 = hi - G * (hi - lo);
+            let mut x2 = lo + G * (hi - lo);
+            let (mut f1, mut f2) = (cost(b, x1), cost(b, x2));
+            for _ in 0..48 {
+                if f1 <= f2 {
+                    hi = x2;
+                    x2 = x1;
+                    f2 = f1;
+                    x1 = hi - G * (hi - lo);
+                    f1 = cost(b, x1);
+                } else {
+                    lo = x1;
+                    x1 = x2;
+                    f1 = f2;
+                    x2 = lo + G * (hi - lo);
+                    f2 = cost(b, x2);
+                }
+            }
+            let refined = 0.5 * (lo + hi);
+            let phi = if cost(b, refined) <= cost(b, phi0) {
+                refined
+            } else {
+                phi0
+            };
+            if let Some(found) =
+                self.settle(arm, srs, &lim, phi.clamp(arc.start, arc.end), &arc, Some(b))
+            {
+                return Ok(found);
+            }
+            // A sliver that rounding makes infeasible: the other arcs.
+            sets[b] = sets[b].without(&arc);
+        }
+    }
+
+    /// The solution of a swivel rule: the swivel, the joints and the elbow
+    /// (melarm's frame).
+    fn solve(&self, arm: &Arm, srs: &Srs, swivel: Swivel) -> Result<(f64, [f64; 7], Vec3)> {
+        match swivel {
+            Swivel::Lowest | Swivel::Angle(_) => {
+                let phi = match swivel {
+                    Swivel::Angle(p) => {
+                        crate::ik::check_swivel(p)?;
+                        p
+                    }
+                    _ => 0.0,
+                };
+                let (mut qs, m, elbow, n) = self.solutions(arm, srs, phi);
+                Ok((phi, select(&mut qs[..m], n, arm.limits())?, elbow))
+            }
+            Swivel::LowestFeasible { margin } => self.lowest_feasible(arm, srs, margin),
+            Swivel::Nearest { seed, weights } => self.nearest(arm, srs, &seed, &weights),
+        }
+    }
+
     /// A point of melarm's frame in the base frame (mirrored for the left
     /// arm).
     fn to_base(&self, arm: &Arm, srs: &Srs, p: &Vec3) -> Vec3 {
@@ -175,18 +410,6 @@ fn select(qs: &mut [[f64; 7]], n: usize, limits: Option<&JointLimits>) -> Result
     Err(best.map_or(Error::NonFinite { what: "q" }, |b| b.0))
 }
 
-/// The swivel of a rule that chain arms support.
-fn fixed_swivel(swivel: Swivel, function: &'static str) -> Result<f64> {
-    match swivel {
-        Swivel::Lowest => Ok(0.0),
-        Swivel::Angle(phi) => {
-            crate::ik::check_swivel(phi)?;
-            Ok(phi)
-        }
-        _ => Err(Error::ChainUnsupported { function }),
-    }
-}
-
 /// [`crate::ik`] for a chain arm.
 pub(crate) fn ik(
     arm: &Arm,
@@ -196,10 +419,8 @@ pub(crate) fn ik(
     rotation: &Mat3,
     swivel: Swivel,
 ) -> Result<IkSolution> {
-    let phi = fixed_swivel(swivel, "ik with this swivel rule")?;
     let t = ChainTarget::new(arm, srs, target, position, Some(rotation))?;
-    let (mut qs, m, elbow, n) = t.solutions(arm, srs, phi);
-    let q = select(&mut qs[..m], n, arm.limits())?;
+    let (phi, q, elbow) = t.solve(arm, srs, swivel)?;
     Ok(IkSolution {
         q: Joints::from(q),
         elbow: t.to_base(arm, srs, &elbow),
@@ -209,11 +430,14 @@ pub(crate) fn ik(
 }
 
 /// [`crate::ik_wrist`] for a chain arm.
-pub(crate) fn ik_wrist(arm: &Arm, srs: &Srs, wrist: &Vec3, swivel: Swivel) -> Result<WristSolution> {
-    let phi = fixed_swivel(swivel, "ik_wrist with this swivel rule")?;
+pub(crate) fn ik_wrist(
+    arm: &Arm,
+    srs: &Srs,
+    wrist: &Vec3,
+    swivel: Swivel,
+) -> Result<WristSolution> {
     let t = ChainTarget::new(arm, srs, Target::Wrist, wrist, None)?;
-    let (mut qs, m, elbow, n) = t.solutions(arm, srs, phi);
-    let q = select(&mut qs[..m], n, arm.limits())?;
+    let (phi, q, elbow) = t.solve(arm, srs, swivel)?;
     Ok(WristSolution {
         angles: Vec4::new(q[0], q[1], q[2], q[3]),
         elbow: t.to_base(arm, srs, &elbow),
@@ -255,4 +479,76 @@ pub(crate) fn ik_all(
         });
     }
     Ok(out)
+}
+
+/// [`crate::feasible_swivels`] for a chain arm.
+pub(crate) fn feasible_swivels(
+    arm: &Arm,
+    srs: &Srs,
+    target: Target,
+    position: &Vec3,
+    rotation: Option<&Mat3>,
+    margin: f64,
+) -> Result<FeasibleSwivels> {
+    let t = ChainTarget::new(arm, srs, target, position, rotation)?;
+    let Some(lim) = arm.limits() else {
+        let full = SwivelSet::full();
+        return Ok(FeasibleSwivels {
+            branches: [full, full],
+            union: full,
+        });
+    };
+    Ok(chain_feasible(&t.sets(srs, &shrink(lim, margin))))
+}
+
+/// [`crate::lowest_feasible_swivel`] for a chain arm.
+pub(crate) fn lowest_feasible_swivel(
+    arm: &Arm,
+    srs: &Srs,
+    wrist: &Vec3,
+    rotation: Option<&Mat3>,
+    margin: f64,
+) -> Result<f64> {
+    // The wrist is given: a hand rotation only adds joints 5-7.
+    let t = ChainTarget::new(arm, srs, Target::Wrist, wrist, rotation)?;
+    Ok(t.lowest_feasible(arm, srs, margin)?.0)
+}
+
+/// [`crate::elbow_circle`] for a chain arm, in its base frame.
+pub(crate) fn elbow_circle(arm: &Arm, srs: &Srs, wrist: &Vec3) -> Result<ElbowCircle> {
+    let t = ChainTarget::new(arm, srs, Target::Wrist, wrist, None)?;
+    let c = &t.circle;
+    let turn = |v: &Vec3| match arm.side() {
+        Side::Right => srs.base * v,
+        Side::Left => mirror_vector(&(srs.base * v)),
+    };
+    Ok(ElbowCircle {
+        center: t.to_base(arm, srs, &c.center),
+        radius: c.radius,
+        axis: turn(&c.axis),
+        lowest: turn(&c.lowest),
+        binormal: turn(&c.binormal),
+    })
+}
+
+/// [`crate::hand_angles`] for a chain arm: joints 5-7 (the arm's own
+/// angles, the first wrist branch) turning melarm's forearm frame
+/// `wrist_rotation` (as [`crate::fk`] reports it) into the tool frame.
+pub(crate) fn hand_angles(
+    arm: &Arm,
+    srs: &Srs,
+    wrist_rotation: &Mat3,
+    tool: &Mat3,
+) -> Result<[f64; 3]> {
+    let (cw, r) = match arm.side() {
+        Side::Right => (*wrist_rotation, *tool),
+        Side::Left => (mirror_rotation(wrist_rotation), mirror_rotation(tool)),
+    };
+    let bt = srs.base.transpose();
+    let cw = bt * cw;
+    let k = bt * r * srs.tool_rotation.transpose();
+    let t = crate::ik::hand_angles_melarm(&cw, &k);
+    let full = [0.0, 0.0, 0.0, 0.0, t[0], t[1], t[2]];
+    let q = own_angles(srs, &full, 7, arm.limits());
+    Ok([q[4], q[5], q[6]])
 }

@@ -67,7 +67,10 @@ pub enum Swivel {
     /// The minimum-potential-energy posture that keeps every checked joint
     /// within its limits shrunk by `margin` (see [`lowest_feasible_swivel`]):
     /// exact, from the closed-form feasible swivel set
-    /// ([`crate::feasible_swivels`]).
+    /// ([`crate::feasible_swivels`]). For an arm built from a chain
+    /// ([`crate::Arm::from_chain`]): the feasible swivel of smallest `|phi|`,
+    /// the lowest feasible elbow, which is the least potential energy only
+    /// when the bodies' centres of gravity lie on the link lines.
     LowestFeasible {
         /// How far inside every limit the posture must stay, radians (0:
         /// on the limit is allowed).
@@ -321,6 +324,12 @@ pub(crate) fn arm_sin_cos<T: Real>(e: &V3<T>, p: &V3<T>) -> ([T; 4], [T; 4]) {
 /// (`cos t6 = 0`) t7 is set to 0 and the whole turn goes into t5.
 #[inline]
 fn hand_angles_right(cw: &Mat3, k: &Mat3) -> [f64; 3] {
+    hand_angles_melarm(cw, k)
+}
+
+/// [`hand_angles_right`], for the chain arms' solver.
+#[inline]
+pub(crate) fn hand_angles_melarm(cw: &Mat3, k: &Mat3) -> [f64; 3] {
     let (y, x) = hand_atan2_args(cw, k);
     atan2_n(&y, &x)
 }
@@ -375,9 +384,11 @@ pub(crate) fn hand_args<T: Real>(cw: &[V3<T>; 3], k: &[[T; 3]; 3]) -> ([T; 3], [
 /// [`Error::NonFinite`] or [`Error::NotARotation`] if either matrix is not a
 /// finite proper rotation (tolerance [`ROTATION_TOLERANCE`]).
 pub fn hand_angles(arm: &Arm, wrist_rotation: &Mat3, hand_rotation: &Mat3) -> Result<[f64; 3]> {
-    arm.melarm_form("hand_angles")?;
     check_rotation(wrist_rotation, ROTATION_TOLERANCE)?;
     check_rotation(hand_rotation, ROTATION_TOLERANCE)?;
+    if let Some(srs) = arm.chain() {
+        return crate::chain_ik::hand_angles(arm, srs, wrist_rotation, hand_rotation);
+    }
     Ok(match arm.side() {
         Side::Right => hand_angles_right(wrist_rotation, hand_rotation),
         Side::Left => hand_angles_right(
@@ -394,8 +405,10 @@ pub fn hand_angles(arm: &Arm, wrist_rotation: &Mat3, hand_rotation: &Mat3) -> Re
 /// `|l1 - l2| <= R <= l1 + l2`; [`Error::Singular`] with
 /// [`Singularity::WristAtShoulder`] for a wrist at the shoulder point.
 pub fn elbow_circle(arm: &Arm, wrist: &Vec3) -> Result<ElbowCircle> {
-    arm.melarm_form("elbow_circle")?;
     finite3(wrist, "wrist")?;
+    if let Some(srs) = arm.chain() {
+        return crate::chain_ik::elbow_circle(arm, srs, wrist);
+    }
     match arm.side() {
         Side::Right => right_circle(&arm.lengths(), wrist),
         Side::Left => Ok(right_circle(&arm.lengths(), &mirror_vector(wrist))?.mirrored()),
@@ -663,7 +676,9 @@ pub fn lowest_feasible_swivel(
     hand_rotation: Option<&Mat3>,
     margin: f64,
 ) -> Result<f64> {
-    arm.melarm_form("lowest_feasible_swivel")?;
+    if let Some(srs) = arm.chain() {
+        return crate::chain_ik::lowest_feasible_swivel(arm, srs, wrist, hand_rotation, margin);
+    }
     finite3(wrist, "wrist")?;
     if let Some(r) = hand_rotation {
         check_rotation(r, ROTATION_TOLERANCE)?;

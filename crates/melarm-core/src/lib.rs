@@ -17,6 +17,7 @@
 //! | Conclusion 2 | hand force from joint torques | [`estimate_force`] |
 //! | Eq 26 | grasp geometry between the shoulders | [`transfer`] |
 //! | Eq 27 | secant path correction | [`transfer::secant_correction`] |
+//! | beyond | any spherical-revolute-spherical arm (the KUKA iiwa and its kin) from a chain of joints | [`Arm::from_chain`], [`ChainSpec`] |
 //! | beyond | SIMD level chosen at run time; batches with postures in the vector lanes | [`simd::SimdLevel`], [`batch`] |
 //!
 //! ## Conventions
@@ -29,6 +30,25 @@
 //! library's generalized gravity. The equations' misprints are corrected as
 //! `docs/paper.md` (in the repository) sets out, each with the test that
 //! checks it; each function's docs name the form used.
+//!
+//! ## Other S-R-S arms
+//! MELARM is one arm of a family: three shoulder axes meeting at a point,
+//! an elbow, three wrist axes meeting at a point. [`Arm::from_chain`] takes
+//! any such arm as a robot description states it (joint origins and axes,
+//! limits, rates, each body's mass and centre of gravity, a tool frame),
+//! finds the fixed transforms that make it MELARM's chain (a base rotation,
+//! a sign and a zero offset per joint, a tool offset), and refuses an arm
+//! that is not S-R-S within [`SRS_TOLERANCE`] with an [`Error::NotSrs`]
+//! naming the joints. FK, the statics, force estimation, IK at a swivel,
+//! every solution at a swivel ([`ik_all`]), the exact feasible swivel set,
+//! the lowest feasible elbow, [`Swivel::Nearest`] and [`batch::ik_path`]
+//! serve such an arm in its own base frame and its own joint angles. Two
+//! things differ: the lowest elbow is the elbow circle's point lowest along
+//! the base frame's `-z` (the minimum of the potential energy only when the
+//! bodies' centres lie on the link lines, as MELARM's do), and the
+//! shoulder's and wrist's second branches, which Table 1's ranges exclude,
+//! are candidates (eight solutions at a swivel). The batches go item by
+//! item for such an arm; the SIMD kernels are MELARM's.
 //!
 //! ## Design
 //! [`Arm`] is a small validated `Copy` model; every algorithm is a free

@@ -390,20 +390,6 @@ impl Arm {
         }
     }
 
-    /// The error for a function that does not yet serve an arm built from
-    /// a chain.
-    ///
-    /// # Errors
-    /// [`Error::ChainUnsupported`] naming `function` for such an arm.
-    #[inline(always)]
-    pub(crate) fn melarm_form(&self, function: &'static str) -> Result<()> {
-        if self.chain.is_some() {
-            Err(Error::ChainUnsupported { function })
-        } else {
-            Ok(())
-        }
-    }
-
     /// All parameters. For an arm built from a chain: `lengths` are `l1`,
     /// `l2` and the tool offset's length; `masses` the totals of bodies
     /// 1-3, 4 and 5-7; `com_ratios` where each total's centre of gravity

@@ -320,13 +320,48 @@ const CHECKS: [[f64; 7]; 3] = [
 
 fn check_joint(i: usize, j: &ChainJoint, limited: bool) -> Result<()> {
     const NAMES: [[&str; 4]; 7] = [
-        ["joints[0].axis", "joints[0].origin", "joints[0].rate", "joints[0].mass"],
-        ["joints[1].axis", "joints[1].origin", "joints[1].rate", "joints[1].mass"],
-        ["joints[2].axis", "joints[2].origin", "joints[2].rate", "joints[2].mass"],
-        ["joints[3].axis", "joints[3].origin", "joints[3].rate", "joints[3].mass"],
-        ["joints[4].axis", "joints[4].origin", "joints[4].rate", "joints[4].mass"],
-        ["joints[5].axis", "joints[5].origin", "joints[5].rate", "joints[5].mass"],
-        ["joints[6].axis", "joints[6].origin", "joints[6].rate", "joints[6].mass"],
+        [
+            "joints[0].axis",
+            "joints[0].origin",
+            "joints[0].rate",
+            "joints[0].mass",
+        ],
+        [
+            "joints[1].axis",
+            "joints[1].origin",
+            "joints[1].rate",
+            "joints[1].mass",
+        ],
+        [
+            "joints[2].axis",
+            "joints[2].origin",
+            "joints[2].rate",
+            "joints[2].mass",
+        ],
+        [
+            "joints[3].axis",
+            "joints[3].origin",
+            "joints[3].rate",
+            "joints[3].mass",
+        ],
+        [
+            "joints[4].axis",
+            "joints[4].origin",
+            "joints[4].rate",
+            "joints[4].mass",
+        ],
+        [
+            "joints[5].axis",
+            "joints[5].origin",
+            "joints[5].rate",
+            "joints[5].mass",
+        ],
+        [
+            "joints[6].axis",
+            "joints[6].origin",
+            "joints[6].rate",
+            "joints[6].mass",
+        ],
     ];
     const LIMITS: [[&str; 2]; 7] = [
         ["joints[0].lower", "joints[0].upper"],
@@ -338,11 +373,13 @@ fn check_joint(i: usize, j: &ChainJoint, limited: bool) -> Result<()> {
         ["joints[6].lower", "joints[6].upper"],
     ];
     let [axis, origin, rate, mass] = NAMES[i];
-    let bad = |name, value, reason| Err(Error::InvalidParameter {
-        name,
-        value,
-        reason,
-    });
+    let bad = |name, value, reason| {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            reason,
+        })
+    };
     finite3(&j.axis, axis)?;
     finite3(&j.origin.translation, origin)?;
     finite3(&j.com, "com")?;
@@ -461,10 +498,26 @@ impl Arm {
         }
         let tol = SRS_TOLERANCE * reach;
         let offsets = [
-            ([1, 3], "the shoulder axes do not meet at one point (m)", miss_s),
-            ([5, 7], "the wrist axes do not meet at one point (m)", miss_w),
-            ([3, 4], "the elbow axis misses the upper arm's axis (m)", (e_on3 - e_on4).norm()),
-            ([4, 5], "the elbow axis misses the forearm's axis (m)", (e_on4b - e_on5).norm()),
+            (
+                [1, 3],
+                "the shoulder axes do not meet at one point (m)",
+                miss_s,
+            ),
+            (
+                [5, 7],
+                "the wrist axes do not meet at one point (m)",
+                miss_w,
+            ),
+            (
+                [3, 4],
+                "the elbow axis misses the upper arm's axis (m)",
+                (e_on3 - e_on4).norm(),
+            ),
+            (
+                [4, 5],
+                "the elbow axis misses the forearm's axis (m)",
+                (e_on4b - e_on5).norm(),
+            ),
             (
                 [3, 5],
                 "the upper arm and forearm axes cross the elbow axis at different points (m)",
@@ -540,8 +593,16 @@ impl Arm {
                 d = d.max((p.axes[i] - f[i].rotation * unit[i]).norm() * reach);
                 d = d.max((coms[i] - f[i].point(&spec.joints[i].com)).norm());
             }
-            d = d.max(line_distance(&p.elbow, &f[3].translation, &(f[3].rotation * unit[3])));
-            d = d.max(line_distance(&p.wrist, &f[4].translation, &(f[4].rotation * unit[4])));
+            d = d.max(line_distance(
+                &p.elbow,
+                &f[3].translation,
+                &(f[3].rotation * unit[3]),
+            ));
+            d = d.max(line_distance(
+                &p.wrist,
+                &f[4].translation,
+                &(f[4].rotation * unit[4]),
+            ));
             // Not `f64::max`, which drops a NaN.
             if d.is_nan() || d > residual {
                 residual = d;
@@ -551,7 +612,11 @@ impl Arm {
         // transforms grows with the chain); beyond it the solved form is
         // not the chain's.
         if residual.is_nan() || residual > 100.0 * tol {
-            return Err(not_srs([1, 7], "the solved S-R-S arm does not reproduce the chain (m)", residual));
+            return Err(not_srs(
+                [1, 7],
+                "the solved S-R-S arm does not reproduce the chain (m)",
+                residual,
+            ));
         }
         srs.residual = residual;
         let limits = spec.limited.then(|| JointLimits {
@@ -614,7 +679,9 @@ fn melarm_params(spec: &ChainSpec) -> Option<ArmParams> {
     let along_z = |v: &Vec3| (v.x == 0.0 && v.y == 0.0 && v.z < 0.0).then_some(-v.z);
     let shaped = (0..7).all(|i| j[i].axis == axes[i] && j[i].origin.rotation == identity)
         && spec.tip.rotation == identity
-        && [0, 1, 2, 5, 6].iter().all(|&i| j[i].origin.translation == Vec3::zeros())
+        && [0, 1, 2, 5, 6]
+            .iter()
+            .all(|&i| j[i].origin.translation == Vec3::zeros())
         && [0, 1, 4, 5].iter().all(|&i| j[i].mass == 0.0);
     if !shaped {
         return None;

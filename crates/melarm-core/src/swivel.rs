@@ -35,6 +35,7 @@ use crate::ik::{Candidates, DEGENERATE, ElbowCircle, Target, prepare};
 use crate::kinematics::upper_frames;
 use crate::math::{atan2, atan2_n, sin_cos, wrap_angle};
 use crate::model::{Arm, JointLimits, LIMIT_SNAP, Side};
+use crate::srs::Srs;
 use crate::{Joints, Mat3, Vec3};
 
 /// Most arcs a [`SwivelSet`] can hold. The six swivel-dependent joints
@@ -227,7 +228,9 @@ impl SwivelSet {
 /// The feasible swivel sets of a target: one per elbow branch (`t4 >= 0`
 /// as the solver computes it at swivel 0, and its flip `(t3 + pi, -t4,
 /// t5 + pi)`), and their union, the angles at which [`crate::ik`] finds a
-/// solution within the limits.
+/// solution within the limits. For an arm built from a chain
+/// ([`crate::Arm::from_chain`]) each elbow branch's set is the union over
+/// the shoulder's and the wrist's two branches.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FeasibleSwivels {
     /// `[branch t4 >= 0, flipped branch]`.
@@ -767,8 +770,10 @@ pub fn feasible_swivels(
     rotation: Option<&Mat3>,
     margin: f64,
 ) -> Result<FeasibleSwivels> {
-    arm.melarm_form("feasible_swivels")?;
     check_margin(margin)?;
+    if let Some(srs) = arm.chain() {
+        return crate::chain_ik::feasible_swivels(arm, srs, target, position, rotation, margin);
+    }
     let p = prepare(arm, target, position, rotation)?;
     let Some(lim) = arm.limits() else {
         let full = SwivelSet::full();
@@ -1030,6 +1035,209 @@ pub(crate) fn prepare_right(
         position: *position,
         target,
         rotation: rotation.copied(),
+    }
+}
+
+// ------------------------------------------------- arms built from a chain
+
+/// How many solution branches a chain arm has at a swivel: elbow, shoulder
+/// and wrist, each of two (see [`crate::ik_all`]).
+pub(crate) const CHAIN_BRANCHES: usize = 8;
+
+impl Test {
+    /// The test of a range `[a, b]` of melarm's angle (width at most a
+    /// turn), by direction only, so that it holds modulo a turn.
+    fn direction(a: f64, b: f64) -> Test {
+        let (sa, ca) = sin_cos(a);
+        let (sb, cb) = sin_cos(b);
+        Test {
+            lo: a,
+            hi: b,
+            lo_cs: (ca, sa),
+            hi_cs: (cb, sb),
+            kind: if b - a <= PI { 0 } else { 1 },
+            s_lo: f64::NEG_INFINITY,
+            s_hi: f64::INFINITY,
+            s_lo_tol: 0.0,
+            s_hi_tol: 0.0,
+        }
+    }
+}
+
+/// melarm's range `[a, b]` of each joint of a chain arm: `t = d q + o`
+/// over the arm's own range.
+fn chain_ranges(srs: &Srs, lim: &JointLimits) -> [(f64, f64); 7] {
+    core::array::from_fn(|i| {
+        let (x, y) = (
+            srs.dir[i] * lim.lower[i] + srs.offset[i],
+            srs.dir[i] * lim.upper[i] + srs.offset[i],
+        );
+        if x <= y { (x, y) } else { (y, x) }
+    })
+}
+
+impl SwivelMap {
+    /// A chain arm's branches' feasibility at a swivel given by its sine
+    /// and cosine, in the order of [`crate::ik_all`]: (elbow, shoulder,
+    /// wrist) as binary digits.
+    fn chain_feasible_at(&self, tests: &[Test; 7], s: f64, c: f64) -> [bool; CHAIN_BRANCHES] {
+        let v: [f64; 10] = core::array::from_fn(|i| self.f[i].at(s, c));
+        let cos_of = |x: f64| crate::math::sqrt((1.0 - x * x).max(0.0));
+        let (r2, r6) = (cos_of(v[2]), cos_of(v[7]));
+        let (s4, c4) = sin_cos(self.t4);
+        let mut out = [false; CHAIN_BRANCHES];
+        for (b, o) in out.iter_mut().enumerate() {
+            let g = if b & 4 == 0 { 1.0 } else { -1.0 };
+            let sh = if b & 2 == 0 { 1.0 } else { -1.0 };
+            let wr = if b & 1 == 0 { 1.0 } else { -1.0 };
+            if self.n < 7 && wr < 0.0 {
+                continue;
+            }
+            let upper = tests[0].tangent(sh * v[0], sh * v[1])
+                && tests[1].tangent(v[2], sh * r2)
+                && tests[2].tangent(sh * g * v[3], sh * g * v[4])
+                && tests[3].tangent(g * s4, c4);
+            *o = upper
+                && (self.n < 7
+                    || (tests[4].tangent(wr * g * v[5], wr * g * v[6])
+                        && tests[5].tangent(v[7], wr * r6)
+                        && tests[6].tangent(wr * v[8], wr * v[9])));
+        }
+        out
+    }
+
+    /// A chain arm's feasible sets, one per branch (the order of
+    /// [`crate::ik_all`]), from the closed-form roots of every limit of
+    /// melarm's angles `t = d q + o`.
+    pub(crate) fn chain_sets(&self, srs: &Srs, lim: &JointLimits) -> [SwivelSet; CHAIN_BRANCHES] {
+        let ranges = chain_ranges(srs, lim);
+        let tests: [Test; 7] = core::array::from_fn(|i| Test::direction(ranges[i].0, ranges[i].1));
+        let mut out = [SwivelSet::EMPTY; CHAIN_BRANCHES];
+        if self.straight {
+            // The same posture at every swivel: the whole circle or nothing.
+            let ok = self.chain_feasible_at(&tests, 0.0, 1.0);
+            for (o, ok) in out.iter_mut().zip(ok) {
+                if ok {
+                    *o = SwivelSet::full();
+                }
+            }
+            return out;
+        }
+        let mut ys = [0.0; MAX_ROOTS];
+        let mut xs = [1.0; MAX_ROOTS];
+        let mut tags = [Bound::default(); MAX_ROOTS];
+        let mut m = 0;
+        let mut add = |eq: Form, tag: Bound| {
+            for (x, y) in eq.points() {
+                if m < MAX_ROOTS {
+                    xs[m] = x;
+                    ys[m] = y;
+                    tags[m] = tag;
+                    m += 1;
+                }
+            }
+        };
+        let joints: [(usize, usize, bool); 6] = [
+            (0, 0, true),
+            (1, 2, false),
+            (2, 3, true),
+            (4, 5, true),
+            (5, 7, false),
+            (6, 8, true),
+        ];
+        for &(j, fi, tangent) in &joints {
+            if j >= self.n {
+                continue;
+            }
+            let (a, b) = ranges[j];
+            for (end, angle) in [(0, a), (1, b)] {
+                // The arm's own upper limit is melarm's lower one when the
+                // joint turns the other way.
+                let upper = (end == 1) == (srs.dir[j] > 0.0);
+                let tag = Bound {
+                    joint: (j + 1) as u8,
+                    upper,
+                };
+                let (sl, cl) = sin_cos(angle);
+                if tangent {
+                    add(self.f[fi].lin(cl, self.f[fi + 1], -sl), tag);
+                } else {
+                    // sin t = sin L: the roots of t = L and t = pi - L, on
+                    // either of the joint's branches.
+                    let g = self.f[fi];
+                    add(Form { c: g.c - sl, ..g }, tag);
+                }
+            }
+        }
+        let ang = atan2_n(&ys, &xs);
+        let mut roots = [(0.0f64, Bound::default()); MAX_ROOTS];
+        for i in 0..m {
+            roots[i] = (ang[i], tags[i]);
+        }
+        let roots = &mut roots[..m];
+        roots.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        if roots.is_empty() {
+            let ok = self.chain_feasible_at(&tests, 0.0, 1.0);
+            for (o, ok) in out.iter_mut().zip(ok) {
+                if ok {
+                    *o = SwivelSet::full();
+                }
+            }
+            return out;
+        }
+        let mut ok = [[false; 2]; MAX_ROOTS];
+        let mut all = [[false; CHAIN_BRANCHES]; MAX_ROOTS];
+        for i in 0..m {
+            let mid = if i + 1 < m {
+                0.5 * (roots[i].0 + roots[i + 1].0)
+            } else {
+                wrap_angle(0.5 * (roots[m - 1].0 + roots[0].0 + 2.0 * PI))
+            };
+            let empty = i + 1 < m && roots[i + 1].0 <= roots[i].0;
+            if !empty {
+                let (s, c) = sin_cos(mid);
+                all[i] = self.chain_feasible_at(&tests, s, c);
+            }
+        }
+        for (b, o) in out.iter_mut().enumerate() {
+            for i in 0..m {
+                ok[i][0] = all[i][b];
+            }
+            *o = assemble(roots, &ok[..m], 0);
+        }
+        out
+    }
+
+    /// A chain arm's branch `b` (the order of [`crate::ik_all`]) in
+    /// melarm's angles at `phi`.
+    pub(crate) fn chain_values(&self, b: usize, phi: f64) -> [f64; 7] {
+        let mut t = self.values(if b & 4 == 0 { 0 } else { 1 }, phi);
+        if b & 2 != 0 {
+            t[0] += PI;
+            t[1] = PI - t[1];
+            t[2] += PI;
+        }
+        if b & 1 != 0 {
+            t[4] += PI;
+            t[5] = PI - t[5];
+            t[6] += PI;
+        }
+        t
+    }
+}
+
+/// A chain arm's feasible swivels per elbow branch (each the union over the
+/// shoulder's and wrist's branches) and in all, from its eight branches'.
+pub(crate) fn chain_feasible(sets: &[SwivelSet; CHAIN_BRANCHES]) -> FeasibleSwivels {
+    let half = |e: usize| {
+        sets[4 * e..4 * e + 4]
+            .iter()
+            .fold(SwivelSet::EMPTY, |acc, s| acc.union(s))
+    };
+    let (a, b) = (half(0), half(1));
+    FeasibleSwivels {
+        branches: [a, b],
+        union: a.union(&b),
     }
 }
 

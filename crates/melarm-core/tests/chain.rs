@@ -39,12 +39,48 @@ fn iiwa_with(half_pi: f64, pi: f64) -> ChainSpec {
     ChainSpec {
         joints: [
             j([0.0, 0.0, 0.1575], [0.0; 3], a, 4.0, [0.0, -0.03, 0.12]),
-            j([0.0, 0.0, 0.2025], [half_pi, 0.0, pi], b, 4.0, [0.0003, 0.059, 0.042]),
-            j([0.0, 0.2045, 0.0], [half_pi, 0.0, pi], a, 3.0, [0.0, 0.03, 0.13]),
-            j([0.0, 0.0, 0.2155], [half_pi, 0.0, 0.0], b, 2.7, [0.0, 0.067, 0.034]),
-            j([0.0, 0.1845, 0.0], [-half_pi, pi, 0.0], a, 1.7, [0.0001, 0.021, 0.076]),
-            j([0.0, 0.0, 0.2155], [half_pi, 0.0, 0.0], b, 1.8, [0.0, 0.0006, 0.0004]),
-            j([0.0, 0.081, 0.0], [-half_pi, pi, 0.0], 3.05432619099, 0.3, [0.0, 0.0, 0.02]),
+            j(
+                [0.0, 0.0, 0.2025],
+                [half_pi, 0.0, pi],
+                b,
+                4.0,
+                [0.0003, 0.059, 0.042],
+            ),
+            j(
+                [0.0, 0.2045, 0.0],
+                [half_pi, 0.0, pi],
+                a,
+                3.0,
+                [0.0, 0.03, 0.13],
+            ),
+            j(
+                [0.0, 0.0, 0.2155],
+                [half_pi, 0.0, 0.0],
+                b,
+                2.7,
+                [0.0, 0.067, 0.034],
+            ),
+            j(
+                [0.0, 0.1845, 0.0],
+                [-half_pi, pi, 0.0],
+                a,
+                1.7,
+                [0.0001, 0.021, 0.076],
+            ),
+            j(
+                [0.0, 0.0, 0.2155],
+                [half_pi, 0.0, 0.0],
+                b,
+                1.8,
+                [0.0, 0.0006, 0.0004],
+            ),
+            j(
+                [0.0, 0.081, 0.0],
+                [-half_pi, pi, 0.0],
+                3.05432619099,
+                0.3,
+                [0.0, 0.0, 0.02],
+            ),
         ],
         tip: Frame::from_xyz_rpy([0.0, 0.0, 0.045], [0.0, 0.0, 0.0]),
         limited: true,
@@ -136,7 +172,10 @@ fn the_iiwa_is_an_srs_arm_within_rounding() {
     assert!(arm.chain_residual() < 1e-10, "{}", arm.chain_residual());
     // S at joint 2's origin, E at joint 4's, W at joint 6's.
     let [l1, l2, l3] = arm.lengths();
-    assert!((l1 - 0.42).abs() < 1e-12 && (l2 - 0.4).abs() < 1e-12, "{l1} {l2}");
+    assert!(
+        (l1 - 0.42).abs() < 1e-12 && (l2 - 0.4).abs() < 1e-12,
+        "{l1} {l2}"
+    );
     assert!((l3 - 0.126).abs() < 1e-12, "{l3}");
 }
 
@@ -161,19 +200,116 @@ fn a_chain_off_the_srs_form_names_its_joints() {
     spec.joints[2].rate = 0.0;
     assert!(matches!(
         Arm::from_chain(&spec),
-        Err(Error::InvalidParameter { name: "joints[2].rate", .. })
+        Err(Error::InvalidParameter {
+            name: "joints[2].rate",
+            ..
+        })
     ));
 }
 
+/// Whether some solution at `phi` is within the limits, by solving there.
+fn solvable_at(arm: &Arm, hand: &Vec3, rot: &Mat3, phi: f64) -> bool {
+    ik_all(arm, Target::Hand, hand, rot, phi)
+        .is_ok_and(|s| s.as_slice().iter().any(|c| c.within_limits))
+}
+
 #[test]
-fn the_feasible_set_refuses_a_chain_arm_rather_than_answer_for_melarm() {
+fn the_feasible_set_is_what_solving_at_every_swivel_finds() {
     let arm = Arm::from_chain(&iiwa()).unwrap();
-    let q = Joints::from([0.3, 0.5, -0.2, -1.0, 0.4, 0.8, 0.1]);
-    let p = fk(&arm, &q).unwrap();
-    let e = melarm_core::feasible_swivels(&arm, Target::Hand, &p.hand, Some(&p.hand_rotation), 0.0);
-    assert!(matches!(e, Err(Error::ChainUnsupported { .. })), "{e:?}");
-    let e = ik(&arm, Target::Hand, &p.hand, &p.hand_rotation, Swivel::LOWEST_FEASIBLE);
-    assert!(matches!(e, Err(Error::ChainUnsupported { .. })), "{e:?}");
+    let spec = iiwa();
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut checked, mut arcs) = (0, 0);
+    for _ in 0..200 {
+        let q = Joints::from_fn(|i, _| {
+            let j = &spec.joints[i];
+            j.lower + (j.upper - j.lower) * next()
+        });
+        let p = fk(&arm, &q).unwrap();
+        let sets =
+            melarm_core::feasible_swivels(&arm, Target::Hand, &p.hand, Some(&p.hand_rotation), 0.0)
+                .unwrap();
+        // The source posture's own swivel is feasible.
+        let phi = swivel_of(&arm, &q);
+        assert!(
+            sets.union.contains(phi),
+            "source swivel {phi} not in {:?}",
+            sets.union
+        );
+        arcs += sets.union.len();
+        // Brute force: 720 swivels, each solved; away from the arcs' ends
+        // the set and the solver agree.
+        for k in 0..720 {
+            let phi = -core::f64::consts::PI + (k as f64 + 0.5) * core::f64::consts::PI / 360.0;
+            let near_end = sets
+                .union
+                .arcs()
+                .iter()
+                .any(|a| (a.start - phi).abs() < 1e-6 || (a.end - phi).abs() < 1e-6);
+            if near_end {
+                continue;
+            }
+            let brute = solvable_at(&arm, &p.hand, &p.hand_rotation, phi);
+            assert_eq!(sets.union.contains(phi), brute, "q {q:?} phi {phi}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 100_000 && arcs >= 200, "{checked} {arcs}");
+}
+
+#[test]
+fn the_lowest_feasible_elbow_and_the_nearest_posture_solve_every_posture() {
+    let arm = Arm::from_chain(&iiwa()).unwrap();
+    let spec = iiwa();
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..2000 {
+        let q = Joints::from_fn(|i, _| {
+            let j = &spec.joints[i];
+            j.lower + (j.upper - j.lower) * next()
+        });
+        let p = fk(&arm, &q).unwrap();
+        let low = ik(
+            &arm,
+            Target::Hand,
+            &p.hand,
+            &p.hand_rotation,
+            Swivel::LOWEST_FEASIBLE,
+        )
+        .unwrap_or_else(|e| panic!("{q:?}: {e}"));
+        assert!(within_limits(&arm, &low.q));
+        let back = fk(&arm, &low.q).unwrap();
+        assert!(
+            (back.hand - p.hand).norm() < 1e-9
+                && (back.hand_rotation - p.hand_rotation).amax() < 1e-9
+        );
+        // Never higher than the source posture's elbow.
+        assert!(
+            back.elbow.z <= p.elbow.z + 1e-9,
+            "{} > {}",
+            back.elbow.z,
+            p.elbow.z
+        );
+        let near = ik(
+            &arm,
+            Target::Hand,
+            &p.hand,
+            &p.hand_rotation,
+            Swivel::nearest(q),
+        )
+        .unwrap();
+        assert!((near.q - q).amax() < 1e-6, "{:?} vs {q:?}", near.q);
+    }
 }
 
 /// The swivel of a posture: its elbow about the shoulder-wrist line, from
@@ -273,6 +409,20 @@ proptest! {
         prop_assert!((sol.elbow - pose.elbow).norm() < 1e-9);
         let w = ik_wrist(&arm, &pose.wrist, Swivel::Angle(phi)).unwrap();
         prop_assert!((w.elbow - pose.elbow).norm() < 1e-9);
+        // The elbow circle holds the elbow at that swivel, and the hand
+        // angles turn the forearm frame into the tool frame.
+        let c = melarm_core::elbow_circle(&arm, &pose.wrist).unwrap();
+        prop_assert!((c.point(phi) - pose.elbow).norm() < 1e-9);
+        let h = melarm_core::hand_angles(&arm, &pose.wrist_rotation, &pose.hand_rotation).unwrap();
+        let mut q2 = q;
+        q2[4] = h[0];
+        q2[5] = h[1];
+        q2[6] = h[2];
+        prop_assert!((fk(&arm, &q2).unwrap().hand_rotation - pose.hand_rotation).amax() < 1e-9);
+        let left = arm.with_side(Side::Left);
+        let pl = fk(&left, &q).unwrap();
+        let cl = melarm_core::elbow_circle(&left, &pl.wrist).unwrap();
+        prop_assert!((cl.point(phi) - pl.elbow).norm() < 1e-9);
     }
 
     #[test]

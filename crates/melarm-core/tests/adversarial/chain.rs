@@ -22,12 +22,37 @@ fn base_chain() -> ChainSpec {
     ChainSpec {
         joints: [
             j([0.0, 0.0, 0.16], [0.0; 3], 4.0, [0.0, -0.03, 0.12]),
-            j([0.0, 0.0, 0.2], [FRAC_PI_2, 0.0, PI], 4.0, [0.0, 0.06, 0.04]),
-            j([0.0, 0.2, 0.0], [FRAC_PI_2, 0.0, PI], 3.0, [0.0, 0.03, 0.13]),
-            j([0.0, 0.0, 0.2], [FRAC_PI_2, 0.0, 0.0], 2.7, [0.0, 0.07, 0.03]),
-            j([0.0, 0.18, 0.0], [-FRAC_PI_2, PI, 0.0], 1.7, [0.0, 0.02, 0.08]),
+            j(
+                [0.0, 0.0, 0.2],
+                [FRAC_PI_2, 0.0, PI],
+                4.0,
+                [0.0, 0.06, 0.04],
+            ),
+            j(
+                [0.0, 0.2, 0.0],
+                [FRAC_PI_2, 0.0, PI],
+                3.0,
+                [0.0, 0.03, 0.13],
+            ),
+            j(
+                [0.0, 0.0, 0.2],
+                [FRAC_PI_2, 0.0, 0.0],
+                2.7,
+                [0.0, 0.07, 0.03],
+            ),
+            j(
+                [0.0, 0.18, 0.0],
+                [-FRAC_PI_2, PI, 0.0],
+                1.7,
+                [0.0, 0.02, 0.08],
+            ),
             j([0.0, 0.0, 0.2], [FRAC_PI_2, 0.0, 0.0], 1.8, [0.0, 0.0, 0.0]),
-            j([0.0, 0.08, 0.0], [-FRAC_PI_2, PI, 0.0], 0.3, [0.0, 0.0, 0.02]),
+            j(
+                [0.0, 0.08, 0.0],
+                [-FRAC_PI_2, PI, 0.0],
+                0.3,
+                [0.0, 0.0, 0.02],
+            ),
         ],
         tip: Frame::from_xyz_rpy([0.0, 0.0, 0.05], [0.1, 0.2, 0.3]),
         limited: true,
@@ -79,27 +104,51 @@ fn adv_from_chain() {
                     return;
                 }
             };
-            check!(t, arm.is_chain(), "an iiwa-shaped chain came back in MELARM's form");
+            check!(
+                t,
+                arm.is_chain(),
+                "an iiwa-shaped chain came back in MELARM's form"
+            );
             let res = arm.chain_residual();
             check!(t, res.is_finite() && res <= 1e-6, "residual {res:e}");
             let Ok(p) = melarm_core::fk(&arm, &q) else {
                 t.fail(format!("fk fails on {q:?}"));
                 return;
             };
-            let finite = p.hand.iter().chain(p.hand_rotation.iter()).all(|v| v.is_finite());
+            let finite = p
+                .hand
+                .iter()
+                .chain(p.hand_rotation.iter())
+                .all(|v| v.is_finite());
             check!(t, finite, "non-finite pose {p:?}");
             let tau = melarm_core::gravity_torques(&arm, &q);
-            check!(t, tau.is_ok_and(|v| v.iter().all(|x| x.is_finite())), "gravity {tau:?}");
+            check!(
+                t,
+                tau.is_ok_and(|v| v.iter().all(|x| x.is_finite())),
+                "gravity {tau:?}"
+            );
             // The pose solves back at its own tool point and rotation (some
             // swivel reaches it; the lowest elbow may not be within the
             // limits, and then the error names a joint).
-            match melarm_core::ik(&arm, Target::Hand, &p.hand, &p.hand_rotation, Swivel::Lowest) {
+            match melarm_core::ik(
+                &arm,
+                Target::Hand,
+                &p.hand,
+                &p.hand_rotation,
+                Swivel::Lowest,
+            ) {
                 Ok(s) => {
                     let b = melarm_core::fk(&arm, &s.q).map(|b| (b.hand - p.hand).norm());
                     let tol = 1e-9 * (1.0 + p.hand.norm());
-                    check!(t, b.is_ok_and(|d| d <= tol), "IK round trip {b:?} for {q:?}");
+                    check!(
+                        t,
+                        b.is_ok_and(|d| d <= tol),
+                        "IK round trip {b:?} for {q:?}"
+                    );
                 }
-                Err(Error::JointLimit { .. } | Error::Unreachable { .. } | Error::Singular { .. }) => {}
+                Err(
+                    Error::JointLimit { .. } | Error::Unreachable { .. } | Error::Singular { .. },
+                ) => {}
                 Err(e) => t.fail(format!("ik: unexpected {e:?}")),
             }
         });
@@ -111,6 +160,10 @@ fn adv_from_chain() {
     let d = (a.then(&b).point(&p) - a.point(&b.point(&p))).norm();
     check!(t, d < 1e-15, "Frame::then / point disagree by {d:e}");
     let r: Mat3 = a.rotation;
-    check!(t, (r.transpose() * r - Mat3::identity()).amax() < 1e-15, "from_xyz_rpy is not a rotation");
+    check!(
+        t,
+        (r.transpose() * r - Mat3::identity()).amax() < 1e-15,
+        "from_xyz_rpy is not a rotation"
+    );
     t.finish();
 }
