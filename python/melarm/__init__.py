@@ -114,6 +114,7 @@ from typing import Any as _Any
 from melarm._melarm import (
     STANDARD_GRAVITY,
     Arm,
+    ChainUnsupportedError,
     ForceEstimate,
     GoalRefusedError,
     InvalidParameterError,
@@ -121,6 +122,7 @@ from melarm._melarm import (
     MelarmError,
     NonFiniteError,
     NotARotationError,
+    NotSrsError,
     Pose,
     SimulationError,
     SingularityError,
@@ -128,6 +130,7 @@ from melarm._melarm import (
     Transfer,
     TransferResult,
     UnreachableError,
+    UrdfError,
     __version__,
     cli_main,
     goal_map,
@@ -170,6 +173,9 @@ __all__ = [
     "InvalidParameterError",
     "GoalRefusedError",
     "TeleopInputError",
+    "UrdfError",
+    "NotSrsError",
+    "ChainUnsupportedError",
     "SimulationError",
     "__version__",
 ]

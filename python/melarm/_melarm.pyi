@@ -39,6 +39,7 @@ __all__ = [
     "Pose",
     "ForceEstimate",
     "_arm_from_state",
+    "_arm_from_chain",
     "_campaign_append",
     "_campaign_execute",
     "_campaign_len",
@@ -63,6 +64,9 @@ __all__ = [
     "InvalidParameterError",
     "GoalRefusedError",
     "TeleopInputError",
+    "UrdfError",
+    "NotSrsError",
+    "ChainUnsupportedError",
     "SimulationError",
     "TransferResult",
     "Transfer",
@@ -152,6 +156,44 @@ class TeleopInputError(MelarmError, ValueError):
     message: str
     exit_code: int
 
+class UrdfError(MelarmError, ValueError):
+    """``Arm.from_urdf`` could not make an arm of the URDF file."""
+
+    kind: Literal[
+        "parse",
+        "duplicate-name",
+        "undeclared-link",
+        "two-parents",
+        "roots",
+        "missing-link",
+        "several-leaves",
+        "no-chain",
+        "joint-count",
+        "unsupported-joint",
+        "mixed-limits",
+        "velocity",
+        "inertial",
+        "not-srs",
+        "model",
+    ]
+    path: str
+    joint: str | None
+    names: tuple[str, ...]
+    cause: MelarmError | None
+
+class NotSrsError(UrdfError):
+    """The URDF's chain is not a spherical-revolute-spherical arm."""
+
+    joints: tuple[str, str]
+    what: str
+    value: float
+    tolerance: float
+
+class ChainUnsupportedError(MelarmError, NotImplementedError):
+    """The function does not yet serve an arm built from a chain of joints."""
+
+    function: str
+
 class SimulationError(MelarmError):
     """The simulation could not run or produce its result."""
 
@@ -224,6 +266,18 @@ class Arm:
     def rates(self) -> _F64: ...
     @property
     def gravity(self) -> float: ...
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | os.PathLike[str],
+        base: str | None = None,
+        tip: str | None = None,
+        gravity: float = 9.80665,
+    ) -> Arm: ...
+    @property
+    def is_chain(self) -> bool: ...
+    @property
+    def chain_residual(self) -> float: ...
     def with_side(self, side: Literal["right", "left"]) -> Arm: ...
     def without_limits(self) -> Arm: ...
     def fk(self, q: npt.ArrayLike, *, errors: _Errors = "raise") -> Pose: ...
@@ -298,6 +352,9 @@ def _arm_from_state(
     limits: npt.ArrayLike | None,
     rates: npt.ArrayLike,
     gravity: float,
+) -> Arm: ...
+def _arm_from_chain(
+    side: str, limits: bool, spec_limited: bool, values: Sequence[float]
 ) -> Arm: ...
 def simd_level() -> Literal["portable", "avx2", "avx512"]:
     """The SIMD level the batch calls use, chosen once per process from the

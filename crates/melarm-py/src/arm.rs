@@ -9,14 +9,14 @@ use pyo3::exceptions::PyValueError;
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PySlice, PyString, PyTuple};
+use pyo3::types::{PySlice, PyString, PyTuple, PyType};
 
 #[cfg(feature = "bench")]
 use crate::convert::kernel_split;
 use crate::convert::{
     BLOCK, Input, Mode, ModeArg, blocks, broadcast, drive_flat, drive_rows, fixed, input, items,
-    joints, mat3, new_array, one_item, one_result, out_array, out_one, put3, put7, rows_mut, vec3,
-    which_word,
+    joints, mat3, nan_ok, new_array, one_item, one_result, out_array, out_one, put3, put7,
+    rows_mut, vec3, which_word,
 };
 use crate::errors::{self, At};
 
@@ -172,6 +172,12 @@ impl<'a, 'py> FromPyObject<'a, 'py> for LimitsArg {
 /// with all angles zero the arm hangs straight down. Units are SI and
 /// radians; every array is float64.
 ///
+/// ``Arm.from_urdf(path, base=None, tip=None)`` loads any
+/// spherical-revolute-spherical arm (the KUKA iiwa, ...) from a URDF file:
+/// a chain arm (``is_chain``) whose results are in the URDF base link's
+/// frame and angles the URDF's; the IK methods not yet generalised to it
+/// raise ``ChainUnsupportedError`` (a ``NotImplementedError``).
+///
 /// Every method takes one item or a batch: ``q`` of shape (7,) or (..., 7),
 /// points (3,) or (..., 3), rotations (3, 3) or (..., 3, 3); the result has
 /// the same leading shape. With two array arguments the leading shapes must
@@ -194,6 +200,9 @@ impl<'a, 'py> FromPyObject<'a, 'py> for LimitsArg {
 #[derive(Clone, Copy, PartialEq)]
 pub(crate) struct PyArm {
     arm: core::Arm,
+    /// The chain a chain arm (``Arm.from_urdf``) was built from, for
+    /// pickling it; `None` for a MELARM-form arm.
+    chain: Option<core::ChainSpec>,
 }
 
 /// The result of ``Arm.fk``: points (..., 3) in metres and rotations
@@ -474,7 +483,70 @@ impl PyArm {
             }
         };
         let arm = core::Arm::new(p).map_err(|e| errors::to_pyerr(py, e, At::SINGLE))?;
-        Ok(PyArm { arm })
+        Ok(PyArm { arm, chain: None })
+    }
+
+    /// The arm of a URDF file: the seven-joint chain from link ``base``
+    /// (default: the root link) to link ``tip`` (default: the one leaf
+    /// below the base), in gravity ``gravity`` (m/s^2, along -z of the
+    /// base link's frame; URDF has none). Every result of the arm is in the
+    /// base link's frame, its tool point and frame (``Pose.hand``,
+    /// ``Pose.hand_rotation``) the tip link's; its angles are the URDF's
+    /// joint angles.
+    ///
+    /// The chain must be spherical-revolute-spherical (S-R-S: the KUKA
+    /// iiwa, the DLR LWR, MELARM): fixed joints on it are folded in, the
+    /// masses of links fixed to a moving body are merged into it, links
+    /// beyond a moving joint off the chain are not part of the arm. The
+    /// joints are all ``revolute`` (the arm has their limits) or all
+    /// ``continuous`` (no limits), each with a velocity limit (the rates).
+    /// melarm's own export of one arm, from ``right_shoulder`` to
+    /// ``right_hand``, loads back as exactly ``Arm("right")``; another arm
+    /// comes back as a chain arm (``is_chain``), for which the IK methods
+    /// that are not yet generalised raise ``ChainUnsupportedError``.
+    ///
+    /// Raises:
+    ///     FileNotFoundError, OSError: the file cannot be read.
+    ///     NotSrsError: the arm is not S-R-S (names the two joints).
+    ///     UrdfError: anything else that is wrong with the file.
+    #[classmethod]
+    #[pyo3(
+        signature = (path, base = None, tip = None, gravity = core::STANDARD_GRAVITY),
+        text_signature = "($cls, path, base=None, tip=None, gravity=9.80665)"
+    )]
+    fn from_urdf(
+        _cls: &Bound<'_, PyType>,
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        base: Option<String>,
+        tip: Option<String>,
+        gravity: f64,
+    ) -> PyResult<PyArm> {
+        let opts = melarm_urdf::UrdfOptions { base, tip, gravity };
+        let loaded = py
+            .detach(|| melarm_urdf::load_urdf(&path, &opts))
+            .map_err(|e| errors::urdf_to_pyerr(py, e, &path))?;
+        let arm = loaded.arm;
+        Ok(PyArm {
+            arm,
+            chain: arm.is_chain().then_some(loaded.chain),
+        })
+    }
+
+    /// Whether the arm was built from a chain of joints (``from_urdf``)
+    /// rather than in MELARM's form (Table 1's chain with its own
+    /// lengths and masses).
+    #[getter]
+    fn is_chain(&self) -> bool {
+        self.arm.is_chain()
+    }
+
+    /// For a chain arm, the largest distance (m) between the chain's points
+    /// (tool, joint axes, centres of gravity) and those of the exact S-R-S
+    /// arm it is solved as, over a few check postures; 0.0 otherwise.
+    #[getter]
+    fn chain_residual(&self) -> f64 {
+        self.arm.chain_residual()
     }
 
     /// ``"right"`` or ``"left"``.
@@ -484,14 +556,16 @@ impl PyArm {
     }
 
     /// ``(l1, l2, l3)``: upper arm, forearm, hand (wrist to prehension
-    /// point), metres.
+    /// point), metres. For a chain arm (``from_urdf``): shoulder to elbow,
+    /// elbow to wrist and wrist to the tool point.
     #[getter]
     fn lengths(&self) -> (f64, f64, f64) {
         let [a, b, c] = self.arm.lengths();
         (a, b, c)
     }
 
-    /// ``(m1, m2, m3)``: upper arm, forearm and hand masses, kilograms.
+    /// ``(m1, m2, m3)``: upper arm, forearm and hand masses, kilograms. For
+    /// a chain arm: the totals of the bodies moved by joints 1-3, 4 and 5-7.
     #[getter]
     fn masses(&self) -> (f64, f64, f64) {
         let [a, b, c] = self.arm.masses();
@@ -499,7 +573,9 @@ impl PyArm {
     }
 
     /// ``(lam1, lam2, lam3)``: each link's centre of gravity as a fraction of
-    /// its length from its proximal joint.
+    /// its length from its proximal joint. For a chain arm: where each
+    /// total's centre of gravity projects onto its link (it may lie outside
+    /// [0, 1]; the statics use the bodies themselves).
     #[getter]
     fn com_ratios(&self) -> (f64, f64, f64) {
         let [a, b, c] = self.arm.com_ratios();
@@ -539,6 +615,7 @@ impl PyArm {
     fn with_side(&self, side: &str) -> PyResult<PyArm> {
         Ok(PyArm {
             arm: self.arm.with_side(parse_side(side)?),
+            chain: self.chain,
         })
     }
 
@@ -546,6 +623,7 @@ impl PyArm {
     fn without_limits(&self) -> PyArm {
         PyArm {
             arm: self.arm.without_limits(),
+            chain: self.chain,
         }
     }
 
@@ -559,6 +637,20 @@ impl PyArm {
             ", limits=<custom>"
         };
         let t = |v: [f64; 3]| format!("({:?}, {:?}, {:?})", v[0], v[1], v[2]);
+        if self.arm.is_chain() {
+            let lim = if p.limits.is_none() {
+                ", limits=None"
+            } else {
+                ""
+            };
+            return format!(
+                "Arm(<chain>, side={:?}, lengths={}, masses={}, chain_residual={:?}{lim})",
+                side_name(p.side),
+                t(p.lengths),
+                t(p.masses),
+                self.arm.chain_residual()
+            );
+        }
         format!(
             "Arm(side={:?}, lengths={}, masses={}, com_ratios={}{lim})",
             side_name(p.side),
@@ -572,6 +664,17 @@ impl PyArm {
         // Rebuilt through the module's `_arm_from_state` (positional state).
         let py = slf.py();
         let me = slf.get();
+        if let Some(spec) = &me.chain {
+            // A chain arm: its chain, rebuilt through `Arm::from_chain`.
+            let f = py.import("melarm._melarm")?.getattr("_arm_from_chain")?;
+            let state = (
+                me.side(),
+                me.arm.limits().is_some(),
+                spec.limited,
+                chain_values(spec),
+            );
+            return PyTuple::new(py, [f, state.into_pyobject(py)?.into_any()]);
+        }
         let f = py.import("melarm._melarm")?.getattr("_arm_from_state")?;
         let state = (
             me.side(),
@@ -602,7 +705,7 @@ impl PyArm {
             // The numbers of `fk_into` (its row is this call's pose).
             return match core::fk(arm, &Joints::from(q)) {
                 Ok(p) => Ok(PyPose::one(p)),
-                Err(_) if m == Mode::Nan => Ok(PyPose::one(nan_pose())),
+                Err(e) if nan_ok(m, &e) => Ok(PyPose::one(nan_pose())),
                 Err(e) => Err(errors::to_pyerr(py, e, At::SINGLE)),
             };
         }
@@ -713,7 +816,7 @@ impl PyArm {
             let r = core::ik_wrist(arm, &Vec3::from(w), sw);
             return match r {
                 Ok(s) => out_one(py, &[4], s.angles.as_slice()),
-                Err(_) if m == Mode::Nan => out_one(py, &[4], &[f64::NAN; 4]),
+                Err(e) if nan_ok(m, &e) => out_one(py, &[4], &[f64::NAN; 4]),
                 Err(e) => Err(errors::to_pyerr(py, e, At::SINGLE)),
             };
         }
@@ -827,7 +930,7 @@ impl PyArm {
                     let sol = core::ik(arm, t, &Vec3::from(*pv), &mat3(rv), Swivel::nearest(seed));
                     match sol {
                         Ok(sol) => o[0] = sol.q.into(),
-                        Err(_) if m == Mode::Nan => o[0] = [f64::NAN; 7],
+                        Err(e) if nan_ok(m, &e) => o[0] = [f64::NAN; 7],
                         Err(e) => return Err(errors::to_pyerr(py, e, At::SINGLE)),
                     }
                 }
@@ -1007,7 +1110,7 @@ impl PyArm {
         if let Input::One(q) = q {
             let v = match core::potential_energy(arm, &Joints::from(q)) {
                 Ok(v) => v,
-                Err(_) if m == Mode::Nan => f64::NAN,
+                Err(e) if nan_ok(m, &e) => f64::NAN,
                 Err(e) => return Err(errors::to_pyerr(py, e, At::SINGLE)),
             };
             return Ok(v.into_pyobject(py)?.into_any());
@@ -1150,7 +1253,7 @@ impl PyArm {
             let (force, cond, res) =
                 match core::estimate_force(arm, &Joints::from(*qv), &Joints::from(*tv)) {
                     Ok(r) => (r.force.into(), r.condition, r.residual),
-                    Err(_) if m == Mode::Nan => ([f64::NAN; 3], f64::NAN, f64::NAN),
+                    Err(e) if nan_ok(m, &e) => ([f64::NAN; 3], f64::NAN, f64::NAN),
                     Err(e) => return Err(errors::to_pyerr(py, e, At::SINGLE)),
                 };
             let f = out_one(py, &[3], &force)?;
@@ -1257,6 +1360,91 @@ pub(crate) fn _arm_from_state(
         Some(rates),
         Some(gravity),
     )
+}
+
+/// The numbers of a chain, for pickling: per joint the origin's rotation
+/// (row by row) and translation, the axis, lower, upper, rate, mass and
+/// centre of gravity; then the tip's rotation and translation, and gravity.
+fn chain_values(spec: &core::ChainSpec) -> Vec<f64> {
+    let mut v = Vec::with_capacity(CHAIN_VALUES);
+    let frame = |v: &mut Vec<f64>, f: &core::Frame| {
+        for r in 0..3 {
+            for c in 0..3 {
+                v.push(f.rotation[(r, c)]);
+            }
+        }
+        v.extend_from_slice(f.translation.as_slice());
+    };
+    for j in &spec.joints {
+        frame(&mut v, &j.origin);
+        v.extend_from_slice(j.axis.as_slice());
+        v.extend_from_slice(&[j.lower, j.upper, j.rate, j.mass]);
+        v.extend_from_slice(j.com.as_slice());
+    }
+    frame(&mut v, &spec.tip);
+    v.push(spec.gravity);
+    v
+}
+
+/// How many numbers [`chain_values`] writes.
+const CHAIN_VALUES: usize = 7 * 22 + 12 + 1;
+
+/// Rebuilds a chain arm from `Arm.__reduce__`'s state (for pickle and copy).
+#[pyfunction]
+pub(crate) fn _arm_from_chain(
+    py: Python<'_>,
+    side: &str,
+    limits: bool,
+    spec_limited: bool,
+    values: Vec<f64>,
+) -> PyResult<PyArm> {
+    if values.len() != CHAIN_VALUES {
+        return Err(PyValueError::new_err(format!(
+            "a chain has {CHAIN_VALUES} numbers, got {}",
+            values.len()
+        )));
+    }
+    let mut it = values.into_iter();
+    let it = &mut it;
+    // The length was checked: the iterator never runs dry.
+    fn next(it: &mut impl Iterator<Item = f64>) -> f64 {
+        it.next().unwrap_or(f64::NAN)
+    }
+    fn v3(it: &mut impl Iterator<Item = f64>) -> Vec3 {
+        Vec3::new(next(it), next(it), next(it))
+    }
+    fn frame(it: &mut impl Iterator<Item = f64>) -> core::Frame {
+        let r: [f64; 9] = std::array::from_fn(|_| next(it));
+        core::Frame {
+            rotation: core::Mat3::from_row_slice(&r),
+            translation: v3(it),
+        }
+    }
+    let mut spec = core::ChainSpec {
+        limited: spec_limited,
+        ..core::ChainSpec::default()
+    };
+    for j in &mut spec.joints {
+        j.origin = frame(it);
+        j.axis = v3(it);
+        j.lower = next(it);
+        j.upper = next(it);
+        j.rate = next(it);
+        j.mass = next(it);
+        j.com = v3(it);
+    }
+    spec.tip = frame(it);
+    spec.gravity = next(it);
+    let mut arm = core::Arm::from_chain(&spec)
+        .map_err(|e| errors::to_pyerr(py, e, At::SINGLE))?
+        .with_side(parse_side(side)?);
+    if !limits {
+        arm = arm.without_limits();
+    }
+    Ok(PyArm {
+        arm,
+        chain: arm.is_chain().then_some(spec),
+    })
 }
 
 /// Benchmark support (``benches/python_compare.py``), not part of the API

@@ -468,12 +468,20 @@ impl<'a, 'py> FromPyObject<'a, 'py> for ModeArg {
     }
 }
 
+/// Whether a failing item gets NaN outputs rather than an exception: under
+/// [`Mode::Nan`], except for a function that does not serve the arm at all
+/// ([`Error::ChainUnsupported`]): that fails every item alike, and a batch
+/// of NaN would hide it.
+pub(crate) fn nan_ok(mode: Mode, e: &Error) -> bool {
+    mode == Mode::Nan && !matches!(e, Error::ChainUnsupported { .. })
+}
+
 /// The result of a core `*_into` kernel on one item (no batch): `Ok`, with
 /// NaN outputs for a failure under [`Mode::Nan`], or the item's error.
 pub(crate) fn one_result(py: Python<'_>, mode: Mode, r: Result<(), BatchError>) -> PyResult<()> {
     match r {
         Ok(()) => Ok(()),
-        Err(_) if mode == Mode::Nan => Ok(()),
+        Err(e) if nan_ok(mode, &e.error) => Ok(()),
         Err(e) => Err(errors::to_pyerr(py, e.error, At::SINGLE)),
     }
 }
@@ -647,7 +655,7 @@ where
             });
             match item(base + k) {
                 Ok(r) => write(Some(&r), &mut rows),
-                Err(_) if mode == Mode::Nan => write(None, &mut rows),
+                Err(e) if nan_ok(mode, &e) => write(None, &mut rows),
                 Err(e) => return Some((base + k, e)),
             }
         }
@@ -706,7 +714,7 @@ where
     });
     match res {
         None => Ok(()),
-        Some(_) if mode == Mode::Nan => Ok(()),
+        Some((_, e)) if nan_ok(mode, &e) => Ok(()),
         Some((i, e)) => Err(item_error(py, lead, i, e)),
     }
 }

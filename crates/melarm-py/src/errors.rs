@@ -12,12 +12,23 @@
 //!     ├── InvalidParameterError   (also ValueError)
 //!     ├── GoalRefusedError        (also ValueError)
 //!     ├── TeleopInputError        (also ValueError)
+//!     ├── UrdfError               (also ValueError)
+//!     │   └── NotSrsError
+//!     ├── ChainUnsupportedError   (also NotImplementedError)
 //!     └── SimulationError
 //! ```
 //!
-//! Every subclass is also a `ValueError` because the caller's input is at
-//! fault. `create_exception!` takes a single base, so the subclasses are made
-//! with `type(name, (MelarmError, ValueError), ...)` once per interpreter.
+//! Every subclass but two is also a `ValueError` because the caller's input
+//! is at fault; `ChainUnsupportedError` is a `NotImplementedError` instead
+//! (the function does not serve that arm yet), and `SimulationError` is
+//! neither. `create_exception!` takes a single base, so the subclasses are
+//! made with `type(name, (MelarmError, ValueError), ...)` once per
+//! interpreter.
+//!
+//! [`urdf_to_pyerr`] is the one place where a [`melarm_urdf::UrdfError`]
+//! becomes a Python exception: a file that cannot be read is the `OSError`
+//! of its `errno` (`FileNotFoundError` for a missing file), anything else
+//! a `UrdfError` (`NotSrsError` for an arm that is not S-R-S).
 //! Each raised exception carries the Rust error's fields as attributes, plus
 //! `index`: the flat (C-order) position of the failing item in a batch, or
 //! `None` for a single item.
@@ -35,10 +46,11 @@ use melarm_cli::ToolError;
 use melarm_core::{Error, Short, Singularity};
 use melarm_sim::SimError;
 use pyo3::create_exception;
-use pyo3::exceptions::{PyException, PyValueError};
+use pyo3::exceptions::{PyException, PyNotImplementedError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyDict, PyTuple, PyType};
+use std::path::Path;
 
 use crate::slave_law::LawErrors;
 
@@ -63,20 +75,38 @@ create_exception!(
      (the underlying kinematics exception, or ``None``), ``index`` (``None``)."
 );
 
-/// One lazily created exception subclass of `(MelarmError, ValueError)`.
+/// The bases of an [`ExcType`].
+#[derive(Clone, Copy)]
+enum Bases {
+    /// `(MelarmError, ValueError)`.
+    Value,
+    /// `(MelarmError, NotImplementedError)`.
+    NotImplemented,
+    /// `(UrdfError,)`.
+    Urdf,
+}
+
+/// One lazily created exception subclass of `(MelarmError, ValueError)`
+/// (or of the bases given).
 pub(crate) struct ExcType {
     cell: PyOnceLock<Py<PyType>>,
     /// Class name.
     pub(crate) name: &'static str,
     doc: &'static str,
+    bases: Bases,
 }
 
 impl ExcType {
     const fn new(name: &'static str, doc: &'static str) -> ExcType {
+        ExcType::with_bases(name, doc, Bases::Value)
+    }
+
+    const fn with_bases(name: &'static str, doc: &'static str, bases: Bases) -> ExcType {
         ExcType {
             cell: PyOnceLock::new(),
             name,
             doc,
+            bases,
         }
     }
 
@@ -84,13 +114,17 @@ impl ExcType {
     pub(crate) fn get<'py>(&self, py: Python<'py>) -> PyResult<&Bound<'py, PyType>> {
         self.cell
             .get_or_try_init(py, || {
-                let bases = PyTuple::new(
-                    py,
-                    [
-                        py.get_type::<MelarmError>().into_any(),
-                        py.get_type::<PyValueError>().into_any(),
-                    ],
-                )?;
+                let melarm = py.get_type::<MelarmError>().into_any();
+                let bases = match self.bases {
+                    Bases::Value => {
+                        PyTuple::new(py, [melarm, py.get_type::<PyValueError>().into_any()])?
+                    }
+                    Bases::NotImplemented => PyTuple::new(
+                        py,
+                        [melarm, py.get_type::<PyNotImplementedError>().into_any()],
+                    )?,
+                    Bases::Urdf => PyTuple::new(py, [URDF.get(py)?.clone().into_any()])?,
+                };
                 let dict = PyDict::new(py);
                 dict.set_item("__doc__", self.doc)?;
                 dict.set_item("__module__", "melarm")?;
@@ -175,8 +209,46 @@ pub(crate) static TELEOP_INPUT: ExcType = ExcType::new(
      wrong with it), ``exit_code`` (2, as ``melarm teleop``), ``index`` (``None``).",
 );
 
+pub(crate) static URDF: ExcType = ExcType::new(
+    "UrdfError",
+    "``Arm.from_urdf`` could not make an arm of the URDF file: it is not a URDF\n\
+     (malformed XML, a missing element), not one tree, the base or tip link is\n\
+     missing, the chain between them is not seven revolute (or seven continuous)\n\
+     joints with velocity limits, or the arm is not spherical-revolute-spherical\n\
+     (``NotSrsError``). A file that cannot be read raises ``OSError``\n\
+     (``FileNotFoundError``) instead.\n\n\
+     Attributes: ``kind`` (``\"parse\"``, ``\"duplicate-name\"``, ``\"undeclared-link\"``,\n\
+     ``\"two-parents\"``, ``\"roots\"``, ``\"missing-link\"``, ``\"several-leaves\"``,\n\
+     ``\"no-chain\"``, ``\"joint-count\"``, ``\"unsupported-joint\"``,\n\
+     ``\"mixed-limits\"``, ``\"velocity\"``, ``\"inertial\"``, ``\"not-srs\"`` or\n\
+     ``\"model\"``: the arm's model refused a value, see ``cause``), ``path`` (the\n\
+     file), ``joint`` (the URDF joint concerned, or ``None``), ``names`` (the\n\
+     links or joints the message lists: the file's links for a missing link,\n\
+     the leaves, the roots, the chain's moving joints; else empty), ``cause``\n\
+     (the model's exception for ``\"model\"``, else ``None``), ``index`` (``None``).",
+);
+pub(crate) static NOT_SRS: ExcType = ExcType::with_bases(
+    "NotSrsError",
+    "The URDF's chain is not a spherical-revolute-spherical arm: two joints'\n\
+     axes miss the form (the shoulder or wrist axes do not meet, consecutive\n\
+     axes are not perpendicular, the elbow axis misses a link).\n\n\
+     Attributes: ``joints`` (the two URDF joint names), ``what`` (what they\n\
+     miss), ``value`` (by how much: a cosine, or metres), ``tolerance`` (a\n\
+     fraction of the arm's reach), and those of ``UrdfError`` (``kind`` is\n\
+     ``\"not-srs\"``).",
+    Bases::Urdf,
+);
+pub(crate) static CHAIN_UNSUPPORTED: ExcType = ExcType::with_bases(
+    "ChainUnsupportedError",
+    "The function does not yet serve an arm loaded from a chain of joints\n\
+     (``Arm.from_urdf`` when ``arm.is_chain``); it serves MELARM-form arms.\n\
+     Also a ``NotImplementedError``.\n\n\
+     Attributes: ``function`` (the function refused), ``index``.",
+    Bases::NotImplemented,
+);
+
 /// Every subclass, for registration in the module.
-pub(crate) static ALL: [&ExcType; 8] = [
+pub(crate) static ALL: [&ExcType; 11] = [
     &UNREACHABLE,
     &JOINT_LIMIT,
     &SINGULARITY,
@@ -185,6 +257,9 @@ pub(crate) static ALL: [&ExcType; 8] = [
     &INVALID_PARAMETER,
     &GOAL_REFUSED,
     &TELEOP_INPUT,
+    &URDF,
+    &NOT_SRS,
+    &CHAIN_UNSUPPORTED,
 ];
 
 fn singularity_name(kind: Singularity) -> &'static str {
@@ -320,6 +395,11 @@ fn build(py: Python<'_>, e: Error, at: At<'_>) -> PyResult<PyErr> {
                 ("value", value.into_pyobject(py)?.into_any()),
                 ("reason", reason.into_pyobject(py)?.into_any()),
             ],
+        ),
+        Error::ChainUnsupported { function } => (
+            &CHAIN_UNSUPPORTED,
+            format!("{p}{e}"),
+            vec![("function", function.into_pyobject(py)?.into_any())],
         ),
         // Shapes are checked before the core sees a batch, so this is a bug
         // in the bindings if it ever shows; still a ValueError, not a panic.
@@ -594,4 +674,89 @@ fn set_cause(py: Python<'_>, err: &PyErr, cause: Option<Error>) -> PyResult<()> 
         None => exc.setattr("cause", py.None())?,
     }
     Ok(())
+}
+
+/// The one mapping from a URDF loader's error to a Python exception;
+/// `path` is the file that was loaded.
+pub(crate) fn urdf_to_pyerr(py: Python<'_>, e: melarm_urdf::UrdfError, path: &Path) -> PyErr {
+    match build_urdf(py, e, path) {
+        Ok(err) | Err(err) => err,
+    }
+}
+
+fn build_urdf(py: Python<'_>, e: melarm_urdf::UrdfError, path: &Path) -> PyResult<PyErr> {
+    use melarm_urdf::UrdfError as U;
+    let msg = e.to_string();
+    let none = || -> Vec<String> { Vec::new() };
+    let (kind, joint, names, cause): (&str, Option<String>, Vec<String>, Option<Error>) = match e {
+        U::Read { source, .. } => {
+            // OSError(errno, strerror, filename) is the errno's subclass
+            // (FileNotFoundError, PermissionError, IsADirectoryError, ...).
+            return Ok(match source.raw_os_error() {
+                Some(errno) => {
+                    let text = source.to_string();
+                    let reason = text
+                        .rsplit_once(" (os error")
+                        .map_or(text.as_str(), |(r, _)| r);
+                    PyOSError::new_err((
+                        errno,
+                        format!("cannot read URDF file: {reason}"),
+                        path.as_os_str().to_owned(),
+                    ))
+                }
+                None => PyOSError::new_err(msg),
+            });
+        }
+        U::NotSrs {
+            joints,
+            what,
+            value,
+            tolerance,
+        } => {
+            let exc = NOT_SRS.get(py)?.call1((msg,))?;
+            exc.setattr("joints", (joints[0].clone(), joints[1].clone()))?;
+            exc.setattr("what", what)?;
+            exc.setattr("value", value)?;
+            exc.setattr("tolerance", tolerance)?;
+            exc.setattr("kind", "not-srs")?;
+            exc.setattr("path", path.as_os_str())?;
+            exc.setattr("joint", py.None())?;
+            exc.setattr("names", PyTuple::new(py, joints)?)?;
+            exc.setattr("cause", py.None())?;
+            exc.setattr("index", py.None())?;
+            return Ok(PyErr::from_value(exc));
+        }
+        U::Parse { .. } => ("parse", None, none(), None),
+        U::DuplicateName { name, .. } => ("duplicate-name", None, vec![name], None),
+        U::UndeclaredLink { joint, link } => ("undeclared-link", Some(joint), vec![link], None),
+        U::TwoParents { link, joints } => (
+            "two-parents",
+            None,
+            [vec![link], joints.to_vec()].concat(),
+            None,
+        ),
+        U::Roots { roots } => ("roots", None, roots, None),
+        U::MissingLink { links, .. } => ("missing-link", None, links, None),
+        U::SeveralLeaves { leaves, .. } => ("several-leaves", None, leaves, None),
+        U::NoChain { base, tip } => ("no-chain", None, vec![base, tip], None),
+        U::JointCount { joints, .. } => ("joint-count", None, joints, None),
+        U::UnsupportedJoint { joint, .. } => ("unsupported-joint", Some(joint), none(), None),
+        U::MixedLimits {
+            revolute,
+            continuous,
+        } => ("mixed-limits", None, [revolute, continuous].concat(), None),
+        U::Velocity { joint, .. } => ("velocity", Some(joint), none(), None),
+        U::Inertial { link, .. } => ("inertial", None, vec![link], None),
+        U::Core { joint, source } => ("model", joint, none(), Some(source)),
+        _ => ("model", None, none(), None),
+    };
+    let exc = URDF.get(py)?.call1((msg,))?;
+    exc.setattr("kind", kind)?;
+    exc.setattr("path", path.as_os_str())?;
+    exc.setattr("joint", joint)?;
+    exc.setattr("names", PyTuple::new(py, names)?)?;
+    exc.setattr("index", py.None())?;
+    let err = PyErr::from_value(exc);
+    set_cause(py, &err, cause)?;
+    Ok(err)
 }

@@ -15,6 +15,7 @@ use crate::arm::PyArm;
 ///
 /// Raises:
 ///     ValueError: an unknown format or arm.
+///     ChainUnsupportedError: ``model`` is a chain arm (``Arm.from_urdf``).
 ///     InvalidParameterError: a model MJCF cannot hold (a massless
 ///         segment), or a scene whose approach posture cannot be planned.
 #[pyfunction]
@@ -42,6 +43,12 @@ pub(crate) fn _export(
         ..ExportOptions::default()
     };
     if let Some(m) = model {
+        // The export writes Table 1's chain with the model's lengths and
+        // masses: a chain arm's own joints would be lost.
+        if m.core().is_chain() {
+            let e = melarm_core::Error::ChainUnsupported { function: "export" };
+            return Err(crate::errors::to_pyerr(py, e, crate::errors::At::SINGLE));
+        }
         opts.model = m.core();
     }
     let cfg = TransferConfig::default();

@@ -60,6 +60,7 @@ fn _melarm(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::PyPose>()?;
     m.add_class::<arm::PyForceEstimate>()?;
     m.add_function(wrap_pyfunction!(arm::_arm_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(arm::_arm_from_chain, m)?)?;
     #[cfg(feature = "bench")]
     m.add_function(wrap_pyfunction!(arm::_kernel_seconds, m)?)?;
     m.add_class::<sim::PyTransferResult>()?;

@@ -258,18 +258,7 @@ impl FromUrdf for Arm {
 /// [`UrdfError::Read`] for a file that cannot be read, and every error of
 /// [`arm_from_urdf_str`] (a [`UrdfError::Parse`] names the file).
 pub fn arm_from_urdf<P: AsRef<Path>>(path: P, opts: &UrdfOptions) -> Result<Arm, UrdfError> {
-    let path = path.as_ref();
-    let bytes = std::fs::read(path).map_err(|source| UrdfError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let text = String::from_utf8(bytes).map_err(|e| UrdfError::Parse {
-        path: Some(path.to_path_buf()),
-        message: format!("the file is not UTF-8 text ({e})"),
-    })?;
-    let robot = parse(&text, Some(path))?;
-    let chain = Chain::of(&robot, opts)?;
-    chain.arm()
+    Ok(load_urdf(path, opts)?.arm)
 }
 
 /// The arm described by the URDF text `xml`.
@@ -279,8 +268,7 @@ pub fn arm_from_urdf<P: AsRef<Path>>(path: P, opts: &UrdfOptions) -> Result<Arm,
 /// [`UrdfError::Core`] when [`melarm_core::Arm::from_chain`] refuses the
 /// chain.
 pub fn arm_from_urdf_str(xml: &str, opts: &UrdfOptions) -> Result<Arm, UrdfError> {
-    let robot = parse(xml, None)?;
-    Chain::of(&robot, opts)?.arm()
+    Ok(load_urdf_str(xml, opts)?.arm)
 }
 
 /// The seven-joint chain that the URDF text `xml` describes between the
@@ -302,6 +290,49 @@ pub fn chain_from_urdf_str(xml: &str, opts: &UrdfOptions) -> Result<ChainSpec, U
     Ok(Chain::of(&robot, opts)?.spec)
 }
 
+/// An arm loaded from URDF with what it was built from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfArm {
+    /// The arm.
+    pub arm: Arm,
+    /// The chain it was built from ([`melarm_core::Arm::from_chain`]'s
+    /// input; building it again gives the same arm).
+    pub chain: ChainSpec,
+    /// The seven moving joints' URDF names, from the base.
+    pub joints: [String; 7],
+    /// The base link.
+    pub base: String,
+    /// The tip link.
+    pub tip: String,
+}
+
+/// As [`arm_from_urdf`], with the chain, the joint names and the links.
+///
+/// # Errors
+/// As [`arm_from_urdf`].
+pub fn load_urdf<P: AsRef<Path>>(path: P, opts: &UrdfOptions) -> Result<UrdfArm, UrdfError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|source| UrdfError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let text = String::from_utf8(bytes).map_err(|e| UrdfError::Parse {
+        path: Some(path.to_path_buf()),
+        message: format!("the file is not UTF-8 text ({e})"),
+    })?;
+    let robot = parse(&text, Some(path))?;
+    Chain::of(&robot, opts)?.arm()
+}
+
+/// As [`arm_from_urdf_str`], with the chain, the joint names and the links.
+///
+/// # Errors
+/// As [`arm_from_urdf_str`].
+pub fn load_urdf_str(xml: &str, opts: &UrdfOptions) -> Result<UrdfArm, UrdfError> {
+    let robot = parse(xml, None)?;
+    Chain::of(&robot, opts)?.arm()
+}
+
 fn parse(xml: &str, path: Option<&Path>) -> Result<Robot, UrdfError> {
     urdf_rs::read_from_string(xml).map_err(|e| UrdfError::Parse {
         path: path.map(Path::to_path_buf),
@@ -313,6 +344,8 @@ fn parse(xml: &str, path: Option<&Path>) -> Result<Robot, UrdfError> {
 struct Chain {
     spec: ChainSpec,
     names: [String; 7],
+    base: String,
+    tip: String,
 }
 
 /// The URDF's tree: joints by child link and by parent link.
@@ -623,12 +656,24 @@ impl Chain {
         }
         spec.tip = pending.unwrap_or(Frame::IDENTITY);
         let names = core::array::from_fn(|i| moving[i].name.clone());
-        Ok(Chain { spec, names })
+        Ok(Chain {
+            spec,
+            names,
+            base: base.to_string(),
+            tip: tip.to_string(),
+        })
     }
 
     /// The arm, the core's errors naming the URDF's joints.
-    fn arm(&self) -> Result<Arm, UrdfError> {
-        Arm::from_chain(&self.spec).map_err(|e| self.named(e))
+    fn arm(self) -> Result<UrdfArm, UrdfError> {
+        let arm = Arm::from_chain(&self.spec).map_err(|e| self.named(e))?;
+        Ok(UrdfArm {
+            arm,
+            chain: self.spec,
+            joints: self.names,
+            base: self.base,
+            tip: self.tip,
+        })
     }
 
     fn named(&self, e: melarm_core::Error) -> UrdfError {

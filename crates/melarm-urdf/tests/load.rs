@@ -5,6 +5,7 @@ use melarm_sim::TransferConfig;
 use melarm_sim::export::{ArmSelection, ExportOptions, urdf};
 use melarm_urdf::{
     FromUrdf, UrdfError, UrdfOptions, arm_from_urdf, arm_from_urdf_str, chain_from_urdf_str,
+    load_urdf_str,
 };
 
 /// Both arms on the torso, as `melarm export` writes them.
@@ -109,6 +110,15 @@ fn the_left_arm_of_the_export_is_a_chain_arm_with_the_left_arms_kinematics() {
     // joints turn the other way, with the same points.
     assert!(arm.is_chain());
     assert_eq!(arm.side(), Side::Right);
+    let loaded = load_urdf_str(&text, &opts("left_shoulder", "left_hand")).unwrap();
+    assert_eq!(loaded.chain, chain);
+    assert_eq!(loaded.arm, arm);
+    assert_eq!(loaded.joints[6], "left_joint7");
+    assert_eq!(
+        (loaded.base.as_str(), loaded.tip.as_str()),
+        ("left_shoulder", "left_hand")
+    );
+    assert_eq!(melarm_core::Arm::from_chain(&chain).unwrap(), arm);
     assert!(arm.chain_residual() < 1e-12, "{}", arm.chain_residual());
     assert_eq!(chain.joints[1].axis, Vec3::new(0.0, -1.0, 0.0));
     let left = Arm::melarm(Side::Left);
