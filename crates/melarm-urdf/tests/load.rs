@@ -59,6 +59,14 @@ fn edit_joint(text: &str, name: &str, from: &str, to: &str) -> String {
     edit(text, old, &edit(old, from, to))
 }
 
+/// `text` with `from` replaced by `to` inside link `name` only.
+fn edit_link(text: &str, name: &str, from: &str, to: &str) -> String {
+    let start = text.find(&format!("<link name=\"{name}\">")).unwrap();
+    let end = start + text[start..].find("</link>").unwrap();
+    let old = &text[start..end];
+    edit(text, old, &edit(old, from, to))
+}
+
 #[test]
 fn the_right_arm_of_the_export_loads_back_exactly() {
     let text = export();
@@ -428,21 +436,27 @@ fn the_chain_must_have_seven_revolute_joints_with_rates() {
 fn inertials_and_limits_out_of_their_domain_name_the_link_or_joint() {
     let text = export();
     let m = Arm::melarm(Side::Right).masses()[1];
-    let start = text.find("<link name=\"right_link4\">").unwrap();
-    let end = start + text[start..].find("</link>").unwrap();
-    let link = &text[start..end];
-    let negative = edit(
+    let negative = edit_link(
         &text,
-        link,
-        &edit(
-            link,
-            &format!("<mass value=\"{m}\"/>"),
-            "<mass value=\"-1\"/>",
-        ),
+        "right_link4",
+        &format!("<mass value=\"{m}\"/>"),
+        "<mass value=\"-1\"/>",
     );
     let e = error(&negative, "right_shoulder", "right_hand");
     assert!(
         matches!(&e, UrdfError::Inertial { link, what: "mass", .. } if link == "right_link4"),
+        "{e:?}"
+    );
+    let d = Arm::melarm(Side::Right).com_ratios()[2] * Arm::melarm(Side::Right).lengths()[2];
+    let nan = edit_link(
+        &text,
+        "right_link7",
+        &format!("<origin xyz=\"0 0 -{d}\"/>"),
+        "<origin xyz=\"0 NaN 0\"/>",
+    );
+    let e = error(&nan, "right_shoulder", "right_hand");
+    assert!(
+        matches!(&e, UrdfError::Inertial { link, what: "origin", value, .. } if link == "right_link7" && value.is_nan()),
         "{e:?}"
     );
     let lim = *Arm::melarm(Side::Right).limits().unwrap();
