@@ -214,6 +214,39 @@ fn fixed_links_fold_into_the_joints_and_their_masses_into_the_bodies() {
 }
 
 #[test]
+fn links_beyond_a_moving_joint_off_the_chain_are_not_part_of_the_arm() {
+    // A 5 kg finger on the hand's link through a prismatic joint: it is
+    // not one of the seven joints' bodies, so the arm is Table 1's still.
+    let finger = "<link name=\"right_finger\"><inertial><origin xyz=\"0 0 -0.1\"/><mass value=\"5\"/>\
+                  <inertia ixx=\"0\" ixy=\"0\" ixz=\"0\" iyy=\"0\" iyz=\"0\" izz=\"0\"/></inertial></link>\
+                  <joint name=\"right_finger_slide\" type=\"prismatic\"><parent link=\"right_link7\"/>\
+                  <child link=\"right_finger\"/><axis xyz=\"1 0 0\"/>\
+                  <limit lower=\"0\" upper=\"0.05\" effort=\"10\" velocity=\"0.1\"/></joint>";
+    let text = edit(&export(), "</robot>", &format!("{finger}</robot>"));
+    let arm = arm_from_urdf_str(&text, &opts("right_shoulder", "right_hand")).unwrap();
+    assert_eq!(arm, Arm::melarm(Side::Right));
+    // Two leaves below the shoulder now; the finger's chain has a
+    // prismatic joint.
+    let e = arm_from_urdf_str(
+        &text,
+        &UrdfOptions {
+            base: Some("right_shoulder".into()),
+            ..UrdfOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&e, UrdfError::SeveralLeaves { leaves, .. } if leaves.len() == 2),
+        "{e:?}"
+    );
+    let e = error(&text, "right_shoulder", "right_finger");
+    assert!(
+        matches!(&e, UrdfError::UnsupportedJoint { joint, .. } if joint == "right_finger_slide"),
+        "{e:?}"
+    );
+}
+
+#[test]
 fn from_urdf_reads_a_file_and_names_it_in_errors() {
     let dir = std::env::temp_dir().join(format!("melarm-urdf-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
