@@ -238,17 +238,7 @@ def test_the_left_mirror_of_a_chain_arm_mirrors_its_points(iiwa_path: Path) -> N
     )
 
 
-def call_or_unsupported(f, *args, **kwargs):  # type: ignore[no-untyped-def]
-    """``f(*args, **kwargs)``, or None when it raises the chain error."""
-    try:
-        return f(*args, **kwargs)
-    except melarm.ChainUnsupportedError as e:
-        assert isinstance(e, NotImplementedError) and isinstance(e, melarm.MelarmError)
-        assert "does not yet serve an arm built from a chain" in str(e)
-        return None
-
-
-def test_every_batch_entry_point_serves_a_chain_arm_or_says_it_does_not(iiwa_path: Path) -> None:
+def test_every_entry_point_serves_a_chain_arm(iiwa_path: Path) -> None:
     arm = melarm.Arm.from_urdf(iiwa_path)
     q = in_limits(arm, 64, seed=2)
     pose = arm.fk(q)
@@ -269,30 +259,29 @@ def test_every_batch_entry_point_serves_a_chain_arm_or_says_it_does_not(iiwa_pat
     np.testing.assert_allclose(tau, np.einsum("nij,i->nj", arm.jacobian(q), force), rtol=0, atol=1e-12)
     est = arm.estimate_force(q, tau + arm.gravity_torques(q))
     np.testing.assert_allclose(est, np.broadcast_to(force, (64, 3)), rtol=0, atol=1e-6)
-    # The inverse kinematics: each call solves the posture's own tool pose
-    # or refuses the chain arm with ChainUnsupportedError.
+    # The inverse kinematics solves each posture's own tool pose.
     pos, rot = pose.hand, pose.hand_rotation
     wrist = pose.wrist
     results = {
-        "ik_wrist": call_or_unsupported(arm.ik_wrist, wrist, errors="nan"),
-        "ik": call_or_unsupported(arm.ik, pos, rot, errors="nan"),
-        "ik lowest-feasible": call_or_unsupported(arm.ik, pos, rot, swivel="lowest-feasible", errors="nan"),
-        "ik nearest": call_or_unsupported(arm.ik, pos, rot, swivel="nearest", seed=q, errors="nan"),
-        "ik_all": call_or_unsupported(arm.ik_all, pos[0], rot[0]),
-        "feasible_swivels": call_or_unsupported(arm.feasible_swivels, pos[0], rot[0]),
+        "ik_wrist": arm.ik_wrist(wrist, errors="nan"),
+        "ik": arm.ik(pos, rot, errors="nan"),
+        "ik lowest-feasible": arm.ik(pos, rot, swivel="lowest-feasible"),
+        "ik nearest": arm.ik(pos, rot, swivel="nearest", seed=q),
+        "ik_all": arm.ik_all(pos[0], rot[0]),
+        "feasible_swivels": arm.feasible_swivels(pos[0], rot[0]),
     }
-    print({k: "served" if v is not None else "ChainUnsupportedError" for k, v in results.items()})
-    if results["ik_wrist"] is not None:
-        assert results["ik_wrist"].shape == (64, 4)
+    assert results["ik_wrist"].shape == (64, 4)
     for key in ("ik", "ik lowest-feasible", "ik nearest"):
         sol = results[key]
-        if sol is None:
-            continue
         ok = np.all(np.isfinite(sol), axis=1)
         assert ok.any(), key
         np.testing.assert_allclose(arm.fk(sol[ok]).hand, pos[ok], rtol=0, atol=1e-9)
-    if results["ik nearest"] is not None:
-        np.testing.assert_allclose(results["ik nearest"], q, rtol=0, atol=1e-6)
+    # Every in-limit posture's pose has a feasible swivel: the lowest
+    # feasible elbow solves all of them, within the limits.
+    assert np.all(np.isfinite(results["ik lowest-feasible"]))
+    assert bool(np.all(arm.within_limits(results["ik lowest-feasible"])))
+    np.testing.assert_allclose(results["ik nearest"], q, rtol=0, atol=1e-6)
+    assert results["feasible_swivels"].shape[1] == 2 and len(results["feasible_swivels"]) > 0
     if results["ik_all"] is not None:
         sols = results["ik_all"]
         assert sols.shape[1] == 7 and len(sols) > 0

@@ -215,7 +215,7 @@ impl ChainTarget {
         if let Ok(q) = select(&mut qs[..m], n, Some(&lim)) {
             return Ok((0.0, q, elbow));
         }
-        let union = chain_feasible(&self.sets(srs, &lim)).union;
+        let union = self.map().chain_masked(srs, &lim, 0xff);
         let mut arcs = [(0.0f64, Arc::default()); crate::swivel::MAX_ARCS];
         let mut k = 0;
         for a in union.arcs() {
@@ -498,7 +498,7 @@ pub(crate) fn feasible_swivels(
             union: full,
         });
     };
-    Ok(chain_feasible(&t.sets(srs, &shrink(lim, margin))))
+    Ok(chain_feasible(&t.map(), srs, &shrink(lim, margin)))
 }
 
 /// [`crate::lowest_feasible_swivel`] for a chain arm.

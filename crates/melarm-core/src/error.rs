@@ -228,6 +228,13 @@ pub enum Error {
         /// The tolerance, as a fraction of the arm's reach for distances.
         tolerance: f64,
     },
+    /// A function that does not serve an arm built from a chain
+    /// ([`crate::Arm::from_chain`]), such as an export of Table 1's chain.
+    #[error("{function} does not serve an arm built from a chain; it serves MELARM-form arms")]
+    ChainUnsupported {
+        /// The function.
+        function: &'static str,
+    },
     /// Batch inputs and outputs of different lengths.
     #[error("length mismatch: {what} has {actual} items, expected {expected}")]
     LengthMismatch {

@@ -1078,30 +1078,36 @@ fn chain_ranges(srs: &Srs, lim: &JointLimits) -> [(f64, f64); 7] {
 
 impl SwivelMap {
     /// A chain arm's branches' feasibility at a swivel given by its sine
-    /// and cosine, in the order of [`crate::ik_all`]: (elbow, shoulder,
-    /// wrist) as binary digits.
-    fn chain_feasible_at(&self, tests: &[Test; 7], s: f64, c: f64) -> [bool; CHAIN_BRANCHES] {
+    /// and cosine, as a bit mask (bit `b` for branch `b`, the order of
+    /// [`crate::ik_all`]: (elbow, shoulder, wrist) as binary digits).
+    /// `elbow` holds joint 4's test for each elbow branch (the same at every
+    /// swivel). Each joint is tested once per sign its branches give it
+    /// (14 tests, not 8 x 7).
+    fn chain_feasible_at(&self, tests: &[Test; 7], elbow: [bool; 2], s: f64, c: f64) -> u8 {
         let v: [f64; 10] = core::array::from_fn(|i| self.f[i].at(s, c));
         let cos_of = |x: f64| crate::math::sqrt((1.0 - x * x).max(0.0));
         let (r2, r6) = (cos_of(v[2]), cos_of(v[7]));
-        let (s4, c4) = sin_cos(self.t4);
-        let mut out = [false; CHAIN_BRANCHES];
-        for (b, o) in out.iter_mut().enumerate() {
-            let g = if b & 4 == 0 { 1.0 } else { -1.0 };
-            let sh = if b & 2 == 0 { 1.0 } else { -1.0 };
-            let wr = if b & 1 == 0 { 1.0 } else { -1.0 };
-            if self.n < 7 && wr < 0.0 {
-                continue;
-            }
-            let upper = tests[0].tangent(sh * v[0], sh * v[1])
-                && tests[1].tangent(v[2], sh * r2)
-                && tests[2].tangent(sh * g * v[3], sh * g * v[4])
-                && tests[3].tangent(g * s4, c4);
-            *o = upper
-                && (self.n < 7
-                    || (tests[4].tangent(wr * g * v[5], wr * g * v[6])
-                        && tests[5].tangent(v[7], wr * r6)
-                        && tests[6].tangent(wr * v[8], wr * v[9])));
+        // [sign +1, sign -1] of each joint's test: the direction (d, n)
+        // and its opposite, or (for joints 2 and 6) its mirror in d.
+        let both = |t: &Test, n: f64, d: f64| [t.tangent(n, d), t.tangent(-n, -d)];
+        let mirror = |t: &Test, n: f64, d: f64| [t.tangent(n, d), t.tangent(n, -d)];
+        let t1 = both(&tests[0], v[0], v[1]);
+        let t2 = mirror(&tests[1], v[2], r2);
+        let t3 = both(&tests[2], v[3], v[4]);
+        let (t5, t6, t7) = if self.n < 7 {
+            ([true; 2], [true, false], [true, false])
+        } else {
+            (
+                both(&tests[4], v[5], v[6]),
+                mirror(&tests[5], v[7], r6),
+                both(&tests[6], v[8], v[9]),
+            )
+        };
+        let mut out = 0u8;
+        for b in 0..CHAIN_BRANCHES {
+            let (e, sh, wr) = ((b >> 2) & 1, (b >> 1) & 1, b & 1);
+            let ok = t1[sh] && t2[sh] && t3[sh ^ e] && elbow[e] && t5[wr ^ e] && t6[wr] && t7[wr];
+            out |= u8::from(ok) << b;
         }
         out
     }
@@ -1110,18 +1116,40 @@ impl SwivelMap {
     /// [`crate::ik_all`]), from the closed-form roots of every limit of
     /// melarm's angles `t = d q + o`.
     pub(crate) fn chain_sets(&self, srs: &Srs, lim: &JointLimits) -> [SwivelSet; CHAIN_BRANCHES] {
+        let mut out = [SwivelSet::EMPTY; CHAIN_BRANCHES];
+        for (b, o) in out.iter_mut().enumerate() {
+            *o = self.chain_masked(srs, lim, 1 << b);
+        }
+        out
+    }
+
+    /// The swivels at which some branch of `mask` (bit `b` for branch `b`,
+    /// the order of [`crate::ik_all`]) is feasible: the union of those
+    /// branches' sets, assembled once.
+    pub(crate) fn chain_masked(&self, srs: &Srs, lim: &JointLimits, mask: u8) -> SwivelSet {
+        let (roots, m, ok) = self.chain_arcs(srs, lim);
+        masked(&roots, m, &ok, mask)
+    }
+
+    /// The sorted limit roots of a chain arm's target, how many, and each
+    /// sub-arc's feasible branches as a bit mask (the sub-arc after root
+    /// `i`; the last wraps through pi). Without roots (or with a straight
+    /// elbow, where the swivel moves nothing), `m = 0` and `ok[0]` holds
+    /// the branches feasible everywhere.
+    fn chain_arcs(
+        &self,
+        srs: &Srs,
+        lim: &JointLimits,
+    ) -> ([(f64, Bound); MAX_ROOTS], usize, [u8; MAX_ROOTS]) {
         let ranges = chain_ranges(srs, lim);
         let tests: [Test; 7] = core::array::from_fn(|i| Test::direction(ranges[i].0, ranges[i].1));
-        let mut out = [SwivelSet::EMPTY; CHAIN_BRANCHES];
+        let (s4, c4) = sin_cos(self.t4);
+        let elbow = [tests[3].tangent(s4, c4), tests[3].tangent(-s4, c4)];
+        let mut roots = [(0.0f64, Bound::default()); MAX_ROOTS];
+        let mut ok = [0u8; MAX_ROOTS];
         if self.straight {
-            // The same posture at every swivel: the whole circle or nothing.
-            let ok = self.chain_feasible_at(&tests, 0.0, 1.0);
-            for (o, ok) in out.iter_mut().zip(ok) {
-                if ok {
-                    *o = SwivelSet::full();
-                }
-            }
-            return out;
+            ok[0] = self.chain_feasible_at(&tests, elbow, 0.0, 1.0);
+            return (roots, 0, ok);
         }
         let mut ys = [0.0; MAX_ROOTS];
         let mut xs = [1.0; MAX_ROOTS];
@@ -1170,42 +1198,32 @@ impl SwivelMap {
             }
         }
         let ang = atan2_n(&ys, &xs);
-        let mut roots = [(0.0f64, Bound::default()); MAX_ROOTS];
         for i in 0..m {
             roots[i] = (ang[i], tags[i]);
         }
-        let roots = &mut roots[..m];
-        roots.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        if roots.is_empty() {
-            let ok = self.chain_feasible_at(&tests, 0.0, 1.0);
-            for (o, ok) in out.iter_mut().zip(ok) {
-                if ok {
-                    *o = SwivelSet::full();
-                }
-            }
-            return out;
+        roots[..m].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        if m == 0 {
+            ok[0] = self.chain_feasible_at(&tests, elbow, 0.0, 1.0);
+            return (roots, 0, ok);
         }
-        let mut ok = [[false; 2]; MAX_ROOTS];
-        let mut all = [[false; CHAIN_BRANCHES]; MAX_ROOTS];
+        // The middle of each sub-arc, all sines and cosines in one pass.
+        let mut mids = [0.0; MAX_ROOTS];
         for i in 0..m {
-            let mid = if i + 1 < m {
+            mids[i] = if i + 1 < m {
                 0.5 * (roots[i].0 + roots[i + 1].0)
             } else {
                 wrap_angle(0.5 * (roots[m - 1].0 + roots[0].0 + 2.0 * PI))
             };
+        }
+        let (ms, mc) = crate::math::sin_cos_n(&mids);
+        for i in 0..m {
+            // A zero-width sub-arc (a double root) has no inside.
             let empty = i + 1 < m && roots[i + 1].0 <= roots[i].0;
             if !empty {
-                let (s, c) = sin_cos(mid);
-                all[i] = self.chain_feasible_at(&tests, s, c);
+                ok[i] = self.chain_feasible_at(&tests, elbow, ms[i], mc[i]);
             }
         }
-        for (b, o) in out.iter_mut().enumerate() {
-            for i in 0..m {
-                ok[i][0] = all[i][b];
-            }
-            *o = assemble(roots, &ok[..m], 0);
-        }
-        out
+        (roots, m, ok)
     }
 
     /// A chain arm's branch `b` (the order of [`crate::ik_all`]) in
@@ -1226,18 +1244,37 @@ impl SwivelMap {
     }
 }
 
+/// The swivels of the sub-arcs (after each of the `m` sorted roots) on
+/// which a branch of `mask` is feasible.
+fn masked(
+    roots: &[(f64, Bound); MAX_ROOTS],
+    m: usize,
+    ok: &[u8; MAX_ROOTS],
+    mask: u8,
+) -> SwivelSet {
+    let any = |bits: u8| bits & mask != 0;
+    if m == 0 {
+        return if any(ok[0]) {
+            SwivelSet::full()
+        } else {
+            SwivelSet::EMPTY
+        };
+    }
+    let mut flags = [[false; 2]; MAX_ROOTS];
+    for i in 0..m {
+        flags[i][0] = any(ok[i]);
+    }
+    assemble(&roots[..m], &flags[..m], 0)
+}
+
 /// A chain arm's feasible swivels per elbow branch (each the union over the
-/// shoulder's and wrist's branches) and in all, from its eight branches'.
-pub(crate) fn chain_feasible(sets: &[SwivelSet; CHAIN_BRANCHES]) -> FeasibleSwivels {
-    let half = |e: usize| {
-        sets[4 * e..4 * e + 4]
-            .iter()
-            .fold(SwivelSet::EMPTY, |acc, s| acc.union(s))
-    };
-    let (a, b) = (half(0), half(1));
+/// shoulder's and wrist's branches) and in all, from one pass over the
+/// limits' roots.
+pub(crate) fn chain_feasible(map: &SwivelMap, srs: &Srs, lim: &JointLimits) -> FeasibleSwivels {
+    let (roots, m, ok) = map.chain_arcs(srs, lim);
     FeasibleSwivels {
-        branches: [a, b],
-        union: a.union(&b),
+        branches: [masked(&roots, m, &ok, 0x0f), masked(&roots, m, &ok, 0xf0)],
+        union: masked(&roots, m, &ok, 0xff),
     }
 }
 
