@@ -15,6 +15,9 @@ pub enum ToolError {
     /// The simulator refused its input or stopped ([`SimError`]).
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// A URDF file (`--urdf`) cannot be read, or its arm cannot be loaded.
+    #[error(transparent)]
+    Urdf(#[from] melarm_urdf::UrdfError),
     /// An inverse-kinematics query (`melarm ik`) has no answer: the point
     /// is out of reach, or no swivel keeps the joints within their limits.
     #[error("{}", ik_message(self))]
@@ -88,6 +91,10 @@ impl ToolError {
             ToolError::Ik { .. }
             | ToolError::TeleopInput { .. }
             | ToolError::CampaignSpec { .. } => 2,
+            // A file that cannot be read is the machine's; the rest is the
+            // file's content, which the caller must change.
+            ToolError::Urdf(melarm_urdf::UrdfError::Read { .. }) => 3,
+            ToolError::Urdf(_) => 2,
             _ => 3,
         }
     }

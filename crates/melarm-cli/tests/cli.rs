@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 use melarm_cli::cli_main;
+use melarm_core::{Arm, Joints, Side, Vec3};
 
 mod common;
 use common::{run_bin, run_bin_stdin};
@@ -771,4 +772,114 @@ fn mujoco_from_the_binary_says_where_it_runs() {
     let (code, _, err) = run_bin(&["transfer", "--engine", "bullet"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("rapier") && err.contains("mujoco"), "{err}");
+}
+
+/// melarm's own URDF export, both arms, written to a fresh file.
+fn exported_urdf(name: &str) -> PathBuf {
+    let d = tmp(name);
+    std::fs::create_dir_all(&d).unwrap();
+    let f = d.join("melarm.urdf");
+    let (code, _, err) = run_bin(&["export", "urdf", "-o", f.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    f
+}
+
+#[test]
+fn ik_fk_and_torques_of_a_urdf_arm_are_the_library_s() {
+    let f = exported_urdf("urdf-ik");
+    let file = f.to_str().unwrap();
+    // From the shoulder to the hand the export is Table 1's arm: the same
+    // answers as without --urdf.
+    let shoulder = [
+        "--urdf",
+        file,
+        "--base",
+        "right_shoulder",
+        "--tip",
+        "right_hand",
+    ];
+    let mut a = vec!["ik", "-0.2,0.45,-1.25", "--json", "--all"];
+    let plain = cli_json(&a);
+    a.extend(shoulder);
+    let loaded = cli_json(&a);
+    assert_eq!(plain["q_rad"], loaded["q_rad"]);
+    assert_eq!(loaded["urdf"].as_str(), Some(file));
+    // From the torso, the shoulder sits at the mount, 0.4 m along x: a
+    // chain arm whose point is the shoulder frame's plus the mount.
+    let torso = ["--urdf", file, "--base", "torso", "--tip", "right_hand"];
+    // The hand hanging straight down (the tool frame parallel to the base's).
+    let mut b = vec!["ik", "0.3,0.2,-1.4", "--json", "--rpy", "0,0,0"];
+    b.extend(torso);
+    let chain = cli_json(&b);
+    let q = floats(&chain["q_rad"]);
+    let arm = Arm::melarm(Side::Right);
+    let pose = melarm_core::fk(&arm, &Joints::from_row_slice(&q)).unwrap();
+    assert!(
+        (pose.hand - Vec3::new(-0.1, 0.2, -1.4)).norm() < 1e-9,
+        "{:?}",
+        pose.hand
+    );
+    assert!((pose.hand_rotation - melarm_core::Mat3::identity()).amax() < 1e-9);
+    let mut c = vec!["fk", "0.3,-0.2,0.1,0.5,0.2,0.1,-0.1", "--json"];
+    c.extend(torso);
+    let fk = cli_json(&c);
+    let want = melarm_core::fk(&arm, &Joints::from([0.3, -0.2, 0.1, 0.5, 0.2, 0.1, -0.1])).unwrap();
+    let got = floats(&fk["hand"]);
+    assert!((got[0] - 0.4 - want.hand.x).abs() < 1e-12 && (got[2] - want.hand.z).abs() < 1e-12);
+    let mut d = vec!["torques", "0.3,-0.2,0.1,0.5,0.2,0.1,-0.1", "--json"];
+    d.extend(torso);
+    let tau = floats(&cli_json(&d)["gravity_nm"]);
+    let g =
+        melarm_core::gravity_torques(&arm, &Joints::from([0.3, -0.2, 0.1, 0.5, 0.2, 0.1, -0.1]))
+            .unwrap();
+    for i in 0..7 {
+        assert!(
+            (tau[i] - g[i]).abs() < 1e-9,
+            "joint {}: {} vs {}",
+            i + 1,
+            tau[i],
+            g[i]
+        );
+    }
+}
+
+#[test]
+fn a_urdf_that_cannot_be_read_or_is_not_an_srs_arm_is_named() {
+    let (code, _, err) = run_bin(&["ik", "0.5,0.1,0.6", "--urdf", "/nonexistent/arm.urdf"]);
+    assert_eq!(code, 3, "{err}");
+    assert!(
+        err.contains("cannot read URDF file /nonexistent/arm.urdf"),
+        "{err}"
+    );
+    // The export with the elbow moved 1 mm sideways off the upper arm.
+    let f = exported_urdf("urdf-bad");
+    let text = std::fs::read_to_string(&f).unwrap();
+    let moved = text.replacen(
+        r#"<origin xyz="0 0 -0.63" rpy="0 0 0"/>"#,
+        r#"<origin xyz="0.001 0 -0.63" rpy="0 0 0"/>"#,
+        1,
+    );
+    assert_ne!(
+        moved, text,
+        "the export's elbow origin is not where the test looks"
+    );
+    std::fs::write(&f, moved).unwrap();
+    let (code, _, err) = run_bin(&[
+        "fk",
+        "0,0,0,0,0,0,0",
+        "--urdf",
+        f.to_str().unwrap(),
+        "--base",
+        "right_shoulder",
+        "--tip",
+        "right_hand",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("not a spherical-revolute-spherical arm") && err.contains("right_joint"),
+        "{err}"
+    );
+    // --base without --urdf is a usage error.
+    let (code, _, _) = run_bin(&["ik", "0.5,0.1,0.6", "--base", "x"]);
+    assert_eq!(code, 2);
 }

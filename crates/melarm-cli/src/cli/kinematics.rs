@@ -13,6 +13,49 @@ use serde::Serialize;
 use crate::error::ToolError;
 use crate::options::{parse_joints, parse_vec3};
 
+/// Which arm a query is about: MELARM's (Table 1, right or left), or any
+/// S-R-S arm of a URDF file.
+#[derive(Debug, Args)]
+struct ArmSource {
+    /// Which arm (with --urdf: the file's arm, or its mirror image across
+    /// the base frame's x = 0 plane).
+    #[arg(long, value_enum, default_value = "right")]
+    arm: ArmArg,
+    /// The arm of a URDF file instead of MELARM's: the seven revolute
+    /// joints from --base to --tip, spherical-revolute-spherical (the KUKA
+    /// iiwa and its kin). Points and frames are then in the base link's
+    /// frame, the tool frame is the tip link's, the angles are the file's.
+    #[arg(long, value_name = "FILE")]
+    urdf: Option<std::path::PathBuf>,
+    /// With --urdf: the base link (default: the file's root link).
+    #[arg(long, value_name = "LINK", requires = "urdf")]
+    base: Option<String>,
+    /// With --urdf: the tip link (default: the one leaf below the base).
+    #[arg(long, value_name = "LINK", requires = "urdf")]
+    tip: Option<String>,
+    /// With --urdf: gravity along -z of the base link, m/s^2 (a URDF has
+    /// none).
+    #[arg(long, default_value_t = melarm_core::STANDARD_GRAVITY, requires = "urdf")]
+    gravity: f64,
+}
+
+impl ArmSource {
+    /// The arm, and the side it is.
+    fn load(&self) -> Result<(Arm, Side), ToolError> {
+        let side: Side = self.arm.into();
+        let Some(path) = &self.urdf else {
+            return Ok((Arm::melarm(side), side));
+        };
+        let opts = melarm_urdf::UrdfOptions {
+            base: self.base.clone(),
+            tip: self.tip.clone(),
+            gravity: self.gravity,
+        };
+        let arm = melarm_urdf::arm_from_urdf(path, &opts)?;
+        Ok((arm.with_side(side), side))
+    }
+}
+
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum ArmArg {
     Right,
@@ -65,9 +108,8 @@ pub(super) struct FkArgs {
     /// Seven joint angles t1,...,t7 (radians, or degrees with --deg).
     #[arg(value_parser = parse_joints, allow_hyphen_values = true)]
     q: Joints,
-    /// Which arm.
-    #[arg(long, value_enum, default_value = "right")]
-    arm: ArmArg,
+    #[command(flatten)]
+    source: ArmSource,
     /// Angles in degrees.
     #[arg(long)]
     deg: bool,
@@ -88,8 +130,7 @@ struct FkOut {
 }
 
 pub(super) fn run_fk(a: &FkArgs) -> Result<i32, ToolError> {
-    let side: Side = a.arm.into();
-    let arm = Arm::melarm(side);
+    let (arm, side) = a.source.load()?;
     let q = angles(&a.q, a.deg);
     let p = fk(&arm, &q)?;
     let out = FkOut {
@@ -104,7 +145,11 @@ pub(super) fn run_fk(a: &FkArgs) -> Result<i32, ToolError> {
     if a.json {
         print_json(&out)?;
     } else {
-        println!("{} arm, shoulder frame (m):", out.arm);
+        if arm.is_chain() {
+            println!("{} arm of the URDF, base link frame (m):", out.arm);
+        } else {
+            println!("{} arm, shoulder frame (m):", out.arm);
+        }
         println!(
             "  elbow {:>9.4} {:>9.4} {:>9.4}",
             tidy(out.elbow[0], 4),
@@ -123,7 +168,11 @@ pub(super) fn run_fk(a: &FkArgs) -> Result<i32, ToolError> {
             tidy(out.hand[1], 4),
             tidy(out.hand[2], 4)
         );
-        println!("  hand rotation K (rows; its columns are the hand's x, y, z axes):");
+        if arm.is_chain() {
+            println!("  tool rotation (rows; its columns are the tip link's x, y, z axes):");
+        } else {
+            println!("  hand rotation K (rows; its columns are the hand's x, y, z axes):");
+        }
         for r in p.hand_rotation.row_iter() {
             println!(
                 "        {:>9.4} {:>9.4} {:>9.4}",
@@ -132,7 +181,11 @@ pub(super) fn run_fk(a: &FkArgs) -> Result<i32, ToolError> {
                 tidy(r[2], 4)
             );
         }
-        println!("  within Table 1 limits: {}", out.within_limits);
+        if arm.is_chain() {
+            println!("  within the URDF's limits: {}", out.within_limits);
+        } else {
+            println!("  within Table 1 limits: {}", out.within_limits);
+        }
     }
     Ok(0)
 }
@@ -140,17 +193,27 @@ pub(super) fn run_fk(a: &FkArgs) -> Result<i32, ToolError> {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub(super) struct IkArgs {
-    /// Prehension point X,Y,Z in the arm's shoulder frame, metres.
+    /// Prehension point X,Y,Z in the arm's shoulder frame (with --urdf: the
+    /// tool point in the base link's frame), metres.
     #[arg(value_parser = parse_vec3, allow_hyphen_values = true)]
     point: Vec3,
-    /// Which arm.
-    #[arg(long, value_enum, default_value = "right")]
-    arm: ArmArg,
+    #[command(flatten)]
+    source: ArmSource,
     /// The hand points forward and this many degrees below the horizontal,
     /// its x axis along i (the transfer's kind of grasp; the default
     /// transfer's hands point 35 degrees down).
-    #[arg(long, default_value_t = 45.0, allow_hyphen_values = true)]
+    #[arg(
+        long,
+        default_value_t = 45.0,
+        allow_hyphen_values = true,
+        conflicts_with = "rpy"
+    )]
     pitch: f64,
+    /// The tool frame's orientation as URDF's roll, pitch and yaw about the
+    /// base link's fixed x, y, z axes, degrees (default with --urdf:
+    /// 0,0,0, the tool frame parallel to the base link's).
+    #[arg(long, value_name = "R,P,Y", value_parser = parse_vec3, allow_hyphen_values = true)]
+    rpy: Option<Vec3>,
     /// Print the angles (joints, swivel, feasible arcs) in degrees instead
     /// of radians; the point stays in metres and --pitch is always in
     /// degrees (the JSON output has both units either way).
@@ -170,7 +233,16 @@ pub(super) struct IkArgs {
 struct IkOut {
     arm: &'static str,
     point: [f64; 3],
-    pitch_deg: f64,
+    /// The hand's pitch (MELARM's arms without --rpy).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pitch_deg: Option<f64>,
+    /// The tool frame's roll, pitch and yaw (--rpy, or a URDF arm's
+    /// default 0, 0, 0).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    rpy_deg: Option<[f64; 3]>,
+    /// The URDF file of the arm (--urdf).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    urdf: Option<String>,
     q_rad: [f64; 7],
     q_deg: [f64; 7],
     swivel_rad: f64,
@@ -191,14 +263,23 @@ struct SolutionOut {
 }
 
 pub(super) fn run_ik(a: &IkArgs) -> Result<i32, ToolError> {
-    let side: Side = a.arm.into();
-    let arm = Arm::melarm(side);
-    let k = hand_rotation(side, a.pitch)?;
+    let (arm, side) = a.source.load()?;
+    let k = match (a.rpy, arm.is_chain()) {
+        (Some(rpy), _) => rpy_rotation(&rpy)?,
+        (None, true) => Mat3::identity(),
+        (None, false) => hand_rotation(side, a.pitch)?,
+    };
     let sol = solve_ik(&arm, side, &a.point, &k)?;
     let mut out = IkOut {
         arm: arm_name(side),
         point: v3(&a.point),
-        pitch_deg: a.pitch,
+        pitch_deg: (a.rpy.is_none() && !arm.is_chain()).then_some(a.pitch),
+        rpy_deg: match (a.rpy, arm.is_chain()) {
+            (Some(r), _) => Some(v3(&r)),
+            (None, true) => Some([0.0; 3]),
+            (None, false) => None,
+        },
+        urdf: a.source.urdf.as_ref().map(|p| p.display().to_string()),
         q_rad: sol.q.into(),
         q_deg: sol.q.map(f64::to_degrees).into(),
         swivel_rad: sol.swivel,
@@ -216,6 +297,19 @@ pub(super) fn run_ik(a: &IkArgs) -> Result<i32, ToolError> {
         print_ik(&out, a.deg);
     }
     Ok(0)
+}
+
+/// The rotation of `--rpy` (degrees, URDF's fixed-axis roll, pitch, yaw).
+fn rpy_rotation(rpy: &Vec3) -> Result<Mat3, ToolError> {
+    if let Some(v) = rpy.iter().find(|v| !(v.is_finite() && v.abs() <= 360.0)) {
+        return Err(ToolError::Sim(SimError::InvalidParameter {
+            name: "--rpy",
+            value: *v,
+            reason: "each angle must be finite and within [-360, 360] degrees",
+        }));
+    }
+    let r = rpy.map(f64::to_radians);
+    Ok(melarm_core::rot_z(r.z) * melarm_core::rot_y(r.y) * melarm_core::rot_x(r.x))
 }
 
 /// The hand's rotation `--pitch` asks for: pointing forward and
@@ -273,10 +367,18 @@ fn add_every_solution(out: &mut IkOut, arm: &Arm, p: &Vec3, k: &Mat3) -> Result<
 fn print_ik(out: &IkOut, deg: bool) {
     let q = if deg { out.q_deg } else { out.q_rad };
     let unit = if deg { "deg" } else { "rad" };
-    println!(
-        "{} arm, hand at {:?} m, pitch {} deg:",
-        out.arm, out.point, out.pitch_deg
-    );
+    let frame = match &out.urdf {
+        Some(f) => format!(
+            "the arm of {f}, tool at {:?} m (base link frame)",
+            out.point
+        ),
+        None => format!("{} arm, hand at {:?} m", out.arm, out.point),
+    };
+    match (out.pitch_deg, out.rpy_deg) {
+        (Some(p), _) => println!("{frame}, pitch {p} deg:"),
+        (None, Some(r)) => println!("{frame}, roll/pitch/yaw {r:?} deg:"),
+        (None, None) => println!("{frame}:"),
+    }
     println!(
         "  q ({unit}) = {}",
         q.iter()
@@ -326,6 +428,11 @@ fn binding_swivel(arm: &Arm, p: &Vec3, k: &Mat3, cause: &melarm_core::Error) -> 
     let melarm_core::Error::JointLimit { joint, .. } = *cause else {
         return None;
     };
+    // The joint alone is a MELARM-form arm's parameters with other limits;
+    // a chain arm's message goes without the swivel.
+    if arm.is_chain() {
+        return None;
+    }
     let lim = arm.limits()?;
     let j = usize::from(joint).checked_sub(1)?;
     // The joint alone: its limits kept, the others' wide open.
@@ -355,10 +462,10 @@ pub(super) struct TorquesArgs {
     /// Seven joint angles t1,...,t7 (radians, or degrees with --deg).
     #[arg(value_parser = parse_joints, allow_hyphen_values = true)]
     q: Joints,
-    /// Which arm.
-    #[arg(long, value_enum, default_value = "right")]
-    arm: ArmArg,
-    /// A force FX,FY,FZ (newtons, shoulder frame) applied at the hand.
+    #[command(flatten)]
+    source: ArmSource,
+    /// A force FX,FY,FZ (newtons, shoulder frame; with --urdf, the base
+    /// link's) applied at the hand (with --urdf, the tool point).
     #[arg(long, value_parser = parse_vec3, allow_hyphen_values = true)]
     force: Option<Vec3>,
     /// Angles in degrees.
@@ -380,8 +487,7 @@ struct TorquesOut {
 }
 
 pub(super) fn run_torques(a: &TorquesArgs) -> Result<i32, ToolError> {
-    let side: Side = a.arm.into();
-    let arm = Arm::melarm(side);
+    let (arm, side) = a.source.load()?;
     let q = angles(&a.q, a.deg);
     let g = gravity_torques(&arm, &q)?;
     let f = match &a.force {
