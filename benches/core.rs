@@ -27,6 +27,11 @@ struct Inputs {
 }
 
 fn inputs(arm: &Arm) -> Inputs {
+    inputs_in(arm, &JointLimits::MELARM)
+}
+
+/// [`inputs`] within the given ranges.
+fn inputs_in(arm: &Arm, l: &JointLimits) -> Inputs {
     let mut state = 0x1234_5678_u64;
     let mut unit = || {
         state ^= state << 13;
@@ -34,7 +39,6 @@ fn inputs(arm: &Arm) -> Inputs {
         state ^= state << 17;
         (state >> 11) as f64 / (1u64 << 53) as f64
     };
-    let l = JointLimits::MELARM;
     let q: Vec<Joints> = (0..N)
         .map(|_| Joints::from_fn(|i, _| l.lower[i] + (l.upper[i] - l.lower[i]) * unit()))
         .collect();
@@ -237,5 +241,97 @@ fn batches(c: &mut Criterion) {
     }
 }
 
-criterion_group!(core, benches, batches);
+#[path = "../crates/melarm-core/tests/common/iiwa.rs"]
+mod iiwa_model;
+
+/// The same single calls on an S-R-S arm built from a chain: an arm shaped
+/// as the KUKA iiwa (centres of gravity off the link lines, limits that
+/// admit the shoulder's and wrist's second branches).
+fn chain_arm(c: &mut Criterion) {
+    let arm = Arm::from_chain(&iiwa_model::iiwa()).unwrap();
+    let d = inputs_in(&arm, arm.limits().unwrap());
+    let mut i = 0usize;
+    let mut next = || {
+        i = (i + 1) % N;
+        i
+    };
+    let mut g = c.benchmark_group("iiwa");
+    g.bench_function("fk", |b| b.iter(|| fk(&arm, black_box(&d.q[next()]))));
+    g.bench_function("ik_full_7_joint", |b| {
+        b.iter(|| {
+            let k = next();
+            ik(
+                &arm,
+                Target::Hand,
+                black_box(&d.hand[k]),
+                black_box(&d.rot[k]),
+                Swivel::Angle(0.3),
+            )
+        })
+    });
+    g.bench_function("ik_lowest_feasible_elbow", |b| {
+        b.iter(|| {
+            let k = next();
+            ik(
+                &arm,
+                Target::Hand,
+                black_box(&d.hand[k]),
+                black_box(&d.rot[k]),
+                Swivel::LOWEST_FEASIBLE,
+            )
+        })
+    });
+    g.bench_function("feasible_swivels", |b| {
+        b.iter(|| {
+            let k = next();
+            feasible_swivels(
+                &arm,
+                Target::Hand,
+                black_box(&d.hand[k]),
+                Some(black_box(&d.rot[k])),
+                0.0,
+            )
+        })
+    });
+    g.bench_function("ik_all", |b| {
+        b.iter(|| {
+            let k = next();
+            ik_all(
+                &arm,
+                Target::Hand,
+                black_box(&d.hand[k]),
+                black_box(&d.rot[k]),
+                0.3,
+            )
+        })
+    });
+    g.bench_function("ik_nearest", |b| {
+        b.iter(|| {
+            let k = next();
+            let seed = d.q[k].map(|v| v + 0.01);
+            ik(
+                &arm,
+                Target::Hand,
+                black_box(&d.hand[k]),
+                black_box(&d.rot[k]),
+                Swivel::nearest(seed),
+            )
+        })
+    });
+    g.bench_function("gravity_torques", |b| {
+        b.iter(|| gravity_torques(&arm, black_box(&d.q[next()])))
+    });
+    g.bench_function("jacobian", |b| {
+        b.iter(|| jacobian(&arm, black_box(&d.q[next()])))
+    });
+    g.bench_function("estimate_force", |b| {
+        b.iter(|| {
+            let k = next();
+            estimate_force(&arm, black_box(&d.q[k]), black_box(&d.tau[k]))
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(core, benches, batches, chain_arm);
 criterion_main!(core);

@@ -24,7 +24,10 @@ on its own (timing a pose on each in turn would time melarm's calls with
 the caches just emptied by ssik's). Usage::
 
     pip install ".[test]" pybullet "ssik[urdf]"
-    python benches/ssik_compare.py [--n 100] [--seed 1]
+    python benches/ssik_compare.py [--n 100] [--seed 1] [--out docs/ssik.md]
+
+With ``--out`` the table (and the line naming the machine) is also written
+to that file; the README shows ``docs/ssik.md`` as this script wrote it.
 """
 
 from __future__ import annotations
@@ -51,6 +54,7 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=100, help="poses (default 100)")
     ap.add_argument("--seed", type=int, default=1, help="seed of the postures")
     ap.add_argument("--passes", type=int, default=20, help="melarm's passes over the poses")
+    ap.add_argument("--out", help="also write the table to this markdown file")
     args = ap.parse_args()
 
     import ssik
@@ -101,19 +105,45 @@ def main() -> None:
             contained += gap < 1e-6
 
     n = args.n
-    print(f"KUKA iiwa (pybullet's model.urdf), {n} in-limit poses, seed {args.seed}; "
-          f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, "
-          f"ssik {getattr(ssik, '__version__', '?')}, melarm {melarm.__version__}")
-    print(f"FK of the two libraries on the poses' postures: largest difference {fk_gap:.1e}")
-    print()
-    print("| | per pose | empty answers | ssik's in-limit solutions in melarm's set |")
-    print("|---|---|---|---|")
-    print(f"| ssik `solve(respect_limits=True)` | {1e3 * t_ssik / n:.3f} ms | {empty_ssik} of {n} | |")
-    print(f"| melarm `feasible_swivels` (exact arcs) | {1e6 * t_set / n:.1f} us | {empty_melarm} of {n} "
-          f"| {contained} of {ssik_solutions} (worst {worst_gap:.1e} rad) |")
-    print(f"| melarm `ik(swivel=\"lowest-feasible\")` | {1e6 * t_ik / n:.1f} us | | |")
-    print()
-    print(f"ssik / melarm feasible set: {t_ssik / t_set:.0f}x")
+    cpu = cpu_name()
+    lines = [
+        f"KUKA iiwa (pybullet's `kuka_iiwa/model.urdf`), {n} in-limit poses (seed {args.seed}); "
+        f"{cpu}, one core, Python {platform.python_version()}, ssik {ssik_version()}, "
+        f"melarm {melarm.__version__} (the extension as `pip install .` builds it). "
+        f"FK of the two libraries on the poses' postures: largest difference {fk_gap:.1e}.",
+        "",
+        "| | per pose | empty answers | ssik's in-limit solutions in melarm's set |",
+        "|---|---|---|---|",
+        f"| ssik `solve(respect_limits=True)` | {1e3 * t_ssik / n:.2f} ms | {empty_ssik} of {n} | |",
+        f"| melarm `feasible_swivels` (exact arcs) | {1e6 * t_set / n:.1f} us | {empty_melarm} of {n} "
+        f"| {contained} of {ssik_solutions} (worst {worst_gap:.1e} rad) |",
+        f"| melarm `ik(swivel=\"lowest-feasible\")` | {1e6 * t_ik / n:.1f} us | | |",
+        "",
+        f"ssik's `solve` takes {t_ssik / t_set:.0f} times as long as melarm's feasible set.",
+    ]
+    text = "\n".join(lines) + "\n"
+    print(text)
+    if args.out:
+        with open(args.out, "w", encoding="utf-8") as f:
+            f.write(text)
+
+
+def cpu_name() -> str:
+    """The CPU's model name (Linux), else the platform's."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def ssik_version() -> str:
+    from importlib.metadata import version
+
+    return version("ssik")
 
 
 if __name__ == "__main__":

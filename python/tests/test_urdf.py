@@ -286,3 +286,18 @@ def test_every_entry_point_serves_a_chain_arm(iiwa_path: Path) -> None:
         sols = results["ik_all"]
         assert sols.shape[1] == 7 and len(sols) > 0
         np.testing.assert_allclose(arm.fk(sols).hand, np.broadcast_to(pos[0], (len(sols), 3)), rtol=0, atol=1e-9)
+
+
+def test_the_readme_shows_the_generated_ssik_comparison() -> None:
+    # The README's comparison with ssik is docs/ssik.md as
+    # benches/ssik_compare.py wrote it (the script's own output).
+    root = Path(__file__).resolve().parents[2]
+    md = (root / "docs/ssik.md").read_text(encoding="utf-8")
+    readme = (root / "README.md").read_text(encoding="utf-8")
+    for block in md.strip().split("\n\n"):
+        assert block in readme, block.splitlines()[0]
+    # Every ssik solution lay in melarm's exact set, and melarm answered
+    # every pose.
+    row = next(line for line in md.splitlines() if line.startswith("| melarm `feasible_swivels`"))
+    found, total = (int(v) for v in row.split("|")[4].split("(")[0].split(" of "))
+    assert found == total > 0 and " 0 of " in row
