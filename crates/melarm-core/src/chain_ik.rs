@@ -381,7 +381,7 @@ fn own_angles(srs: &Srs, t: &[f64; 7], n: usize, limits: Option<&JointLimits>) -
             None => wrap_angle(wrap_angle(v)),
             Some(l) => {
                 let mid = 0.5 * (l.lower[i] + l.upper[i]);
-                v + ((mid - v) / TAU).round() * TAU
+                v + libm::round((mid - v) / TAU) * TAU
             }
         };
     }
