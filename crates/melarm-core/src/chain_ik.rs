@@ -27,7 +27,7 @@ use crate::model::{Arm, JointLimits, Side};
 use crate::srs::Srs;
 use crate::swivel::{
     Arc, CHAIN_BRANCHES, Choice, FeasibleSwivels, Solutions, SwivelMap, SwivelSet, chain_feasible,
-    shrink,
+    nearest_on, shrink,
 };
 use crate::{Joints, Mat3, ROTATION_TOLERANCE, Vec3, Vec4};
 
@@ -278,60 +278,10 @@ impl ChainTarget {
         let seed_phi = self.swivel_of(arm, srs, seed);
         let mut sets = self.sets(srs, &lim);
         loop {
-            let mut best: Option<(f64, f64, usize, Arc)> = None;
-            for (b, set) in sets.iter().enumerate() {
-                for arc in set.arcs() {
-                    let k = libm::ceil(arc.len() / 0.1).clamp(1.0, 64.0) as usize;
-                    let mut consider = |phi: f64| {
-                        let phi = phi.clamp(arc.start, arc.end);
-                        let c = cost(b, phi);
-                        if best.is_none_or(|x| c < x.0) {
-                            best = Some((c, phi, b, *arc));
-                        }
-                    };
-                    for i in 0..=k {
-                        consider(arc.start + arc.len() * (i as f64 / k as f64));
-                    }
-                    if let Some(sp) = seed_phi
-                        && arc.contains(sp)
-                    {
-                        consider(sp);
-                    }
-                }
-            }
-            let Some((_, phi0, b, arc)) = best else {
+            let Some((phi, b, arc)) = nearest_on(&sets, seed_phi, cost) else {
                 return Err(self.binding_limit(arm, srs, &lim));
             };
-            let h = (arc.len() / 64.0).max(0.1);
-            let (mut lo, mut hi) = ((phi0 - h).max(arc.start), (phi0 + h).min(arc.end));
-            const G: f64 = 0.618_033_988_749_894_9;
-            let mut x1 = hi - G * (hi - lo);
-            let mut x2 = lo + G * (hi - lo);
-            let (mut f1, mut f2) = (cost(b, x1), cost(b, x2));
-            for _ in 0..48 {
-                if f1 <= f2 {
-                    hi = x2;
-                    x2 = x1;
-                    f2 = f1;
-                    x1 = hi - G * (hi - lo);
-                    f1 = cost(b, x1);
-                } else {
-                    lo = x1;
-                    x1 = x2;
-                    f1 = f2;
-                    x2 = lo + G * (hi - lo);
-                    f2 = cost(b, x2);
-                }
-            }
-            let refined = 0.5 * (lo + hi);
-            let phi = if cost(b, refined) <= cost(b, phi0) {
-                refined
-            } else {
-                phi0
-            };
-            if let Some(found) =
-                self.settle(arm, srs, &lim, phi.clamp(arc.start, arc.end), &arc, Some(b))
-            {
+            if let Some(found) = self.settle(arm, srs, &lim, phi, &arc, Some(b)) {
                 return Ok(found);
             }
             // A sliver that rounding makes infeasible: the other arcs.

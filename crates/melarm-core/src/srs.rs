@@ -128,6 +128,59 @@ pub struct ChainSpec {
     pub gravity: f64,
 }
 
+/// The joint axes of Table 1's chain at zero angle, each in its own frame:
+/// `x, y, z` at the shoulder, `x` at the elbow, `z, y, x` at the wrist.
+const MELARM_AXES: [Vec3; 7] = [
+    Vec3::new(1.0, 0.0, 0.0),
+    Vec3::new(0.0, 1.0, 0.0),
+    Vec3::new(0.0, 0.0, 1.0),
+    Vec3::new(1.0, 0.0, 0.0),
+    Vec3::new(0.0, 0.0, 1.0),
+    Vec3::new(0.0, 1.0, 0.0),
+    Vec3::new(1.0, 0.0, 0.0),
+];
+
+impl ChainSpec {
+    /// Table 1's chain (Eqs 1-6) with the numbers of `p` (the right arm:
+    /// `p.side` is not used): identity joint origins but for the elbow's
+    /// and the wrist's, `l1` and `l2` along `-z`, the tool `l3` along
+    /// `-z`, the three links' masses on bodies 3, 4 and 7 at their
+    /// centres of gravity. [`Arm::from_chain`] gives it back as the
+    /// MELARM-form arm of `p`; a variant of it (a moved base, an offset)
+    /// as a chain arm.
+    pub fn melarm(p: &ArmParams) -> ChainSpec {
+        let lim = p.limits;
+        let mut joints = [ChainJoint::default(); 7];
+        for (i, j) in joints.iter_mut().enumerate() {
+            *j = ChainJoint {
+                origin: Frame::IDENTITY,
+                axis: MELARM_AXES[i],
+                lower: lim.map_or(-core::f64::consts::PI, |l| l.lower[i]),
+                upper: lim.map_or(core::f64::consts::PI, |l| l.upper[i]),
+                rate: p.rates[i],
+                mass: 0.0,
+                com: Vec3::zeros(),
+            };
+        }
+        let [l1, l2, l3] = p.lengths;
+        joints[3].origin.translation = Vec3::new(0.0, 0.0, -l1);
+        joints[4].origin.translation = Vec3::new(0.0, 0.0, -l2);
+        for (body, link, l) in [(2, 0, l1), (3, 1, l2), (6, 2, l3)] {
+            joints[body].mass = p.masses[link];
+            joints[body].com = Vec3::new(0.0, 0.0, -p.com_ratios[link] * l);
+        }
+        ChainSpec {
+            joints,
+            tip: Frame {
+                rotation: Mat3::identity(),
+                translation: Vec3::new(0.0, 0.0, -l3),
+            },
+            limited: lim.is_some(),
+            gravity: p.gravity,
+        }
+    }
+}
+
 /// The fixed transforms that make a chain MELARM's chain of Eqs 1-6, found
 /// by [`Arm::from_chain`]. Crate-private: the arm's public accessors give
 /// what a caller needs.
@@ -666,15 +719,7 @@ impl Arm {
 /// numbers so that nothing is lost to rounding.
 fn melarm_params(spec: &ChainSpec) -> Option<ArmParams> {
     let j = &spec.joints;
-    let axes = [
-        Vec3::x(),
-        Vec3::y(),
-        Vec3::z(),
-        Vec3::x(),
-        Vec3::z(),
-        Vec3::y(),
-        Vec3::x(),
-    ];
+    let axes = MELARM_AXES;
     let identity = Mat3::identity();
     let along_z = |v: &Vec3| (v.x == 0.0 && v.y == 0.0 && v.z < 0.0).then_some(-v.z);
     let shaped = (0..7).all(|i| j[i].axis == axes[i] && j[i].origin.rotation == identity)

@@ -314,6 +314,62 @@ fn rotated_dot(u: &Vec3, w: &Vec3, k: &Vec3) -> Form {
 /// and a wrap crossing per tangent joint whose limits reach past `+/-pi`.
 const MAX_ROOTS: usize = 6 * 2 * 2 + 5 * 2;
 
+/// The swivel-dependent joints: (joint index, index of its `n` or `s`
+/// form, whether it is a tangent joint).
+const SWIVEL_JOINTS: [(usize, usize, bool); 6] = [
+    (0, 0, true),
+    (1, 2, false),
+    (2, 3, true),
+    (4, 5, true),
+    (5, 7, false),
+    (6, 8, true),
+];
+
+/// Limit roots as points `(cos, sin)` on the unit circle, tagged with the
+/// joint and side; one `atan2` pass gives the angles.
+struct Roots {
+    ys: [f64; MAX_ROOTS],
+    xs: [f64; MAX_ROOTS],
+    tags: [Bound; MAX_ROOTS],
+    m: usize,
+}
+
+impl Roots {
+    fn new() -> Roots {
+        Roots {
+            ys: [0.0; MAX_ROOTS],
+            xs: [1.0; MAX_ROOTS],
+            tags: [Bound::default(); MAX_ROOTS],
+            m: 0,
+        }
+    }
+
+    /// The roots of `eq = 0` (none, one or two), tagged `tag`.
+    #[inline]
+    fn add(&mut self, eq: Form, tag: Bound) {
+        for (x, y) in eq.points() {
+            if self.m < MAX_ROOTS {
+                self.xs[self.m] = x;
+                self.ys[self.m] = y;
+                self.tags[self.m] = tag;
+                self.m += 1;
+            }
+        }
+    }
+
+    /// The roots' angles, sorted, and how many. `atan2` gives `(-pi, pi]`:
+    /// -0 and pi stay as they are.
+    fn sorted(&self) -> ([(f64, Bound); MAX_ROOTS], usize) {
+        let ang = atan2_n(&self.ys, &self.xs);
+        let mut roots = [(0.0f64, Bound::default()); MAX_ROOTS];
+        for i in 0..self.m {
+            roots[i] = (ang[i], self.tags[i]);
+        }
+        roots[..self.m].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        (roots, self.m)
+    }
+}
+
 /// The joint angles of one target as functions of the swivel (right-arm
 /// frame; mirrored inputs for the left arm), both elbow branches.
 ///
@@ -553,30 +609,9 @@ impl SwivelMap {
         let tests = Test::all(lim);
         // Every limit's roots as points (cos, sin) on the unit circle,
         // tagged with the joint and side; one atan2 pass gives the angles.
-        let mut ys = [0.0; MAX_ROOTS];
-        let mut xs = [1.0; MAX_ROOTS];
-        let mut tags = [Bound::default(); MAX_ROOTS];
-        let mut m = 0;
-        let mut add = |eq: Form, tag: Bound| {
-            for (x, y) in eq.points() {
-                if m < MAX_ROOTS {
-                    xs[m] = x;
-                    ys[m] = y;
-                    tags[m] = tag;
-                    m += 1;
-                }
-            }
-        };
-        // (joint index, form index of n or s, tangent?)
-        let joints: [(usize, usize, bool); 6] = [
-            (0, 0, true),
-            (1, 2, false),
-            (2, 3, true),
-            (4, 5, true),
-            (5, 7, false),
-            (6, 8, true),
-        ];
-        for &(j, fi, tangent) in &joints {
+        let mut found = Roots::new();
+        let mut add = |eq: Form, tag: Bound| found.add(eq, tag);
+        for &(j, fi, tangent) in &SWIVEL_JOINTS {
             if j >= self.n {
                 continue;
             }
@@ -608,14 +643,8 @@ impl SwivelMap {
                 );
             }
         }
-        let ang = atan2_n(&ys, &xs);
-        let mut roots = [(0.0f64, Bound::default()); MAX_ROOTS];
-        for i in 0..m {
-            // atan2 gives (-pi, pi]: -0 and pi stay as they are.
-            roots[i] = (ang[i], tags[i]);
-        }
+        let (mut roots, m) = found.sorted();
         let roots = &mut roots[..m];
-        roots.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
         if roots.is_empty() {
             let f = self.feasible_at(&tests, 0.0, 1.0);
             let pick = |ok: bool| {
@@ -907,8 +936,21 @@ pub(crate) fn nearest(
             })
             .sum()
     };
+    nearest_on(&sets.branches, seed_phi, cost)
+}
+
+/// The swivel and branch of least `cost(branch, phi)` over the arcs of
+/// `sets` (one per branch): each arc sampled (at least every 0.1 rad, and
+/// at `seed_phi` where it holds it), the best sample refined by
+/// golden-section search (48 steps: to about 1e-10 rad). Shared by the
+/// MELARM-form arms' two branches and the chain arms' eight.
+pub(crate) fn nearest_on(
+    sets: &[SwivelSet],
+    seed_phi: Option<f64>,
+    cost: impl Fn(usize, f64) -> f64,
+) -> Option<(f64, usize, Arc)> {
     let mut best: Option<(f64, f64, usize, Arc)> = None; // (cost, phi, branch, arc)
-    for (branch, set) in sets.branches.iter().enumerate() {
+    for (branch, set) in sets.iter().enumerate() {
         for arc in set.arcs() {
             let n = libm::ceil(arc.len() / 0.1).clamp(1.0, 64.0) as usize;
             let mut consider = |phi: f64| {
@@ -1145,35 +1187,14 @@ impl SwivelMap {
         let tests: [Test; 7] = core::array::from_fn(|i| Test::direction(ranges[i].0, ranges[i].1));
         let (s4, c4) = sin_cos(self.t4);
         let elbow = [tests[3].tangent(s4, c4), tests[3].tangent(-s4, c4)];
-        let mut roots = [(0.0f64, Bound::default()); MAX_ROOTS];
         let mut ok = [0u8; MAX_ROOTS];
         if self.straight {
             ok[0] = self.chain_feasible_at(&tests, elbow, 0.0, 1.0);
-            return (roots, 0, ok);
+            return ([(0.0, Bound::default()); MAX_ROOTS], 0, ok);
         }
-        let mut ys = [0.0; MAX_ROOTS];
-        let mut xs = [1.0; MAX_ROOTS];
-        let mut tags = [Bound::default(); MAX_ROOTS];
-        let mut m = 0;
-        let mut add = |eq: Form, tag: Bound| {
-            for (x, y) in eq.points() {
-                if m < MAX_ROOTS {
-                    xs[m] = x;
-                    ys[m] = y;
-                    tags[m] = tag;
-                    m += 1;
-                }
-            }
-        };
-        let joints: [(usize, usize, bool); 6] = [
-            (0, 0, true),
-            (1, 2, false),
-            (2, 3, true),
-            (4, 5, true),
-            (5, 7, false),
-            (6, 8, true),
-        ];
-        for &(j, fi, tangent) in &joints {
+        let mut found = Roots::new();
+        let mut add = |eq: Form, tag: Bound| found.add(eq, tag);
+        for &(j, fi, tangent) in &SWIVEL_JOINTS {
             if j >= self.n {
                 continue;
             }
@@ -1197,11 +1218,7 @@ impl SwivelMap {
                 }
             }
         }
-        let ang = atan2_n(&ys, &xs);
-        for i in 0..m {
-            roots[i] = (ang[i], tags[i]);
-        }
-        roots[..m].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let (roots, m) = found.sorted();
         if m == 0 {
             ok[0] = self.chain_feasible_at(&tests, elbow, 0.0, 1.0);
             return (roots, 0, ok);

@@ -3,7 +3,7 @@
 //! rotations), finite differences, and IK round trips.
 
 use melarm_core::{
-    Arm, ArmParams, ChainJoint, ChainSpec, Error, Frame, Joints, Mat3, Side, Swivel, Target, Vec3,
+    Arm, ArmParams, ChainSpec, Error, Frame, Joints, Mat3, Side, Swivel, Target, Vec3,
     external_torques, fk, gravity_torques, ik, ik_all, ik_wrist, jacobian, joint_axes,
     potential_energy, within_limits,
 };
@@ -16,45 +16,7 @@ use iiwa_model::{iiwa, iiwa_with};
 
 /// Table 1's right arm as a chain.
 fn melarm_chain() -> ChainSpec {
-    let p = ArmParams::melarm(Side::Right);
-    let lim = p.limits.unwrap();
-    let axes = [
-        Vec3::x(),
-        Vec3::y(),
-        Vec3::z(),
-        Vec3::x(),
-        Vec3::z(),
-        Vec3::y(),
-        Vec3::x(),
-    ];
-    let mut joints = [ChainJoint::default(); 7];
-    for i in 0..7 {
-        joints[i] = ChainJoint {
-            origin: Frame::IDENTITY,
-            axis: axes[i],
-            lower: lim.lower[i],
-            upper: lim.upper[i],
-            rate: p.rates[i],
-            mass: 0.0,
-            com: Vec3::zeros(),
-        };
-    }
-    let [l1, l2, l3] = p.lengths;
-    joints[3].origin.translation = Vec3::new(0.0, 0.0, -l1);
-    joints[4].origin.translation = Vec3::new(0.0, 0.0, -l2);
-    for (i, (m, l)) in [(2, (0, l1)), (3, (1, l2)), (6, (2, l3))] {
-        joints[i].mass = p.masses[m];
-        joints[i].com = Vec3::new(0.0, 0.0, -p.com_ratios[m] * l);
-    }
-    ChainSpec {
-        joints,
-        tip: Frame {
-            rotation: Mat3::identity(),
-            translation: Vec3::new(0.0, 0.0, -l3),
-        },
-        limited: true,
-        gravity: p.gravity,
-    }
+    ChainSpec::melarm(&ArmParams::melarm(Side::Right))
 }
 
 /// The chain's own frames at `q`: each joint's frame, then the tool's
@@ -133,6 +95,25 @@ fn a_chain_off_the_srs_form_names_its_joints() {
     ));
 }
 
+/// `n` postures drawn uniformly within the chain's limits (xorshift).
+fn postures(spec: &ChainSpec, n: usize, seed: u64) -> Vec<Joints> {
+    let mut rng = seed;
+    let mut next = move || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| {
+            Joints::from_fn(|i, _| {
+                let j = &spec.joints[i];
+                j.lower + (j.upper - j.lower) * next()
+            })
+        })
+        .collect()
+}
+
 /// Whether some solution at `phi` is within the limits, by solving there.
 fn solvable_at(arm: &Arm, hand: &Vec3, rot: &Mat3, phi: f64) -> bool {
     ik_all(arm, Target::Hand, hand, rot, phi)
@@ -143,19 +124,8 @@ fn solvable_at(arm: &Arm, hand: &Vec3, rot: &Mat3, phi: f64) -> bool {
 fn the_feasible_set_is_what_solving_at_every_swivel_finds() {
     let arm = Arm::from_chain(&iiwa()).unwrap();
     let spec = iiwa();
-    let mut rng = 0x2545_f491_4f6c_dd1du64;
-    let mut next = move || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 11) as f64 / (1u64 << 53) as f64
-    };
     let (mut checked, mut arcs) = (0, 0);
-    for _ in 0..200 {
-        let q = Joints::from_fn(|i, _| {
-            let j = &spec.joints[i];
-            j.lower + (j.upper - j.lower) * next()
-        });
+    for q in postures(&spec, 200, 0x2545_f491_4f6c_dd1d) {
         let p = fk(&arm, &q).unwrap();
         let sets =
             melarm_core::feasible_swivels(&arm, Target::Hand, &p.hand, Some(&p.hand_rotation), 0.0)
@@ -192,18 +162,7 @@ fn the_feasible_set_is_what_solving_at_every_swivel_finds() {
 fn the_lowest_feasible_elbow_and_the_nearest_posture_solve_every_posture() {
     let arm = Arm::from_chain(&iiwa()).unwrap();
     let spec = iiwa();
-    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
-    let mut next = move || {
-        rng ^= rng << 13;
-        rng ^= rng >> 7;
-        rng ^= rng << 17;
-        (rng >> 11) as f64 / (1u64 << 53) as f64
-    };
-    for _ in 0..2000 {
-        let q = Joints::from_fn(|i, _| {
-            let j = &spec.joints[i];
-            j.lower + (j.upper - j.lower) * next()
-        });
+    for q in postures(&spec, 2000, 0x9e37_79b9_7f4a_7c15) {
         let p = fk(&arm, &q).unwrap();
         let low = ik(
             &arm,

@@ -3,61 +3,25 @@
 //! made hostile at a time. Every answer is a value or a named error; an arm
 //! that is accepted solves its own forward kinematics back.
 
-use melarm_core::{Arm, ChainJoint, ChainSpec, Error, Frame, Joints, Mat3, Swivel, Target, Vec3};
+use melarm_core::{Arm, ChainSpec, Error, Frame, Joints, Mat3, Swivel, Target, Vec3};
 
 use crate::{G, Tally, count, key};
 
-/// An S-R-S chain with the iiwa's layout, exact right angles.
-fn base_chain() -> ChainSpec {
+#[path = "../common/iiwa.rs"]
+mod iiwa_model;
+
+/// An S-R-S chain with the iiwa's layout, exact right angles, a turned
+/// tool; or Table 1's chain with its base moved.
+fn base_chain(g: &mut G) -> ChainSpec {
     use core::f64::consts::{FRAC_PI_2, PI};
-    let j = |xyz: [f64; 3], rpy: [f64; 3], mass: f64, com: [f64; 3]| ChainJoint {
-        origin: Frame::from_xyz_rpy(xyz, rpy),
-        axis: Vec3::z(),
-        lower: -2.9,
-        upper: 2.9,
-        rate: 1.0,
-        mass,
-        com: Vec3::from(com),
-    };
-    ChainSpec {
-        joints: [
-            j([0.0, 0.0, 0.16], [0.0; 3], 4.0, [0.0, -0.03, 0.12]),
-            j(
-                [0.0, 0.0, 0.2],
-                [FRAC_PI_2, 0.0, PI],
-                4.0,
-                [0.0, 0.06, 0.04],
-            ),
-            j(
-                [0.0, 0.2, 0.0],
-                [FRAC_PI_2, 0.0, PI],
-                3.0,
-                [0.0, 0.03, 0.13],
-            ),
-            j(
-                [0.0, 0.0, 0.2],
-                [FRAC_PI_2, 0.0, 0.0],
-                2.7,
-                [0.0, 0.07, 0.03],
-            ),
-            j(
-                [0.0, 0.18, 0.0],
-                [-FRAC_PI_2, PI, 0.0],
-                1.7,
-                [0.0, 0.02, 0.08],
-            ),
-            j([0.0, 0.0, 0.2], [FRAC_PI_2, 0.0, 0.0], 1.8, [0.0, 0.0, 0.0]),
-            j(
-                [0.0, 0.08, 0.0],
-                [-FRAC_PI_2, PI, 0.0],
-                0.3,
-                [0.0, 0.0, 0.02],
-            ),
-        ],
-        tip: Frame::from_xyz_rpy([0.0, 0.0, 0.05], [0.1, 0.2, 0.3]),
-        limited: true,
-        gravity: 9.81,
+    if g.chance(0.2) {
+        let mut spec = ChainSpec::melarm(&melarm_core::ArmParams::melarm(melarm_core::Side::Right));
+        spec.joints[0].origin.translation = Vec3::new(0.1, -0.2, 0.3);
+        return spec;
     }
+    let mut spec = iiwa_model::iiwa_with(FRAC_PI_2, PI);
+    spec.tip = Frame::from_xyz_rpy([0.0, 0.0, 0.05], [0.1, 0.2, 0.3]);
+    spec
 }
 
 /// One field of the chain replaced by a hostile value.
@@ -86,7 +50,8 @@ fn adv_from_chain() {
     let mut t = Tally::new("Arm::from_chain (+ Frame, is_chain, chain_residual)");
     let mut g = G::new(41);
     for _ in 0..count() {
-        let spec = hostile(&mut g, base_chain());
+        let base = base_chain(&mut g);
+        let spec = hostile(&mut g, base);
         let q = Joints::from_fn(|_, _| g.rng.range(-2.9, 2.9));
         t.run(&spec, |t| {
             let r = Arm::from_chain(&spec);

@@ -61,6 +61,7 @@ const COVERED: &[(&str, &str)] = &[
     ("srs.rs", "then"),
     ("srs.rs", "point"),
     ("srs.rs", "from_chain"),
+    ("srs.rs", "melarm"), // ChainSpec::melarm: chain.rs table_1_as_a_chain, adv_from_chain
     ("statics.rs", "gravity_torques"),
     ("statics.rs", "potential_energy"),
     ("statics.rs", "jacobian"),

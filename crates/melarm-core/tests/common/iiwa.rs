@@ -1,5 +1,7 @@
 //! An arm shaped as the KUKA LBR iiwa 7 of pybullet's model, as numbers
 //! (shared by the core's chain tests and the criterion benchmarks).
+// Each includer uses part of it.
+#![allow(dead_code)]
 
 use melarm_core::{ChainJoint, ChainSpec, Frame, Vec3};
 

@@ -256,32 +256,9 @@ mod tests {
 
     #[test]
     fn an_arm_built_from_a_chain_is_refused_not_written_as_table_1() {
-        use melarm_core::{ChainJoint, ChainSpec, Frame};
         // Table 1's chain, its base moved: a chain arm of its own.
-        let p = melarm_core::ArmParams::melarm(Side::Right);
-        let axes = [
-            Vec3::x(),
-            Vec3::y(),
-            Vec3::z(),
-            Vec3::x(),
-            Vec3::z(),
-            Vec3::y(),
-            Vec3::x(),
-        ];
-        let mut joints = [ChainJoint::default(); 7];
-        for (i, j) in joints.iter_mut().enumerate() {
-            j.axis = axes[i];
-            j.mass = 1.0;
-        }
-        joints[0].origin.translation = Vec3::new(0.1, 0.0, 0.0);
-        joints[3].origin.translation = Vec3::new(0.0, 0.0, -p.lengths[0]);
-        joints[4].origin.translation = Vec3::new(0.0, 0.0, -p.lengths[1]);
-        let spec = ChainSpec {
-            joints,
-            tip: Frame::from_xyz_rpy([0.0, 0.0, -p.lengths[2]], [0.0; 3]),
-            limited: false,
-            gravity: 9.81,
-        };
+        let mut spec = melarm_core::ChainSpec::melarm(&melarm_core::ArmParams::melarm(Side::Right));
+        spec.joints[0].origin.translation = Vec3::new(0.1, 0.0, 0.0);
         let model = Arm::from_chain(&spec).unwrap();
         assert!(model.is_chain());
         let opts = ExportOptions {
