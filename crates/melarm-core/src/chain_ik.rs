@@ -20,6 +20,7 @@
 
 use core::f64::consts::{PI, TAU};
 
+use crate::energy::EnergyMap;
 use crate::error::{Error, Result};
 use crate::ik::{Candidates, ElbowCircle, IkSolution, Swivel, Target, WristSolution, right_circle};
 use crate::math::{check_rotation, finite3, mirror_rotation, mirror_vector, wrap_angle};
@@ -196,8 +197,34 @@ impl ChainTarget {
         best.map_or(Error::NonFinite { what: "q" }, |b| b.0)
     }
 
-    /// The solution at the feasible swivel of smallest `|phi|` within the
-    /// limits shrunk by `margin`.
+    /// The energy of this target's branches along the swivel.
+    fn energy(&self, arm: &Arm, srs: &Srs) -> EnergyMap {
+        let c0 = Candidates::at(&self.circle, &self.wrist, 0.0, self.k.as_ref());
+        let (s, c) = c0.sin_cos_a;
+        let frames0 = crate::kinematics::upper_frames(s, c);
+        // Without a hand rotation joints 5-7 are not solved: only the
+        // weight of bodies 5-7 counts, at the wrist, which stays put.
+        let mut masses = srs.mass;
+        if self.k.is_none() {
+            masses[4..].fill(0.0);
+        }
+        EnergyMap::new(
+            &self.map(),
+            &self.circle.axis,
+            &frames0,
+            &(srs.base.transpose() * Vec3::z()),
+            &self.k.unwrap_or_else(Mat3::identity),
+            &self.wrist,
+            &masses,
+            &srs.com,
+            &arm.lengths(),
+            arm.gravity(),
+        )
+    }
+
+    /// The solution of least potential energy within the limits shrunk by
+    /// `margin`: the exact minimum of each branch's energy over each of its
+    /// feasible arcs ([`EnergyMap::minimum`]), the least of them.
     fn lowest_feasible(&self, arm: &Arm, srs: &Srs, margin: f64) -> Result<(f64, [f64; 7], Vec3)> {
         if !(margin.is_finite() && margin >= 0.0) {
             return Err(Error::InvalidParameter {
@@ -206,28 +233,55 @@ impl ChainTarget {
                 reason: "must be finite and not negative",
             });
         }
-        let Some(limits) = arm.limits() else {
-            let (mut qs, m, elbow, n) = self.solutions(arm, srs, 0.0);
-            return Ok((0.0, select(&mut qs[..m], n, None)?, elbow));
+        let full = JointLimits {
+            lower: [f64::NEG_INFINITY; 7],
+            upper: [f64::INFINITY; 7],
         };
-        let lim = shrink(limits, margin);
-        let (mut qs, m, elbow, n) = self.solutions(arm, srs, 0.0);
-        if let Ok(q) = select(&mut qs[..m], n, Some(&lim)) {
-            return Ok((0.0, q, elbow));
+        let lim = arm.limits().map_or(full, |l| shrink(l, margin));
+        let mut sets = match arm.limits() {
+            Some(_) => self.sets(srs, &lim),
+            None => [SwivelSet::full(); CHAIN_BRANCHES],
+        };
+        if self.k.is_none() {
+            // No wrist branch without a hand rotation.
+            for b in (1..CHAIN_BRANCHES).step_by(2) {
+                sets[b] = SwivelSet::EMPTY;
+            }
         }
-        let union = self.map().chain_masked(srs, &lim, 0xff);
-        let mut arcs = [(0.0f64, Arc::default()); crate::swivel::MAX_ARCS];
-        let mut k = 0;
-        for a in union.arcs() {
-            arcs[k] = (a.nearest_to_zero(), *a);
-            k += 1;
+        let energy = self.energy(arm, srs);
+        loop {
+            // A first bound from nine points of every arc, so that the
+            // search prunes the arcs and branches that cannot win early;
+            // then each arc's exact minimum below it.
+            let mut best: Option<(f64, f64, usize, Arc)> = None;
+            for (b, set) in sets.iter().enumerate() {
+                for arc in set.arcs() {
+                    for k in 0..9 {
+                        let phi = arc.start + arc.len() * (k as f64 / 8.0);
+                        let e = energy.at(b, phi);
+                        if best.is_none_or(|x| e < x.0) {
+                            best = Some((e, phi, b, *arc));
+                        }
+                    }
+                }
+            }
+            for (b, set) in sets.iter().enumerate() {
+                for arc in set.arcs() {
+                    let bound = best.map_or(f64::INFINITY, |x| x.0);
+                    if let Some((e, phi)) = energy.minimum(b, arc, bound) {
+                        best = Some((e, phi, b, *arc));
+                    }
+                }
+            }
+            let Some((_, phi, b, arc)) = best else {
+                return Err(self.binding_limit(arm, srs, &lim));
+            };
+            if let Some(found) = self.settle(arm, srs, &lim, phi, &arc, Some(b)) {
+                return Ok(found);
+            }
+            // A sliver that rounding makes infeasible: the other arcs.
+            sets[b] = sets[b].without(&arc);
         }
-        arcs[..k]
-            .sort_unstable_by(|x, y| x.0.abs().total_cmp(&y.0.abs()).then(y.0.total_cmp(&x.0)));
-        arcs[..k]
-            .iter()
-            .find_map(|(p, a)| self.settle(arm, srs, &lim, *p, a, None))
-            .ok_or_else(|| self.binding_limit(arm, srs, &lim))
     }
 
     /// The swivel of a posture's elbow on this target's circle.

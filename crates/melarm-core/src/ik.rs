@@ -68,9 +68,11 @@ pub enum Swivel {
     /// within its limits shrunk by `margin` (see [`lowest_feasible_swivel`]):
     /// exact, from the closed-form feasible swivel set
     /// ([`crate::feasible_swivels`]). For an arm built from a chain
-    /// ([`crate::Arm::from_chain`]): the feasible swivel of smallest `|phi|`,
-    /// the lowest feasible elbow, which is the least potential energy only
-    /// when the bodies' centres of gravity lie on the link lines.
+    /// ([`crate::Arm::from_chain`]), whose bodies' centres of gravity may lie
+    /// off the link lines, the least potential energy over every feasible
+    /// arc of every branch, found by branch and bound with certified
+    /// bounds (not by sampling), to within 1e-12 of the arm's weight times
+    /// its reach.
     LowestFeasible {
         /// How far inside every limit the posture must stay, radians (0:
         /// on the limit is allowed).

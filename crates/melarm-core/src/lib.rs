@@ -42,13 +42,15 @@
 //! naming the joints. FK, the statics, force estimation, IK at a swivel,
 //! every solution at a swivel ([`ik_all`]), the exact feasible swivel set,
 //! the lowest feasible elbow, [`Swivel::Nearest`] and [`batch::ik_path`]
-//! serve such an arm in its own base frame and its own joint angles. Two
-//! things differ: the lowest elbow is the elbow circle's point lowest along
-//! the base frame's `-z` (the minimum of the potential energy only when the
-//! bodies' centres lie on the link lines, as MELARM's do), and the
-//! shoulder's and wrist's second branches, which Table 1's ranges exclude,
-//! are candidates (eight solutions at a swivel). The batches go item by
-//! item for such an arm; the SIMD kernels are MELARM's.
+//! serve such an arm in its own base frame and its own joint angles. Three
+//! things differ: [`Swivel::Lowest`] is the elbow circle's point lowest
+//! along the base frame's `-z`; [`Swivel::LowestFeasible`] is the posture
+//! of least potential energy within the limits, which with the bodies'
+//! centres off the link lines is not the lowest feasible elbow (it is
+//! found exactly, by branch and bound on the energy along each feasible
+//! arc); and the shoulder's and wrist's second branches, which Table 1's
+//! ranges exclude, are candidates (eight solutions at a swivel). The
+//! batches go item by item for such an arm; the SIMD kernels are MELARM's.
 //!
 //! ## Design
 //! [`Arm`] is a small validated `Copy` model; every algorithm is a free
@@ -68,6 +70,7 @@ extern crate std;
 
 pub mod batch;
 mod chain_ik;
+mod energy;
 mod error;
 mod ik;
 mod kinematics;

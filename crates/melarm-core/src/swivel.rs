@@ -299,6 +299,12 @@ fn rotated(u: &Vec3, v: &Vec3) -> [Form; 3] {
     })
 }
 
+/// `(Rot(u, phi) w) . k` as `(a, b, c)` of `a sin(phi) + b cos(phi) + c`.
+pub(crate) fn rotated_dot_abc(u: &Vec3, w: &Vec3, k: &Vec3) -> [f64; 3] {
+    let f = rotated_dot(u, w, k);
+    [f.a, f.b, f.c]
+}
+
 /// `(Rot(u, phi) w) . k` as a form.
 fn rotated_dot(u: &Vec3, w: &Vec3, k: &Vec3) -> Form {
     let uw = u.dot(w);
@@ -508,6 +514,12 @@ impl Test {
 }
 
 impl SwivelMap {
+    /// The ten forms `n1, d1, s2, n3, d3, n5, d5, s6, n7, d7` (branch 0) as
+    /// `(a, b, c)`.
+    pub(crate) fn forms(&self) -> [[f64; 3]; 10] {
+        self.f.map(|f| [f.a, f.b, f.c])
+    }
+
     /// From the circle and the swivel-0 candidate (right-arm frame).
     pub(crate) fn new(circle: &ElbowCircle, cand0: &Candidates, k: Option<&Mat3>) -> SwivelMap {
         let u = circle.axis;

@@ -158,11 +158,57 @@ fn the_feasible_set_is_what_solving_at_every_swivel_finds() {
     assert!(checked > 100_000 && arcs >= 200, "{checked} {arcs}");
 }
 
+/// Postures for the lowest-feasible sweep: `MELARM_CHAIN_POSTURES`,
+/// default 20,000 (a million takes seconds in release mode).
+fn sweep_count() -> usize {
+    std::env::var("MELARM_CHAIN_POSTURES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20_000)
+}
+
+#[test]
+fn the_lowest_feasible_elbow_solves_every_in_limit_posture() {
+    let spec = iiwa();
+    let arm = Arm::from_chain(&spec).unwrap();
+    let n = sweep_count();
+    let (mut worst_fk, mut higher) = (0.0f64, 0usize);
+    for q in postures(&spec, n, 0x5851_f42d_4c95_7f2d) {
+        let p = fk(&arm, &q).unwrap();
+        let low = ik(
+            &arm,
+            Target::Hand,
+            &p.hand,
+            &p.hand_rotation,
+            Swivel::LOWEST_FEASIBLE,
+        )
+        .unwrap_or_else(|e| panic!("{q:?}: {e}"));
+        assert!(within_limits(&arm, &low.q), "{:?}", low.q);
+        let back = fk(&arm, &low.q).unwrap();
+        let e = (back.hand - p.hand)
+            .norm()
+            .max((back.hand_rotation - p.hand_rotation).amax());
+        worst_fk = worst_fk.max(e);
+        // Never more potential energy than the source posture (which is
+        // one of the feasible postures the minimum is taken over).
+        let (el, es) = (
+            potential_energy(&arm, &low.q).unwrap(),
+            potential_energy(&arm, &q).unwrap(),
+        );
+        higher += usize::from(el > es + 1e-9);
+    }
+    println!(
+        "{n} postures: FK round trip within {worst_fk:.1e}; {higher} with more potential energy than the source"
+    );
+    assert!(worst_fk < 1e-9, "{worst_fk:e}");
+    assert_eq!(higher, 0);
+}
+
 #[test]
 fn the_lowest_feasible_elbow_and_the_nearest_posture_solve_every_posture() {
     let arm = Arm::from_chain(&iiwa()).unwrap();
     let spec = iiwa();
-    for q in postures(&spec, 2000, 0x9e37_79b9_7f4a_7c15) {
+    for q in postures(&spec, 100, 0x9e37_79b9_7f4a_7c15) {
         let p = fk(&arm, &q).unwrap();
         let low = ik(
             &arm,
@@ -178,13 +224,17 @@ fn the_lowest_feasible_elbow_and_the_nearest_posture_solve_every_posture() {
             (back.hand - p.hand).norm() < 1e-9
                 && (back.hand_rotation - p.hand_rotation).amax() < 1e-9
         );
-        // Never higher than the source posture's elbow.
-        assert!(
-            back.elbow.z <= p.elbow.z + 1e-9,
-            "{} > {}",
-            back.elbow.z,
-            p.elbow.z
-        );
+        // No feasible posture found by solving at 720 swivels has less
+        // potential energy.
+        let el = potential_energy(&arm, &low.q).unwrap();
+        for k in 0..720 {
+            let phi = -core::f64::consts::PI + (k as f64 + 0.5) * core::f64::consts::PI / 360.0;
+            let all = ik_all(&arm, Target::Hand, &p.hand, &p.hand_rotation, phi).unwrap();
+            for c in all.as_slice().iter().filter(|c| c.within_limits) {
+                let e = potential_energy(&arm, &c.q).unwrap();
+                assert!(el <= e + 1e-9, "{el} > {e} at {phi} for {q:?}");
+            }
+        }
         let near = ik(
             &arm,
             Target::Hand,
