@@ -143,7 +143,12 @@ def test_sigint_kills_the_command_line_and_a_rerun_resumes(tmp_path: Path, longe
 def test_ctrl_c_stops_a_python_campaign_cleanly_and_a_rerun_resumes(tmp_path: Path, longer: Path) -> None:
     spec = longer_spec(tmp_path)
     runs = tmp_path / "run" / "runs.jsonl"
-    code = f"import melarm.campaign as c; c.run({str(spec)!r}, {str(tmp_path / 'run')!r}, jobs=2)"
+    # Python's own Ctrl-C in the child even when this run inherited an ignored
+    # SIGINT (a shell's background job), which Python would keep.
+    code = (
+        "import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+        f"import melarm.campaign as c; c.run({str(spec)!r}, {str(tmp_path / 'run')!r}, jobs=2)"
+    )
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     wait_for_lines(runs, 3, proc)
     proc.send_signal(signal.SIGINT)
@@ -386,7 +391,17 @@ def test_ray_refuses_the_same_runs_before_sending_any(tmp_path: Path, capfd: pyt
 
 def test_an_in_process_campaign_leaves_ctrl_c_to_python(tmp_path: Path) -> None:
     # melarm.cli_main in a Python session installs no signal handler (one
-    # could never be removed): a Ctrl-C afterwards is Python's own.
+    # could never be removed): a Ctrl-C afterwards is Python's own. The
+    # session's own handler first, even when this run inherited an ignored
+    # SIGINT (a shell's background job), which Python would keep.
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        ctrl_c_after_a_campaign(tmp_path)
+    finally:
+        signal.signal(signal.SIGINT, before)
+
+
+def ctrl_c_after_a_campaign(tmp_path: Path) -> None:
     (tmp_path / "spec.json").write_text(json.dumps({"seeds": 1}))
     assert melarm.cli_main(["campaign", str(tmp_path / "spec.json"), "--out", str(tmp_path / "c"), "--quiet"]) == 0
     with pytest.raises(KeyboardInterrupt):
