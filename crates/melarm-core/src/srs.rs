@@ -519,102 +519,11 @@ impl Arm {
         let (f0, tip0) = chain_frames(spec, &unit, &[0.0; 7]);
         let a: [Vec3; 7] = core::array::from_fn(|i| f0[i].rotation * unit[i]);
         let o: [Vec3; 7] = core::array::from_fn(|i| f0[i].translation);
-        // Perpendicular consecutive axes (a right angle holds at every
-        // posture once it holds at one: each axis turns about its
-        // neighbour).
-        for i in 0..6 {
-            let c = a[i].dot(&a[i + 1]).abs();
-            if c.is_nan() || c > SRS_TOLERANCE {
-                return Err(not_srs(
-                    [i as u8 + 1, i as u8 + 2],
-                    "consecutive axes are not perpendicular (the value is their angle's cosine)",
-                    c,
-                ));
-            }
-        }
-        let (s, miss_s) = nearest_point(&o[..3], &a[..3]);
-        let (w, miss_w) = nearest_point(&o[4..], &a[4..]);
-        let e3 = closest_points(&o[2], &a[2], &o[3], &a[3]);
-        let e5 = closest_points(&o[3], &a[3], &o[4], &a[4]);
-        let (Some((e_on3, e_on4)), Some((e_on4b, e_on5))) = (e3, e5) else {
-            return Err(not_srs([3, 4], "the elbow axis is parallel to a link", 1.0));
-        };
-        let e = (e_on4 + e_on4b) * 0.5;
-        let (l1, l2) = ((e - s).norm(), (w - e).norm());
-        let reach = l1 + l2 + (tip0.translation - w).norm();
-        if !(reach > 0.0 && reach <= 3.0 * MAX_LENGTH) {
-            return Err(Error::InvalidParameter {
-                name: "joints",
-                value: reach,
-                reason: "the arm's reach must be positive and within 3e6 m",
-            });
-        }
-        let tol = SRS_TOLERANCE * reach;
-        let offsets = [
-            (
-                [1, 3],
-                "the shoulder axes do not meet at one point (m)",
-                miss_s,
-            ),
-            (
-                [5, 7],
-                "the wrist axes do not meet at one point (m)",
-                miss_w,
-            ),
-            (
-                [3, 4],
-                "the elbow axis misses the upper arm's axis (m)",
-                (e_on3 - e_on4).norm(),
-            ),
-            (
-                [4, 5],
-                "the elbow axis misses the forearm's axis (m)",
-                (e_on4b - e_on5).norm(),
-            ),
-            (
-                [3, 5],
-                "the upper arm and forearm axes cross the elbow axis at different points (m)",
-                (e_on4 - e_on4b).norm(),
-            ),
-        ];
-        for (joints, what, value) in offsets {
-            if value.is_nan() || value > tol {
-                return Err(not_srs(joints, what, value));
-            }
-        }
-        if !(l1 > tol && l2 > tol) {
-            return Err(not_srs([3, 5], "a link has zero length (m)", l1.min(l2)));
-        }
-        let u = (e - s) / l1;
-        let v = (w - e) / l2;
-        // melarm's shoulder frame: x along axis 1, y along axis 2 at zero.
-        let bx = a[0];
-        let by = (a[1] - bx * bx.dot(&a[1])).normalize();
-        let base = Mat3::from_columns(&[bx, by, bx.cross(&by)]);
-        let mut dir = [1.0; 7];
-        let mut offset = [0.0; 7];
-        // C_e's z is -u (the upper arm along -z, Eq 5); axis 3 is that z.
-        let r = base.transpose() * -u;
-        offset[1] = atan2(r.x, r.z);
-        dir[2] = if a[2].dot(&-u) >= 0.0 { 1.0 } else { -1.0 };
-        let g2 = base * rot_y(offset[1]);
-        // C_e's x is the elbow axis.
-        let r = g2.transpose() * a[3];
-        offset[2] = atan2(r.y, r.x);
-        let g3 = g2 * rot_z(offset[2]);
-        // C_w's z is -v (the forearm along -z); axis 5 is that z.
-        let r = g3.transpose() * -v;
-        offset[3] = atan2(-r.y, r.z);
-        let g4 = g3 * rot_x(offset[3]);
-        dir[4] = if a[4].dot(&-v) >= 0.0 { 1.0 } else { -1.0 };
-        // Axis 6 is y of C_w Cz(t5); axis 7 is x of C_w Cz(t5) Cy(t6).
-        let r = g4.transpose() * a[5];
-        offset[4] = atan2(-r.x, r.y);
-        let g5 = g4 * rot_z(offset[4]);
-        let r = g5.transpose() * a[6];
-        offset[5] = atan2(-r.z, r.x);
-        let g7 = g5 * rot_y(offset[5]);
-        let frames0 = [base, g2, g3, g4, g5, g7, g7];
+        let pts = srs_points(&a, &o, &tip0.translation)?;
+        let (s, e, w) = (pts.shoulder, pts.elbow, pts.wrist);
+        let (base, dir, offset, frames0) =
+            melarm_frames(&a, &((e - s) / pts.l1), &((w - e) / pts.l2));
+        let g7 = frames0[6];
         let centre = |i: usize| match i {
             0..=2 => s,
             3 => e,
@@ -633,38 +542,12 @@ impl Arm {
             }),
             residual: 0.0,
         };
-        // The solved arm against the chain, at postures away from zero.
-        let lengths = [l1, l2, srs.tool.norm()];
-        let mut residual: f64 = 0.0;
-        for q in &CHECKS {
-            let (f, tip) = chain_frames(spec, &unit, q);
-            let p = srs.pose(&lengths, q);
-            let coms = srs.coms(&p);
-            let mut d = (p.tip - tip.translation).norm();
-            d = d.max((p.tip_rotation - tip.rotation).amax() * reach);
-            for i in 0..7 {
-                d = d.max((p.axes[i] - f[i].rotation * unit[i]).norm() * reach);
-                d = d.max((coms[i] - f[i].point(&spec.joints[i].com)).norm());
-            }
-            d = d.max(line_distance(
-                &p.elbow,
-                &f[3].translation,
-                &(f[3].rotation * unit[3]),
-            ));
-            d = d.max(line_distance(
-                &p.wrist,
-                &f[4].translation,
-                &(f[4].rotation * unit[4]),
-            ));
-            // Not `f64::max`, which drops a NaN.
-            if d.is_nan() || d > residual {
-                residual = d;
-            }
-        }
+        let lengths = [pts.l1, pts.l2, srs.tool.norm()];
+        let residual = chain_residual(spec, &unit, &srs, &lengths, pts.reach);
         // Within a hundred times the tolerance (the rounding of the fixed
         // transforms grows with the chain); beyond it the solved form is
         // not the chain's.
-        if residual.is_nan() || residual > 100.0 * tol {
+        if residual.is_nan() || residual > 100.0 * SRS_TOLERANCE * pts.reach {
             return Err(not_srs(
                 [1, 7],
                 "the solved S-R-S arm does not reproduce the chain (m)",
@@ -676,29 +559,7 @@ impl Arm {
             lower: core::array::from_fn(|i| spec.joints[i].lower),
             upper: core::array::from_fn(|i| spec.joints[i].upper),
         });
-        // The segments' totals, for the MELARM-shaped accessors.
-        let seg = |r: core::ops::Range<usize>| r.map(|i| srs.mass[i]).sum::<f64>();
-        let masses = [seg(0..3), seg(3..4), seg(4..7)];
-        let along = |r: core::ops::Range<usize>, from: Vec3, dir: Vec3, len: f64, m: f64| {
-            if m > 0.0 && len > 0.0 {
-                r.map(|i| srs.mass[i] * (f0[i].point(&spec.joints[i].com) - from).dot(&dir))
-                    .sum::<f64>()
-                    / (m * len)
-            } else {
-                0.5
-            }
-        };
-        let tool_len = lengths[2];
-        let hand_dir = if tool_len > 0.0 {
-            (tip0.translation - w) / tool_len
-        } else {
-            v
-        };
-        let com_ratios = [
-            along(0..3, s, u, l1, masses[0]),
-            along(3..4, e, v, l2, masses[1]),
-            along(4..7, w, hand_dir, tool_len, masses[2]),
-        ];
+        let (masses, com_ratios) = segments(spec, &f0, &srs, &pts, &tip0.translation, lengths[2]);
         let p = ArmParams {
             side: Side::Right,
             lengths,
@@ -710,6 +571,212 @@ impl Arm {
         };
         Ok(Arm::with_chain(p, srs))
     }
+}
+
+/// The shoulder, elbow and wrist points of a chain at zero angle, its link
+/// lengths and reach.
+struct Points {
+    shoulder: Vec3,
+    elbow: Vec3,
+    wrist: Vec3,
+    l1: f64,
+    l2: f64,
+    reach: f64,
+}
+
+/// The S-R-S points of a chain from its axes `a` and a point `o` on each
+/// (base frame, zero angle), and its tool point.
+///
+/// # Errors
+/// [`Error::NotSrs`] for axes that are not consecutive right angles or do
+/// not meet where an S-R-S arm's meet; [`Error::InvalidParameter`] for a
+/// reach that is zero or beyond 3e6 m.
+fn srs_points(a: &[Vec3; 7], o: &[Vec3; 7], tip: &Vec3) -> Result<Points> {
+    // Perpendicular consecutive axes (a right angle holds at every
+    // posture once it holds at one: each axis turns about its
+    // neighbour).
+    for i in 0..6 {
+        let c = a[i].dot(&a[i + 1]).abs();
+        if c.is_nan() || c > SRS_TOLERANCE {
+            return Err(not_srs(
+                [i as u8 + 1, i as u8 + 2],
+                "consecutive axes are not perpendicular (the value is their angle's cosine)",
+                c,
+            ));
+        }
+    }
+    let (s, miss_s) = nearest_point(&o[..3], &a[..3]);
+    let (w, miss_w) = nearest_point(&o[4..], &a[4..]);
+    let e3 = closest_points(&o[2], &a[2], &o[3], &a[3]);
+    let e5 = closest_points(&o[3], &a[3], &o[4], &a[4]);
+    let (Some((e_on3, e_on4)), Some((e_on4b, e_on5))) = (e3, e5) else {
+        return Err(not_srs([3, 4], "the elbow axis is parallel to a link", 1.0));
+    };
+    let e = (e_on4 + e_on4b) * 0.5;
+    let (l1, l2) = ((e - s).norm(), (w - e).norm());
+    let reach = l1 + l2 + (*tip - w).norm();
+    if !(reach > 0.0 && reach <= 3.0 * MAX_LENGTH) {
+        return Err(Error::InvalidParameter {
+            name: "joints",
+            value: reach,
+            reason: "the arm's reach must be positive and within 3e6 m",
+        });
+    }
+    let tol = SRS_TOLERANCE * reach;
+    let offsets = [
+        (
+            [1, 3],
+            "the shoulder axes do not meet at one point (m)",
+            miss_s,
+        ),
+        (
+            [5, 7],
+            "the wrist axes do not meet at one point (m)",
+            miss_w,
+        ),
+        (
+            [3, 4],
+            "the elbow axis misses the upper arm's axis (m)",
+            (e_on3 - e_on4).norm(),
+        ),
+        (
+            [4, 5],
+            "the elbow axis misses the forearm's axis (m)",
+            (e_on4b - e_on5).norm(),
+        ),
+        (
+            [3, 5],
+            "the upper arm and forearm axes cross the elbow axis at different points (m)",
+            (e_on4 - e_on4b).norm(),
+        ),
+    ];
+    for (joints, what, value) in offsets {
+        if value.is_nan() || value > tol {
+            return Err(not_srs(joints, what, value));
+        }
+    }
+    if !(l1 > tol && l2 > tol) {
+        return Err(not_srs([3, 5], "a link has zero length (m)", l1.min(l2)));
+    }
+    Ok(Points {
+        shoulder: s,
+        elbow: e,
+        wrist: w,
+        l1,
+        l2,
+        reach,
+    })
+}
+
+/// melarm's frames at zero angle from a chain's axes `a` and the unit
+/// upper arm `u` and forearm `v`: the base rotation, each joint's sign and
+/// zero offset, and the seven body frames `G_1 .. G_7`.
+fn melarm_frames(a: &[Vec3; 7], u: &Vec3, v: &Vec3) -> (Mat3, [f64; 7], [f64; 7], [Mat3; 7]) {
+    // melarm's shoulder frame: x along axis 1, y along axis 2 at zero.
+    let bx = a[0];
+    let by = (a[1] - bx * bx.dot(&a[1])).normalize();
+    let base = Mat3::from_columns(&[bx, by, bx.cross(&by)]);
+    let mut dir = [1.0; 7];
+    let mut offset = [0.0; 7];
+    // C_e's z is -u (the upper arm along -z, Eq 5); axis 3 is that z.
+    let r = base.transpose() * -u;
+    offset[1] = atan2(r.x, r.z);
+    dir[2] = if a[2].dot(&-u) >= 0.0 { 1.0 } else { -1.0 };
+    let g2 = base * rot_y(offset[1]);
+    // C_e's x is the elbow axis.
+    let r = g2.transpose() * a[3];
+    offset[2] = atan2(r.y, r.x);
+    let g3 = g2 * rot_z(offset[2]);
+    // C_w's z is -v (the forearm along -z); axis 5 is that z.
+    let r = g3.transpose() * -v;
+    offset[3] = atan2(-r.y, r.z);
+    let g4 = g3 * rot_x(offset[3]);
+    dir[4] = if a[4].dot(&-v) >= 0.0 { 1.0 } else { -1.0 };
+    // Axis 6 is y of C_w Cz(t5); axis 7 is x of C_w Cz(t5) Cy(t6).
+    let r = g4.transpose() * a[5];
+    offset[4] = atan2(-r.x, r.y);
+    let g5 = g4 * rot_z(offset[4]);
+    let r = g5.transpose() * a[6];
+    offset[5] = atan2(-r.z, r.x);
+    let g7 = g5 * rot_y(offset[5]);
+    (base, dir, offset, [base, g2, g3, g4, g5, g7, g7])
+}
+
+/// The largest distance (metres, rotations and axes scaled by `reach`)
+/// between the chain's tool, axes, elbow, wrist and centres of gravity and
+/// the solved arm's, over [`CHECKS`]; NaN if any is NaN.
+fn chain_residual(
+    spec: &ChainSpec,
+    unit: &[Vec3; 7],
+    srs: &Srs,
+    lengths: &[f64; 3],
+    reach: f64,
+) -> f64 {
+    let mut residual: f64 = 0.0;
+    for q in &CHECKS {
+        let (f, tip) = chain_frames(spec, unit, q);
+        let p = srs.pose(lengths, q);
+        let coms = srs.coms(&p);
+        let mut d = (p.tip - tip.translation).norm();
+        d = d.max((p.tip_rotation - tip.rotation).amax() * reach);
+        for i in 0..7 {
+            d = d.max((p.axes[i] - f[i].rotation * unit[i]).norm() * reach);
+            d = d.max((coms[i] - f[i].point(&spec.joints[i].com)).norm());
+        }
+        d = d.max(line_distance(
+            &p.elbow,
+            &f[3].translation,
+            &(f[3].rotation * unit[3]),
+        ));
+        d = d.max(line_distance(
+            &p.wrist,
+            &f[4].translation,
+            &(f[4].rotation * unit[4]),
+        ));
+        // Not `f64::max`, which drops a NaN.
+        if d.is_nan() || d > residual {
+            residual = d;
+        }
+    }
+    residual
+}
+
+/// The segments' total masses (bodies 1-3, 4 and 5-7) and where each
+/// total's centre of gravity projects onto its link, as a fraction of it:
+/// the MELARM-shaped accessors of a chain arm.
+fn segments(
+    spec: &ChainSpec,
+    f0: &[Frame; 7],
+    srs: &Srs,
+    pts: &Points,
+    tip: &Vec3,
+    tool_len: f64,
+) -> ([f64; 3], [f64; 3]) {
+    let (s, e, w) = (pts.shoulder, pts.elbow, pts.wrist);
+    let (u, v) = ((e - s) / pts.l1, (w - e) / pts.l2);
+    // The segments' totals, for the MELARM-shaped accessors.
+    let seg = |r: core::ops::Range<usize>| r.map(|i| srs.mass[i]).sum::<f64>();
+    let masses = [seg(0..3), seg(3..4), seg(4..7)];
+    let along = |r: core::ops::Range<usize>, from: Vec3, dir: Vec3, len: f64, m: f64| {
+        if m > 0.0 && len > 0.0 {
+            r.map(|i| srs.mass[i] * (f0[i].point(&spec.joints[i].com) - from).dot(&dir))
+                .sum::<f64>()
+                / (m * len)
+        } else {
+            0.5
+        }
+    };
+    let hand_dir = if tool_len > 0.0 {
+        (tip - w) / tool_len
+    } else {
+        v
+    };
+    let com_ratios = [
+        along(0..3, s, u, pts.l1, masses[0]),
+        along(3..4, e, v, pts.l2, masses[1]),
+        along(4..7, w, hand_dir, tool_len, masses[2]),
+    ];
+    (masses, com_ratios)
 }
 
 /// The parameters of a chain that is exactly MELARM's right arm (Eqs 1-6:
