@@ -512,7 +512,8 @@ pub(crate) fn select_branch(
 }
 
 /// The solution at the feasible swivel of smallest `|phi|` (exact), or the
-/// binding limit.
+/// binding limit. Inlined into each SIMD level's copy of [`ik`].
+#[inline(always)]
 fn lowest_feasible(
     circle: &ElbowCircle,
     wrist: &Vec3,
@@ -529,8 +530,8 @@ fn lowest_feasible(
         return Ok((0.0, c0, q));
     }
     let map = SwivelMap::new(circle, &c0, k);
-    let sets = map.sets(&lim);
-    let Some((phi, arc)) = sets.union.nearest_to_zero() else {
+    // Only the sub-arcs nearest to zero are decided, not the whole set.
+    let Some((phi, arc)) = map.nearest_to_zero(&lim) else {
         return Err(binding_limit(&map, circle, wrist, k, &lim));
     };
     if let Some(found) = settle(circle, wrist, k, &lim, phi, &arc, None) {
@@ -538,6 +539,7 @@ fn lowest_feasible(
     }
     // A sliver of an arc that rounding makes infeasible (at a tangency or
     // the wrist gimbal) must not hide the others: try them, nearest first.
+    let sets = map.sets(&lim);
     let mut rest = [(0.0f64, crate::swivel::Arc::default()); crate::swivel::MAX_ARCS];
     let mut n = 0;
     for a in sets.union.arcs().iter().filter(|a| **a != arc) {
@@ -658,8 +660,11 @@ fn binding_limit(
 /// reachable wrist points. Along the circle the energy is
 /// `U(0) + K (1 - cos phi)` with `K >= 0` (only the lowest direction has a
 /// vertical component), so the answer is the feasible swivel of smallest
-/// `|phi|` (`+phi` on a tie), taken from the exact feasible set
+/// `|phi|` (`+phi` on a tie) of the exact feasible set
 /// ([`crate::feasible_swivels`]): no grid, an arc of any width is found.
+/// Only the limits' roots and the sub-arcs between them nearest to zero
+/// are examined, not the whole set, and the answer is the whole set's to
+/// the bit.
 /// When the lowest elbow is infeasible the answer lies on a limit; a
 /// `margin` keeps it that far inside.
 ///

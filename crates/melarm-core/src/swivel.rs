@@ -35,6 +35,7 @@ use crate::ik::{Candidates, DEGENERATE, ElbowCircle, Target, prepare};
 use crate::kinematics::upper_frames;
 use crate::math::{atan2, atan2_n, sin_cos, wrap_angle};
 use crate::model::{Arm, JointLimits, LIMIT_SNAP, Side};
+use crate::simd::SimdLevel;
 use crate::srs::Srs;
 use crate::{Joints, Mat3, Vec3};
 
@@ -239,6 +240,14 @@ pub struct FeasibleSwivels {
     pub union: SwivelSet,
 }
 
+impl FeasibleSwivels {
+    /// No swivel on either branch.
+    const EMPTY: FeasibleSwivels = FeasibleSwivels {
+        branches: [SwivelSet::EMPTY; 2],
+        union: SwivelSet::EMPTY,
+    };
+}
+
 /// `a sin(phi) + b cos(phi) + c`.
 #[derive(Debug, Clone, Copy, Default)]
 struct Form {
@@ -248,7 +257,7 @@ struct Form {
 }
 
 impl Form {
-    #[inline]
+    #[inline(always)]
     fn at(&self, s: f64, c: f64) -> f64 {
         self.a * s + self.b * c + self.c
     }
@@ -269,14 +278,16 @@ impl Form {
     /// The roots as points `(cos phi, sin phi)` on the unit circle: with
     /// `r^2 = a^2 + b^2`, `(x, y) = (-c (b, a) +/- sqrt(r^2 - c^2) (a, -b)) / r^2`
     /// satisfy `a y + b x + c = 0` and `x^2 + y^2 = 1` (none, one or two).
+    #[inline(always)]
     fn points(&self) -> impl Iterator<Item = (f64, f64)> {
         let r2 = self.a * self.a + self.b * self.b;
         let scale = r2.max(self.c * self.c);
         let disc = r2 - self.c * self.c;
         let valid = r2 > 1e-28 * scale && scale.is_finite() && disc >= -1e-15 * r2;
         let q = crate::math::sqrt(disc.max(0.0));
-        let (x0, y0) = (-self.c * self.b / r2, -self.c * self.a / r2);
-        let (dx, dy) = (q * self.a / r2, -q * self.b / r2);
+        let inv = 1.0 / r2;
+        let (x0, y0) = (-self.c * self.b * inv, -self.c * self.a * inv);
+        let (dx, dy) = (q * self.a * inv, -q * self.b * inv);
         let n = if !valid {
             0
         } else if q == 0.0 {
@@ -289,6 +300,7 @@ impl Form {
 }
 
 /// `Rot(u, phi) v` as three forms.
+#[inline(always)]
 fn rotated(u: &Vec3, v: &Vec3) -> [Form; 3] {
     let uv = u.dot(v);
     let x = u.cross(v);
@@ -306,6 +318,7 @@ pub(crate) fn rotated_dot_abc(u: &Vec3, w: &Vec3, k: &Vec3) -> [f64; 3] {
 }
 
 /// `(Rot(u, phi) w) . k` as a form.
+#[inline(always)]
 fn rotated_dot(u: &Vec3, w: &Vec3, k: &Vec3) -> Form {
     let uw = u.dot(w);
     let uk = u.dot(k);
@@ -351,7 +364,7 @@ impl Roots {
     }
 
     /// The roots of `eq = 0` (none, one or two), tagged `tag`.
-    #[inline]
+    #[inline(always)]
     fn add(&mut self, eq: Form, tag: Bound) {
         for (x, y) in eq.points() {
             if self.m < MAX_ROOTS {
@@ -363,16 +376,294 @@ impl Roots {
         }
     }
 
-    /// The roots' angles, sorted, and how many. `atan2` gives `(-pi, pi]`:
-    /// -0 and pi stay as they are.
-    fn sorted(&self) -> ([(f64, Bound); MAX_ROOTS], usize) {
-        let ang = atan2_n(&self.ys, &self.xs);
-        let mut roots = [(0.0f64, Bound::default()); MAX_ROOTS];
-        for i in 0..self.m {
-            roots[i] = (ang[i], self.tags[i]);
+    /// The roots sorted by angle, with the points they come from. `atan2`
+    /// gives `(-pi, pi]`: -0 and pi stay as they are. The angles come in
+    /// passes of eight lanes up to `m` (most targets have far fewer roots
+    /// than [`MAX_ROOTS`]).
+    #[inline(always)]
+    fn sorted_into(&self, out: &mut Partition) {
+        let m = self.m;
+        let mut ang = [0.0f64; MAX_ROOTS];
+        let mut i = 0;
+        while i < m {
+            let n = (m - i).min(8);
+            let (mut y, mut x) = ([0.0f64; 8], [1.0f64; 8]);
+            y[..n].copy_from_slice(&self.ys[i..i + n]);
+            x[..n].copy_from_slice(&self.xs[i..i + n]);
+            ang[i..i + n].copy_from_slice(&atan2_n(&y, &x)[..n]);
+            i += n;
         }
-        roots[..self.m].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        (roots, self.m)
+        // Insertion sort of the indices: a few dozen keys at most.
+        let mut order = [0u8; MAX_ROOTS];
+        for k in 0..m {
+            let mut j = k;
+            while j > 0 && ang[order[j - 1] as usize].total_cmp(&ang[k]).is_gt() {
+                order[j] = order[j - 1];
+                j -= 1;
+            }
+            order[j] = k as u8;
+        }
+        out.m = m;
+        for (k, &o) in order[..m].iter().enumerate() {
+            let o = o as usize;
+            out.roots[k] = (ang[o], self.tags[o]);
+            out.xs[k] = self.xs[o];
+            out.ys[k] = self.ys[o];
+        }
+    }
+}
+
+/// The circle cut by every limit's roots: the `m` roots sorted by angle,
+/// with the points `(cos, sin)` they come from, and each sub-arc's feasible
+/// branches as a bit mask (the sub-arc after root `i`; the last wraps
+/// through pi). With no roots, `m = 0` and `ok[0]` holds the branches
+/// feasible everywhere.
+#[derive(Clone, Copy)]
+pub(crate) struct Partition {
+    roots: [(f64, Bound); MAX_ROOTS],
+    xs: [f64; MAX_ROOTS],
+    ys: [f64; MAX_ROOTS],
+    m: usize,
+    ok: [u8; MAX_ROOTS],
+}
+
+impl Partition {
+    /// A point `(sin, cos)` inside each sub-arc (the one after root `i`;
+    /// the last wraps through pi), from the two roots' points without a
+    /// sine or cosine: the bisector is the normalised sum of the two points
+    /// for a gap under pi/3, the chord turned a quarter turn clockwise up to
+    /// 5 pi/3 (the sum vanishes at pi, the chord at 0 and 2 pi), and the
+    /// opposite of the sum beyond.
+    #[inline(always)]
+    fn mids(&self) -> ([f64; MAX_ROOTS], [f64; MAX_ROOTS]) {
+        let m = self.m;
+        let (mut s, mut c) = ([0.0f64; MAX_ROOTS], [1.0f64; MAX_ROOTS]);
+        for i in 0..m {
+            let j = if i + 1 < m { i + 1 } else { 0 };
+            let gap = if i + 1 < m {
+                self.roots[j].0 - self.roots[i].0
+            } else {
+                self.roots[0].0 + 2.0 * PI - self.roots[i].0
+            };
+            let (sx, sy) = (self.xs[i] + self.xs[j], self.ys[i] + self.ys[j]);
+            let (dx, dy) = (self.xs[j] - self.xs[i], self.ys[j] - self.ys[i]);
+            let (x, y) = if gap < PI / 3.0 {
+                (sx, sy)
+            } else if gap <= 5.0 * PI / 3.0 {
+                (dy, -dx)
+            } else {
+                (-sx, -sy)
+            };
+            let inv = 1.0 / crate::math::sqrt(x * x + y * y);
+            c[i] = x * inv;
+            s[i] = y * inv;
+        }
+        (s, c)
+    }
+
+    /// Each sub-arc's feasible branches as a bit mask, from `at(sin, cos)`
+    /// in its middle; a zero-width sub-arc (a double root) has no inside.
+    #[inline(always)]
+    fn classify(&mut self, at: impl Fn(f64, f64) -> u8) {
+        let m = self.m;
+        let (ms, mc) = self.mids();
+        for i in 0..m {
+            let empty = i + 1 < m && self.roots[i + 1].0 <= self.roots[i].0;
+            if !empty {
+                self.ok[i] = at(ms[i], mc[i]);
+            }
+        }
+    }
+
+    /// No roots, no sub-arc decided.
+    const EMPTY: Partition = Partition {
+        roots: [(
+            0.0,
+            Bound {
+                joint: 0,
+                upper: false,
+            },
+        ); MAX_ROOTS],
+        xs: [1.0; MAX_ROOTS],
+        ys: [0.0; MAX_ROOTS],
+        m: 0,
+        ok: [0; MAX_ROOTS],
+    };
+
+    /// The angle of smallest `|phi|` at which some branch is feasible
+    /// (`+phi` on a tie) and the arc of the union that holds it: what
+    /// `sets(..).union.nearest_to_zero()` after [`Partition::classify`] gives, but
+    /// deciding only the sub-arcs it needs, nearest to zero first. `None`
+    /// when no sub-arc is feasible, and where the answer would be an end at
+    /// `+/-pi` (the caller takes the whole set then).
+    #[inline(always)]
+    fn nearest_to_zero(&self, at: impl Fn(f64, f64) -> u8) -> Option<(f64, Arc)> {
+        let m = self.m;
+        if m == 0 {
+            return None;
+        }
+        let r = |i: usize| self.roots[i].0;
+        let (ms, mc) = self.mids();
+        // Each sub-arc's point nearest to zero (the wrap sub-arc's two
+        // pieces each have one).
+        let mut near = [0.0f64; MAX_ROOTS];
+        for (i, n) in near[..m - 1].iter_mut().enumerate() {
+            *n = if r(i) <= 0.0 && 0.0 <= r(i + 1) {
+                0.0
+            } else if r(i) > 0.0 {
+                r(i)
+            } else {
+                r(i + 1)
+            };
+        }
+        let (hi_piece, lo_piece) = (r(m - 1), r(0));
+        near[m - 1] = if hi_piece <= 0.0 || lo_piece >= 0.0 {
+            0.0
+        } else if hi_piece <= -lo_piece {
+            hi_piece
+        } else {
+            lo_piece
+        };
+        // 0: not decided, 1: infeasible, 2: feasible.
+        let mut state = [0u8; MAX_ROOTS];
+        let feasible = |i: usize, state: &mut [u8; MAX_ROOTS]| -> bool {
+            if state[i] == 0 {
+                let empty = i + 1 < m && r(i + 1) <= r(i);
+                state[i] = if !empty && at(ms[i], mc[i]) != 0 {
+                    2
+                } else {
+                    1
+                };
+            }
+            state[i] == 2
+        };
+        let mut found = None;
+        let mut tried = [false; MAX_ROOTS];
+        for _ in 0..m {
+            // The untried sub-arc nearest to zero, `+phi` on a tie.
+            let mut best: Option<usize> = None;
+            for i in 0..m {
+                let better = |b: usize| {
+                    let (p, q) = (near[i], near[b]);
+                    p.abs() < q.abs() || (p.abs() == q.abs() && p > q)
+                };
+                if !tried[i] && best.is_none_or(better) {
+                    best = Some(i);
+                }
+            }
+            let i = best?;
+            tried[i] = true;
+            if feasible(i, &mut state) {
+                found = Some(i);
+                break;
+            }
+        }
+        let i = found?;
+        let p = near[i];
+        if p.abs() >= PI {
+            return None;
+        }
+        // The run of feasible sub-arcs through sub-arc i, within [-pi, pi]
+        // (zero-width sub-arcs do not break a run, as in `assemble`).
+        let wrap = Bound::default();
+        let (mut start, mut end);
+        let (mut k_lo, mut k_hi);
+        if i == m - 1 {
+            if p >= 0.0 && hi_piece <= p {
+                // The piece [r(m - 1), pi].
+                start = self.roots[m - 1];
+                end = (PI, wrap);
+                (k_lo, k_hi) = (Some(m - 1), None);
+            } else {
+                // The piece [-pi, r(0)].
+                start = (-PI, wrap);
+                end = self.roots[0];
+                (k_lo, k_hi) = (None, Some(0));
+            }
+        } else {
+            start = self.roots[i];
+            end = self.roots[i + 1];
+            (k_lo, k_hi) = (Some(i), Some(i + 1));
+        }
+        // Leftwards: sub-arcs k_lo - 1, ..., 0, then the wrap piece.
+        while let Some(k) = k_lo {
+            if k == 0 {
+                if feasible(m - 1, &mut state) && r(0) > -PI {
+                    start = (-PI, wrap);
+                }
+                break;
+            }
+            let j = k - 1;
+            let empty = r(j + 1) <= r(j);
+            if feasible(j, &mut state) {
+                start = self.roots[j];
+            } else if !empty {
+                break;
+            }
+            k_lo = Some(j);
+        }
+        // Rightwards: sub-arcs k_hi, ..., m - 2, then the wrap piece.
+        while let Some(k) = k_hi {
+            if k == m - 1 {
+                if feasible(m - 1, &mut state) {
+                    end = (PI, wrap);
+                }
+                break;
+            }
+            let empty = r(k + 1) <= r(k);
+            if feasible(k, &mut state) {
+                end = self.roots[k + 1];
+            } else if !empty {
+                break;
+            }
+            k_hi = Some(k + 1);
+        }
+        let arc = Arc {
+            start: start.0,
+            end: end.0,
+            start_bound: start.1,
+            end_bound: end.1,
+        };
+        Some((p, arc))
+    }
+
+    /// The swivels at which some branch of `mask` is feasible.
+    fn masked(&self, mask: u8) -> SwivelSet {
+        let mut out = SwivelSet::EMPTY;
+        self.masked_into(mask, &mut out);
+        out
+    }
+
+    /// [`Partition::masked`] into an empty set (built in place: a set is
+    /// about a kilobyte).
+    fn masked_into(&self, mask: u8, out: &mut SwivelSet) {
+        let any = |i: usize| self.ok[i] & mask != 0;
+        if self.m == 0 {
+            if any(0) {
+                out.push(Arc {
+                    start: -PI,
+                    end: PI,
+                    ..Arc::default()
+                });
+            }
+        } else {
+            assemble(out, &self.roots[..self.m], any);
+        }
+    }
+
+    /// The sets of two groups of branches and of all of them.
+    fn sets(&self, a: u8, b: u8) -> FeasibleSwivels {
+        let mut out = FeasibleSwivels::EMPTY;
+        self.sets_into(a, b, &mut out);
+        out
+    }
+
+    /// [`Partition::sets`] into empty sets (built in place: the three are
+    /// about three kilobytes).
+    fn sets_into(&self, a: u8, b: u8, out: &mut FeasibleSwivels) {
+        self.masked_into(a, &mut out.branches[0]);
+        self.masked_into(b, &mut out.branches[1]);
+        self.masked_into(a | b, &mut out.union);
     }
 }
 
@@ -420,6 +711,7 @@ struct Test {
 impl Test {
     /// The tests of all seven joints: the 14 limits' sines and cosines in
     /// one vectorised pass.
+    #[inline(always)]
     fn all(lim: &JointLimits) -> [Test; 7] {
         let mut x = [0.0; 16];
         x[..7].copy_from_slice(&lim.lower);
@@ -476,7 +768,7 @@ impl Test {
 
     /// Whether `atan2(n, d)` is within the limits (the solver's snap
     /// tolerance counts as inside).
-    #[inline]
+    #[inline(always)]
     fn tangent(&self, n: f64, d: f64) -> bool {
         if self.lo > self.hi {
             return false;
@@ -502,12 +794,12 @@ impl Test {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     fn sine(&self, s: f64) -> bool {
         self.s_lo - self.s_lo_tol <= s && s <= self.s_hi + self.s_hi_tol && self.lo <= self.hi
     }
 
-    #[inline]
+    #[inline(always)]
     fn constant(&self, v: f64) -> bool {
         self.lo - LIMIT_SNAP <= v && v <= self.hi + LIMIT_SNAP && self.lo <= self.hi
     }
@@ -521,6 +813,7 @@ impl SwivelMap {
     }
 
     /// From the circle and the swivel-0 candidate (right-arm frame).
+    #[inline(always)]
     pub(crate) fn new(circle: &ElbowCircle, cand0: &Candidates, k: Option<&Mat3>) -> SwivelMap {
         let u = circle.axis;
         let (s, c) = cand0.sin_cos_a;
@@ -580,6 +873,7 @@ impl SwivelMap {
 
     /// Both branches' feasibility at each of `m` swivels given by their
     /// sines and cosines.
+    #[inline(always)]
     fn feasible_at(&self, tests: &[Test; 7], s: f64, c: f64) -> [bool; 2] {
         let v: [f64; 10] = core::array::from_fn(|i| self.f[i].at(s, c));
         let common = tests[0].tangent(v[0], v[1]) && tests[1].sine(v[2]);
@@ -596,57 +890,95 @@ impl SwivelMap {
         [branch(1.0), branch(-1.0)]
     }
 
-    /// Both branches and the union.
+    /// Both branches and the union, from the circle cut by the limits'
+    /// roots, each sub-arc's feasible branches as bits (bit 0: `t4 >= 0`,
+    /// bit 1: the flipped branch).
+    #[inline(always)]
     pub(crate) fn sets(&self, lim: &JointLimits) -> FeasibleSwivels {
+        let mut out = FeasibleSwivels::EMPTY;
+        self.sets_into(lim, &mut out);
+        out
+    }
+
+    /// [`SwivelMap::sets`] into empty sets (in place: the three sets are
+    /// about three kilobytes, and copying them costs more than finding
+    /// them).
+    #[inline(always)]
+    pub(crate) fn sets_into(&self, lim: &JointLimits, out: &mut FeasibleSwivels) {
+        let mut p = Partition::EMPTY;
+        if let Some(tests) = self.cut(lim, &mut p) {
+            p.classify(|s, c| self.feasible_bits(&tests, s, c));
+        }
+        p.sets_into(0b01, 0b10, out);
+    }
+
+    /// The feasible swivel of smallest `|phi|` (`+phi` on a tie) and the
+    /// arc of the union that holds it, as
+    /// `self.sets(lim).union.nearest_to_zero()`, deciding only the sub-arcs
+    /// nearest to zero.
+    #[inline(always)]
+    pub(crate) fn nearest_to_zero(&self, lim: &JointLimits) -> Option<(f64, Arc)> {
+        let mut p = Partition::EMPTY;
+        let Some(tests) = self.cut(lim, &mut p) else {
+            return (p.ok[0] != 0).then(|| (0.0, SwivelSet::full().arcs()[0]));
+        };
+        p.nearest_to_zero(|s, c| self.feasible_bits(&tests, s, c))
+            .or_else(|| {
+                p.classify(|s, c| self.feasible_bits(&tests, s, c));
+                p.sets(0b01, 0b10).union.nearest_to_zero()
+            })
+    }
+
+    /// [`SwivelMap::feasible_at`] as bits.
+    #[inline(always)]
+    fn feasible_bits(&self, tests: &[Test; 7], s: f64, c: f64) -> u8 {
+        let f = self.feasible_at(tests, s, c);
+        u8::from(f[0]) | (u8::from(f[1]) << 1)
+    }
+
+    /// The limits' roots into `out`, sorted (not yet classified), and the
+    /// joints' tests; or, without roots, `None` with the branches feasible
+    /// at every swivel in `out.ok[0]`.
+    #[inline(always)]
+    fn cut(&self, lim: &JointLimits, out: &mut Partition) -> Option<[Test; 7]> {
+        let bits = |f: [bool; 2]| u8::from(f[0]) | (u8::from(f[1]) << 1);
         if self.straight {
             // The same posture at every swivel: the whole circle or nothing,
             // by the solver's own rule (snap, then check).
             let pick = |q: &[f64; 7]| {
-                let ok = (0..self.n).all(|j| {
+                (0..self.n).all(|j| {
                     let (lo, hi) = (lim.lower[j], lim.upper[j]);
                     lo <= hi && lo - LIMIT_SNAP <= q[j] && q[j] <= hi + LIMIT_SNAP
-                });
-                if ok {
-                    SwivelSet::full()
-                } else {
-                    SwivelSet::EMPTY
-                }
+                })
             };
-            let (a, b) = (pick(&self.q0[0]), pick(&self.q0[1]));
-            return FeasibleSwivels {
-                branches: [a, b],
-                union: a.union(&b),
-            };
+            out.ok[0] = bits([pick(&self.q0[0]), pick(&self.q0[1])]);
+            return None;
         }
         let tests = Test::all(lim);
-        // Every limit's roots as points (cos, sin) on the unit circle,
-        // tagged with the joint and side; one atan2 pass gives the angles.
         let mut found = Roots::new();
-        let mut add = |eq: Form, tag: Bound| found.add(eq, tag);
         for &(j, fi, tangent) in &SWIVEL_JOINTS {
             if j >= self.n {
                 continue;
             }
             let t = &tests[j];
-            for (upper, l, (cl, sl)) in [(false, t.lo, t.lo_cs), (true, t.hi, t.hi_cs)] {
+            for (upper, (cl, sl)) in [(false, t.lo_cs), (true, t.hi_cs)] {
                 let tag = Bound {
                     joint: (j + 1) as u8,
                     upper,
                 };
                 if tangent {
-                    add(self.f[fi].lin(cl, self.f[fi + 1], -sl), tag);
+                    found.add(self.f[fi].lin(cl, self.f[fi + 1], -sl), tag);
                 } else {
                     let v = if upper { t.s_hi } else { t.s_lo };
                     let g = self.f[fi];
                     if v.abs() <= 1.0 {
-                        add(Form { c: g.c - v, ..g }, tag);
+                        found.add(Form { c: g.c - v, ..g }, tag);
                     }
-                    let _ = l;
                 }
             }
             if tangent && t.kind == 2 {
                 // The crossing of +/-pi is a boundary too.
-                add(
+                found.add(
                     self.f[fi],
                     Bound {
                         joint: (j + 1) as u8,
@@ -655,61 +987,21 @@ impl SwivelMap {
                 );
             }
         }
-        let (mut roots, m) = found.sorted();
-        let roots = &mut roots[..m];
-        if roots.is_empty() {
-            let f = self.feasible_at(&tests, 0.0, 1.0);
-            let pick = |ok: bool| {
-                if ok {
-                    SwivelSet::full()
-                } else {
-                    SwivelSet::EMPTY
-                }
-            };
-            let (a, b) = (pick(f[0]), pick(f[1]));
-            return FeasibleSwivels {
-                branches: [a, b],
-                union: a.union(&b),
-            };
+        if found.m == 0 {
+            out.ok[0] = self.feasible_bits(&tests, 0.0, 1.0);
+            return None;
         }
-        // Feasibility in the middle of each sub-arc: between consecutive
-        // roots, and the one through pi (index m - 1), in one sine/cosine
-        // pass.
-        let mut mids = [0.0; MAX_ROOTS];
-        for i in 0..m {
-            mids[i] = if i + 1 < m {
-                0.5 * (roots[i].0 + roots[i + 1].0)
-            } else {
-                wrap_angle(0.5 * (roots[m - 1].0 + roots[0].0 + 2.0 * PI))
-            };
-        }
-        let (ms, mc) = crate::math::sin_cos_n(&mids);
-        let mut ok = [[false; 2]; MAX_ROOTS];
-        for i in 0..m {
-            // A zero-width sub-arc (a double root) has no inside.
-            let empty = i + 1 < m && roots[i + 1].0 <= roots[i].0;
-            ok[i] = if empty {
-                [false; 2]
-            } else {
-                self.feasible_at(&tests, ms[i], mc[i])
-            };
-        }
-        let a = assemble(roots, &ok, 0);
-        let b = assemble(roots, &ok, 1);
-        FeasibleSwivels {
-            branches: [a, b],
-            union: a.union(&b),
-        }
+        found.sorted_into(out);
+        Some(tests)
     }
 }
 
 /// The arcs of one branch from the sorted roots and the feasibility of the
 /// sub-arcs after each root (the last one wraps through pi).
-fn assemble(roots: &[(f64, Bound)], ok: &[[bool; 2]], branch: usize) -> SwivelSet {
+fn assemble(out: &mut SwivelSet, roots: &[(f64, Bound)], ok: impl Fn(usize) -> bool) {
     let m = roots.len();
     let wrap = Bound::default();
-    let mut out = SwivelSet::EMPTY;
-    let wrap_ok = ok[m - 1][branch];
+    let wrap_ok = ok(m - 1);
     // A first root at -pi leaves no wrap piece before it (the point is pi,
     // on the last piece), as a last root at pi leaves none after it.
     if wrap_ok && roots[0].0 > -PI {
@@ -721,7 +1013,7 @@ fn assemble(roots: &[(f64, Bound)], ok: &[[bool; 2]], branch: usize) -> SwivelSe
         });
     }
     for i in 0..m - 1 {
-        if !ok[i][branch] {
+        if !ok(i) {
             continue;
         }
         let (a, b) = (roots[i], roots[i + 1]);
@@ -765,7 +1057,6 @@ fn assemble(roots: &[(f64, Bound)], ok: &[[bool; 2]], branch: usize) -> SwivelSe
             }
         }
     }
-    out
 }
 
 /// Joint limits shrunk by a margin (radians) on both sides.
@@ -824,7 +1115,11 @@ pub fn feasible_swivels(
         });
     };
     let shrunk = shrink(lim, margin);
-    Ok(p.map().sets(&shrunk))
+    // The same code built for each SIMD level, as the other single calls
+    // (see crate::simd): every level gives the same bits.
+    // (The dispatch runs a `move` closure: the sets come back as its value.)
+    let map = p.map();
+    Ok(crate::simd::dispatch!(SimdLevel::single(), _N => map.sets(&shrunk)))
 }
 
 /// One IK solution of [`ik_all`].
@@ -1168,44 +1463,27 @@ impl SwivelMap {
 
     /// A chain arm's feasible sets, one per branch (the order of
     /// [`crate::ik_all`]), from the closed-form roots of every limit of
-    /// melarm's angles `t = d q + o`.
+    /// melarm's angles `t = d q + o`, found once for all eight.
     pub(crate) fn chain_sets(&self, srs: &Srs, lim: &JointLimits) -> [SwivelSet; CHAIN_BRANCHES] {
-        let mut out = [SwivelSet::EMPTY; CHAIN_BRANCHES];
-        for (b, o) in out.iter_mut().enumerate() {
-            *o = self.chain_masked(srs, lim, 1 << b);
-        }
-        out
+        let p = self.chain_partition(srs, lim);
+        core::array::from_fn(|b| p.masked(1 << b))
     }
 
-    /// The swivels at which some branch of `mask` (bit `b` for branch `b`,
-    /// the order of [`crate::ik_all`]) is feasible: the union of those
-    /// branches' sets, assembled once.
-    pub(crate) fn chain_masked(&self, srs: &Srs, lim: &JointLimits, mask: u8) -> SwivelSet {
-        let (roots, m, ok) = self.chain_arcs(srs, lim);
-        masked(&roots, m, &ok, mask)
-    }
-
-    /// The sorted limit roots of a chain arm's target, how many, and each
-    /// sub-arc's feasible branches as a bit mask (the sub-arc after root
-    /// `i`; the last wraps through pi). Without roots (or with a straight
-    /// elbow, where the swivel moves nothing), `m = 0` and `ok[0]` holds
-    /// the branches feasible everywhere.
-    fn chain_arcs(
-        &self,
-        srs: &Srs,
-        lim: &JointLimits,
-    ) -> ([(f64, Bound); MAX_ROOTS], usize, [u8; MAX_ROOTS]) {
+    /// The circle cut by a chain arm's limit roots, each sub-arc's feasible
+    /// branches as a bit mask (bit `b` for branch `b`, the order of
+    /// [`crate::ik_all`]). With a straight elbow the swivel moves nothing:
+    /// no roots.
+    fn chain_partition(&self, srs: &Srs, lim: &JointLimits) -> Partition {
         let ranges = chain_ranges(srs, lim);
         let tests: [Test; 7] = core::array::from_fn(|i| Test::direction(ranges[i].0, ranges[i].1));
         let (s4, c4) = sin_cos(self.t4);
         let elbow = [tests[3].tangent(s4, c4), tests[3].tangent(-s4, c4)];
-        let mut ok = [0u8; MAX_ROOTS];
+        let mut p = Partition::EMPTY;
         if self.straight {
-            ok[0] = self.chain_feasible_at(&tests, elbow, 0.0, 1.0);
-            return ([(0.0, Bound::default()); MAX_ROOTS], 0, ok);
+            p.ok[0] = self.chain_feasible_at(&tests, elbow, 0.0, 1.0);
+            return p;
         }
         let mut found = Roots::new();
-        let mut add = |eq: Form, tag: Bound| found.add(eq, tag);
         for &(j, fi, tangent) in &SWIVEL_JOINTS {
             if j >= self.n {
                 continue;
@@ -1221,38 +1499,22 @@ impl SwivelMap {
                 };
                 let (sl, cl) = sin_cos(angle);
                 if tangent {
-                    add(self.f[fi].lin(cl, self.f[fi + 1], -sl), tag);
+                    found.add(self.f[fi].lin(cl, self.f[fi + 1], -sl), tag);
                 } else {
                     // sin t = sin L: the roots of t = L and t = pi - L, on
                     // either of the joint's branches.
                     let g = self.f[fi];
-                    add(Form { c: g.c - sl, ..g }, tag);
+                    found.add(Form { c: g.c - sl, ..g }, tag);
                 }
             }
         }
-        let (roots, m) = found.sorted();
-        if m == 0 {
-            ok[0] = self.chain_feasible_at(&tests, elbow, 0.0, 1.0);
-            return (roots, 0, ok);
+        if found.m == 0 {
+            p.ok[0] = self.chain_feasible_at(&tests, elbow, 0.0, 1.0);
+            return p;
         }
-        // The middle of each sub-arc, all sines and cosines in one pass.
-        let mut mids = [0.0; MAX_ROOTS];
-        for i in 0..m {
-            mids[i] = if i + 1 < m {
-                0.5 * (roots[i].0 + roots[i + 1].0)
-            } else {
-                wrap_angle(0.5 * (roots[m - 1].0 + roots[0].0 + 2.0 * PI))
-            };
-        }
-        let (ms, mc) = crate::math::sin_cos_n(&mids);
-        for i in 0..m {
-            // A zero-width sub-arc (a double root) has no inside.
-            let empty = i + 1 < m && roots[i + 1].0 <= roots[i].0;
-            if !empty {
-                ok[i] = self.chain_feasible_at(&tests, elbow, ms[i], mc[i]);
-            }
-        }
-        (roots, m, ok)
+        found.sorted_into(&mut p);
+        p.classify(|s, c| self.chain_feasible_at(&tests, elbow, s, c));
+        p
     }
 
     /// A chain arm's branch `b` (the order of [`crate::ik_all`]) in
@@ -1273,38 +1535,11 @@ impl SwivelMap {
     }
 }
 
-/// The swivels of the sub-arcs (after each of the `m` sorted roots) on
-/// which a branch of `mask` is feasible.
-fn masked(
-    roots: &[(f64, Bound); MAX_ROOTS],
-    m: usize,
-    ok: &[u8; MAX_ROOTS],
-    mask: u8,
-) -> SwivelSet {
-    let any = |bits: u8| bits & mask != 0;
-    if m == 0 {
-        return if any(ok[0]) {
-            SwivelSet::full()
-        } else {
-            SwivelSet::EMPTY
-        };
-    }
-    let mut flags = [[false; 2]; MAX_ROOTS];
-    for i in 0..m {
-        flags[i][0] = any(ok[i]);
-    }
-    assemble(&roots[..m], &flags[..m], 0)
-}
-
 /// A chain arm's feasible swivels per elbow branch (each the union over the
 /// shoulder's and wrist's branches) and in all, from one pass over the
 /// limits' roots.
 pub(crate) fn chain_feasible(map: &SwivelMap, srs: &Srs, lim: &JointLimits) -> FeasibleSwivels {
-    let (roots, m, ok) = map.chain_arcs(srs, lim);
-    FeasibleSwivels {
-        branches: [masked(&roots, m, &ok, 0x0f), masked(&roots, m, &ok, 0xf0)],
-        union: masked(&roots, m, &ok, 0xff),
-    }
+    map.chain_partition(srs, lim).sets(0x0f, 0xf0)
 }
 
 #[cfg(test)]
@@ -1361,5 +1596,54 @@ mod tests {
         assert_eq!((u.arcs()[0].start, u.arcs()[0].end), (-1.0, 1.0));
         assert!(u.contains(2.5) && !u.contains(1.5));
         assert_eq!(u.nearest_to_zero().unwrap().0, 0.0);
+    }
+
+    /// The lowest-feasible path decides only the sub-arcs near zero; its
+    /// answer must be the whole set's, bit for bit, arc and bounds
+    /// included: both arms, with and without a hand rotation, margins that
+    /// make most targets bind, and limits narrowed at random.
+    #[test]
+    fn nearest_to_zero_equals_the_whole_sets() {
+        use crate::{Joints, Side, fk};
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut checked = [0usize; 2];
+        for n in 0..20_000 {
+            let side = if n % 2 == 0 { Side::Right } else { Side::Left };
+            let arm = crate::Arm::melarm(side);
+            let lim = *arm.limits().unwrap();
+            let q = Joints::from(core::array::from_fn(|j| {
+                lim.lower[j] + (lim.upper[j] - lim.lower[j]) * uniform()
+            }));
+            let pose = fk(&arm, &q).unwrap();
+            let rot = (n % 3 != 0).then_some(pose.hand_rotation);
+            let target = if rot.is_some() {
+                Target::Hand
+            } else {
+                Target::Wrist
+            };
+            let pos = if rot.is_some() { pose.hand } else { pose.wrist };
+            let Ok(p) = prepare(&arm, target, &pos, rot.as_ref()) else {
+                continue;
+            };
+            let margin = [0.0, 0.05, 0.3][n % 3];
+            let mut l = shrink(&lim, margin);
+            if n % 5 == 0 {
+                let j = n / 5 % 7;
+                l.lower[j] += 0.5 * uniform();
+                l.upper[j] -= 0.5 * uniform();
+            }
+            let map = p.map();
+            let fast = map.nearest_to_zero(&l);
+            let whole = map.sets(&l).union.nearest_to_zero();
+            assert_eq!(fast, whole, "target {n}");
+            checked[usize::from(whole.is_some())] += 1;
+        }
+        assert!(checked[0] > 100 && checked[1] > 10_000, "{checked:?}");
     }
 }

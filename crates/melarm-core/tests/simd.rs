@@ -9,6 +9,8 @@
 //! `MELARM_SIMD`.
 
 mod common;
+#[path = "common/iiwa.rs"]
+mod iiwa_model;
 
 use common::Rng;
 use melarm_core::batch::{
@@ -240,5 +242,128 @@ fn ik_at_every_level_equals_the_single_calls() {
                 }
             }
         }
+    }
+}
+
+/// Digests of the bits of the single calls that find swivel sets, one per
+/// arm and call (so a failure names them): each arc of `feasible_swivels`
+/// (ends and bounds), the lowest-feasible IK and `ik_all`, on MELARM's two
+/// arms and an iiwa-shaped chain arm.
+fn swivel_calls_digest(n: usize) -> String {
+    let chain = Arm::from_chain(&iiwa_model::iiwa()).unwrap();
+    let mut out = Vec::new();
+    for (k, arm) in [Arm::melarm(Side::Right), Arm::melarm(Side::Left), chain]
+        .into_iter()
+        .enumerate()
+    {
+        let mut h = [0xcbf2_9ce4_8422_2325u64; 3];
+        let eat = |h: &mut u64, v: u64| {
+            *h ^= v;
+            *h = h.wrapping_mul(0x0100_0000_01b3);
+        };
+        let mut rng = Rng::new(11 + k as u64);
+        let lim = *arm.limits().unwrap();
+        for _ in 0..n {
+            let q = rng.joints_in(&lim);
+            let pose = melarm_core::fk(&arm, &q).unwrap();
+            let (p, r) = (pose.hand, pose.hand_rotation);
+            for margin in [0.0, 0.2] {
+                match melarm_core::feasible_swivels(&arm, Target::Hand, &p, Some(&r), margin) {
+                    Ok(s) => {
+                        for set in s.branches.iter().chain([&s.union]) {
+                            for a in set.arcs() {
+                                eat(&mut h[0], a.start.to_bits());
+                                eat(&mut h[0], a.end.to_bits());
+                                let b = [a.start_bound, a.end_bound];
+                                for b in b {
+                                    eat(&mut h[0], u64::from(b.joint) << 1 | u64::from(b.upper));
+                                }
+                            }
+                            eat(&mut h[0], set.len() as u64);
+                        }
+                    }
+                    Err(_) => eat(&mut h[0], 1),
+                }
+                let swivel = Swivel::LowestFeasible { margin };
+                match melarm_core::ik(&arm, Target::Hand, &p, &r, swivel) {
+                    Ok(s) => {
+                        for v in s.q.iter().chain([&s.swivel]) {
+                            eat(&mut h[1], v.to_bits());
+                        }
+                    }
+                    Err(_) => eat(&mut h[1], 2),
+                }
+            }
+            let phi = rng.range(-3.0, 3.0);
+            if let Ok(all) = melarm_core::ik_all(&arm, Target::Hand, &p, &r, phi) {
+                for c in all.as_slice() {
+                    for v in c.q.iter().chain([&c.fk_error]) {
+                        eat(&mut h[2], v.to_bits());
+                    }
+                }
+            }
+        }
+        for (call, h) in ["feasible_swivels", "lowest-feasible", "ik_all"]
+            .iter()
+            .zip(h)
+        {
+            out.push(format!("arm{k}:{call}:{h:016x}"));
+        }
+    }
+    out.join(",")
+}
+
+/// The single calls run the code built for the process's SIMD level, so a
+/// comparison takes one process per level: this test runs itself again
+/// with `MELARM_SIMD` set to each level the CPU has, and every run must
+/// print the same digest.
+#[test]
+fn swivel_single_calls_give_the_same_bits_at_every_level() {
+    let n = draws() / 200;
+    if std::env::var_os("MELARM_SIMD_DIGEST").is_some() {
+        println!(
+            "digest={} level={}",
+            swivel_calls_digest(n),
+            SimdLevel::single()
+        );
+        return;
+    }
+    let exe = std::env::current_exe().unwrap();
+    let mut seen: Vec<(SimdLevel, String)> = Vec::new();
+    for level in SimdLevel::ALL.into_iter().filter(|l| l.is_available()) {
+        let out = std::process::Command::new(&exe)
+            .args([
+                "swivel_single_calls_give_the_same_bits_at_every_level",
+                "--exact",
+                "--nocapture",
+                "--test-threads=1",
+            ])
+            .env("MELARM_SIMD", level.name())
+            .env("MELARM_SIMD_DIGEST", "1")
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        let digest = text
+            .lines()
+            .find_map(|l| {
+                l.split_once("digest=")
+                    .and_then(|(_, d)| d.split_whitespace().next())
+            })
+            .unwrap_or_else(|| panic!("no digest at {level}: {text}"))
+            .to_string();
+        seen.push((level, digest));
+    }
+    for (level, digest) in &seen[1..] {
+        let differ: Vec<_> = digest
+            .split(',')
+            .zip(seen[0].1.split(','))
+            .filter(|(a, b)| a != b)
+            .map(|(a, _)| a.rsplit_once(':').map_or(a, |x| x.0))
+            .collect();
+        assert!(
+            differ.is_empty(),
+            "{level} differs from {}: {differ:?}",
+            seen[0].0
+        );
     }
 }
