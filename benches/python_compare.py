@@ -4,16 +4,20 @@
 Not a test: a script that prints timings and ratios (markdown tables), on one
 machine, in one run, on the same inputs.
 
-- single calls (one posture, one target): melarm's ``fk``, ``gravity_torques``,
-  ``jacobian``, ``external_torques``, ``estimate_force`` and ``ik`` against
-  the Pinocchio call (or the shortest Pinocchio + numpy composition) that
-  computes the same thing, and melarm's overhead above its own Rust code
-  (what the single call runs, timed inside Rust by ``_kernel_seconds``);
+- single calls (one posture, one target, as float64 arrays of exactly the
+  item's shape or as lists): every method of ``Arm`` (``ik`` with each
+  swivel form: a float, ``"lowest"``, ``"lowest-feasible"`` with and
+  without ``margin=``, ``"nearest"`` with ``seed=``), against the Pinocchio
+  call (or the shortest Pinocchio + numpy composition) that computes the
+  same thing where there is one, and melarm's overhead above its own Rust
+  code (what the single call runs, timed inside Rust by ``_kernel_seconds``);
 - batches of N items (default 100,000): one melarm batch call against a
   Python loop over the Pinocchio call, the ratio (goal: gravity >= 50x), and
   melarm's overhead per item above its Rust batch kernel (the flat
   ``melarm_core::batch::*_into`` function over the same thread split, timed
   inside Rust);
+- the lowest-feasible IK batch against the plain one (swivel 0.0), both
+  with their Rust kernels alone;
 - full 7-joint IK (hand position and rotation): one melarm batch call vs
   Pinocchio's damped-least-squares Jacobian IK (the CLIK loop of Pinocchio's
   documentation, written here) and, if installed, ikpy.
@@ -28,6 +32,7 @@ Usage::
     pip install ".[test]"          # melarm, numpy, pin (Pinocchio)
     pip install ikpy               # optional
     python benches/python_compare.py [--n 100000] [--ik-n 2000] [--ikpy-n 200]
+    python benches/python_compare.py --sections single      # the single calls only
 
 The "Rust" and "overhead" columns need the Rust-side timer
 ``melarm._melarm._kernel_seconds``, which only a build with the cargo
@@ -94,6 +99,26 @@ def interleaved(timers: list[Callable[[], float]], rounds: int) -> list[float]:
         for k, timer in enumerate(timers):
             best[k] = min(best[k], timer())
     return best
+
+
+def rust_timer(arm: melarm.Arm, kernel: tuple[Any, ...], m: int) -> Callable[[], float]:
+    """A timer of the Rust side of a single call, seconds per call:
+    ``kernel`` is ``(method, a, b, c, swivel, margin)`` (trailing ones may
+    be left off) of ``_kernel_seconds``, whose first item is used ``m``
+    times."""
+    method, a, b, c, sw, margin = (tuple(kernel) + (None, None, 0.0, 0.0))[:6]
+
+    def first(x: Any) -> Any:
+        return None if x is None else np.repeat(x[:1], m, axis=0)
+
+    a, b, c = first(a), first(b), first(c)
+    assert _kernel_seconds is not None
+    ks = _kernel_seconds
+
+    def timer() -> float:
+        return ks(arm, method, a, b, c, swivel=sw, margin=margin, repeat=1, single=True) / m
+
+    return timer
 
 
 def ns(t: float | None) -> str:
@@ -210,8 +235,23 @@ def setup(args: argparse.Namespace) -> Bench:
 def single_calls(b: Bench) -> tuple[float, float] | None:
     """The single-call table; returns (melarm, Pinocchio) seconds of fk."""
     args, arm, pin, model, data, hand, world, q, force, tau, pose, n = b.args, b.arm, b.pin, b.model, b.data, b.hand, b.world, b.q, b.force, b.tau, b.pose, b.n
-    q1, f1, t1 = q[0].copy(), force[0].copy(), tau[0].copy()
-    h1, r1 = pose.hand[0].copy(), pose.hand_rotation[0].copy()
+    # The item of the single calls: the first that every form of ik solves
+    # (a call that raised would time the exception instead).
+    k = min(n, 1000)
+    ph, pr, pw = pose.hand[:k], pose.hand_rotation[:k], pose.wrist[:k]
+    ok = np.ones(k, dtype=bool)
+    for sols in (
+        arm.ik(ph, pr, errors="nan"),
+        arm.ik(ph, pr, swivel=0.7, errors="nan"),
+        arm.ik(ph, pr, swivel="lowest-feasible", margin=0.01, errors="nan"),
+        arm.ik(ph, pr, swivel="nearest", seed=q[:k], errors="nan"),
+        arm.ik_wrist(pw, "lowest-feasible", errors="nan"),
+    ):
+        ok &= ~np.isnan(sols).any(axis=-1)
+    i0 = int(np.argmax(ok))
+    one = slice(i0, i0 + 1)
+    q1, f1, t1 = q[i0].copy(), force[i0].copy(), tau[i0].copy()
+    h1, r1 = pose.hand[i0].copy(), pose.hand_rotation[i0].copy()
 
     def pin_fk() -> None:
         pin.framesForwardKinematics(model, data, q1)
@@ -239,45 +279,70 @@ def single_calls(b: Bench) -> tuple[float, float] | None:
     est = np.linalg.lstsq(j.T, t1 + g, rcond=None)[0]
     assert np.allclose(est, arm.estimate_force(q1, t1), atol=1e-6)
 
-    singles: list[tuple[str, Callable[[], Any], str, tuple[Any, ...], str, Callable[[], Any] | None]] = [
-        ("fk", lambda: arm.fk(q1), "fk", (q, None), "framesForwardKinematics", pin_fk),
-        ("gravity_torques", lambda: arm.gravity_torques(q1), "gravity_torques", (q, None),
+    w1 = pose.wrist[0].copy()
+    ql, hl, rl, fl = q1.tolist(), h1.tolist(), r1.tolist(), f1.tolist()
+    # Every single call: (label, call, (method, a, b, c, swivel, margin) of
+    # the Rust side, Pinocchio label, Pinocchio call).
+    qs, hs, rs, ws = q[one], pose.hand[one], pose.hand_rotation[one], pose.wrist[one]
+    Row = tuple[str, Callable[[], Any], tuple[Any, ...], str, Callable[[], Any] | None]  # noqa: N806
+    ik_pin = "DLS IK (iterative, below)"
+    singles: list[Row] = [
+        ("fk(q)", lambda: arm.fk(q1), ("fk", qs), "framesForwardKinematics", pin_fk),
+        ("fk(list)", lambda: arm.fk(ql), ("fk", qs), "", None),
+        ("gravity_torques(q)", lambda: arm.gravity_torques(q1), ("gravity_torques", qs),
          "computeGeneralizedGravity", pin_gravity),
-        ("jacobian", lambda: arm.jacobian(q1), "jacobian", (q, None),
-         "computeFrameJacobian", pin_jacobian),
-        ("external_torques", lambda: arm.external_torques(q1, f1), "external_torques", (q, force),
+        ("gravity_torques(list)", lambda: arm.gravity_torques(ql), ("gravity_torques", qs), "", None),
+        ("gravity_torques(q, errors='nan')", lambda: arm.gravity_torques(q1, errors="nan"),
+         ("gravity_torques", qs), "", None),
+        ("potential_energy(q)", lambda: arm.potential_energy(q1), ("potential_energy", qs), "", None),
+        ("jacobian(q)", lambda: arm.jacobian(q1), ("jacobian", qs), "computeFrameJacobian", pin_jacobian),
+        ("external_torques(q, f)", lambda: arm.external_torques(q1, f1), ("external_torques", qs, force[one]),
          "computeFrameJacobian[:3].T @ f", pin_external),
-        ("estimate_force", lambda: arm.estimate_force(q1, t1), "estimate_force", (q, tau),
+        ("external_torques(list, list)", lambda: arm.external_torques(ql, fl),
+         ("external_torques", qs, force[one]), "", None),
+        ("estimate_force(q, tau)", lambda: arm.estimate_force(q1, t1), ("estimate_force", qs, tau[one]),
          "gravity + Jacobian + numpy lstsq", pin_estimate),
-        ("ik (swivel 0)", lambda: arm.ik(h1, r1), "ik", (pose.hand, pose.hand_rotation),
-         "DLS IK (iterative, below)", None),
-        ("ik (lowest-feasible)", lambda: arm.ik(h1, r1, swivel="lowest-feasible"), "ik",
-         (pose.hand, pose.hand_rotation, "lowest-feasible"), "DLS IK (iterative, below)", None),
+        ("estimate_force(q, tau, return_info=True)", lambda: arm.estimate_force(q1, t1, return_info=True),
+         ("estimate_force", qs, tau[one]), "", None),
+        ("ik(p, R)", lambda: arm.ik(h1, r1), ("ik", hs, rs), ik_pin, None),
+        ("ik(list, list)", lambda: arm.ik(hl, rl), ("ik", hs, rs), "", None),
+        ("ik(p, R, swivel=0.7)", lambda: arm.ik(h1, r1, swivel=0.7), ("ik", hs, rs, None, 0.7), "", None),
+        ("ik(p, R, swivel='lowest')", lambda: arm.ik(h1, r1, swivel="lowest"),
+         ("ik", hs, rs, None, "lowest"), "", None),
+        ("ik(p, R, swivel='lowest-feasible')", lambda: arm.ik(h1, r1, swivel="lowest-feasible"),
+         ("ik", hs, rs, None, "lowest-feasible"), ik_pin, None),
+        ("ik(p, R, swivel='lowest-feasible', margin=0.01)",
+         lambda: arm.ik(h1, r1, swivel="lowest-feasible", margin=0.01),
+         ("ik", hs, rs, None, "lowest-feasible", 0.01), "", None),
+        ("ik(p, R, swivel='nearest', seed=q)", lambda: arm.ik(h1, r1, swivel="nearest", seed=q1),
+         ("ik", hs, rs, qs, "nearest"), "", None),
+        ("ik_wrist(w)", lambda: arm.ik_wrist(w1), ("ik_wrist", ws), "", None),
+        ("ik_wrist(w, 'lowest-feasible')", lambda: arm.ik_wrist(w1, "lowest-feasible"),
+         ("ik_wrist", ws, None, None, "lowest-feasible"), "", None),
+        ("feasible_swivels(p, R)", lambda: arm.feasible_swivels(h1, r1), ("feasible_swivels", hs, rs), "", None),
+        ("feasible_swivels(w)", lambda: arm.feasible_swivels(w1), ("feasible_swivels", ws), "", None),
+        ("ik_all(p, R)", lambda: arm.ik_all(h1, r1), ("ik_all", hs, rs), "", None),
     ]
     m = min(n, 20_000)
     print(f"\n### Single calls (one item; Rust: what the call runs on that item, timed in Rust, mean of {m:,} runs)\n")
     print("| call | melarm ns | Rust ns | overhead ns | Pinocchio equivalent | Pinocchio ns | melarm vs Pinocchio |")
     print("|---|---:|---:|---:|---|---:|---:|")
     single_fk: tuple[float, float] | None = None
-    for label, call, method, ins, pin_label, pin_call in singles:
-        # The Rust side on the same item (the first), m times: the same work.
-        a = np.repeat(ins[0][:1], m, axis=0)
-        b = None if ins[1] is None else np.repeat(ins[1][:1], m, axis=0)
-        sw = ins[2] if len(ins) > 2 else 0.0
+    for label, call, kernel, pin_label, pin_call in singles:
         timers = [calls_of(call, args.calls)]
-        if _kernel_seconds is not None:
-            timers.append(lambda: _kernel_seconds(arm, method, a, b, swivel=sw, repeat=1, single=True) / m)  # type: ignore[arg-type]
+        if _kernel_seconds is not None and kernel is not None:
+            timers.append(rust_timer(arm, kernel, m))
         if pin_call is not None:
             timers.append(calls_of(pin_call, args.calls))
         times = interleaved(timers, args.rounds)
-        rust = times[1] if _kernel_seconds is not None else None
+        rust = times[1] if len(timers) > 1 + (pin_call is not None) else None
         tp = times[-1] if pin_call is not None else None
         faster = "-" if tp is None else (f"{tp / times[0]:.2f}x faster" if tp > times[0] else f"{times[0] / tp:.2f}x slower")
         print(
             f"| `{label}` | {ns(times[0])} | {ns(rust)} | {ns(None if rust is None else times[0] - rust)} "
-            f"| {pin_label} | {ns(tp)} | {faster} |"
+            f"| {pin_label or '-'} | {ns(tp)} | {faster} |"
         )
-        if method == "fk" and tp is not None:
+        if label == "fk(q)" and tp is not None:
             single_fk = (times[0], tp)
 
     return single_fk
@@ -414,6 +479,35 @@ def full_ik(b: Bench) -> tuple[float, float, float]:
     return per_melarm, t_ik0 / n, per_pin
 
 
+def lowest_feasible_batch(b: Bench) -> None:
+    """The lowest-feasible IK batch against the plain one (swivel 0.0) on
+    the same targets: wall times per target, their ratio, and the same for
+    the Rust kernels alone (the rest is the binding's, per target)."""
+    args, arm, pose, n = b.args, b.arm, b.pose, b.n
+    p, r = pose.hand, pose.hand_rotation
+    forms = [("swivel=0.0", 0.0), ("swivel='lowest-feasible'", "lowest-feasible")]
+    timers: list[Callable[[], float]] = []
+    for _, sw in forms:
+        timers.append(lambda sw=sw: best_of(lambda: arm.ik(p, r, swivel=sw, errors="nan"), args.repeat) / n)
+        if _kernel_seconds is not None:
+            ks = _kernel_seconds
+            timers.append(lambda sw=sw: ks(arm, "ik", p, r, swivel=sw, repeat=args.repeat) / n)
+    times = interleaved(timers, 3)
+    step = 2 if _kernel_seconds is not None else 1
+    print(f"\n### Lowest-feasible IK batch against the plain one ({n:,} targets, errors='nan')\n")
+    print("| batch call | melarm ns/target | Rust ns/target | overhead ns/target |")
+    print("|---|---:|---:|---:|")
+    for k, (label, _) in enumerate(forms):
+        t = times[step * k]
+        rust = times[step * k + 1] if step == 2 else None
+        print(f"| `ik(P, R, {label})` | {ns1(t)} | {ns1(rust)} | {ns1(None if rust is None else t - rust)} |")
+    print(f"\nlowest-feasible / plain: melarm {ratio(times[step], times[0])}", end="")
+    if step == 2:
+        print(f", Rust kernels {ratio(times[3], times[1])}")
+    else:
+        print()
+
+
 def ikpy_row(b: Bench, per_pin: float) -> None:
     """The ikpy row of the IK table, if ikpy is installed."""
     args, arm, pose, q0, n = b.args, b.arm, b.pose, b.q0, b.n
@@ -448,10 +542,20 @@ def main() -> None:
     ap.add_argument("--ik-n", type=int, default=2_000, help="targets for the Pinocchio IK")
     ap.add_argument("--ikpy-n", type=int, default=200, help="targets for ikpy (0 to skip)")
     ap.add_argument("--repeat", type=int, default=7, help="runs of each batch call (best kept)")
+    ap.add_argument(
+        "--sections",
+        default="single,batch,lf,ik",
+        help="comma-separated sections to run: single, batch, lf (lowest-feasible batch against the plain one), ik",
+    )
     args = ap.parse_args()
+    sections = set(args.sections.split(","))
 
     b = setup(args)
-    single_fk = single_calls(b)
+    single_fk = single_calls(b) if "single" in sections else None
+    if "lf" in sections:
+        lowest_feasible_batch(b)
+    if not {"batch", "ik"} <= sections:
+        return
     ratios = batch_calls(b)
     per_melarm, per_melarm0, per_pin = full_ik(b)
     print("\n### Summary\n")

@@ -384,8 +384,8 @@ def _campaign_refuse(spec_json: str, out: str | os.PathLike[str], jobs: int) -> 
 def _campaign_execute(runs: list[str]) -> list[str]: ...
 def _campaign_append(spec_json: str, out: str | os.PathLike[str], lines: list[str]) -> None: ...
 def _campaign_report(spec_json: str, out: str | os.PathLike[str]) -> None: ...
-# ``_kernel_seconds(arm, method, a, b=None, *, swivel=0.0, repeat=5,
-# single=False) -> float``, the Rust-side timer of benches/python_compare.py,
+# ``_kernel_seconds(arm, method, a, b=None, c=None, *, swivel=0.0,
+# margin=0.0, repeat=5, single=False) -> float``, the Rust-side timer of benches/python_compare.py,
 # is only in builds with the cargo feature ``bench`` (see
 # crates/melarm-py/Cargo.toml), not in the shipped module.
 

@@ -1457,19 +1457,25 @@ pub(crate) fn _arm_from_chain(
 /// batch time minus this is its Python overhead. With ``single=True``, what
 /// a single call runs, once per item in one thread: the method's single
 /// time minus this per item is its call overhead. ``method`` is ``"fk"``,
-/// ``"gravity_torques"``, ``"jacobian"``, ``"external_torques"`` (``b``: the
-/// forces), ``"estimate_force"`` (``b``: the torques) or ``"ik"`` (``a`` the
-/// positions, ``b`` the rotations, ``swivel`` as for ``Arm.ik``, hand
-/// target); ``a`` and ``b`` are batches of equal shape.
+/// ``"gravity_torques"``, ``"jacobian"``, ``"potential_energy"``,
+/// ``"external_torques"`` (``b``: the forces), ``"estimate_force"`` (``b``:
+/// the torques), ``"ik"`` (``a`` the positions, ``b`` the rotations,
+/// ``swivel`` and ``margin`` as for ``Arm.ik``, hand target;
+/// ``swivel="nearest"`` takes the seeds as ``c`` and ``single=True``), and,
+/// with ``single=True`` only (they have no batch), ``"ik_wrist"`` (``a``
+/// the wrists, ``swivel``), ``"feasible_swivels"`` (``a``, ``b`` or
+/// ``None``, ``margin``) and ``"ik_all"`` (``a``, ``b``, a float
+/// ``swivel``); ``a``, ``b`` and ``c`` are batches of equal shape.
 ///
 /// Raises:
 ///     ValueError: an unknown method, shapes that do not fit it,
-///         ``swivel="nearest"``.
+///         ``swivel="nearest"`` without seeds or not single, a batch of a
+///         method that has none.
 #[cfg(feature = "bench")]
 #[pyfunction]
 #[pyo3(
-    signature = (arm, method, a, b = None, *, swivel = SwivelArg(Swivel::Lowest), repeat = 5, single = false),
-    text_signature = "(arm, method, a, b=None, *, swivel=0.0, repeat=5, single=False)"
+    signature = (arm, method, a, b = None, c = None, *, swivel = SwivelArg(Swivel::Lowest), margin = 0.0, repeat = 5, single = false),
+    text_signature = "(arm, method, a, b=None, c=None, *, swivel=0.0, margin=0.0, repeat=5, single=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn _kernel_seconds(
@@ -1478,16 +1484,21 @@ pub(crate) fn _kernel_seconds(
     method: &str,
     a: &Bound<'_, PyAny>,
     b: Option<&Bound<'_, PyAny>>,
+    c: Option<&Bound<'_, PyAny>>,
     swivel: SwivelArg,
+    margin: f64,
     repeat: usize,
     single: bool,
 ) -> PyResult<f64> {
     let arm = &arm.get().arm;
+    // The item shapes of a, b (None: no b; `feasible_swivels` takes either).
     let (aw, bw): (&[usize], Option<&[usize]>) = match method {
-        "fk" | "gravity_torques" | "jacobian" => (&[7], None),
+        "fk" | "gravity_torques" | "jacobian" | "potential_energy" => (&[7], None),
         "external_torques" => (&[7], Some(&[3])),
         "estimate_force" => (&[7], Some(&[7])),
-        "ik" => (&[3], Some(&[3, 3])),
+        "ik" | "ik_all" => (&[3], Some(&[3, 3])),
+        "ik_wrist" => (&[3], None),
+        "feasible_swivels" => (&[3], b.map(|_| &[3, 3][..])),
         other => {
             return Err(PyValueError::new_err(format!(
                 "no kernel for method {other:?}"
@@ -1510,15 +1521,42 @@ pub(crate) fn _kernel_seconds(
             "a (and b) must be batches of the same leading shape",
         ));
     }
-    if matches!(swivel.0, Swivel::Nearest { .. }) {
-        return Err(PyValueError::new_err(
-            "swivel=\"nearest\" has no flat kernel",
-        ));
+    if !single && matches!(method, "ik_wrist" | "feasible_swivels" | "ik_all") {
+        return Err(PyValueError::new_err(format!(
+            "method {method:?} has no batch: time it with single=True"
+        )));
     }
-    let sw = swivel.0;
+    let mut sw = swivel.0;
+    if margin > 0.0 && matches!(sw, Swivel::LowestFeasible { .. }) {
+        sw = Swivel::LowestFeasible { margin };
+    }
+    let nearest = matches!(sw, Swivel::Nearest { .. });
+    let seeds = match (nearest, c) {
+        (true, Some(c)) if single && method == "ik" => Some(items(c, "c", &[7])?),
+        (true, _) => {
+            return Err(PyValueError::new_err(
+                "swivel=\"nearest\" has no flat kernel: time it with seeds c and single=True",
+            ));
+        }
+        (false, Some(_)) => {
+            return Err(PyValueError::new_err(
+                "c (the seeds) goes with swivel=\"nearest\"",
+            ));
+        }
+        (false, None) => None,
+    };
+    if seeds.as_ref().is_some_and(|s| s.lead != x.lead) {
+        return Err(PyValueError::new_err("c must be a batch of the shape of a"));
+    }
+    let phi = match sw {
+        Swivel::Angle(phi) => phi,
+        _ => 0.0,
+    };
     let n = x.n;
     let xd = x.data();
     let yd = y.as_ref().map_or(&[][..], |y| y.data());
+    let sd = seeds.as_ref().map_or(&[][..], |s| s.data());
+    let with_rotation = y.is_some();
     let width = match method {
         "fk" => POSE_ROW,
         "jacobian" => 21,
@@ -1527,6 +1565,15 @@ pub(crate) fn _kernel_seconds(
     };
     let mut out = vec![0.0; width * n];
     let run = |out: &mut [f64]| -> Option<(usize, Error)> {
+        // What the single calls run that has no flat kernel: item by item.
+        let each = |f: &dyn Fn(usize)| {
+            for i in 0..n {
+                f(i);
+            }
+            None
+        };
+        let p3 = |i: usize| vec3(&xd[3 * i..3 * i + 3]);
+        let r9 = |i: usize| mat3(&yd[9 * i..9 * i + 9]);
         match method {
             "fk" if single => {
                 let q = xd.as_chunks::<7>().0;
@@ -1535,6 +1582,25 @@ pub(crate) fn _kernel_seconds(
                 }
                 None
             }
+            "potential_energy" => each(&|i| {
+                let q = joints(&xd[7 * i..7 * i + 7]);
+                let _ = std::hint::black_box(core::potential_energy(arm, &q));
+            }),
+            "ik_wrist" => each(&|i| {
+                let _ = std::hint::black_box(core::ik_wrist(arm, &p3(i), sw));
+            }),
+            "feasible_swivels" => each(&|i| {
+                let r = with_rotation.then(|| r9(i));
+                let s = core::feasible_swivels(arm, Target::Hand, &p3(i), r.as_ref(), margin);
+                let _ = std::hint::black_box(s);
+            }),
+            "ik_all" => each(&|i| {
+                let _ = std::hint::black_box(core::ik_all(arm, Target::Hand, &p3(i), &r9(i), phi));
+            }),
+            "ik" if nearest => each(&|i| {
+                let seed = Swivel::nearest(joints(&sd[7 * i..7 * i + 7]));
+                let _ = std::hint::black_box(core::ik(arm, Target::Hand, &p3(i), &r9(i), seed));
+            }),
             "fk" => timed::<POSE_ROW>(n, single, out, |s, o| {
                 batch::fk_into(arm, &xd.as_chunks::<7>().0[s..s + o.len()], o)
             }),
