@@ -106,7 +106,7 @@ def rust_timer(arm: melarm.Arm, kernel: tuple[Any, ...], m: int) -> Callable[[],
     ``kernel`` is ``(method, a, b, c, swivel, margin)`` (trailing ones may
     be left off) of ``_kernel_seconds``, whose first item is used ``m``
     times."""
-    method, a, b, c, sw, margin = (tuple(kernel) + (None, None, 0.0, 0.0))[:6]
+    method, a, b, c, sw, margin = tuple(kernel) + ("", None, None, None, 0.0, 0.0)[len(kernel) :]
 
     def first(x: Any) -> Any:
         return None if x is None else np.repeat(x[:1], m, axis=0)

@@ -9,14 +9,14 @@ use pyo3::exceptions::PyValueError;
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PySlice, PyString, PyTuple, PyType};
+use pyo3::types::{PyFloat, PySlice, PyString, PyTuple, PyType};
 
 #[cfg(feature = "bench")]
 use crate::convert::kernel_split;
 use crate::convert::{
     BLOCK, Input, Mode, ModeArg, blocks, broadcast, drive_flat, drive_rows, fixed, input, items,
-    joints, mat3, nan_ok, new_array, one_item, one_result, out_array, out_one, put3, put7,
-    rows_mut, vec3, which_word,
+    joints, mat3, nan_ok, new_array, one_fixed, one_result, out_array, out_one, put3, put7,
+    rows_mut, same_word, vec3,
 };
 use crate::errors::{self, At};
 
@@ -48,31 +48,49 @@ impl<'a, 'py> FromPyObject<'a, 'py> for SwivelArg {
         const WHAT: &str =
             "swivel must be a float (radians), \"lowest\", \"lowest-feasible\" or \"nearest\"";
         let py = obj.py();
+        // A float first: the common case, with no string work.
+        if let Ok(f) = obj.cast_exact::<PyFloat>() {
+            return SwivelArg::angle(py, f.value());
+        }
         let words = [
             intern!(py, "lowest-feasible"),
             intern!(py, "lowest"),
             intern!(py, "nearest"),
         ];
-        match which_word(&obj, words)? {
-            Some(0) => return Ok(SwivelArg(Swivel::LOWEST_FEASIBLE)),
-            Some(1) => return Ok(SwivelArg(Swivel::Lowest)),
-            Some(_) => return Ok(SwivelArg(Swivel::nearest(core::Joints::zeros()))),
-            None => {}
+        let word = match same_word(&obj, words) {
+            Some(k) => Some(k),
+            None => match obj.cast::<PyString>() {
+                Ok(s) => match &*s.to_cow()? {
+                    "lowest-feasible" => Some(0),
+                    "lowest" => Some(1),
+                    "nearest" => Some(2),
+                    other => return Err(PyValueError::new_err(format!("{WHAT}, got {other:?}"))),
+                },
+                Err(_) => None,
+            },
+        };
+        match word {
+            Some(0) => Ok(SwivelArg(Swivel::LOWEST_FEASIBLE)),
+            Some(1) => Ok(SwivelArg(Swivel::Lowest)),
+            Some(_) => Ok(SwivelArg(Swivel::nearest(core::Joints::zeros()))),
+            None => {
+                let phi: f64 = obj.extract().map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "{WHAT}, got {}",
+                        obj.repr().map(|r| r.to_string()).unwrap_or_default()
+                    ))
+                })?;
+                SwivelArg::angle(py, phi)
+            }
         }
-        if let Ok(s) = obj.cast::<PyString>() {
-            return Err(PyValueError::new_err(format!(
-                "{WHAT}, got {:?}",
-                s.to_cow()?
-            )));
-        }
-        let phi: f64 = obj.extract().map_err(|_| {
-            PyValueError::new_err(format!(
-                "{WHAT}, got {}",
-                obj.repr().map(|r| r.to_string()).unwrap_or_default()
-            ))
-        })?;
-        // The core's own checks, raised as its errors: NonFiniteError for a
-        // NaN or an infinity, InvalidParameterError beyond +/-1e6 rad.
+    }
+}
+
+impl SwivelArg {
+    /// A swivel angle (radians), checked as the core checks it: its errors
+    /// raised as the core's, NonFiniteError for a NaN or an infinity,
+    /// InvalidParameterError beyond +/-1e6 rad.
+    fn angle(py: Python<'_>, phi: f64) -> PyResult<Self> {
         if !phi.is_finite() || phi.abs() > core::MAX_SWIVEL {
             let e = if phi.is_finite() {
                 core::Error::InvalidParameter {
@@ -83,7 +101,7 @@ impl<'a, 'py> FromPyObject<'a, 'py> for SwivelArg {
             } else {
                 core::Error::NonFinite { what: "swivel" }
             };
-            return Err(errors::to_pyerr(obj.py(), e, At::SINGLE));
+            return Err(errors::to_pyerr(py, e, At::SINGLE));
         }
         Ok(SwivelArg(if phi == 0.0 {
             Swivel::Lowest
@@ -114,15 +132,15 @@ fn parse_target(target: &str) -> PyResult<Target> {
     }
 }
 
-/// The `target=` argument of `Arm.ik`, parsed by `parse_target` (through
-/// `which_word`: no string conversion).
+/// The `target=` argument of `Arm.ik`, parsed by `parse_target` (an
+/// interned word first, `same_word`).
 pub(crate) struct TargetArg(Target);
 
 impl<'a, 'py> FromPyObject<'a, 'py> for TargetArg {
     type Error = PyErr;
     fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
         let py = obj.py();
-        match which_word(&obj, [intern!(py, "hand"), intern!(py, "wrist")])? {
+        match same_word(&obj, [intern!(py, "hand"), intern!(py, "wrist")]) {
             Some(0) => Ok(TargetArg(Target::Hand)),
             Some(_) => Ok(TargetArg(Target::Wrist)),
             // Not a word: the error of `parse_target` (or a TypeError).
@@ -1004,17 +1022,22 @@ impl PyArm {
         margin: f64,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = parse_target(target)?;
-        let p = vec3(&one_item(position, "position", &[3])?);
+        let p = vec3(&one_fixed::<3>(position, "position", &[3])?);
         let r = match rotation {
-            Some(r) => Some(mat3(&one_item(r, "rotation", &[3, 3])?)),
+            Some(r) => Some(mat3(&one_fixed::<9>(r, "rotation", &[3, 3])?)),
             None => None,
         };
         check_margin(margin)?;
         let sets = core::feasible_swivels(&self.arm, t, &p, r.as_ref(), margin)
             .map_err(|e| errors::to_pyerr(py, e, At::SINGLE))?;
         let arcs = sets.union.arcs();
-        let data: Vec<f64> = arcs.iter().flat_map(|a| [a.start, a.end]).collect();
-        out_array(py, &[arcs.len()], &[2], data)
+        // On the stack: a set has at most MAX_ARCS arcs.
+        let mut data = [0.0; 2 * core::MAX_ARCS];
+        for (d, a) in data.chunks_exact_mut(2).zip(arcs) {
+            d.copy_from_slice(&[a.start, a.end]);
+        }
+        let k = arcs.len().min(core::MAX_ARCS);
+        out_one(py, &[k, 2], &data[..2 * k])
     }
 
     /// Every IK solution at one swivel angle ``swivel`` (radians) for one
@@ -1042,17 +1065,20 @@ impl PyArm {
         within_limits: bool,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = parse_target(target)?;
-        let p = vec3(&one_item(position, "position", &[3])?);
-        let r = mat3(&one_item(rotation, "rotation", &[3, 3])?);
+        let p = vec3(&one_fixed::<3>(position, "position", &[3])?);
+        let r = mat3(&one_fixed::<9>(rotation, "rotation", &[3, 3])?);
         let all = core::ik_all(&self.arm, t, &p, &r, swivel)
             .map_err(|e| errors::to_pyerr(py, e, At::SINGLE))?;
-        let keep: Vec<&core::Choice> = all
-            .as_slice()
-            .iter()
-            .filter(|c| !within_limits || c.within_limits)
-            .collect();
-        let data: Vec<f64> = keep.iter().flat_map(|c| c.q.iter().copied()).collect();
-        out_array(py, &[keep.len()], &[7], data)
+        // On the stack: at most eight solutions.
+        let mut data = [0.0; 8 * 7];
+        let mut k = 0;
+        for c in all.as_slice() {
+            if (!within_limits || c.within_limits) && k < 8 {
+                data[7 * k..7 * k + 7].copy_from_slice(c.q.as_slice());
+                k += 1;
+            }
+        }
+        out_one(py, &[k, 7], &data[..7 * k])
     }
 
     /// Torques applied on the seven joints by gravity, (..., 7), N m

@@ -16,9 +16,9 @@
 
 use melarm_core::Error;
 use melarm_core::batch::BatchError;
-use numpy::ndarray::{Array, ArrayView2, IxDyn};
+use numpy::ndarray::{Array, IxDyn};
 use numpy::prelude::*;
-use numpy::{PyArray1, PyArray2, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArray};
+use numpy::{PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArray};
 use pyo3::exceptions::PyValueError;
 use pyo3::intern;
 use pyo3::prelude::*;
@@ -26,6 +26,7 @@ use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyModule, PyString, PyTuple};
 
 use crate::errors::{self, At};
+use crate::fastnp;
 
 static NUMPY: PyOnceLock<Py<PyModule>> = PyOnceLock::new();
 
@@ -219,35 +220,33 @@ pub(crate) fn one_item(obj: &Bound<'_, PyAny>, name: &str, item: &[usize]) -> Py
     Ok(ro.as_array().iter().copied().collect())
 }
 
-/// The fast path of one item: `obj` is an aligned float64 numpy array of
-/// exactly shape `item` (`(W,)`, or `(3, 3)` for `W == 9`), any strides,
-/// read in place. `None` for anything else, which [`items`] then converts
-/// or refuses; both give the same values.
+/// The fast path of one item: a float64 numpy array of exactly the item's
+/// shape ([`fastnp::exact_array`]) or a list or tuple of numbers of that shape
+/// ([`fastnp::exact_seq`]); `None` for anything else (then [`items`]).
 #[inline]
 fn exact<const W: usize>(obj: &Bound<'_, PyAny>, item: &[usize]) -> Option<[f64; W]> {
-    let mut v = [0.0; W];
-    match *item {
-        [w] if w == W => {
-            let a = obj.cast::<PyArray1<f64>>().ok()?;
-            if a.len() != W || !a.is_aligned() {
-                return None;
-            }
-            for (j, x) in v.iter_mut().enumerate() {
-                *x = a.get_owned(j)?;
-            }
-        }
-        [3, 3] if W == 9 => {
-            let a = obj.cast::<PyArray2<f64>>().ok()?;
-            if a.shape() != [3, 3] || !a.is_aligned() {
-                return None;
-            }
-            for (k, x) in v.iter_mut().enumerate() {
-                *x = a.get_owned([k / 3, k % 3])?;
-            }
-        }
-        _ => return None,
+    fastnp::exact_array::<W>(obj, item).or_else(|| fastnp::exact_seq::<W>(obj, item))
+}
+
+/// Exactly one item of shape `item` (no batch), as float64 values in C
+/// order, by the fast path of [`input`] when it applies, else by
+/// [`one_item`] (the same values, the same errors).
+///
+/// # Errors
+/// As [`one_item`].
+#[inline]
+pub(crate) fn one_fixed<const W: usize>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+    item: &[usize],
+) -> PyResult<[f64; W]> {
+    if let Some(v) = exact::<W>(obj, item) {
+        return Ok(v);
     }
-    Some(v)
+    let v = one_item(obj, name, item)?;
+    let mut out = [0.0; W];
+    out.copy_from_slice(&v);
+    Ok(out)
 }
 
 /// One input argument: a single item of `W` values, or a batch.
@@ -382,21 +381,28 @@ pub(crate) fn new_array<'py>(
     Ok(a)
 }
 
-/// A new float64 numpy array of shape `item` (one or two axes) holding a
-/// copy of `data` (one item's output: one allocation, no intermediate).
+/// A new float64 numpy array of shape `item` holding a copy of `data` (one
+/// item's output, or a small result): one numpy allocation and one copy,
+/// no intermediate ([`fastnp::new_array`]).
+///
+/// # Errors
+/// numpy's own (out of memory); an internal error if `data` does not have
+/// the shape's length.
+#[inline]
 pub(crate) fn out_one<'py>(
     py: Python<'py>,
     item: &[usize],
     data: &[f64],
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    match *item {
-        [_] => Ok(PyArray1::from_slice(py, data).to_dyn().clone()),
-        [r, c] => {
-            let v = ArrayView2::from_shape((r, c), data)
-                .map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
-            Ok(PyArray2::from_array(py, &v).to_dyn().clone())
-        }
-        _ => out_array(py, &[], item, data.to_vec()),
+    if item.iter().product::<usize>() != data.len() {
+        return Err(PyValueError::new_err(format!(
+            "internal shape error: {} values for shape {item:?}",
+            data.len()
+        )));
+    }
+    match fastnp::new_array(py, item, data) {
+        Some(a) => a,
+        None => out_array(py, &[], item, data.to_vec()),
     }
 }
 
@@ -420,34 +426,21 @@ pub(crate) fn mode(errors: &str) -> PyResult<Mode> {
     }
 }
 
-/// Which of `words` (interned strings) `obj` is: by identity first (Python
-/// interns a string literal spelled like an identifier, such as `"nan"`),
-/// then by value (a string compare, no conversion: under the 3.9 limited
-/// API a conversion to Rust makes a `bytes` object). `None` if it is none
-/// of them, or not a `str`.
-///
-/// # Errors
-/// The comparison's (none for strings).
-pub(crate) fn which_word<const N: usize>(
+/// Which of `words` `obj` is, by identity with their interned strings
+/// (Python interns a string literal spelled like an identifier, such as
+/// `"nan"`, so a call that spells the word out is matched here with no
+/// string work). `None` otherwise: the caller then reads the string (under
+/// the 3.10 limited API, its cached UTF-8, no copy).
+#[inline]
+pub(crate) fn same_word<const N: usize>(
     obj: &Borrowed<'_, '_, PyAny>,
     words: [&Bound<'_, PyString>; N],
-) -> PyResult<Option<usize>> {
-    if let Some(k) = words.iter().position(|w| obj.is(*w)) {
-        return Ok(Some(k));
-    }
-    if !obj.is_instance_of::<PyString>() {
-        return Ok(None);
-    }
-    for (k, w) in words.iter().enumerate() {
-        if obj.eq(*w)? {
-            return Ok(Some(k));
-        }
-    }
-    Ok(None)
+) -> Option<usize> {
+    words.iter().position(|w| obj.is(*w))
 }
 
-/// The `errors=` argument, parsed by [`mode`] (through [`which_word`], so
-/// a call that passes `errors` pays no string conversion).
+/// The `errors=` argument, parsed by [`mode`] (an interned word first,
+/// [`same_word`]).
 pub(crate) struct ModeArg(pub(crate) Mode);
 
 impl ModeArg {
@@ -459,10 +452,10 @@ impl<'a, 'py> FromPyObject<'a, 'py> for ModeArg {
     type Error = PyErr;
     fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
         let py = obj.py();
-        match which_word(&obj, [intern!(py, "raise"), intern!(py, "nan")])? {
+        match same_word(&obj, [intern!(py, "raise"), intern!(py, "nan")]) {
             Some(0) => Ok(ModeArg(Mode::Raise)),
             Some(_) => Ok(ModeArg(Mode::Nan)),
-            // Not a word: the error of `mode` (or a TypeError).
+            // Any other string by value (or a TypeError for a non-string).
             None => Ok(ModeArg(mode(&obj.cast::<PyString>()?.to_cow()?)?)),
         }
     }

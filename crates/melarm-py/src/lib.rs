@@ -7,6 +7,8 @@
 //!   `Pose` and `ForceEstimate`;
 //! - [`convert`]: numpy conversion and shape checks, the batch driver that
 //!   releases the GIL, the `errors="raise" | "nan"` modes;
+//! - [`fastnp`]: the fast paths of one item in and out (numpy's and
+//!   CPython's structures read directly), the one module with `unsafe`;
 //! - [`errors`]: the exception hierarchy and the one mapping from
 //!   `melarm_core::Error` (and `melarm_sim::SimError`) to Python exceptions;
 //! - [`sim`]: `simulate_transfer`, `TransferResult`, `goal_map` and
@@ -33,6 +35,7 @@ mod convert;
 mod engine;
 mod errors;
 mod export;
+mod fastnp;
 mod schema;
 mod sim;
 mod slave_law;
