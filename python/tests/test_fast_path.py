@@ -5,6 +5,7 @@ all give the same bits as the batch kernels."""
 
 from __future__ import annotations
 
+import pickle
 from typing import Any, Callable
 
 import numpy as np
@@ -255,6 +256,239 @@ def test_string_options_are_parsed_the_same_interned_or_not(right: melarm.Arm) -
         right.ik(p.hand, p.hand_rotation, target=0)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="swivel"):
         right.ik(p.hand, p.hand_rotation, swivel="Lowest")  # type: ignore[arg-type]
+
+
+class Sub(np.ndarray):
+    """An ndarray subclass (read by the fast path as an ndarray)."""
+
+
+def one_target(arm: melarm.Arm) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A posture and its hand point, hand rotation and wrist, for which
+    every swivel form of ``ik`` and ``ik_wrist`` has a solution."""
+    q = postures(200, seed=8)
+    p = arm.fk(q)
+    ok = np.ones(len(q), dtype=bool)
+    for sols in (
+        arm.ik(p.hand, p.hand_rotation, errors="nan"),
+        arm.ik(p.hand, p.hand_rotation, swivel=0.7, errors="nan"),
+        arm.ik(p.hand, p.hand_rotation, swivel="lowest-feasible", margin=0.01, errors="nan"),
+        arm.ik_wrist(p.wrist, errors="nan"),
+        arm.ik_wrist(p.wrist, "lowest-feasible", errors="nan"),
+    ):
+        ok &= ~np.isnan(sols).any(axis=-1)
+    i = int(np.argmax(ok))
+    assert ok[i]
+    return q[i].copy(), p.hand[i].copy(), p.hand_rotation[i].copy(), p.wrist[i].copy()
+
+
+def every_single_call(arm: melarm.Arm, q: Any, h: Any, r: Any, w: Any, f: Any) -> dict[str, Any]:
+    """Every single call of ``Arm`` on the given item forms: ``ik`` with each
+    swivel form, ``ik_wrist``, ``feasible_swivels``, ``ik_all``."""
+    return {
+        "fk": arm.fk(q).hand_rotation,
+        "gravity": arm.gravity_torques(q),
+        "gravity nan": arm.gravity_torques(q, errors="nan"),
+        "energy": arm.potential_energy(q),
+        "jacobian": arm.jacobian(q),
+        "external": arm.external_torques(q, f),
+        "estimate": arm.estimate_force(q, q),
+        "estimate info": arm.estimate_force(q, q, return_info=True).force,
+        "ik": arm.ik(h, r),
+        "ik 0.7": arm.ik(h, r, swivel=0.7),
+        "ik lowest": arm.ik(h, r, swivel="lowest"),
+        "ik lowest-feasible": arm.ik(h, r, swivel="lowest-feasible"),
+        "ik margin": arm.ik(h, r, swivel="lowest-feasible", margin=0.01),
+        "ik nearest": arm.ik(h, r, swivel="nearest", seed=q),
+        "ik wrist target": arm.ik(w, r, target="wrist"),
+        "ik_wrist": arm.ik_wrist(w),
+        "ik_wrist lowest-feasible": arm.ik_wrist(w, "lowest-feasible"),
+        "feasible_swivels": arm.feasible_swivels(h, r),
+        "feasible_swivels wrist": arm.feasible_swivels(w),
+        "ik_all": arm.ik_all(h, r),
+        "ik_all within": arm.ik_all(h, r, within_limits=True),
+    }
+
+
+def test_lists_tuples_and_views_give_the_bits_of_the_contiguous_arrays(right: melarm.Arm) -> None:
+    q, h, r, w = one_target(right)
+    f = np.array([1.0, -2.0, 3.0])
+    ref = every_single_call(right, q, h, r, w, f)
+    big = np.zeros((3, 6))
+    big[:, ::2] = r
+    forms = {
+        "lists": (q.tolist(), h.tolist(), r.tolist(), w.tolist(), f.tolist()),
+        "tuples": (tuple(q), tuple(h), tuple(map(tuple, r)), tuple(w), tuple(f)),
+        # numpy.float64 items, and rows that are arrays (the general path).
+        "lists of numpy items": (list(q), list(h), list(r), list(w), list(f)),
+        "mixed": (q.tolist(), tuple(h), [tuple(r[0]), r[1].tolist(), r[2]], list(w), [1, -2, 3]),
+        "strided": (np.repeat(q, 2)[::2], np.repeat(h, 3)[1::3], big[:, ::2], w[::-1].copy()[::-1], f),
+        "Fortran, transposed": (q, h, np.asfortranarray(r), w, f),
+        "transposed view": (q, h, np.ascontiguousarray(r.T).T, w, f),
+        "big-endian": (q.astype(">f8"), h.astype(">f8"), r.astype(">f8"), w.astype(">f8"), f.astype(">f8")),
+        "unpickled": tuple(pickle.loads(pickle.dumps(a)) for a in (q, h, r, w, f)),
+        "ndarray subclass": (q.view(Sub), h.view(Sub), r.view(Sub), w.view(Sub), f.view(Sub)),
+        "unaligned": (
+            np.frombuffer(b"\0" + q.tobytes(), dtype=np.float64, offset=1),
+            np.frombuffer(b"\0" + h.tobytes(), dtype=np.float64, offset=1),
+            np.frombuffer(b"\0" + r.tobytes(), dtype=np.float64, offset=1).reshape(3, 3),
+            np.frombuffer(b"\0" + w.tobytes(), dtype=np.float64, offset=1),
+            f,
+        ),
+    }
+    for name, args in forms.items():
+        got = every_single_call(right, *args)
+        for k in ref:
+            assert np.asarray(got[k]).tobytes() == np.asarray(ref[k]).tobytes(), (name, k)
+
+
+def test_small_results_are_fresh_c_contiguous_float64_arrays(right: melarm.Arm) -> None:
+    q, h, r, w = one_target(right)
+    results = [
+        right.gravity_torques(q),
+        right.jacobian(q),
+        right.ik(h, r),
+        right.ik_wrist(w),
+        right.feasible_swivels(h, r),
+        right.ik_all(h, r),
+        right.ik_all([0.0, 0.3, -0.9], np.eye(3), within_limits=True),
+        right.fk(q).hand_rotation,
+    ]
+    for a in results:
+        assert a.dtype == np.float64 and a.flags.c_contiguous and a.flags.writeable
+        assert a.flags.owndata and a.base is None
+    assert right.ik_all(h, r).shape == (8, 7)
+    assert right.feasible_swivels(h, r).shape[1:] == (2,)
+    # No two results share memory: writing to one changes no other.
+    a, b = right.ik(h, r), right.ik(h, r)
+    a[:] = 0.0
+    assert not np.array_equal(a, b)
+
+
+def test_list_numbers_beyond_the_fast_path_convert_as_numpy_does(right: melarm.Arm) -> None:
+    def via_numpy(v: list[Any]) -> np.ndarray:
+        return np.asarray(v).astype(np.float64)
+
+    for v in (
+        [2**53 + 1, 0, 0, 1, 0, 0, 0],  # an int that is not a float64: numpy rounds it
+        [-(2**60), 0.5, 0, 1, 0, 0, 0],
+        [True, 0.5, 0, 0, 0, 0, 0],  # a bool among floats is a number to numpy
+        [np.float32(0.1), 0.2, 0, 0, 0, 0, 0],
+        [np.int64(3), 0.2, 0, 0, 0, 0, 0],
+        [0, 0, 0, 0, 0, 0, 0],
+    ):
+        same(right.gravity_torques(v), right.gravity_torques(via_numpy(v)))
+    for bad, match in (
+        ([True] * 7, "dtype bool"),
+        ([2**70, 0, 0, 0, 0, 0, 0], "dtype object"),
+        ([None] * 7, "dtype object"),
+        ([0.0] * 6, r"got shape \[6\]"),
+        ([[0.0] * 7], None),  # a batch of one: fine
+    ):
+        if match is None:
+            assert right.gravity_torques(bad).shape == (1, 7)
+            continue
+        with pytest.raises(ValueError, match=match):
+            right.gravity_torques(bad)
+    with pytest.raises(melarm.NonFiniteError, match="q contains NaN or infinity"):
+        right.gravity_torques([float("nan")] + [0.0] * 6)
+    with pytest.raises(melarm.NonFiniteError, match="rotation contains NaN or infinity"):
+        right.ik([0.0, 0.3, -0.9], [[1.0, 0.0, 0.0], [0.0, float("inf"), 0.0], [0.0, 0.0, 1.0]])
+    with pytest.raises(ValueError, match=r"rotation must have shape \(3, 3\) or \(N, 3, 3\), got shape \[2, 2\]"):
+        right.ik([0.0, 0.3, -0.9], [[1.0, 0.0], [0.0, 1.0]])
+    with pytest.raises(ValueError, match="inhomogeneous"):
+        right.ik([0.0, 0.3, -0.9], [[1.0, 0.0, 0.0], [0.0, 1.0], [0.0, 0.0, 1.0]])
+
+
+#: Every swivel form's (and the other options') errors, with their exact
+#: messages, through the single-item fast path (float64 arrays and lists).
+SWIVEL_ERRORS: list[tuple[str, dict[str, Any], type[BaseException], str]] = [
+    ("bogus", {"swivel": "bogus"}, ValueError,
+     'swivel must be a float (radians), "lowest", "lowest-feasible" or "nearest", got "bogus"'),
+    ("Lowest", {"swivel": "Lowest"}, ValueError,
+     'swivel must be a float (radians), "lowest", "lowest-feasible" or "nearest", got "Lowest"'),
+    ("None", {"swivel": None}, ValueError,
+     'swivel must be a float (radians), "lowest", "lowest-feasible" or "nearest", got None'),
+    ("list", {"swivel": [0.1]}, ValueError,
+     'swivel must be a float (radians), "lowest", "lowest-feasible" or "nearest", got [0.1]'),
+    ("nan", {"swivel": float("nan")}, melarm.NonFiniteError, "swivel contains NaN or infinity"),
+    ("inf", {"swivel": float("-inf")}, melarm.NonFiniteError, "swivel contains NaN or infinity"),
+    ("numpy nan", {"swivel": np.float64("nan")}, melarm.NonFiniteError, "swivel contains NaN or infinity"),
+    ("2e6", {"swivel": 2e6}, melarm.InvalidParameterError,
+     "invalid parameter swivel = 2e6: must lie within +/-1e6 rad (the angle is taken modulo 2 pi)"),
+    ("int 2000000", {"swivel": 2_000_000}, melarm.InvalidParameterError,
+     "invalid parameter swivel = 2e6: must lie within +/-1e6 rad (the angle is taken modulo 2 pi)"),
+    ("nearest without seed", {"swivel": "nearest"}, ValueError,
+     'swivel="nearest" needs seed=q: the posture (7,) or (..., 7) to stay near'),
+    ("seed without nearest", {"seed": np.zeros(7)}, ValueError, 'seed= goes with swivel="nearest"'),
+    ("seed with lowest-feasible", {"swivel": "lowest-feasible", "seed": np.zeros(7)}, ValueError,
+     'seed= goes with swivel="nearest"'),
+    ("short seed", {"swivel": "nearest", "seed": [0.0] * 6}, ValueError,
+     "seed must have shape (7,) or (N, 7), got shape [6]"),
+    ("nan seed", {"swivel": "nearest", "seed": [float("nan")] * 7}, melarm.NonFiniteError,
+     "seed contains NaN or infinity"),
+    ("negative margin", {"swivel": "lowest-feasible", "margin": -1.0}, ValueError,
+     "margin must be finite and not negative (radians), got -1"),
+    ("nan margin", {"swivel": "lowest-feasible", "margin": float("nan")}, ValueError,
+     "margin must be finite and not negative (radians), got NaN"),
+    ("margin with a float", {"swivel": 0.3, "margin": 0.1}, ValueError,
+     'margin applies to swivel="lowest-feasible" only'),
+    ("margin with lowest", {"swivel": "lowest", "margin": 0.1}, ValueError,
+     'margin applies to swivel="lowest-feasible" only'),
+    ("margin with nearest", {"swivel": "nearest", "seed": np.zeros(7), "margin": 0.1}, ValueError,
+     'margin applies to swivel="lowest-feasible" only'),
+    ("target", {"target": "foot"}, ValueError, 'target must be "hand" or "wrist", got "foot"'),
+    ("target int", {"target": 3}, TypeError, "'int' object is not an instance of 'str'"),
+    ("errors", {"errors": "bogus"}, ValueError, 'errors must be "raise" or "nan", got "bogus"'),
+    ("errors None", {"errors": None}, TypeError, "'None' is not an instance of 'str'"),
+    ("unknown keyword", {"bogus": 1}, TypeError, "Arm.ik() got an unexpected keyword argument 'bogus'"),
+]
+
+
+@pytest.mark.parametrize("form", ["arrays", "lists"])
+@pytest.mark.parametrize("kwargs,exc,message", [c[1:] for c in SWIVEL_ERRORS], ids=[c[0] for c in SWIVEL_ERRORS])
+def test_every_swivel_form_keeps_its_errors_and_messages(
+    right: melarm.Arm, form: str, kwargs: dict[str, Any], exc: type[BaseException], message: str
+) -> None:
+    q, h, r, _ = one_target(right)
+    p, rot = (h, r) if form == "arrays" else (h.tolist(), r.tolist())
+    with pytest.raises(exc) as info:
+        right.ik(p, rot, **kwargs)
+    assert str(info.value) == message
+    assert type(info.value) is exc
+
+
+def test_ik_wrist_feasible_swivels_and_ik_all_keep_their_errors(right: melarm.Arm) -> None:
+    _, h, r, w = one_target(right)
+    cases: list[tuple[Callable[[], object], type[BaseException], str]] = [
+        (lambda: right.ik_wrist(w, "nearest"), ValueError,
+         'swivel="nearest" needs a hand rotation and a seed: use Arm.ik(..., swivel="nearest", seed=q)'),
+        (lambda: right.ik_wrist(w.tolist(), "x"), ValueError,
+         'swivel must be a float (radians), "lowest", "lowest-feasible" or "nearest", got "x"'),
+        (lambda: right.ik_wrist([float("nan"), 0.0, 0.0]), melarm.NonFiniteError, "wrist contains NaN or infinity"),
+        (lambda: right.ik_wrist([0.1, 0.2]), ValueError, "wrist must have shape (3,) or (N, 3), got shape [2]"),
+        (lambda: right.feasible_swivels(np.zeros((2, 3))), ValueError,
+         "position must have shape (3,), got shape (2, 3)"),
+        (lambda: right.feasible_swivels([0.1, 0.2]), ValueError, "position must have shape (3,), got shape (2,)"),
+        (lambda: right.feasible_swivels(h, np.zeros((2, 3, 3))), ValueError,
+         "rotation must have shape (3, 3), got shape (2, 3, 3)"),
+        (lambda: right.feasible_swivels(h.tolist(), r.tolist(), margin=-0.1), ValueError,
+         "margin must be finite and not negative (radians), got -0.1"),
+        (lambda: right.feasible_swivels(h, r, target="x"), ValueError, 'target must be "hand" or "wrist", got "x"'),
+        (lambda: right.feasible_swivels([float("nan"), 0.0, 0.0]), melarm.NonFiniteError,
+         "position contains NaN or infinity"),
+        (lambda: right.ik_all(np.zeros((2, 3)), r), ValueError, "position must have shape (3,), got shape (2, 3)"),
+        (lambda: right.ik_all(h.tolist(), r.tolist(), swivel=float("nan")), melarm.NonFiniteError,
+         "swivel contains NaN or infinity"),
+        (lambda: right.ik_all(h, r, swivel=1e7), melarm.InvalidParameterError,
+         "invalid parameter swivel = 1e7: must lie within +/-1e6 rad (the angle is taken modulo 2 pi)"),
+        (lambda: right.ik_all(h, [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 2.0]]), melarm.NotARotationError,
+         "rotation is not a proper rotation matrix: max |R^T R - I| = 3, det R = 2 (tolerance 1e-6)"),
+    ]
+    for call, exc, message in cases:
+        with pytest.raises(exc) as info:
+            call()
+        assert str(info.value) == message
+        assert type(info.value) is exc
 
 
 # --------------------------------------------------------------------------
