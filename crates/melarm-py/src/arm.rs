@@ -14,8 +14,8 @@ use pyo3::types::{PyFloat, PySlice, PyString, PyTuple, PyType};
 #[cfg(feature = "bench")]
 use crate::convert::kernel_split;
 use crate::convert::{
-    BLOCK, Input, Mode, ModeArg, blocks, broadcast, drive_flat, drive_rows, fixed, input, items,
-    joints, mat3, nan_ok, new_array, one_fixed, one_result, out_array, out_one, put3, put7,
+    BLOCK, Input, Mode, ModeArg, blocks, broadcast, drive_flat, drive_rows, exact, fixed, input,
+    items, joints, mat3, nan_ok, new_array, one_fixed, one_result, out_array, out_one, put3, put7,
     rows_mut, same_word, vec3,
 };
 use crate::errors::{self, At};
@@ -903,6 +903,19 @@ impl PyArm {
             }
         }
         let nearest = matches!(sw, Swivel::Nearest { .. });
+        let arm = &self.arm;
+        if !nearest && seed.is_none() {
+            // One target as items of exactly their shapes: straight to the
+            // core (what the general path below does for it, without its
+            // batch bookkeeping).
+            if let (Some(pv), Some(rv)) =
+                (exact::<3>(position, &[3]), exact::<9>(rotation, &[3, 3]))
+            {
+                let mut o = [[0.0; 7]];
+                one_result(py, m, batch::ik_into(arm, t, &[pv], &[rv], sw, &mut o))?;
+                return out_one(py, &[7], &o[0]);
+            }
+        }
         let p = input::<3>(position, "position", &[3])?;
         let r = input::<9>(rotation, "rotation", &[3, 3])?;
         let mut lead = broadcast(p.lead(), "position", r.lead(), "rotation")?.to_vec();
@@ -932,7 +945,6 @@ impl PyArm {
             }
             (false, None) => None,
         };
-        let arm = &self.arm;
         if lead.is_empty() {
             // One target (and seed): the core directly.
             let (Input::One(pv), Input::One(rv)) = (&p, &r) else {

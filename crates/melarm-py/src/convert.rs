@@ -221,11 +221,12 @@ pub(crate) fn one_item(obj: &Bound<'_, PyAny>, name: &str, item: &[usize]) -> Py
 }
 
 /// The fast path of one item: a float64 numpy array of exactly the item's
-/// shape ([`fastnp::exact_array`]) or a list or tuple of numbers of that shape
-/// ([`fastnp::exact_seq`]); `None` for anything else (then [`items`]).
-#[inline]
-fn exact<const W: usize>(obj: &Bound<'_, PyAny>, item: &[usize]) -> Option<[f64; W]> {
-    fastnp::exact_array::<W>(obj, item).or_else(|| fastnp::exact_seq::<W>(obj, item))
+/// shape ([`fastnp::read_array`]) or a list or tuple of numbers of that shape
+/// ([`fastnp::read_seq`]); `None` for anything else (then [`items`]).
+#[inline(always)]
+pub(crate) fn exact<const W: usize>(obj: &Bound<'_, PyAny>, item: &[usize]) -> Option<[f64; W]> {
+    let mut v = [0.0; W];
+    (fastnp::read_array(obj, item, &mut v) || fastnp::read_seq(obj, item, &mut v)).then_some(v)
 }
 
 /// Exactly one item of shape `item` (no batch), as float64 values in C
@@ -388,18 +389,14 @@ pub(crate) fn new_array<'py>(
 /// # Errors
 /// numpy's own (out of memory); an internal error if `data` does not have
 /// the shape's length.
-#[inline]
+#[inline(always)]
 pub(crate) fn out_one<'py>(
     py: Python<'py>,
     item: &[usize],
     data: &[f64],
 ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
-    if item.iter().product::<usize>() != data.len() {
-        return Err(PyValueError::new_err(format!(
-            "internal shape error: {} values for shape {item:?}",
-            data.len()
-        )));
-    }
+    // A length that does not fit the shape takes the general path, which
+    // refuses it with an internal shape error.
     match fastnp::new_array(py, item, data) {
         Some(a) => a,
         None => out_array(py, &[], item, data.to_vec()),

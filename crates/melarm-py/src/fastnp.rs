@@ -52,15 +52,26 @@ fn fast(py: Python<'_>) -> Option<&Fast> {
     .ok()
 }
 
-/// One item from a numpy array: `obj` is a float64 ndarray (or subclass)
-/// of exactly shape `item` (`(W,)`, or `(R, C)` with `R * C == W`), any
-/// strides and alignment, read in place (no view, borrow or copy). `None`
-/// for anything else.
-#[inline]
-pub(crate) fn exact_array<const W: usize>(
+/// One item from a numpy array into `v`: `obj` is a float64 ndarray (or
+/// subclass) of exactly shape `item` (`(W,)`, or `(R, C)` with
+/// `R * C == W`), any strides and alignment, read in place (no view,
+/// borrow or copy). `false` for anything else (`v` is then unspecified).
+#[inline(always)]
+pub(crate) fn read_array<const W: usize>(
     obj: &Bound<'_, PyAny>,
     item: &[usize],
-) -> Option<[f64; W]> {
+    v: &mut [f64; W],
+) -> bool {
+    read_array_opt(obj, item, v).is_some()
+}
+
+/// [`read_array`], `None` for `false`.
+#[inline(always)]
+fn read_array_opt<const W: usize>(
+    obj: &Bound<'_, PyAny>,
+    item: &[usize],
+    v: &mut [f64; W],
+) -> Option<()> {
     let py = obj.py();
     let np = fast(py)?;
     let p = obj.as_ptr();
@@ -92,7 +103,6 @@ pub(crate) fn exact_array<const W: usize>(
         }
         let strides = std::slice::from_raw_parts(f.strides, item.len());
         let data = f.data;
-        let mut v = [0.0; W];
         match *item {
             [w] if w == W => {
                 for (j, x) in v.iter_mut().enumerate() {
@@ -110,7 +120,7 @@ pub(crate) fn exact_array<const W: usize>(
             }
             _ => return None,
         }
-        Some(v)
+        Some(())
     }
 }
 
@@ -192,20 +202,30 @@ fn numbers(np: &Fast, obj: *mut ffi::PyObject, out: &mut [f64]) -> Option<()> {
     Some(())
 }
 
-/// One item from Python sequences: an exact `list` or `tuple` of `W`
-/// numbers (shape `(W,)`), or of `R` such sequences of `C` numbers (shape
-/// `(R, C)`), each number as [`number`] takes it. `None` for anything else.
-/// Nothing here runs Python code, so the sequences cannot change while
-/// they are read.
+/// One item from Python sequences into `v`: an exact `list` or `tuple` of
+/// `W` numbers (shape `(W,)`), or of `R` such sequences of `C` numbers
+/// (shape `(R, C)`), each number as [`number`] takes it. `false` for
+/// anything else (`v` is then unspecified). Nothing here runs Python code,
+/// so the sequences cannot change while they are read.
 #[inline]
-pub(crate) fn exact_seq<const W: usize>(
+pub(crate) fn read_seq<const W: usize>(
     obj: &Bound<'_, PyAny>,
     item: &[usize],
-) -> Option<[f64; W]> {
+    v: &mut [f64; W],
+) -> bool {
+    read_seq_opt(obj, item, v).is_some()
+}
+
+/// [`read_seq`], `None` for `false`.
+#[inline]
+fn read_seq_opt<const W: usize>(
+    obj: &Bound<'_, PyAny>,
+    item: &[usize],
+    v: &mut [f64; W],
+) -> Option<()> {
     let np = fast(obj.py())?;
-    let mut v = [0.0; W];
     match *item {
-        [w] if w == W => numbers(np, obj.as_ptr(), &mut v)?,
+        [w] if w == W => numbers(np, obj.as_ptr(), v)?,
         [r, c] if r * c == W => {
             let p = obj.as_ptr();
             let (len, get) = sequence(p)?;
@@ -218,7 +238,7 @@ pub(crate) fn exact_seq<const W: usize>(
         }
         _ => return None,
     }
-    Some(v)
+    Some(())
 }
 
 /// A new C-contiguous float64 numpy array of shape `item` (one or two
