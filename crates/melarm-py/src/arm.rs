@@ -1040,8 +1040,13 @@ impl PyArm {
             None => None,
         };
         check_margin(margin)?;
-        let sets = core::feasible_swivels(&self.arm, t, &p, r.as_ref(), margin)
-            .map_err(|e| errors::to_pyerr(py, e, At::SINGLE))?;
+        // Borrowed where the core put it: the sets are kilobytes, which a
+        // move out of the `Result` would copy.
+        let found = core::feasible_swivels(&self.arm, t, &p, r.as_ref(), margin);
+        let sets = match &found {
+            Ok(sets) => sets,
+            Err(e) => return Err(errors::to_pyerr(py, *e, At::SINGLE)),
+        };
         let arcs = sets.union.arcs();
         // On the stack: a set has at most MAX_ARCS arcs.
         let mut data = [0.0; 2 * core::MAX_ARCS];
@@ -1079,8 +1084,12 @@ impl PyArm {
         let t = parse_target(target)?;
         let p = vec3(&one_fixed::<3>(position, "position", &[3])?);
         let r = mat3(&one_fixed::<9>(rotation, "rotation", &[3, 3])?);
-        let all = core::ik_all(&self.arm, t, &p, &r, swivel)
-            .map_err(|e| errors::to_pyerr(py, e, At::SINGLE))?;
+        // Borrowed where the core put it (no copy out of the `Result`).
+        let found = core::ik_all(&self.arm, t, &p, &r, swivel);
+        let all = match &found {
+            Ok(all) => all,
+            Err(e) => return Err(errors::to_pyerr(py, *e, At::SINGLE)),
+        };
         // On the stack: at most eight solutions.
         let mut data = [0.0; 8 * 7];
         let mut k = 0;
