@@ -9,14 +9,14 @@ use pyo3::exceptions::PyValueError;
 use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
-use pyo3::types::{PySlice, PyString, PyTuple, PyType};
+use pyo3::types::{PyFloat, PySlice, PyString, PyTuple, PyType};
 
 #[cfg(feature = "bench")]
 use crate::convert::kernel_split;
 use crate::convert::{
-    BLOCK, Input, Mode, ModeArg, blocks, broadcast, drive_flat, drive_rows, fixed, input, items,
-    joints, mat3, nan_ok, new_array, one_item, one_result, out_array, out_one, put3, put7,
-    rows_mut, vec3, which_word,
+    BLOCK, Input, Mode, ModeArg, blocks, broadcast, drive_flat, drive_rows, exact, fixed, input,
+    items, joints, mat3, nan_ok, new_array, one_fixed, one_result, out_array, out_one, put3, put7,
+    rows_mut, same_word, vec3,
 };
 use crate::errors::{self, At};
 
@@ -48,31 +48,49 @@ impl<'a, 'py> FromPyObject<'a, 'py> for SwivelArg {
         const WHAT: &str =
             "swivel must be a float (radians), \"lowest\", \"lowest-feasible\" or \"nearest\"";
         let py = obj.py();
+        // A float first: the common case, with no string work.
+        if let Ok(f) = obj.cast_exact::<PyFloat>() {
+            return SwivelArg::angle(py, f.value());
+        }
         let words = [
             intern!(py, "lowest-feasible"),
             intern!(py, "lowest"),
             intern!(py, "nearest"),
         ];
-        match which_word(&obj, words)? {
-            Some(0) => return Ok(SwivelArg(Swivel::LOWEST_FEASIBLE)),
-            Some(1) => return Ok(SwivelArg(Swivel::Lowest)),
-            Some(_) => return Ok(SwivelArg(Swivel::nearest(core::Joints::zeros()))),
-            None => {}
+        let word = match same_word(&obj, words) {
+            Some(k) => Some(k),
+            None => match obj.cast::<PyString>() {
+                Ok(s) => match &*s.to_cow()? {
+                    "lowest-feasible" => Some(0),
+                    "lowest" => Some(1),
+                    "nearest" => Some(2),
+                    other => return Err(PyValueError::new_err(format!("{WHAT}, got {other:?}"))),
+                },
+                Err(_) => None,
+            },
+        };
+        match word {
+            Some(0) => Ok(SwivelArg(Swivel::LOWEST_FEASIBLE)),
+            Some(1) => Ok(SwivelArg(Swivel::Lowest)),
+            Some(_) => Ok(SwivelArg(Swivel::nearest(core::Joints::zeros()))),
+            None => {
+                let phi: f64 = obj.extract().map_err(|_| {
+                    PyValueError::new_err(format!(
+                        "{WHAT}, got {}",
+                        obj.repr().map(|r| r.to_string()).unwrap_or_default()
+                    ))
+                })?;
+                SwivelArg::angle(py, phi)
+            }
         }
-        if let Ok(s) = obj.cast::<PyString>() {
-            return Err(PyValueError::new_err(format!(
-                "{WHAT}, got {:?}",
-                s.to_cow()?
-            )));
-        }
-        let phi: f64 = obj.extract().map_err(|_| {
-            PyValueError::new_err(format!(
-                "{WHAT}, got {}",
-                obj.repr().map(|r| r.to_string()).unwrap_or_default()
-            ))
-        })?;
-        // The core's own checks, raised as its errors: NonFiniteError for a
-        // NaN or an infinity, InvalidParameterError beyond +/-1e6 rad.
+    }
+}
+
+impl SwivelArg {
+    /// A swivel angle (radians), checked as the core checks it: its errors
+    /// raised as the core's, NonFiniteError for a NaN or an infinity,
+    /// InvalidParameterError beyond +/-1e6 rad.
+    fn angle(py: Python<'_>, phi: f64) -> PyResult<Self> {
         if !phi.is_finite() || phi.abs() > core::MAX_SWIVEL {
             let e = if phi.is_finite() {
                 core::Error::InvalidParameter {
@@ -83,7 +101,7 @@ impl<'a, 'py> FromPyObject<'a, 'py> for SwivelArg {
             } else {
                 core::Error::NonFinite { what: "swivel" }
             };
-            return Err(errors::to_pyerr(obj.py(), e, At::SINGLE));
+            return Err(errors::to_pyerr(py, e, At::SINGLE));
         }
         Ok(SwivelArg(if phi == 0.0 {
             Swivel::Lowest
@@ -114,15 +132,15 @@ fn parse_target(target: &str) -> PyResult<Target> {
     }
 }
 
-/// The `target=` argument of `Arm.ik`, parsed by `parse_target` (through
-/// `which_word`: no string conversion).
+/// The `target=` argument of `Arm.ik`, parsed by `parse_target` (an
+/// interned word first, `same_word`).
 pub(crate) struct TargetArg(Target);
 
 impl<'a, 'py> FromPyObject<'a, 'py> for TargetArg {
     type Error = PyErr;
     fn extract(obj: Borrowed<'a, 'py, PyAny>) -> PyResult<Self> {
         let py = obj.py();
-        match which_word(&obj, [intern!(py, "hand"), intern!(py, "wrist")])? {
+        match same_word(&obj, [intern!(py, "hand"), intern!(py, "wrist")]) {
             Some(0) => Ok(TargetArg(Target::Hand)),
             Some(_) => Ok(TargetArg(Target::Wrist)),
             // Not a word: the error of `parse_target` (or a TypeError).
@@ -885,6 +903,19 @@ impl PyArm {
             }
         }
         let nearest = matches!(sw, Swivel::Nearest { .. });
+        let arm = &self.arm;
+        if !nearest && seed.is_none() {
+            // One target as items of exactly their shapes: straight to the
+            // core (what the general path below does for it, without its
+            // batch bookkeeping).
+            if let (Some(pv), Some(rv)) =
+                (exact::<3>(position, &[3]), exact::<9>(rotation, &[3, 3]))
+            {
+                let mut o = [[0.0; 7]];
+                one_result(py, m, batch::ik_into(arm, t, &[pv], &[rv], sw, &mut o))?;
+                return out_one(py, &[7], &o[0]);
+            }
+        }
         let p = input::<3>(position, "position", &[3])?;
         let r = input::<9>(rotation, "rotation", &[3, 3])?;
         let mut lead = broadcast(p.lead(), "position", r.lead(), "rotation")?.to_vec();
@@ -914,7 +945,6 @@ impl PyArm {
             }
             (false, None) => None,
         };
-        let arm = &self.arm;
         if lead.is_empty() {
             // One target (and seed): the core directly.
             let (Input::One(pv), Input::One(rv)) = (&p, &r) else {
@@ -1004,17 +1034,27 @@ impl PyArm {
         margin: f64,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = parse_target(target)?;
-        let p = vec3(&one_item(position, "position", &[3])?);
+        let p = vec3(&one_fixed::<3>(position, "position", &[3])?);
         let r = match rotation {
-            Some(r) => Some(mat3(&one_item(r, "rotation", &[3, 3])?)),
+            Some(r) => Some(mat3(&one_fixed::<9>(r, "rotation", &[3, 3])?)),
             None => None,
         };
         check_margin(margin)?;
-        let sets = core::feasible_swivels(&self.arm, t, &p, r.as_ref(), margin)
-            .map_err(|e| errors::to_pyerr(py, e, At::SINGLE))?;
+        // Borrowed where the core put it: the sets are kilobytes, which a
+        // move out of the `Result` would copy.
+        let found = core::feasible_swivels(&self.arm, t, &p, r.as_ref(), margin);
+        let sets = match &found {
+            Ok(sets) => sets,
+            Err(e) => return Err(errors::to_pyerr(py, *e, At::SINGLE)),
+        };
         let arcs = sets.union.arcs();
-        let data: Vec<f64> = arcs.iter().flat_map(|a| [a.start, a.end]).collect();
-        out_array(py, &[arcs.len()], &[2], data)
+        // On the stack: a set has at most MAX_ARCS arcs.
+        let mut data = [0.0; 2 * core::MAX_ARCS];
+        for (d, a) in data.chunks_exact_mut(2).zip(arcs) {
+            d.copy_from_slice(&[a.start, a.end]);
+        }
+        let k = arcs.len().min(core::MAX_ARCS);
+        out_one(py, &[k, 2], &data[..2 * k])
     }
 
     /// Every IK solution at one swivel angle ``swivel`` (radians) for one
@@ -1042,17 +1082,24 @@ impl PyArm {
         within_limits: bool,
     ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
         let t = parse_target(target)?;
-        let p = vec3(&one_item(position, "position", &[3])?);
-        let r = mat3(&one_item(rotation, "rotation", &[3, 3])?);
-        let all = core::ik_all(&self.arm, t, &p, &r, swivel)
-            .map_err(|e| errors::to_pyerr(py, e, At::SINGLE))?;
-        let keep: Vec<&core::Choice> = all
-            .as_slice()
-            .iter()
-            .filter(|c| !within_limits || c.within_limits)
-            .collect();
-        let data: Vec<f64> = keep.iter().flat_map(|c| c.q.iter().copied()).collect();
-        out_array(py, &[keep.len()], &[7], data)
+        let p = vec3(&one_fixed::<3>(position, "position", &[3])?);
+        let r = mat3(&one_fixed::<9>(rotation, "rotation", &[3, 3])?);
+        // Borrowed where the core put it (no copy out of the `Result`).
+        let found = core::ik_all(&self.arm, t, &p, &r, swivel);
+        let all = match &found {
+            Ok(all) => all,
+            Err(e) => return Err(errors::to_pyerr(py, *e, At::SINGLE)),
+        };
+        // On the stack: at most eight solutions.
+        let mut data = [0.0; 8 * 7];
+        let mut k = 0;
+        for c in all.as_slice() {
+            if (!within_limits || c.within_limits) && k < 8 {
+                data[7 * k..7 * k + 7].copy_from_slice(c.q.as_slice());
+                k += 1;
+            }
+        }
+        out_one(py, &[k, 7], &data[..7 * k])
     }
 
     /// Torques applied on the seven joints by gravity, (..., 7), N m
@@ -1457,19 +1504,25 @@ pub(crate) fn _arm_from_chain(
 /// batch time minus this is its Python overhead. With ``single=True``, what
 /// a single call runs, once per item in one thread: the method's single
 /// time minus this per item is its call overhead. ``method`` is ``"fk"``,
-/// ``"gravity_torques"``, ``"jacobian"``, ``"external_torques"`` (``b``: the
-/// forces), ``"estimate_force"`` (``b``: the torques) or ``"ik"`` (``a`` the
-/// positions, ``b`` the rotations, ``swivel`` as for ``Arm.ik``, hand
-/// target); ``a`` and ``b`` are batches of equal shape.
+/// ``"gravity_torques"``, ``"jacobian"``, ``"potential_energy"``,
+/// ``"external_torques"`` (``b``: the forces), ``"estimate_force"`` (``b``:
+/// the torques), ``"ik"`` (``a`` the positions, ``b`` the rotations,
+/// ``swivel`` and ``margin`` as for ``Arm.ik``, hand target;
+/// ``swivel="nearest"`` takes the seeds as ``c`` and ``single=True``), and,
+/// with ``single=True`` only (they have no batch), ``"ik_wrist"`` (``a``
+/// the wrists, ``swivel``), ``"feasible_swivels"`` (``a``, ``b`` or
+/// ``None``, ``margin``) and ``"ik_all"`` (``a``, ``b``, a float
+/// ``swivel``); ``a``, ``b`` and ``c`` are batches of equal shape.
 ///
 /// Raises:
 ///     ValueError: an unknown method, shapes that do not fit it,
-///         ``swivel="nearest"``.
+///         ``swivel="nearest"`` without seeds or not single, a batch of a
+///         method that has none.
 #[cfg(feature = "bench")]
 #[pyfunction]
 #[pyo3(
-    signature = (arm, method, a, b = None, *, swivel = SwivelArg(Swivel::Lowest), repeat = 5, single = false),
-    text_signature = "(arm, method, a, b=None, *, swivel=0.0, repeat=5, single=False)"
+    signature = (arm, method, a, b = None, c = None, *, swivel = SwivelArg(Swivel::Lowest), margin = 0.0, repeat = 5, single = false),
+    text_signature = "(arm, method, a, b=None, c=None, *, swivel=0.0, margin=0.0, repeat=5, single=False)"
 )]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn _kernel_seconds(
@@ -1478,16 +1531,21 @@ pub(crate) fn _kernel_seconds(
     method: &str,
     a: &Bound<'_, PyAny>,
     b: Option<&Bound<'_, PyAny>>,
+    c: Option<&Bound<'_, PyAny>>,
     swivel: SwivelArg,
+    margin: f64,
     repeat: usize,
     single: bool,
 ) -> PyResult<f64> {
     let arm = &arm.get().arm;
+    // The item shapes of a, b (None: no b; `feasible_swivels` takes either).
     let (aw, bw): (&[usize], Option<&[usize]>) = match method {
-        "fk" | "gravity_torques" | "jacobian" => (&[7], None),
+        "fk" | "gravity_torques" | "jacobian" | "potential_energy" => (&[7], None),
         "external_torques" => (&[7], Some(&[3])),
         "estimate_force" => (&[7], Some(&[7])),
-        "ik" => (&[3], Some(&[3, 3])),
+        "ik" | "ik_all" => (&[3], Some(&[3, 3])),
+        "ik_wrist" => (&[3], None),
+        "feasible_swivels" => (&[3], b.map(|_| &[3, 3][..])),
         other => {
             return Err(PyValueError::new_err(format!(
                 "no kernel for method {other:?}"
@@ -1510,15 +1568,42 @@ pub(crate) fn _kernel_seconds(
             "a (and b) must be batches of the same leading shape",
         ));
     }
-    if matches!(swivel.0, Swivel::Nearest { .. }) {
-        return Err(PyValueError::new_err(
-            "swivel=\"nearest\" has no flat kernel",
-        ));
+    if !single && matches!(method, "ik_wrist" | "feasible_swivels" | "ik_all") {
+        return Err(PyValueError::new_err(format!(
+            "method {method:?} has no batch: time it with single=True"
+        )));
     }
-    let sw = swivel.0;
+    let mut sw = swivel.0;
+    if margin > 0.0 && matches!(sw, Swivel::LowestFeasible { .. }) {
+        sw = Swivel::LowestFeasible { margin };
+    }
+    let nearest = matches!(sw, Swivel::Nearest { .. });
+    let seeds = match (nearest, c) {
+        (true, Some(c)) if single && method == "ik" => Some(items(c, "c", &[7])?),
+        (true, _) => {
+            return Err(PyValueError::new_err(
+                "swivel=\"nearest\" has no flat kernel: time it with seeds c and single=True",
+            ));
+        }
+        (false, Some(_)) => {
+            return Err(PyValueError::new_err(
+                "c (the seeds) goes with swivel=\"nearest\"",
+            ));
+        }
+        (false, None) => None,
+    };
+    if seeds.as_ref().is_some_and(|s| s.lead != x.lead) {
+        return Err(PyValueError::new_err("c must be a batch of the shape of a"));
+    }
+    let phi = match sw {
+        Swivel::Angle(phi) => phi,
+        _ => 0.0,
+    };
     let n = x.n;
     let xd = x.data();
     let yd = y.as_ref().map_or(&[][..], |y| y.data());
+    let sd = seeds.as_ref().map_or(&[][..], |s| s.data());
+    let with_rotation = y.is_some();
     let width = match method {
         "fk" => POSE_ROW,
         "jacobian" => 21,
@@ -1527,6 +1612,15 @@ pub(crate) fn _kernel_seconds(
     };
     let mut out = vec![0.0; width * n];
     let run = |out: &mut [f64]| -> Option<(usize, Error)> {
+        // What the single calls run that has no flat kernel: item by item.
+        let each = |f: &dyn Fn(usize)| {
+            for i in 0..n {
+                f(i);
+            }
+            None
+        };
+        let p3 = |i: usize| vec3(&xd[3 * i..3 * i + 3]);
+        let r9 = |i: usize| mat3(&yd[9 * i..9 * i + 9]);
         match method {
             "fk" if single => {
                 let q = xd.as_chunks::<7>().0;
@@ -1535,6 +1629,25 @@ pub(crate) fn _kernel_seconds(
                 }
                 None
             }
+            "potential_energy" => each(&|i| {
+                let q = joints(&xd[7 * i..7 * i + 7]);
+                let _ = std::hint::black_box(core::potential_energy(arm, &q));
+            }),
+            "ik_wrist" => each(&|i| {
+                let _ = std::hint::black_box(core::ik_wrist(arm, &p3(i), sw));
+            }),
+            "feasible_swivels" => each(&|i| {
+                let r = with_rotation.then(|| r9(i));
+                let s = core::feasible_swivels(arm, Target::Hand, &p3(i), r.as_ref(), margin);
+                let _ = std::hint::black_box(s);
+            }),
+            "ik_all" => each(&|i| {
+                let _ = std::hint::black_box(core::ik_all(arm, Target::Hand, &p3(i), &r9(i), phi));
+            }),
+            "ik" if nearest => each(&|i| {
+                let seed = Swivel::nearest(joints(&sd[7 * i..7 * i + 7]));
+                let _ = std::hint::black_box(core::ik(arm, Target::Hand, &p3(i), &r9(i), seed));
+            }),
             "fk" => timed::<POSE_ROW>(n, single, out, |s, o| {
                 batch::fk_into(arm, &xd.as_chunks::<7>().0[s..s + o.len()], o)
             }),
