@@ -679,6 +679,33 @@ pub fn fk_batch(arm: &Arm, q: &[Joints], out: &mut [Result<Pose>]) -> Result<()>
     Ok(())
 }
 
+/// The pose rows of `N` postures in one pass of `N` lanes, as columns:
+/// entry `k` of [`fk_into`]'s row ([`POSE_ROW`]) of posture `l` is
+/// `y[k].0[l]`. [`fk_into`]'s kernel, so each holds [`crate::fk`]'s bits.
+/// `None` if an angle is outside the fast sine kernel's range (or not
+/// finite).
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+pub(crate) fn fk_lanes<const N: usize>(
+    arm: &Arm,
+    q: &[[f64; 7]; N],
+) -> Option<[Lanes<N>; POSE_ROW]> {
+    let mut t = Trig {
+        s: [Lanes([0.0; N]); 7],
+        c: [Lanes([0.0; N]); 7],
+    };
+    let mut fast = true;
+    for j in 0..7 {
+        let mut x = Lanes([0.0; N]);
+        for l in 0..N {
+            x.0[l] = q[l][j];
+            fast &= q[l][j].abs() < FAST_REDUCTION_LIMIT;
+        }
+        (t.s[j], t.c[j]) = sin_cos_lanes(x);
+    }
+    fast.then(|| fk_kernel::<N>(arm)(&t, &[]))
+}
+
 /// The pose of a [`POSE_ROW`] row.
 #[inline(always)]
 fn row_pose(r: &[f64; POSE_ROW]) -> Pose {

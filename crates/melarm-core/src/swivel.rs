@@ -1189,33 +1189,56 @@ pub fn ik_all(
     }
     crate::ik::check_swivel(phi)?;
     let p = prepare(arm, target, position, Some(rotation))?;
+    // The same code built for each SIMD level, as the other single calls:
+    // every level gives the same bits.
+    crate::simd::dispatch!(SimdLevel::single(), _N => ik_all_impl(arm, &p, phi))
+}
+
+#[inline(always)]
+fn ik_all_impl(arm: &Arm, p: &Prepared, phi: f64) -> Result<Solutions> {
     let cand = p.candidates(phi);
-    let mut out = Solutions::default();
-    for elbow in 0..2 {
-        let base = cand.q[elbow];
-        for shoulder in 0..2 {
-            for wrist in 0..2 {
-                let mut q = base;
-                if shoulder == 1 {
-                    q[0] += PI;
-                    q[1] = PI - q[1];
-                    q[2] += PI;
-                }
-                if wrist == 1 {
-                    q[4] += PI;
-                    q[5] = PI - q[5];
-                    q[6] += PI;
-                }
-                let q = Joints::from(q.map(|v| wrap_angle(wrap_angle(v))));
-                let fk_error = p.fk_error(arm, &q)?;
-                out.items[out.len] = Choice {
-                    q,
-                    within_limits: crate::within_limits(arm, &q),
-                    fk_error,
-                };
-                out.len += 1;
-            }
+    let mut qs = [[0.0; 7]; 8];
+    for (k, q) in qs.iter_mut().enumerate() {
+        let (elbow, shoulder, wrist) = (k >> 2, (k >> 1) & 1, k & 1);
+        *q = cand.q[elbow];
+        if shoulder == 1 {
+            q[0] += PI;
+            q[1] = PI - q[1];
+            q[2] += PI;
         }
+        if wrist == 1 {
+            q[4] += PI;
+            q[5] = PI - q[5];
+            q[6] += PI;
+        }
+        for v in q.iter_mut() {
+            *v = wrap_angle(wrap_angle(*v));
+        }
+    }
+    // The eight postures' forward kinematics in one pass of eight lanes
+    // (crate::fk's bits), each checked against the target.
+    let rows = crate::batch::fk_lanes::<8>(arm, &qs);
+    let mut out = Solutions::default();
+    for (k, q) in qs.iter().enumerate() {
+        let q = Joints::from(*q);
+        let fk_error = match &rows {
+            Some(y) => {
+                // The rows' layout: elbow, wrist, hand points, then the
+                // three rotations row by row.
+                let at = |i: usize| Vec3::new(y[i].0[k], y[i + 1].0[k], y[i + 2].0[k]);
+                let (wrist, hand) = (at(3), at(6));
+                let (r0, r1, r2) = (at(27), at(30), at(33));
+                let rot = Mat3::new(r0.x, r0.y, r0.z, r1.x, r1.y, r1.z, r2.x, r2.y, r2.z);
+                p.point_error(&wrist, &hand, &rot)
+            }
+            None => p.fk_error(arm, &q)?,
+        };
+        out.items[out.len] = Choice {
+            q,
+            within_limits: crate::within_limits(arm, &q),
+            fk_error,
+        };
+        out.len += 1;
     }
     Ok(out)
 }
@@ -1322,10 +1345,12 @@ pub(crate) struct Prepared {
 }
 
 impl Prepared {
+    #[inline(always)]
     pub(crate) fn candidates(&self, phi: f64) -> Candidates {
         Candidates::at(&self.circle, &self.wrist, phi, self.k.as_ref())
     }
 
+    #[inline(always)]
     pub(crate) fn map(&self) -> SwivelMap {
         SwivelMap::new(&self.circle, &self.candidates(0.0), self.k.as_ref())
     }
@@ -1350,15 +1375,22 @@ impl Prepared {
     /// FK error of `q` against the caller's target.
     fn fk_error(&self, arm: &Arm, q: &Joints) -> Result<f64> {
         let pose = crate::fk(arm, q)?;
+        Ok(self.point_error(&pose.wrist, &pose.hand, &pose.hand_rotation))
+    }
+
+    /// The error of a posture's wrist and hand points and hand rotation
+    /// against the caller's target.
+    #[inline(always)]
+    fn point_error(&self, wrist: &Vec3, hand: &Vec3, hand_rotation: &Mat3) -> f64 {
         let point = match self.target {
-            Target::Hand => pose.hand,
-            Target::Wrist => pose.wrist,
+            Target::Hand => hand,
+            Target::Wrist => wrist,
         };
         let mut e = (point - self.position).norm();
         if let Some(r) = &self.rotation {
-            e = e.max((pose.hand_rotation - r).amax());
+            e = e.max((hand_rotation - r).amax());
         }
-        Ok(e)
+        e
     }
 }
 
