@@ -25,10 +25,11 @@ use crate::error::{Error, Result};
 use crate::ik::{Candidates, ElbowCircle, IkSolution, Swivel, Target, WristSolution, right_circle};
 use crate::math::{check_rotation, finite3, mirror_rotation, mirror_vector, wrap_angle};
 use crate::model::{Arm, JointLimits, Side};
+use crate::nearest::{Branch, nearest_exact};
 use crate::srs::Srs;
 use crate::swivel::{
     Arc, CHAIN_BRANCHES, Choice, FeasibleSwivels, Solutions, SwivelMap, SwivelSet, chain_feasible,
-    nearest_on, shrink,
+    shrink,
 };
 use crate::{Joints, Mat3, ROTATION_TOLERANCE, Vec3, Vec4};
 
@@ -130,14 +131,14 @@ impl ChainTarget {
 
     /// The swivel map of this target (melarm's angles as functions of the
     /// swivel).
-    fn map(&self) -> SwivelMap {
+    pub(crate) fn map(&self) -> SwivelMap {
         let c0 = Candidates::at(&self.circle, &self.wrist, 0.0, self.k.as_ref());
         SwivelMap::new(&self.circle, &c0, self.k.as_ref())
     }
 
     /// Each branch's feasible set within `lim` (the order of
     /// [`crate::ik_all`]).
-    fn sets(&self, srs: &Srs, lim: &JointLimits) -> [SwivelSet; CHAIN_BRANCHES] {
+    pub(crate) fn sets(&self, srs: &Srs, lim: &JointLimits) -> [SwivelSet; CHAIN_BRANCHES] {
         self.map().chain_sets(srs, lim)
     }
 
@@ -285,7 +286,7 @@ impl ChainTarget {
     }
 
     /// The swivel of a posture's elbow on this target's circle.
-    fn swivel_of(&self, arm: &Arm, srs: &Srs, q: &Joints) -> Option<f64> {
+    pub(crate) fn swivel_of(&self, arm: &Arm, srs: &Srs, q: &Joints) -> Option<f64> {
         let p = srs.pose(&arm.lengths(), &(*q).into());
         let e = srs.base.transpose() * (p.elbow - srs.shoulder) - self.circle.center;
         let (x, y) = (e.dot(&self.circle.lowest), e.dot(&self.circle.binormal));
@@ -293,10 +294,10 @@ impl ChainTarget {
     }
 
     /// The solution within the limits nearest to `seed` in weighted joint
-    /// distance, over every feasible swivel of every branch: each arc
-    /// sampled (at least every 0.1 rad, and at the seed's own swivel), the
-    /// best sample refined by golden-section search (48 steps), as for
-    /// MELARM-form arms.
+    /// distance, over every feasible swivel of all eight branches: the
+    /// certified global minimum of [`crate::nearest`], the search MELARM-form
+    /// arms use, on melarm's angles (`d (t - o) - q_seed` wraps as
+    /// `t - (o + d q_seed)` since `d = +/-1`).
     fn nearest(
         &self,
         arm: &Arm,
@@ -318,21 +319,16 @@ impl ChainTarget {
         };
         let lim = arm.limits().copied().unwrap_or(none);
         let map = self.map();
-        let n = if self.k.is_some() { 7 } else { 4 };
-        let limits = arm.limits();
-        let cost = |b: usize, phi: f64| -> f64 {
-            let q = own_angles(srs, &map.chain_values(b, phi), n, limits);
-            (0..n)
-                .map(|i| {
-                    let d = wrap_angle(wrap_angle(q[i] - seed[i]));
-                    weights[i] * d * d
-                })
-                .sum()
-        };
+        // The cost `sum w wrap(d (t - o) - q_seed)^2` in melarm's angles
+        // (d = +/-1, and whole turns do not count): targets o + d q_seed.
+        let target: [f64; 7] = core::array::from_fn(|i| srs.offset[i] + srs.dir[i] * seed[i]);
+        let w: [f64; 7] = core::array::from_fn(|i| weights[i]);
+        let branches: [Branch; CHAIN_BRANCHES] = core::array::from_fn(|b| Branch::chain(b, map.t4));
         let seed_phi = self.swivel_of(arm, srs, seed);
         let mut sets = self.sets(srs, &lim);
         loop {
-            let Some((phi, b, arc)) = nearest_on(&sets, seed_phi, cost) else {
+            let Some((phi, b, arc)) = nearest_exact(&map, &sets, &branches, &target, &w, seed_phi)
+            else {
                 return Err(self.binding_limit(arm, srs, &lim));
             };
             if let Some(found) = self.settle(arm, srs, &lim, phi, &arc, Some(b)) {

@@ -35,13 +35,13 @@ const BUDGET: usize = 2048;
 
 /// A closed interval of reals.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct I {
-    lo: f64,
-    hi: f64,
+pub(crate) struct I {
+    pub(crate) lo: f64,
+    pub(crate) hi: f64,
 }
 
 impl I {
-    fn point(v: f64) -> I {
+    pub(crate) fn point(v: f64) -> I {
         I { lo: v, hi: v }
     }
     fn contains_zero(&self) -> bool {
@@ -109,7 +109,7 @@ impl Mul for I {
 }
 
 /// The numbers the energy is computed in: plain values, and intervals.
-trait Num:
+pub(crate) trait Num:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
 {
     fn c(v: f64) -> Self;
@@ -225,7 +225,7 @@ impl<T: Num> Num for D<T> {
 
 /// The sine and cosine of the swivel over an interval `[x, y]` (width at
 /// most a turn).
-fn sin_cos_interval(x: f64, y: f64) -> (I, I) {
+pub(crate) fn sin_cos_interval(x: f64, y: f64) -> (I, I) {
     let (sx, cx) = sin_cos(x);
     let (sy, cy) = sin_cos(y);
     let mut s = I {

@@ -80,8 +80,20 @@ pub enum Swivel {
     },
     /// The solution within the limits nearest to a seed posture in
     /// weighted joint distance `sum w_i d_i^2` (`d_i` the wrapped
-    /// difference), over every feasible swivel of both elbow branches:
-    /// for following a path without jumps ([`crate::batch::ik_path`]).
+    /// difference), over every feasible swivel of both elbow branches (all
+    /// eight branches for an arm built from a chain): for following a path
+    /// without jumps ([`crate::batch::ik_path`]).
+    ///
+    /// The global minimum over the feasible arcs, not a sampled guess: a
+    /// first bound at the seed's own swivel, polished by Newton's method;
+    /// the swivels where each joint lies within the bound's reach of its
+    /// seed value, in closed form (the roots of one trig form per joint, as
+    /// for the limits); on those, branch and bound with certified bounds
+    /// (interval arithmetic on the joints' derivatives along the swivel),
+    /// and Newton's method, kept in its bracket, wherever the distance is
+    /// convex. The least distance is certified to a relative 1e-12, its
+    /// swivel to the last digits; a tie keeps the first branch and swivel
+    /// found in a fixed order.
     Nearest {
         /// The posture to stay near, radians.
         seed: Joints,
@@ -784,7 +796,7 @@ fn solve(
             let map = p.map();
             let mut sets = map.sets(&lim);
             loop {
-                let Some((phi, branch, arc)) = nearest(&p, &sets, &seed, &weights) else {
+                let Some((phi, branch, arc)) = nearest(&p, &map, &sets, &seed, &weights) else {
                     return Err(binding_limit(&map, &circle, &w, km.as_ref(), &lim));
                 };
                 if let Some(found) = settle(&circle, &w, km.as_ref(), &lim, phi, &arc, Some(branch))

@@ -68,6 +68,11 @@
 #[cfg(all(feature = "std", not(test)))]
 extern crate std;
 
+// The unit tests share the integration tests' iiwa-shaped chain, which
+// names this crate by its own name.
+#[cfg(test)]
+extern crate self as melarm_core;
+
 pub mod batch;
 mod chain_ik;
 mod energy;
@@ -76,6 +81,7 @@ mod ik;
 mod kinematics;
 mod math;
 mod model;
+mod nearest;
 pub mod simd;
 mod srs;
 mod statics;

@@ -241,10 +241,10 @@ pub struct FeasibleSwivels {
 
 /// `a sin(phi) + b cos(phi) + c`.
 #[derive(Debug, Clone, Copy, Default)]
-struct Form {
-    a: f64,
-    b: f64,
-    c: f64,
+pub(crate) struct Form {
+    pub(crate) a: f64,
+    pub(crate) b: f64,
+    pub(crate) c: f64,
 }
 
 impl Form {
@@ -269,7 +269,7 @@ impl Form {
     /// The roots as points `(cos phi, sin phi)` on the unit circle: with
     /// `r^2 = a^2 + b^2`, `(x, y) = (-c (b, a) +/- sqrt(r^2 - c^2) (a, -b)) / r^2`
     /// satisfy `a y + b x + c = 0` and `x^2 + y^2 = 1` (none, one or two).
-    fn points(&self) -> impl Iterator<Item = (f64, f64)> {
+    pub(crate) fn points(&self) -> impl Iterator<Item = (f64, f64)> {
         let r2 = self.a * self.a + self.b * self.b;
         let scale = r2.max(self.c * self.c);
         let disc = r2 - self.c * self.c;
@@ -386,16 +386,16 @@ impl Roots {
 /// one equation serves both branches.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SwivelMap {
-    f: [Form; 10],
-    t4: f64,
-    n: usize,
+    pub(crate) f: [Form; 10],
+    pub(crate) t4: f64,
+    pub(crate) n: usize,
     /// The elbow is straight or folded: the solver takes `t3 = 0` at every
     /// swivel (the elbow stays on the axis), so the swivel does not move
     /// its posture, while these forms would turn t3 (and t5) with it.
-    straight: bool,
+    pub(crate) straight: bool,
     /// The solver's two branches at swivel 0 (what a straight elbow gives
     /// at every swivel).
-    q0: [[f64; 7]; 2],
+    pub(crate) q0: [[f64; 7]; 2],
 }
 
 /// One joint's limit test, precomputed.
@@ -557,7 +557,9 @@ impl SwivelMap {
     }
 
     /// The joint values of a branch at `phi` (first `n` meaningful), from
-    /// one vectorised `atan2` pass.
+    /// one vectorised `atan2` pass (the tests' reference for the nearest
+    /// posture's own evaluation).
+    #[cfg(test)]
     pub(crate) fn values(&self, branch: usize, phi: f64) -> [f64; 7] {
         let (s, c) = sin_cos(phi);
         let v: [f64; 10] = core::array::from_fn(|i| self.f[i].at(s, c));
@@ -928,90 +930,30 @@ pub fn ik_all(
 /// The IK solution within the limits nearest to `seed` in weighted joint
 /// distance `sum w_i d_i^2` (`d_i` the wrapped difference of joint i),
 /// over every feasible swivel of both elbow branches, with the branch and
-/// the swivel. Deterministic: each feasible arc is sampled (at least every
-/// 0.1 rad, and at the seed's own swivel) and the best sample refined by
-/// golden-section search (48 steps: to about 1e-10 rad).
+/// the swivel: the certified global minimum of [`crate::nearest`]
+/// (closed-form pruning, then branch and bound with interval bounds and
+/// Newton's method), not a sampled guess.
 pub(crate) fn nearest(
     p: &Prepared,
+    map: &SwivelMap,
     sets: &FeasibleSwivels,
     seed: &Joints,
     weights: &Joints,
 ) -> Option<(f64, usize, Arc)> {
-    let map = p.map();
-    let seed_phi = p.swivel_of(seed);
-    let cost = |branch: usize, phi: f64| -> f64 {
-        let v = map.values(branch, phi);
-        (0..map.n)
-            .map(|i| {
-                let d = wrap_angle(wrap_angle(v[i] - seed[i]));
-                weights[i] * d * d
-            })
-            .sum()
-    };
-    nearest_on(&sets.branches, seed_phi, cost)
-}
-
-/// The swivel and branch of least `cost(branch, phi)` over the arcs of
-/// `sets` (one per branch): each arc sampled (at least every 0.1 rad, and
-/// at `seed_phi` where it holds it), the best sample refined by
-/// golden-section search (48 steps: to about 1e-10 rad). Shared by the
-/// MELARM-form arms' two branches and the chain arms' eight.
-pub(crate) fn nearest_on(
-    sets: &[SwivelSet],
-    seed_phi: Option<f64>,
-    cost: impl Fn(usize, f64) -> f64,
-) -> Option<(f64, usize, Arc)> {
-    let mut best: Option<(f64, f64, usize, Arc)> = None; // (cost, phi, branch, arc)
-    for (branch, set) in sets.iter().enumerate() {
-        for arc in set.arcs() {
-            let n = libm::ceil(arc.len() / 0.1).clamp(1.0, 64.0) as usize;
-            let mut consider = |phi: f64| {
-                let phi = phi.clamp(arc.start, arc.end);
-                let c = cost(branch, phi);
-                if best.is_none_or(|b| c < b.0) {
-                    best = Some((c, phi, branch, *arc));
-                }
-            };
-            for k in 0..=n {
-                consider(arc.start + arc.len() * (k as f64 / n as f64));
-            }
-            if let Some(sp) = seed_phi
-                && arc.contains(sp)
-            {
-                consider(sp);
-            }
-        }
-    }
-    let (_, phi0, branch, arc) = best?;
-    // Refine on the arc that holds the best sample.
-    let h = (arc.len() / 64.0).max(0.1);
-    let (mut lo, mut hi) = ((phi0 - h).max(arc.start), (phi0 + h).min(arc.end));
-    const G: f64 = 0.618_033_988_749_894_9;
-    let mut x1 = hi - G * (hi - lo);
-    let mut x2 = lo + G * (hi - lo);
-    let (mut f1, mut f2) = (cost(branch, x1), cost(branch, x2));
-    for _ in 0..48 {
-        if f1 <= f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - G * (hi - lo);
-            f1 = cost(branch, x1);
-        } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + G * (hi - lo);
-            f2 = cost(branch, x2);
-        }
-    }
-    let refined = 0.5 * (lo + hi);
-    let phi = if cost(branch, refined) <= cost(branch, phi0) {
-        refined
-    } else {
-        phi0
-    };
-    Some((phi.clamp(arc.start, arc.end), branch, arc))
+    let branches = [
+        crate::nearest::Branch::melarm(0, map.t4),
+        crate::nearest::Branch::melarm(1, map.t4),
+    ];
+    let target: [f64; 7] = core::array::from_fn(|i| seed[i]);
+    let w: [f64; 7] = core::array::from_fn(|i| weights[i]);
+    crate::nearest::nearest_exact(
+        map,
+        &sets.branches,
+        &branches,
+        &target,
+        &w,
+        p.swivel_of(seed),
+    )
 }
 
 /// A target prepared in the right arm's frame.
@@ -1170,19 +1112,9 @@ impl SwivelMap {
     /// [`crate::ik_all`]), from the closed-form roots of every limit of
     /// melarm's angles `t = d q + o`.
     pub(crate) fn chain_sets(&self, srs: &Srs, lim: &JointLimits) -> [SwivelSet; CHAIN_BRANCHES] {
-        let mut out = [SwivelSet::EMPTY; CHAIN_BRANCHES];
-        for (b, o) in out.iter_mut().enumerate() {
-            *o = self.chain_masked(srs, lim, 1 << b);
-        }
-        out
-    }
-
-    /// The swivels at which some branch of `mask` (bit `b` for branch `b`,
-    /// the order of [`crate::ik_all`]) is feasible: the union of those
-    /// branches' sets, assembled once.
-    pub(crate) fn chain_masked(&self, srs: &Srs, lim: &JointLimits, mask: u8) -> SwivelSet {
+        // One pass over the roots serves all eight branches.
         let (roots, m, ok) = self.chain_arcs(srs, lim);
-        masked(&roots, m, &ok, mask)
+        core::array::from_fn(|b| masked(&roots, m, &ok, 1 << b))
     }
 
     /// The sorted limit roots of a chain arm's target, how many, and each
@@ -1257,6 +1189,7 @@ impl SwivelMap {
 
     /// A chain arm's branch `b` (the order of [`crate::ik_all`]) in
     /// melarm's angles at `phi`.
+    #[cfg(test)]
     pub(crate) fn chain_values(&self, b: usize, phi: f64) -> [f64; 7] {
         let mut t = self.values(if b & 4 == 0 { 0 } else { 1 }, phi);
         if b & 2 != 0 {

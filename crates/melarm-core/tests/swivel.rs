@@ -878,3 +878,162 @@ fn feasible_sets_and_the_solver_agree_at_the_edges() {
         assert!(set.arcs().iter().all(|a| a.end > -PI), "{:?}", set.arcs());
     }
 }
+
+/// Weighted distance `sum w_i wrap(a_i - b_i)^2`.
+fn distance(a: &Joints, b: &Joints, w: &Joints) -> f64 {
+    (0..7)
+        .map(|i| {
+            let d = (a[i] - b[i] + PI).rem_euclid(2.0 * PI) - PI;
+            w[i] * d * d
+        })
+        .sum()
+}
+
+/// The least distance to `seed` over the solutions within the limits of
+/// both elbow branches at `n` swivels, and at every feasible arc's ends.
+fn dense_nearest(arm: &Arm, h: &Vec3, k: &Mat3, seed: &Joints, w: &Joints, n: usize) -> f64 {
+    let sets = feasible_swivels(arm, Target::Hand, h, Some(k), 0.0).unwrap();
+    let mut phis: Vec<f64> = (0..n)
+        .map(|i| -PI + 2.0 * PI * (i as f64 + 0.5) / n as f64)
+        .collect();
+    for a in sets.union.arcs() {
+        phis.extend([a.start, a.end]);
+    }
+    let mut best = f64::INFINITY;
+    for phi in phis {
+        let all = ik_all(arm, Target::Hand, h, k, phi).unwrap();
+        // MELARM's own two elbow branches: (elbow, shoulder, wrist) = (e, 0, 0).
+        for c in [all.as_slice()[0], all.as_slice()[4]] {
+            if c.within_limits {
+                best = best.min(distance(&c.q, seed, w));
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn nearest_is_never_beaten_by_a_dense_search_and_round_trips() {
+    let mut rng = Rng::new(0x00c0_ffee);
+    let lim = JointLimits::MELARM;
+    for i in 0..300 {
+        let side = if i % 2 == 0 { Side::Right } else { Side::Left };
+        let arm = Arm::melarm(side);
+        let q = rng.joints_in(&lim);
+        let p = fk(&arm, &q).unwrap();
+        let spread = [0.0, 0.01, 0.3, 3.0][i % 4];
+        let seed = q.map(|v| v + rng.range(-spread, spread));
+        let w = Joints::from_fn(|_, _| rng.range(0.0, 2.0));
+        let sol = ik(
+            &arm,
+            Target::Hand,
+            &p.hand,
+            &p.hand_rotation,
+            Swivel::Nearest { seed, weights: w },
+        )
+        .unwrap();
+        assert!(melarm_core::within_limits(&arm, &sol.q), "{i}: {:?}", sol.q);
+        let back = fk(&arm, &sol.q).unwrap();
+        assert!(
+            (back.hand - p.hand).norm() < 1e-9
+                && rot_err(&back.hand_rotation, &p.hand_rotation) < 1e-9
+        );
+        let got = distance(&sol.q, &seed, &w);
+        let best = dense_nearest(&arm, &p.hand, &p.hand_rotation, &seed, &w, 2000);
+        assert!(got <= best + 1e-9, "{i}: {got} > {best}");
+        if spread == 0.0 {
+            assert!((sol.q - q).amax() < 1e-9, "{i}: {:?} vs {q:?}", sol.q);
+        }
+    }
+}
+
+#[test]
+fn nearest_finds_the_narrow_dip_that_sampling_every_tenth_of_a_radian_missed() {
+    // An elbow almost straight (t4 = -0.006), where t3 and t5 turn fast
+    // with the swivel: the former sampler (every 0.1 rad, then golden
+    // section about the best sample) returned a distance of 7.27e-4; the
+    // least is 3.60e-4.
+    let arm = Arm::melarm(Side::Right);
+    let q = Joints::from([
+        0.8502392712578276,
+        -0.6528385693357444,
+        0.2124362026143225,
+        -0.00604412368206475,
+        -2.279386777059324,
+        -0.2526544305113072,
+        -0.5675752482277684,
+    ]);
+    let seed = Joints::from([
+        0.84392416096901,
+        -0.654669854013582,
+        0.20777984224403775,
+        -0.014154053561881633,
+        -2.288301455586865,
+        -0.2448386629783163,
+        -0.5629765546480487,
+    ]);
+    let w = Joints::from([
+        1.4742266734036416,
+        0.9495261990058408,
+        0.7798087224323796,
+        1.0386890836737226,
+        2.9535440940169333,
+        1.6144472469540025,
+        0.8225774934361846,
+    ]);
+    let p = fk(&arm, &q).unwrap();
+    let sol = ik(
+        &arm,
+        Target::Hand,
+        &p.hand,
+        &p.hand_rotation,
+        Swivel::Nearest { seed, weights: w },
+    )
+    .unwrap();
+    let got = distance(&sol.q, &seed, &w);
+    assert!(got < 3.61e-4, "{got}");
+    let best = dense_nearest(&arm, &p.hand, &p.hand_rotation, &seed, &w, 20_000);
+    assert!(got <= best + 1e-9, "{got} > {best}");
+}
+
+#[test]
+fn nearest_seeded_at_an_arc_end_returns_that_posture() {
+    let mut rng = Rng::new(0x0a4c_e4d5);
+    let lim = JointLimits::MELARM;
+    let arm = Arm::melarm(Side::Right);
+    let mut ends = 0;
+    for _ in 0..200 {
+        let q = rng.joints_in(&lim);
+        let p = fk(&arm, &q).unwrap();
+        let sets =
+            feasible_swivels(&arm, Target::Hand, &p.hand, Some(&p.hand_rotation), 0.0).unwrap();
+        for (b, set) in sets.branches.iter().enumerate() {
+            for a in set.arcs().iter().filter(|a| a.start_bound.joint != 0) {
+                // The posture at the arc's start, on its branch: a joint on
+                // its limit.
+                let all = ik_all(&arm, Target::Hand, &p.hand, &p.hand_rotation, a.start).unwrap();
+                let c = all.as_slice()[4 * b];
+                if !c.within_limits {
+                    continue;
+                }
+                let sol = ik(
+                    &arm,
+                    Target::Hand,
+                    &p.hand,
+                    &p.hand_rotation,
+                    Swivel::nearest(c.q),
+                )
+                .unwrap();
+                assert!(melarm_core::within_limits(&arm, &sol.q));
+                assert!(
+                    distance(&sol.q, &c.q, &Joints::repeat(1.0)) < 1e-18,
+                    "{:?} vs {:?}",
+                    sol.q,
+                    c.q
+                );
+                ends += 1;
+            }
+        }
+    }
+    assert!(ends > 50, "{ends}");
+}
