@@ -13,25 +13,32 @@
 //! The search:
 //!
 //! 1. An upper bound `U`: the distance at the seed's own swivel (or the
-//!    nearest feasible swivel to it) on each branch, polished by a few
-//!    Newton steps on the best branch.
+//!    point of each branch's arcs nearest to it) on every branch, the best
+//!    polished by a few Newton steps along its arc.
 //! 2. Closed-form pruning: where `D < U`, every joint satisfies
 //!    `|wrap(q_i - s_i)| < r_i = sqrt(U / w_i)`. The boundaries
 //!    `q_i = s_i +/- r_i` are the roots of one trig form each (the same
 //!    equations as the limits' roots), so the swivels that can beat `U`
-//!    lie on a few sub-arcs, found without sampling: the roots of every
-//!    joint cut the circle, one test in the middle of each sub-arc decides
-//!    it, and the feasible arcs are intersected with the result. The
-//!    swivels where a joint's difference wraps through `+/-pi` (where `D`
-//!    has a kink) are cut there too, so `D` is smooth on every piece.
-//! 3. Branch and bound on each piece: an interval `X` of midpoint `m` and
-//!    half-width `h` is bounded below by the second-order form
-//!    `D(m) + D'(m) t + D''(X) t^2 / 2`, `|t| <= h`, with `D''(X)`
-//!    enclosed by interval arithmetic on the forms (`delta_i(X)` by the mean
-//!    value, `delta_i(m) + q_i'(X) [-h, h]`); an interval that cannot beat
-//!    the best found is dropped, one on which `D'' > 0` holds has a single
-//!    minimum, found by Newton's method safeguarded by its bracket (`D'`
-//!    increases across it), and any other is halved.
+//!    lie on a few sub-arcs, found without sampling: the roots cut the
+//!    circle, one test in the middle of each sub-arc decides it, and the
+//!    feasible arcs are intersected with the result. Two joints bound the
+//!    pieces (those that move fastest at the best posture: the narrowest
+//!    bounds); the others only widen them, and the bounds of step 3 prune
+//!    what they would have cut. A joint whose bound reaches a half turn is
+//!    cut where its difference wraps (a kink of `D`) instead, and a branch
+//!    whose t4 term alone exceeds `U` is dropped.
+//! 3. Branch and bound on each piece: an interval `X` about a point `c`
+//!    (its middle, or the best posture when that lies in its middle half),
+//!    `h` the farther end's distance, is bounded below by the largest of
+//!    `sum w_i min delta_i(X)^2`, the mean value `D(c) - |D'(X)| h` and the
+//!    second-order form `D(c) + D'(c) t + D''(X) t^2 / 2`, `|t| <= h`, with
+//!    `D'(X)` and `D''(X)` enclosed by interval arithmetic on the forms and
+//!    each difference by the mean value, `delta_i(c) + q_i'(X) [-h, h]`
+//!    (where that may cross a half turn only the first bound holds). An
+//!    interval that cannot beat the best found is dropped, one on which
+//!    `D'' > 0` holds has a single minimum, found by Newton's method kept
+//!    within its bracket (`D'` increases across it), and any other is
+//!    halved, the downhill half first.
 //!
 //! The result is the least distance over the feasible arcs to a relative
 //! [`TOLERANCE`], its swivel to the last few digits.
