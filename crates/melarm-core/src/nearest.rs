@@ -228,19 +228,20 @@ impl Problem<'_> {
                 let (d, e1, e2) = form3(&f[fi + 1], s, c);
                 let num = n1 * d - n * e1;
                 let num1 = n2 * d - n * e2;
-                let r = n * n + d * d;
+                let inv = 1.0 / (n * n + d * d);
                 let r1 = 2.0 * (n * n1 + d * e1);
-                let q1 = num / r;
+                let q1 = num * inv;
                 d1[k] = q1;
-                d2[k] = (num1 - q1 * r1) / r;
+                d2[k] = (num1 - q1 * r1) * inv;
                 y[k] = n;
                 x[k] = d;
             } else {
                 let (v, v1, v2) = form3(&f[fi], s, c);
                 let cq = sqrt((1.0 - v * v).max(0.0));
-                let q1 = v1 / cq;
+                let inv = 1.0 / cq;
+                let q1 = v1 * inv;
                 d1[k] = q1;
-                d2[k] = (v2 + v * q1 * q1) / cq;
+                d2[k] = (v2 + v * q1 * q1) * inv;
                 y[k] = v;
                 x[k] = cq;
             }
