@@ -76,6 +76,10 @@ const JOINTS: [(usize, usize, bool); 6] = [
 /// but cost roots and tests; the search's bounds prune the rest).
 const SELECTED: usize = 2;
 
+/// The tangent and the sine joints of [`JOINTS`]: (index there, form).
+const TANGENTS: [(usize, usize); 4] = [(0, 0), (2, 3), (3, 5), (5, 8)];
+const SINES: [(usize, usize); 2] = [(1, 2), (4, 7)];
+
 /// Most roots of the pruning step: two equations of two roots per joint.
 const MAX_ROOTS: usize = 24;
 
@@ -221,30 +225,30 @@ impl Problem<'_> {
         let mut x = [1.0; 8];
         let mut d1 = [0.0; 6];
         let mut d2 = [0.0; 6];
-        for k in 0..self.nj {
-            let (_, fi, tangent) = JOINTS[k];
-            if tangent {
-                let (n, n1, n2) = form3(&f[fi], s, c);
-                let (d, e1, e2) = form3(&f[fi + 1], s, c);
-                let num = n1 * d - n * e1;
-                let num1 = n2 * d - n * e2;
-                let inv = 1.0 / (n * n + d * d);
-                let r1 = 2.0 * (n * n1 + d * e1);
-                let q1 = num * inv;
-                d1[k] = q1;
-                d2[k] = (num1 - q1 * r1) * inv;
-                y[k] = n;
-                x[k] = d;
-            } else {
-                let (v, v1, v2) = form3(&f[fi], s, c);
-                let cq = sqrt((1.0 - v * v).max(0.0));
-                let inv = 1.0 / cq;
-                let q1 = v1 * inv;
-                d1[k] = q1;
-                d2[k] = (v2 + v * q1 * q1) * inv;
-                y[k] = v;
-                x[k] = cq;
-            }
+        // Every joint, in straight-line loops of fixed length (those
+        // without a hand rotation have zero forms and go unused).
+        for (k, fi) in TANGENTS {
+            let (n, n1, n2) = form3(&f[fi], s, c);
+            let (d, e1, e2) = form3(&f[fi + 1], s, c);
+            let num = n1 * d - n * e1;
+            let num1 = n2 * d - n * e2;
+            let inv = 1.0 / (n * n + d * d);
+            let r1 = 2.0 * (n * n1 + d * e1);
+            let q1 = num * inv;
+            d1[k] = q1;
+            d2[k] = (num1 - q1 * r1) * inv;
+            y[k] = n;
+            x[k] = d;
+        }
+        for (k, fi) in SINES {
+            let (v, v1, v2) = form3(&f[fi], s, c);
+            let cq = sqrt((1.0 - v * v).max(0.0));
+            let inv = 1.0 / cq;
+            let q1 = v1 * inv;
+            d1[k] = q1;
+            d2[k] = (v2 + v * q1 * q1) * inv;
+            y[k] = v;
+            x[k] = cq;
         }
         Point {
             theta: atan2_n(&y, &x),
