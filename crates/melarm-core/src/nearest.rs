@@ -62,15 +62,8 @@ const NARROWEST: f64 = 1e-12;
 const BUDGET: usize = 4096;
 
 /// The swivel-dependent joints: (joint index, index of its `n` or `v`
-/// form, whether it is a tangent joint).
-const JOINTS: [(usize, usize, bool); 6] = [
-    (0, 0, true),
-    (1, 2, false),
-    (2, 3, true),
-    (4, 5, true),
-    (5, 7, false),
-    (6, 8, true),
-];
+/// form, whether it is a tangent joint), as the feasible set takes them.
+const JOINTS: [(usize, usize, bool); 6] = crate::swivel::SWIVEL_JOINTS;
 
 /// How many joints bound the pieces searched (more cut the pieces finer
 /// but cost roots and tests; the search's bounds prune the rest).

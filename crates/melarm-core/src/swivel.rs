@@ -335,7 +335,7 @@ const MAX_ROOTS: usize = 6 * 2 * 2 + 5 * 2;
 
 /// The swivel-dependent joints: (joint index, index of its `n` or `s`
 /// form, whether it is a tangent joint).
-const SWIVEL_JOINTS: [(usize, usize, bool); 6] = [
+pub(crate) const SWIVEL_JOINTS: [(usize, usize, bool); 6] = [
     (0, 0, true),
     (1, 2, false),
     (2, 3, true),
@@ -911,13 +911,18 @@ impl SwivelMap {
         if let Some(tests) = self.cut(lim, &mut p) {
             p.classify(|s, c| self.feasible_bits(&tests, s, c));
         }
-        p.sets_into(0b01, 0b10, out);
+        p.masked_into(0b01, &mut out.branches[0]);
+        p.masked_into(0b10, &mut out.branches[1]);
+        // The union of the two sets as `SwivelSet::union` merges them: an
+        // arc that ends at +/-pi on a limit keeps that limit as its bound.
+        out.union = out.branches[0].union(&out.branches[1]);
     }
 
     /// The feasible swivel of smallest `|phi|` (`+phi` on a tie) and the
     /// arc of the union that holds it, as
-    /// `self.sets(lim).union.nearest_to_zero()`, deciding only the sub-arcs
-    /// nearest to zero.
+    /// `self.sets(lim).union.nearest_to_zero()` gives them (the same angle
+    /// and arc ends; an end at `+/-pi` may name no limit where the union
+    /// names one), deciding only the sub-arcs nearest to zero.
     #[inline(always)]
     pub(crate) fn nearest_to_zero(&self, lim: &JointLimits) -> Option<(f64, Arc)> {
         let mut p = Partition::EMPTY;
@@ -925,10 +930,7 @@ impl SwivelMap {
             return (p.ok[0] != 0).then(|| (0.0, SwivelSet::full().arcs()[0]));
         };
         p.nearest_to_zero(|s, c| self.feasible_bits(&tests, s, c))
-            .or_else(|| {
-                p.classify(|s, c| self.feasible_bits(&tests, s, c));
-                p.sets(0b01, 0b10).union.nearest_to_zero()
-            })
+            .or_else(|| self.sets(lim).union.nearest_to_zero())
     }
 
     /// [`SwivelMap::feasible_at`] as bits.
@@ -1574,8 +1576,8 @@ mod tests {
     }
 
     /// The lowest-feasible path decides only the sub-arcs near zero; its
-    /// answer must be the whole set's, bit for bit, arc and bounds
-    /// included: both arms, with and without a hand rotation, margins that
+    /// answer must be the whole set's, bit for bit (the angle and the arc's
+    /// ends): both arms, with and without a hand rotation, margins that
     /// make most targets bind, and limits narrowed at random.
     #[test]
     fn nearest_to_zero_equals_the_whole_sets() {
@@ -1614,8 +1616,9 @@ mod tests {
                 l.upper[j] -= 0.5 * uniform();
             }
             let map = p.map();
-            let fast = map.nearest_to_zero(&l);
-            let whole = map.sets(&l).union.nearest_to_zero();
+            let ends = |x: Option<(f64, Arc)>| x.map(|(p, a)| (p, a.start, a.end));
+            let fast = ends(map.nearest_to_zero(&l));
+            let whole = ends(map.sets(&l).union.nearest_to_zero());
             assert_eq!(fast, whole, "target {n}");
             checked[usize::from(whole.is_some())] += 1;
         }
