@@ -542,8 +542,14 @@ fn lowest_feasible(
         return Ok((0.0, c0, q));
     }
     let map = SwivelMap::new(circle, &c0, k);
-    // Only the sub-arcs nearest to zero are decided, not the whole set.
-    let Some((phi, arc)) = map.nearest_to_zero(&lim) else {
+    // Only the sub-arcs nearest to zero are decided, not the whole set,
+    // unless the answer lies at +/-pi; then the union is built once.
+    let mut union = None;
+    let nearest = map.nearest_to_zero_fast(&lim).unwrap_or_else(|| {
+        let u = union.insert(map.union(&lim));
+        u.nearest_to_zero()
+    });
+    let Some((phi, arc)) = nearest else {
         return Err(binding_limit(&map, circle, wrist, k, &lim));
     };
     if let Some(found) = settle(circle, wrist, k, &lim, phi, &arc, None) {
@@ -551,10 +557,10 @@ fn lowest_feasible(
     }
     // A sliver of an arc that rounding makes infeasible (at a tangency or
     // the wrist gimbal) must not hide the others: try them, nearest first.
-    let sets = map.sets(&lim);
+    let union = union.unwrap_or_else(|| map.union(&lim));
     let mut rest = [(0.0f64, crate::swivel::Arc::default()); crate::swivel::MAX_ARCS];
     let mut n = 0;
-    for a in sets.union.arcs().iter().filter(|a| **a != arc) {
+    for a in union.arcs().iter().filter(|a| **a != arc) {
         rest[n] = (a.nearest_to_zero(), *a);
         n += 1;
     }
@@ -627,7 +633,7 @@ fn binding_limit(
         // Out of range at every swivel means out of range at 0 too (an
         // isolated feasible swivel, as a zero-width range has, is not an arc).
         let out = |v: f64| !(lim.lower[j] - LIMIT_SNAP <= v && v <= lim.upper[j] + LIMIT_SNAP);
-        if out(c0.q[0][j]) && out(c0.q[1][j]) && map.sets(&alone).union.is_empty() {
+        if out(c0.q[0][j]) && out(c0.q[1][j]) && map.union(&alone).is_empty() {
             // Report the value of the branch that misses by less at phi = 0.
             let v = [c0.q[0][j], c0.q[1][j]]
                 .into_iter()

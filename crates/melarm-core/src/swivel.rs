@@ -198,7 +198,9 @@ impl SwivelSet {
         out
     }
 
-    /// The union of two sets.
+    /// The union of two sets. Where the union holds both `-pi` and `pi`,
+    /// its arcs go on through the split at `+/-pi`, so those two ends have
+    /// `joint == 0` even where a set's own arc ends there on a limit.
     pub fn union(&self, other: &SwivelSet) -> SwivelSet {
         // Merge the two sorted lists, then fuse overlapping arcs.
         let mut out = SwivelSet::EMPTY;
@@ -222,7 +224,20 @@ impl SwivelSet {
                 _ => out.push(next),
             }
         }
+        out.close_wrap();
         out
+    }
+
+    /// Marks the ends at `+/-pi` as the storage's split where the set holds
+    /// both: the arc that ends at `pi` goes on at `-pi`, whatever bounds
+    /// either piece by itself. Every set a function of this module returns
+    /// follows this rule, so a union built from the sub-arcs' bits and one
+    /// merged from two sets agree.
+    fn close_wrap(&mut self) {
+        if self.len > 0 && self.arcs[0].start <= -PI && self.arcs[self.len - 1].end >= PI {
+            self.arcs[0].start_bound = Bound::default();
+            self.arcs[self.len - 1].end_bound = Bound::default();
+        }
     }
 }
 
@@ -493,11 +508,11 @@ impl Partition {
     /// The angle of smallest `|phi|` at which some branch is feasible
     /// (`+phi` on a tie) and the arc of the union that holds it: what
     /// `sets(..).union.nearest_to_zero()` after [`Partition::classify`] gives, but
-    /// deciding only the sub-arcs it needs, nearest to zero first. `None`
-    /// when no sub-arc is feasible, and where the answer would be an end at
-    /// `+/-pi` (the caller takes the whole set then).
+    /// deciding only the sub-arcs it needs, nearest to zero first:
+    /// `Some(None)` when no sub-arc is feasible, and `None` where the answer
+    /// would be an end at `+/-pi` (the caller takes the whole set then).
     #[inline(always)]
-    fn nearest_to_zero(&self, at: impl Fn(f64, f64) -> u8) -> Option<(f64, Arc)> {
+    fn nearest_to_zero(&self, at: impl Fn(f64, f64) -> u8) -> Option<Option<(f64, Arc)>> {
         let m = self.m;
         if m == 0 {
             return None;
@@ -558,7 +573,10 @@ impl Partition {
                 break;
             }
         }
-        let i = found?;
+        // Every sub-arc decided and none feasible: the whole set is empty.
+        let Some(i) = found else {
+            return Some(None);
+        };
         let p = near[i];
         if p.abs() >= PI {
             return None;
@@ -624,7 +642,7 @@ impl Partition {
             start_bound: start.1,
             end_bound: end.1,
         };
-        Some((p, arc))
+        Some(Some((p, arc)))
     }
 
     /// The swivels at which some branch of `mask` is feasible.
@@ -648,6 +666,7 @@ impl Partition {
             }
         } else {
             assemble(out, &self.roots[..self.m], any);
+            out.close_wrap();
         }
     }
 
@@ -911,26 +930,40 @@ impl SwivelMap {
         if let Some(tests) = self.cut(lim, &mut p) {
             p.classify(|s, c| self.feasible_bits(&tests, s, c));
         }
-        p.masked_into(0b01, &mut out.branches[0]);
-        p.masked_into(0b10, &mut out.branches[1]);
-        // The union of the two sets as `SwivelSet::union` merges them: an
-        // arc that ends at +/-pi on a limit keeps that limit as its bound.
-        out.union = out.branches[0].union(&out.branches[1]);
+        p.sets_into(0b01, 0b10, out);
     }
 
     /// The feasible swivel of smallest `|phi|` (`+phi` on a tie) and the
     /// arc of the union that holds it, as
-    /// `self.sets(lim).union.nearest_to_zero()` gives them (the same angle
-    /// and arc ends; an end at `+/-pi` may name no limit where the union
-    /// names one), deciding only the sub-arcs nearest to zero.
-    #[inline(always)]
+    /// `self.sets(lim).union.nearest_to_zero()` gives them, deciding only
+    /// the sub-arcs nearest to zero.
+    #[cfg(test)]
     pub(crate) fn nearest_to_zero(&self, lim: &JointLimits) -> Option<(f64, Arc)> {
+        self.nearest_to_zero_fast(lim)
+            .unwrap_or_else(|| self.union(lim).nearest_to_zero())
+    }
+
+    /// [`SwivelMap::nearest_to_zero`] where the sub-arcs nearest to zero
+    /// settle it; `None` where the whole union must (an answer at
+    /// `+/-pi`), so that the caller builds the union once and keeps it.
+    #[inline(always)]
+    pub(crate) fn nearest_to_zero_fast(&self, lim: &JointLimits) -> Option<Option<(f64, Arc)>> {
         let mut p = Partition::EMPTY;
         let Some(tests) = self.cut(lim, &mut p) else {
-            return (p.ok[0] != 0).then(|| (0.0, SwivelSet::full().arcs()[0]));
+            return Some((p.ok[0] != 0).then(|| (0.0, SwivelSet::full().arcs()[0])));
         };
         p.nearest_to_zero(|s, c| self.feasible_bits(&tests, s, c))
-            .or_else(|| self.sets(lim).union.nearest_to_zero())
+    }
+
+    /// The union of both branches' sets alone (as in [`SwivelMap::sets`]),
+    /// for the searches that need no branch's own set.
+    #[inline(always)]
+    pub(crate) fn union(&self, lim: &JointLimits) -> SwivelSet {
+        let mut p = Partition::EMPTY;
+        if let Some(tests) = self.cut(lim, &mut p) {
+            p.classify(|s, c| self.feasible_bits(&tests, s, c));
+        }
+        p.masked(0b11)
     }
 
     /// [`SwivelMap::feasible_at`] as bits.
@@ -1575,9 +1608,57 @@ mod tests {
         assert_eq!(u.nearest_to_zero().unwrap().0, 0.0);
     }
 
+    /// An arc that ends at pi on a limit, united with one that starts at
+    /// -pi, goes on through the split: its end at pi names no limit, as in
+    /// the union built from the sub-arcs' bits. (The merge used to keep the
+    /// limit, so the two unions of one target differed.)
+    #[test]
+    fn union_through_the_split_at_pi_names_no_limit() {
+        let limit = Bound {
+            joint: 3,
+            upper: true,
+        };
+        let mut a = SwivelSet::EMPTY;
+        a.push(Arc {
+            start: 1.0,
+            end: PI,
+            start_bound: limit,
+            end_bound: limit,
+        });
+        let mut b = SwivelSet::EMPTY;
+        b.push(Arc {
+            start: -PI,
+            end: -1.0,
+            start_bound: Bound::default(),
+            end_bound: limit,
+        });
+        for u in [a.union(&b), b.union(&a)] {
+            assert_eq!(u.len(), 2);
+            assert_eq!(u.arcs()[0].start_bound, Bound::default());
+            assert_eq!(u.arcs()[1].end_bound, Bound::default());
+            assert_eq!(u.arcs()[0].end_bound, limit);
+            assert_eq!(u.arcs()[1].start_bound, limit);
+        }
+        // Alone, the arc keeps its limit: the set does not hold -pi.
+        assert_eq!(a.union(&SwivelSet::EMPTY).arcs()[0].end_bound, limit);
+        // The bits' union: sub-arcs after roots at -1, 1 and pi (the last
+        // wraps through pi), branch 0 feasible on [1, pi], branch 1 on the
+        // wrap piece: the same union as the merge of the two branches.
+        let mut p = Partition::EMPTY;
+        p.m = 3;
+        p.roots[..3].copy_from_slice(&[(-1.0, limit), (1.0, limit), (PI, limit)]);
+        p.ok[..3].copy_from_slice(&[0, 0b01, 0b10]);
+        let fs = p.sets(0b01, 0b10);
+        assert_eq!(fs.branches[0].union(&fs.branches[1]), fs.union);
+        assert_eq!(
+            fs.union.arcs()[fs.union.len() - 1].end_bound,
+            Bound::default()
+        );
+    }
+
     /// The lowest-feasible path decides only the sub-arcs near zero; its
-    /// answer must be the whole set's, bit for bit (the angle and the arc's
-    /// ends): both arms, with and without a hand rotation, margins that
+    /// answer must be the whole set's, bit for bit (the angle and the arc,
+    /// its ends and their bounds): both arms, with and without a hand rotation, margins that
     /// make most targets bind, and limits narrowed at random.
     #[test]
     fn nearest_to_zero_equals_the_whole_sets() {
@@ -1616,9 +1697,8 @@ mod tests {
                 l.upper[j] -= 0.5 * uniform();
             }
             let map = p.map();
-            let ends = |x: Option<(f64, Arc)>| x.map(|(p, a)| (p, a.start, a.end));
-            let fast = ends(map.nearest_to_zero(&l));
-            let whole = ends(map.sets(&l).union.nearest_to_zero());
+            let fast = map.nearest_to_zero(&l);
+            let whole = map.sets(&l).union.nearest_to_zero();
             assert_eq!(fast, whole, "target {n}");
             checked[usize::from(whole.is_some())] += 1;
         }
