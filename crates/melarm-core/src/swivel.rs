@@ -370,9 +370,10 @@ struct Roots {
 
 impl Roots {
     fn new() -> Roots {
+        // All zeros (entries past `m` are never read): cleared in place.
         Roots {
             ys: [0.0; MAX_ROOTS],
-            xs: [1.0; MAX_ROOTS],
+            xs: [0.0; MAX_ROOTS],
             tags: [Bound::default(); MAX_ROOTS],
             m: 0,
         }
@@ -452,7 +453,9 @@ impl Partition {
     #[inline(always)]
     fn mids(&self) -> ([f64; MAX_ROOTS], [f64; MAX_ROOTS]) {
         let m = self.m;
-        let (mut s, mut c) = ([0.0f64; MAX_ROOTS], [1.0f64; MAX_ROOTS]);
+        // Zeros past `m` (never read): an all-zero array is cleared in
+        // place, where any other constant is copied in.
+        let (mut s, mut c) = ([0.0f64; MAX_ROOTS], [0.0f64; MAX_ROOTS]);
         for i in 0..m {
             let j = if i + 1 < m { i + 1 } else { 0 };
             let gap = if i + 1 < m {
@@ -499,7 +502,8 @@ impl Partition {
                 upper: false,
             },
         ); MAX_ROOTS],
-        xs: [1.0; MAX_ROOTS],
+        // All zeros (entries past `m` are never read): cleared in place.
+        xs: [0.0; MAX_ROOTS],
         ys: [0.0; MAX_ROOTS],
         m: 0,
         ok: [0; MAX_ROOTS],
@@ -1154,9 +1158,14 @@ pub fn feasible_swivels(
     let shrunk = shrink(lim, margin);
     // The same code built for each SIMD level, as the other single calls
     // (see crate::simd): every level gives the same bits.
-    // (The dispatch runs a `move` closure: the sets come back as its value.)
+    // The sets are built in place through a reference (the dispatch runs a
+    // `move` closure, which would copy `sets` itself): returning them from
+    // the closure cost a copy of the 3 KB result.
     let map = p.map();
-    Ok(crate::simd::dispatch!(SimdLevel::single(), _N => map.sets(&shrunk)))
+    let mut sets = FeasibleSwivels::EMPTY;
+    let out = &mut sets;
+    crate::simd::dispatch!(SimdLevel::single(), _N => map.sets_into(&shrunk, out));
+    Ok(sets)
 }
 
 /// One IK solution of [`ik_all`].
