@@ -700,6 +700,62 @@ impl Problem<'_> {
         sets: &[SwivelSet],
         mut each: impl FnMut(f64, f64, usize, &Arc),
     ) {
+        let (roots, m, cos_r, wraps) = self.cuts(u, select);
+        let subs = m + 1;
+        let SubArcTests {
+            con,
+            nc,
+            keep,
+            turn,
+            len,
+        } = self.sub_arc_tests(&roots, m, &cos_r);
+        for (b, set) in sets.iter().enumerate() {
+            let br = &self.branches[b];
+            let d4 = reduce(br.t4 - self.target[3]);
+            if set.is_empty() || self.w[3] * d4 * d4 > u * (1.0 + 1e-9) + 1e-18 {
+                continue;
+            }
+            let mut ins = [false; MAX_ROOTS + 1];
+            for (i, x) in ins.iter_mut().enumerate().take(subs) {
+                // A zero-width sub-arc (a double root) has no inside.
+                *x = roots[i + 1] > roots[i]
+                    && con[..nc].iter().enumerate().all(|(slot, &k)| {
+                        let g = if br.flip[k] { -1.0 } else { 1.0 };
+                        g * turn[i][slot] + keep[i][slot] >= (cos_r[k] - 1e-12) * len[i][slot]
+                    });
+            }
+            let inside = |i: usize| ins[i];
+            for arc in set.arcs() {
+                let mut open: Option<(f64, f64)> = None;
+                for i in 0..subs {
+                    let (x, y) = (roots[i].max(arc.start), roots[i + 1].min(arc.end));
+                    if x > y || !inside(i) {
+                        continue;
+                    }
+                    open = match open {
+                        // Adjacent inside sub-arcs form one piece, unless a
+                        // wrap lies between them.
+                        Some((a, e)) if e == x && !wraps => Some((a, y)),
+                        Some((a, e)) => {
+                            each(a, e, b, arc);
+                            Some((x, y))
+                        }
+                        None => Some((x, y)),
+                    };
+                }
+                if let Some((a, e)) = open {
+                    each(a, e, b, arc);
+                }
+            }
+        }
+    }
+
+    /// The boundaries of [`Problem::pieces`]: the sorted angles where a
+    /// bounded joint's difference reaches its bound (or wraps), framed by
+    /// `-pi` and `pi` (`roots[0..=m + 1]`); per joint the bound's cosine
+    /// (-2: none); whether any joint's bound reaches a half turn.
+    #[inline(always)]
+    fn cuts(&self, u: f64, select: [bool; 6]) -> ([f64; MAX_ROOTS + 2], usize, [f64; 6], bool) {
         let f = &self.map.f;
         // Per joint: the bound's cosine (-2: none) and the boundaries.
         let mut cos_r = [-2.0; 6];
@@ -769,6 +825,19 @@ impl Problem<'_> {
         roots[1..=m].sort_unstable_by(f64::total_cmp);
         roots[0] = -PI;
         roots[m + 1] = PI;
+        (roots, m, cos_r, wraps)
+    }
+
+    /// The sub-arcs' tests of [`Problem::pieces`], each sub-arc tested in
+    /// its middle.
+    #[inline(always)]
+    fn sub_arc_tests(
+        &self,
+        roots: &[f64; MAX_ROOTS + 2],
+        m: usize,
+        cos_r: &[f64; 6],
+    ) -> SubArcTests {
+        let f = &self.map.f;
         // Sub-arcs [roots[i], roots[i + 1]], i < m + 1, each tested in its
         // middle: per sub-arc and bounded joint, cos(q - t) times the
         // direction's length (split into the part a branch's flip turns and
@@ -816,46 +885,26 @@ impl Problem<'_> {
                 }
             }
         }
-        for (b, set) in sets.iter().enumerate() {
-            let br = &self.branches[b];
-            let d4 = reduce(br.t4 - self.target[3]);
-            if set.is_empty() || self.w[3] * d4 * d4 > u * (1.0 + 1e-9) + 1e-18 {
-                continue;
-            }
-            let mut ins = [false; MAX_ROOTS + 1];
-            for (i, x) in ins.iter_mut().enumerate().take(subs) {
-                // A zero-width sub-arc (a double root) has no inside.
-                *x = roots[i + 1] > roots[i]
-                    && con[..nc].iter().enumerate().all(|(slot, &k)| {
-                        let g = if br.flip[k] { -1.0 } else { 1.0 };
-                        g * turn[i][slot] + keep[i][slot] >= (cos_r[k] - 1e-12) * len[i][slot]
-                    });
-            }
-            let inside = |i: usize| ins[i];
-            for arc in set.arcs() {
-                let mut open: Option<(f64, f64)> = None;
-                for i in 0..subs {
-                    let (x, y) = (roots[i].max(arc.start), roots[i + 1].min(arc.end));
-                    if x > y || !inside(i) {
-                        continue;
-                    }
-                    open = match open {
-                        // Adjacent inside sub-arcs form one piece, unless a
-                        // wrap lies between them.
-                        Some((a, e)) if e == x && !wraps => Some((a, y)),
-                        Some((a, e)) => {
-                            each(a, e, b, arc);
-                            Some((x, y))
-                        }
-                        None => Some((x, y)),
-                    };
-                }
-                if let Some((a, e)) = open {
-                    each(a, e, b, arc);
-                }
-            }
+        SubArcTests {
+            con,
+            nc,
+            keep,
+            turn,
+            len,
         }
     }
+}
+
+/// Per sub-arc of [`Problem::pieces`] and bounded joint (`con[..nc]`, the
+/// joints' indices): the part of `cos(q - t)` times the direction's length
+/// that a branch's flip turns (`turn`) and the part it keeps (`keep`), and
+/// that length (`len`).
+struct SubArcTests {
+    con: [usize; SELECTED],
+    nc: usize,
+    keep: [[f64; SELECTED]; MAX_ROOTS + 1],
+    turn: [[f64; SELECTED]; MAX_ROOTS + 1],
+    len: [[f64; SELECTED]; MAX_ROOTS + 1],
 }
 
 /// The most intervals one search has bounded (the tests report it).
