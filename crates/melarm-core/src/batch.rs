@@ -9,6 +9,13 @@
 //!   first failure as a [`BatchError`] after filling every row. This maps
 //!   onto both "raise on the first bad item" and "NaN for bad items"
 //!   without a per-item status array.
+//! - [`fk_into_soa`] (structure of arrays): FK's flat form with the rows
+//!   transposed, quantity `k` of item `i` at `out[k * n + i]` (or in
+//!   column `k` of a caller's columns, [`fk_into_columns`]); the kernel
+//!   stores each result vector whole, and a caller that wants each
+//!   quantity of every posture contiguous (numpy's `(36, n)`, a GPU
+//!   upload) needs no transposition. The same bits, NaN fill and errors
+//!   as [`fk_into`].
 //!
 //! The flat forms of FK, the gravity and external torques and the Jacobian
 //! (and the `*_batch` forms of the first three) put several postures in one
@@ -353,6 +360,10 @@ pub fn fk_into_at(
     dispatch!(level, N => run_kernel::<N, 0, POSE_ROW>(!arm.is_chain(), q.len(), &get, &fk_kernel::<N>(arm), &single, &mut put));
     first.map_or(Ok(()), Err)
 }
+
+// FK into structure-of-arrays form (one column per quantity).
+mod soa;
+pub use soa::{fk_into_columns, fk_into_columns_at, fk_into_soa, fk_into_soa_at};
 
 /// The [`POSE_ROW`] numbers of a pose.
 #[inline(always)]

@@ -12,6 +12,11 @@ const COVERED: &[(&str, &str)] = &[
     ("batch.rs", "gravity_torques_into_at"),
     ("batch.rs", "jacobian_into_at"),
     ("batch.rs", "fk_into_at"),
+    // The structure-of-arrays FK forms: adv_batch_fk_into_soa.
+    ("batch/soa.rs", "fk_into_soa"),
+    ("batch/soa.rs", "fk_into_soa_at"),
+    ("batch/soa.rs", "fk_into_columns"),
+    ("batch/soa.rs", "fk_into_columns_at"),
     ("batch.rs", "external_torques_into_at"),
     ("batch.rs", "ik_into_at"),
     ("batch.rs", "fk_batch"),
@@ -100,6 +105,7 @@ const PENDING: &[(&str, &str)] = &[];
 fn every_public_fn_has_a_section() {
     let sources = [
         ("batch.rs", include_str!("../../src/batch.rs")),
+        ("batch/soa.rs", include_str!("../../src/batch/soa.rs")),
         ("error.rs", include_str!("../../src/error.rs")),
         ("ik.rs", include_str!("../../src/ik.rs")),
         ("kinematics.rs", include_str!("../../src/kinematics.rs")),

@@ -1297,6 +1297,7 @@ impl G {
 mod arm;
 mod batch;
 mod batch_flat;
+mod batch_soa;
 mod chain;
 mod coverage;
 mod dual_arm;
