@@ -202,7 +202,8 @@ class SimulationError(MelarmError):
 
 @final
 class Pose:
-    """The result of ``Arm.fk``: points (..., 3) and rotations (..., 3, 3).
+    """The result of ``Arm.fk``: points (..., 3) and rotations (..., 3, 3),
+    or (3, ...) and (3, 3, ...) for ``layout="soa"``.
 
     Each attribute is a C-contiguous, writable float64 array, not a view of
     the input nor of another attribute (no two share an element); reading
@@ -280,7 +281,16 @@ class Arm:
     def chain_residual(self) -> float: ...
     def with_side(self, side: Literal["right", "left"]) -> Arm: ...
     def without_limits(self) -> Arm: ...
-    def fk(self, q: npt.ArrayLike, *, errors: _Errors = "raise") -> Pose: ...
+    def fk(
+        self,
+        q: npt.ArrayLike,
+        *,
+        errors: _Errors = "raise",
+        layout: Literal["rows", "soa"] = "rows",
+    ) -> Pose:
+        """Forward kinematics. ``layout="soa"`` puts a batch's axes last:
+        ``hand`` (3, ...), ``hand_rotation`` (3, 3, ...), each coordinate of
+        every posture contiguous (the rows' numbers transposed, bit for bit)."""
     def ik_wrist(
         self, wrist: npt.ArrayLike, swivel: _Swivel = 0.0, *, errors: _Errors = "raise"
     ) -> _F64: ...

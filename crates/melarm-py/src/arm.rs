@@ -20,6 +20,25 @@ use crate::convert::{
 };
 use crate::errors::{self, At};
 
+/// Parses `Arm.fk`'s `layout="rows" | "soa"`: whether it is the
+/// structure-of-arrays layout.
+fn parse_layout(layout: &Bound<'_, PyAny>) -> PyResult<bool> {
+    let py = layout.py();
+    match same_word(
+        &layout.as_borrowed(),
+        [intern!(py, "rows"), intern!(py, "soa")],
+    ) {
+        Some(k) => Ok(k == 1),
+        None => match &*layout.cast::<PyString>()?.to_cow()? {
+            "rows" => Ok(false),
+            "soa" => Ok(true),
+            other => Err(PyValueError::new_err(format!(
+                "layout must be \"rows\" or \"soa\", got {other:?}"
+            ))),
+        },
+    }
+}
+
 fn parse_side(side: &str) -> PyResult<Side> {
     match side {
         "right" => Ok(Side::Right),
@@ -321,6 +340,63 @@ impl PyPose {
         })?;
         Ok(a.bind(py).clone())
     }
+}
+
+/// `Arm.fk`'s batch in the row layout: the six arrays laid end to end in
+/// one buffer, each the part of one field.
+fn fk_rows<'py>(
+    arm: &core::Arm,
+    py: Python<'py>,
+    m: Mode,
+    lead: &[usize],
+    qf: crate::convert::Flat<'_, 7>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let n: usize = lead.iter().product();
+    // The six arrays laid end to end in one buffer (one allocation,
+    // nothing zeroed first), each array a view of its own part. The core
+    // writes BLOCK rows on the stack, scattered from there into the six
+    // parts: each value is written once, in place.
+    new_array(py, &[POSE_ROW * n], &[], |buf| {
+        let (e, rest) = buf.split_at_mut(3 * n);
+        let (w, rest) = rest.split_at_mut(3 * n);
+        let (h, rest) = rest.split_at_mut(3 * n);
+        let (ce, rest) = rest.split_at_mut(9 * n);
+        let (cw, ch) = rest.split_at_mut(9 * n);
+        drive_flat(
+            py,
+            lead,
+            m,
+            [e, w, h, ce, cw, ch],
+            [3, 3, 3, 9, 9, 9],
+            |base, [e, w, h, ce, cw, ch]| {
+                let (e, w, h) = (rows_mut::<3>(e), rows_mut::<3>(w), rows_mut::<3>(h));
+                let (ce, cw, ch) = (rows_mut::<9>(ce), rows_mut::<9>(cw), rows_mut::<9>(ch));
+                let mut rows = [[0.0; POSE_ROW]; BLOCK];
+                let mut first: Option<BatchError> = None;
+                for start in (0..e.len()).step_by(BLOCK) {
+                    let len = BLOCK.min(e.len() - start);
+                    let r = batch::fk_into(arm, qf.range(base + start, len), &mut rows[..len]);
+                    if let Err(err) = r
+                        && first.is_none()
+                    {
+                        first = Some(BatchError {
+                            index: start + err.index,
+                            error: err.error,
+                        });
+                    }
+                    // Field by field: six sequential streams out of L1.
+                    let (rows, at) = (&rows[..len], start..start + len);
+                    column::<3, 0>(&mut e[at.clone()], rows);
+                    column::<3, 3>(&mut w[at.clone()], rows);
+                    column::<3, 6>(&mut h[at.clone()], rows);
+                    column::<9, 9>(&mut ce[at.clone()], rows);
+                    column::<9, 18>(&mut cw[at.clone()], rows);
+                    column::<9, 27>(&mut ch[at], rows);
+                }
+                first.map_or(Ok(()), Err)
+            },
+        )
+    })
 }
 
 /// A pose of NaN (a failed single `fk` under `errors="nan"`).
@@ -709,14 +785,34 @@ impl PyArm {
     /// Forward kinematics (Eqs 1-6): the ``Pose`` for joint angles ``q``
     /// ((7,) or (..., 7), radians). Joint limits are not checked.
     ///
+    /// ``layout`` lays out a batch's arrays: ``"rows"`` (the default) puts
+    /// the batch axes first, ``pose.hand`` (..., 3) and ``pose.hand_rotation``
+    /// (..., 3, 3); ``"soa"`` (structure of arrays) puts them last,
+    /// ``pose.hand`` (3, ...) and ``pose.hand_rotation`` (3, 3, ...), so each
+    /// coordinate of every posture is one contiguous array (``pose.hand[0]``
+    /// holds every x), the rows' numbers transposed, bit for bit
+    /// (``np.moveaxis(soa.hand, 0, -1)`` equals ``rows.hand``). A single
+    /// posture's arrays are the same either way.
+    ///
     /// Raises:
     ///     NonFiniteError: ``q`` holds NaN or infinity (``errors="raise"``).
+    ///     ValueError: ``layout`` is neither ``"rows"`` nor ``"soa"``.
     #[pyo3(
-        signature = (q, *, errors = ModeArg::RAISE),
-        text_signature = "($self, q, *, errors=\"raise\")"
+        signature = (q, *, errors = ModeArg::RAISE, layout = None),
+        text_signature = "($self, q, *, errors=\"raise\", layout=\"rows\")"
     )]
-    fn fk(&self, py: Python<'_>, q: &Bound<'_, PyAny>, errors: ModeArg) -> PyResult<PyPose> {
+    fn fk(
+        &self,
+        py: Python<'_>,
+        q: &Bound<'_, PyAny>,
+        errors: ModeArg,
+        layout: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<PyPose> {
         let m = errors.0;
+        let soa = match layout {
+            None => false,
+            Some(l) => parse_layout(l)?,
+        };
         let q = Self::q_input(q)?;
         let arm = &self.arm;
         if let Input::One(q) = q {
@@ -729,51 +825,25 @@ impl PyArm {
         }
         let (lead, qf) = (q.lead(), q.flat());
         let n: usize = lead.iter().product();
-        // The six arrays laid end to end in one buffer (one allocation,
-        // nothing zeroed first), each array a view of its own part. The core
-        // writes BLOCK rows on the stack, scattered from there into the six
-        // parts: each value is written once, in place.
-        let buffer = new_array(py, &[POSE_ROW * n], &[], |buf| {
-            let (e, rest) = buf.split_at_mut(3 * n);
-            let (w, rest) = rest.split_at_mut(3 * n);
-            let (h, rest) = rest.split_at_mut(3 * n);
-            let (ce, rest) = rest.split_at_mut(9 * n);
-            let (cw, ch) = rest.split_at_mut(9 * n);
-            drive_flat(
-                py,
-                lead,
-                m,
-                [e, w, h, ce, cw, ch],
-                [3, 3, 3, 9, 9, 9],
-                |base, [e, w, h, ce, cw, ch]| {
-                    let (e, w, h) = (rows_mut::<3>(e), rows_mut::<3>(w), rows_mut::<3>(h));
-                    let (ce, cw, ch) = (rows_mut::<9>(ce), rows_mut::<9>(cw), rows_mut::<9>(ch));
-                    let mut rows = [[0.0; POSE_ROW]; BLOCK];
-                    let mut first: Option<BatchError> = None;
-                    for start in (0..e.len()).step_by(BLOCK) {
-                        let len = BLOCK.min(e.len() - start);
-                        let r = batch::fk_into(arm, qf.range(base + start, len), &mut rows[..len]);
-                        if let Err(err) = r
-                            && first.is_none()
-                        {
-                            first = Some(BatchError {
-                                index: start + err.index,
-                                error: err.error,
-                            });
-                        }
-                        // Field by field: six sequential streams out of L1.
-                        let (rows, at) = (&rows[..len], start..start + len);
-                        column::<3, 0>(&mut e[at.clone()], rows);
-                        column::<3, 3>(&mut w[at.clone()], rows);
-                        column::<3, 6>(&mut h[at.clone()], rows);
-                        column::<9, 9>(&mut ce[at.clone()], rows);
-                        column::<9, 18>(&mut cw[at.clone()], rows);
-                        column::<9, 27>(&mut ch[at], rows);
-                    }
-                    first.map_or(Ok(()), Err)
-                },
-            )
-        })?;
+        let buffer = if soa {
+            // The 36 columns of `fk_into_soa`, laid end to end: each
+            // thread's share of the batch is one `fk_into_columns` call,
+            // whose kernel stores its result vectors straight into them.
+            new_array(py, &[POSE_ROW * n], &[], |buf| {
+                let mut rest = buf;
+                let columns: [&mut [f64]; POSE_ROW] = std::array::from_fn(|_| {
+                    let (c, tail) = std::mem::take(&mut rest).split_at_mut(n);
+                    rest = tail;
+                    c
+                });
+                drive_flat(py, lead, m, columns, [1; POSE_ROW], |base, columns| {
+                    let len = columns[0].len();
+                    batch::fk_into_columns(arm, qf.range(base, len), columns)
+                })
+            })?
+        } else {
+            fk_rows(arm, py, m, lead, qf)?
+        };
         let part = |k: usize| -> PyResult<Bound<'_, PyArrayDyn<f64>>> {
             let (at, item): (usize, &[usize]) = if k < 3 {
                 (3 * k, &[3])
@@ -781,7 +851,11 @@ impl PyArm {
                 (9 * k - 18, &[3, 3])
             };
             let width: usize = item.iter().product();
-            let shape: Vec<usize> = lead.iter().chain(item).copied().collect();
+            let shape: Vec<usize> = if soa {
+                item.iter().chain(lead).copied().collect()
+            } else {
+                lead.iter().chain(item).copied().collect()
+            };
             let slice = PySlice::new(py, (at * n) as isize, ((at + width) * n) as isize, 1);
             Ok(buffer
                 .get_item(slice)?
