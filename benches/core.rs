@@ -5,8 +5,9 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use melarm::batch::{
-    POSE_ROW, external_torques_into_at, fk_into_at, gravity_torques_batch, gravity_torques_into,
-    gravity_torques_into_at, ik_batch, ik_into_at, jacobian_into, jacobian_into_at,
+    POSE_ROW, external_torques_into_at, fk_into_at, fk_into_soa_at, gravity_torques_batch,
+    gravity_torques_into, gravity_torques_into_at, ik_batch, ik_into_at, jacobian_into,
+    jacobian_into_at,
 };
 use melarm::simd::SimdLevel;
 use melarm::{
@@ -236,6 +237,12 @@ fn batches(c: &mut Criterion) {
                     &mut q7,
                 )
             })
+        });
+        // fk_into's numbers in structure-of-arrays form (36 columns of m),
+        // against fk_into_10000's rows.
+        let mut soa = vec![0.0; POSE_ROW * m];
+        g.bench_function("fk_into_soa_10000", |b| {
+            b.iter(|| fk_into_soa_at(level, &arm, black_box(&flat), &mut soa))
         });
         g.finish();
     }
