@@ -251,7 +251,9 @@ def main() -> None:
     machine = (
         f"{cpu_name()}, {os.cpu_count()} logical CPUs; {build_name()}; criterion, {runs}. "
         "Bytes per posture are the input and output slots the batch reads and writes; "
-        "GB/s counts both, against the write bandwidth of plain stores."
+        "GB/s counts both, against the write bandwidth of plain stores. "
+        "The `batch` group runs at the process's SIMD level (the best this CPU has), "
+        "each `batch_<level>` group at its level."
     )
     md = render(lines(times, sizes, bandwidth), bandwidth, machine)
     print(md, end="")
