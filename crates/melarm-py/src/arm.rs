@@ -243,7 +243,8 @@ pub(crate) struct PyArm {
 }
 
 /// The result of ``Arm.fk``: points (..., 3) in metres and rotations
-/// (..., 3, 3), in the arm's shoulder frame.
+/// (..., 3, 3), in the arm's shoulder frame; with ``layout="soa"``, a
+/// batch's points are (3, ...) and its rotations (3, 3, ...).
 ///
 /// Attributes:
 ///     elbow: the elbow point P_e.
