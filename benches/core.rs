@@ -5,13 +5,15 @@ use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use melarm::batch::{
-    POSE_ROW, external_torques_into_at, fk_into_at, gravity_torques_batch, gravity_torques_into,
-    gravity_torques_into_at, ik_batch, ik_into_at, jacobian_into, jacobian_into_at,
+    POSE_ROW, estimate_force_batch, estimate_force_into_at, external_torques_into_at, fk_into_at,
+    gravity_torques_batch, gravity_torques_into, gravity_torques_into_at, ik_batch, ik_into_at,
+    jacobian_into, jacobian_into_at,
 };
 use melarm::simd::SimdLevel;
 use melarm::{
-    Arm, Error, IkSolution, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3, estimate_force,
-    external_torques, feasible_swivels, fk, gravity_torques, ik, ik_all, ik_wrist, jacobian,
+    Arm, Error, ForceEstimate, IkSolution, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3,
+    estimate_force, external_torques, feasible_swivels, fk, gravity_torques, ik, ik_all, ik_wrist,
+    jacobian,
 };
 
 const N: usize = 1024;
@@ -182,8 +184,32 @@ fn batches(c: &mut Criterion) {
             )
         })
     });
+    // The same targets under the limits (Table 1): the lowest elbow, and the
+    // lowest feasible one, which equals it wherever it keeps the limits.
+    for (name, swivel) in [
+        ("ik_batch_lowest_10000", Swivel::Lowest),
+        ("ik_batch_lowest_feasible_10000", Swivel::LOWEST_FEASIBLE),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                ik_batch(
+                    &arm,
+                    Target::Hand,
+                    black_box(&pos),
+                    black_box(&rot),
+                    swivel,
+                    &mut out,
+                )
+            })
+        });
+    }
     let qs: Vec<Joints> = (0..m).map(|k| d.q[k % N]).collect();
     let flat: Vec<[f64; 7]> = qs.iter().map(|q| (*q).into()).collect();
+    let taus: Vec<Joints> = (0..m).map(|k| d.tau[k % N]).collect();
+    let mut fe: Vec<Result<ForceEstimate, Error>> = vec![Err(Error::NonFinite { what: "" }); m];
+    g.bench_function("estimate_force_batch_10000", |b| {
+        b.iter(|| estimate_force_batch(&arm, black_box(&qs), black_box(&taus), &mut fe))
+    });
     let mut g7 = vec![[0.0; 7]; m];
     g.bench_function("gravity_torques_into_10000", |b| {
         b.iter(|| gravity_torques_into(&arm, black_box(&flat), &mut g7))
@@ -207,6 +233,8 @@ fn batches(c: &mut Criterion) {
         .iter()
         .map(|r| core::array::from_fn(|k| r[(k / 3, k % 3)]))
         .collect();
+    let tau7: Vec<[f64; 7]> = taus.iter().map(|t| (*t).into()).collect();
+    let mut f3 = vec![[0.0; 3]; m];
     let mut p36 = vec![[0.0; POSE_ROW]; m];
     let mut q7 = vec![[0.0; 7]; m];
     for level in SimdLevel::ALL.into_iter().filter(|l| l.is_available()) {
@@ -223,6 +251,9 @@ fn batches(c: &mut Criterion) {
         });
         g.bench_function("jacobian_into_10000", |b| {
             b.iter(|| jacobian_into_at(level, &arm, black_box(&flat), &mut j21))
+        });
+        g.bench_function("estimate_force_into_10000", |b| {
+            b.iter(|| estimate_force_into_at(level, &arm, black_box(&flat), &tau7, &mut f3))
         });
         g.bench_function("ik_into_10000", |b| {
             b.iter(|| {

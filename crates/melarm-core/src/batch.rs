@@ -10,22 +10,31 @@
 //!   onto both "raise on the first bad item" and "NaN for bad items"
 //!   without a per-item status array.
 //!
-//! The flat forms of FK, the gravity and external torques and the Jacobian
-//! (and the `*_batch` forms of the first three) put several postures in one
-//! SIMD vector: [`crate::simd::SimdLevel::current`] picks AVX-512 (8 a
-//! vector), AVX2 (4) or the portable build (4, in pairs of SSE2 vectors) at
-//! run time, and each `*_at` form takes the level explicitly. The kernels
-//! are the single calls' own code instantiated on vectors (see
+//! In SIMD lanes: the flat forms of FK, the gravity and external torques,
+//! the Jacobian and the force estimate (and the `*_batch` forms of all five),
+//! and full IK ([`ik_into`] and [`ik_batch`]) with [`Swivel::Lowest`],
+//! [`Swivel::Angle`] and [`Swivel::LowestFeasible`] (its lowest elbow, where
+//! that keeps the margin). [`crate::simd::SimdLevel::current`] picks AVX-512
+//! (8 a vector), AVX2 (4) or the portable build (4, in pairs of SSE2
+//! vectors) at run time, and each `*_at` form takes the level explicitly.
+//! The kernels are the single calls' own code instantiated on vectors (see
 //! [`crate::simd`]), so every level gives the single calls' results bit for
 //! bit. A group holding an angle outside the fast sine/cosine range (or a
-//! NaN), and any item whose outputs come out non-finite, goes through the
-//! single call instead, which gives its exact result or error.
+//! NaN), and any item whose outputs come out non-finite or that the single
+//! call would refuse or treat specially (a target out of reach, a singular
+//! Jacobian, no branch within the limits, a residual whose squares
+//! overflow), goes through the single call instead, which gives its exact
+//! result or error. Item by item: [`ik_wrist_batch`], [`ik_path`], IK with
+//! [`Swivel::Nearest`], and every batch of an arm built from a chain.
 
 use crate::ik::{IkSolution, Swivel, Target, WristSolution};
 use crate::kinematics::{Links, Pose, Trig, V3};
 use crate::math::{FAST_REDUCTION_LIMIT, sin_cos_lanes};
-use crate::simd::{Lanes, SimdLevel, dispatch};
-use crate::statics::{ForceEstimate, external_right, gravity_right, jacobian_rows_right};
+use crate::simd::{Lanes, Real, SimdLevel, dispatch};
+use crate::statics::{
+    ForceEstimate, external_right, force_parts, force_solvable, gravity_right, jacobian_columns,
+    jacobian_rows_right,
+};
 use crate::{Arm, Error, Jacobian, Joints, Mat3, Result, Side, Vec3};
 
 /// The first failing item of a flat (`*_into`) batch call.
@@ -213,11 +222,7 @@ fn put_row<const W: usize>(
 }
 
 /// Row-major `3 x 7` Jacobian of one posture (left arm mirrored), the
-/// numbers of [`crate::jacobian`].
-///
-/// The Jacobian batches go item by item: its 21 outputs per posture make
-/// the structure-of-arrays transposition cost more than the shared
-/// sine/cosine pass saves.
+/// numbers of [`crate::jacobian`]: the single call of the Jacobian batches.
 #[inline(always)]
 fn jacobian_rows(arm: &Arm, q: &Joints) -> Result<[f64; 21]> {
     if arm.is_chain() {
@@ -475,27 +480,17 @@ pub fn ik_into_at(
     let mut first = None;
     let single = |i: usize| {
         let rot = Mat3::from_row_slice(&rotations[i]);
-        crate::ik(arm, target, &Vec3::from(positions[i]), &rot, swivel).map(|s| s.q.into())
+        crate::ik(arm, target, &Vec3::from(positions[i]), &rot, swivel)
     };
-    let mut put = |i: usize, r| put_row(&mut first, i, &mut out[i], r);
-    // The swivel, and the limits the branch rule applies. The lowest
-    // feasible elbow is the lowest one whenever that keeps the margin (the
-    // single solver's first step); the others fall back to it.
-    let limits = arm.limits().copied();
-    let plan = match swivel {
-        _ if arm.is_chain() => None,
-        Swivel::Lowest => Some((0.0, limits)),
-        Swivel::Angle(phi) if crate::ik::check_swivel(phi).is_ok() => Some((phi, limits)),
-        Swivel::LowestFeasible { margin } if margin.is_finite() && margin >= 0.0 => {
-            Some((0.0, limits.map(|l| crate::swivel::shrink(&l, margin))))
-        }
-        _ => None,
+    let mut put = |i: usize, r: Result<IkSolution>| {
+        put_row(&mut first, i, &mut out[i], r.map(|s| s.q.into()))
     };
-    match plan {
+    match ik_plan(arm, swivel) {
         Some((phi, limits)) => {
             let n = positions.len();
             let limits = limits.as_ref();
-            dispatch!(level, N => ik_lanes::<N>(arm, target, phi, limits, n, positions, rotations, &single, &mut put));
+            let get = |i: usize| (positions[i], rotations[i]);
+            dispatch!(level, N => ik_lanes::<N>(arm, target, phi, limits, n, &get, &single, &mut put));
         }
         None => {
             for i in 0..positions.len() {
@@ -506,8 +501,30 @@ pub fn ik_into_at(
     first.map_or(Ok(()), Err)
 }
 
-/// The SIMD loop of [`ik_into_at`] for a fixed swivel `phi`, the branch
-/// rule applied with `limits`.
+/// The swivel angle the IK lanes solve at, and the limits the branch rule
+/// applies there, for the swivel rules the lanes settle: the lowest elbow,
+/// a given (valid) angle, and the lowest feasible elbow, which is the lowest
+/// one whenever that keeps the margin (the single solver's first step; the
+/// other items fall back to it). `None`: item by item (the other rules, an
+/// invalid angle or margin, an arm built from a chain).
+#[inline]
+fn ik_plan(arm: &Arm, swivel: Swivel) -> Option<(f64, Option<crate::JointLimits>)> {
+    let limits = arm.limits().copied();
+    match swivel {
+        _ if arm.is_chain() => None,
+        Swivel::Lowest => Some((0.0, limits)),
+        Swivel::Angle(phi) if crate::ik::check_swivel(phi).is_ok() => Some((phi, limits)),
+        Swivel::LowestFeasible { margin } if margin.is_finite() && margin >= 0.0 => {
+            Some((0.0, limits.map(|l| crate::swivel::shrink(&l, margin))))
+        }
+        _ => None,
+    }
+}
+
+/// The SIMD loop of [`ik_into_at`] and [`ik_batch`] for a fixed swivel
+/// `phi`, the branch rule applied with `limits`: `get(i)` gives item `i`'s
+/// position and row-major rotation, `single(i)` its single call, and
+/// `put(i, r)` receives the items in index order.
 // Index loops on purpose: the lane index addresses the structure-of-arrays
 // buffers.
 #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
@@ -518,10 +535,9 @@ fn ik_lanes<const N: usize>(
     phi: f64,
     limits: Option<&crate::JointLimits>,
     n: usize,
-    positions: &[[f64; 3]],
-    rotations: &[[f64; 9]],
-    single: &impl Fn(usize) -> Result<[f64; 7]>,
-    put: &mut impl FnMut(usize, Result<[f64; 7]>),
+    get: &impl Fn(usize) -> ([f64; 3], [f64; 9]),
+    single: &impl Fn(usize) -> Result<IkSolution>,
+    put: &mut impl FnMut(usize, Result<IkSolution>),
 ) {
     let groups = n / N;
     for g in 0..groups {
@@ -529,24 +545,38 @@ fn ik_lanes<const N: usize>(
         let mut p = [Lanes([0.0; N]); 3];
         let mut k = [[Lanes([0.0; N]); 3]; 3];
         for l in 0..N {
+            let (pos, rot) = get(base + l);
             for i in 0..3 {
-                p[i].0[l] = positions[base + l][i];
+                p[i].0[l] = pos[i];
                 for j in 0..3 {
-                    k[i][j].0[l] = rotations[base + l][3 * i + j];
+                    k[i][j].0[l] = rot[3 * i + j];
                 }
             }
         }
-        let (q, ok) = ik_kernel(arm, target, phi, &p, &k);
+        let lanes = ik_kernel(arm, target, phi, &p, &k);
         for l in 0..N {
             let i = base + l;
-            if !ok[l] {
+            if !lanes.ok[l] {
                 put(i, single(i));
                 continue;
             }
-            let qa: [f64; 7] = core::array::from_fn(|j| q[0][j].0[l]);
-            let qb: [f64; 7] = core::array::from_fn(|j| q[1][j].0[l]);
+            let qa: [f64; 7] = core::array::from_fn(|j| lanes.q[0][j].0[l]);
+            let qb: [f64; 7] = core::array::from_fn(|j| lanes.q[1][j].0[l]);
+            let e = &lanes.elbow;
+            let elbow = Vec3::new(e.x.0[l], e.y.0[l], e.z.0[l]);
+            let w = &lanes.wrist;
+            let wrist = Vec3::new(w[0].0[l], w[1].0[l], w[2].0[l]);
+            let points_finite = elbow.iter().chain(wrist.iter()).all(|x| x.is_finite());
             match crate::ik::select_branch(qa, qb, 7, limits) {
-                Ok(v) if v.iter().all(|x| x.is_finite()) => put(i, Ok(v)),
+                Ok(v) if points_finite && v.iter().all(|x| x.is_finite()) => put(
+                    i,
+                    Ok(IkSolution {
+                        q: Joints::from(v),
+                        elbow,
+                        wrist,
+                        swivel: phi,
+                    }),
+                ),
                 _ => put(i, single(i)),
             }
         }
@@ -556,11 +586,25 @@ fn ik_lanes<const N: usize>(
     }
 }
 
+/// What [`ik_kernel`] computes for `N` targets.
+struct IkLanes<const N: usize> {
+    /// Both elbow branches' angles.
+    q: [[Lanes<N>; 7]; 2],
+    /// The elbow point, in the arm's own frame (mirrored back for the left
+    /// arm), as [`crate::ik`] reports it.
+    elbow: V3<Lanes<N>>,
+    /// The wrist point, in the arm's own frame, as [`crate::ik`] reports it.
+    wrist: [Lanes<N>; 3],
+    /// Per lane, whether the vector code settles it.
+    ok: [bool; N],
+}
+
 /// The vector part of full IK at swivel `phi` for `N` targets: both elbow
-/// branches' angles, and per lane whether the vector code settles it (the
-/// checks of [`crate::ik`] before any geometry: finite inputs, a proper
-/// rotation, a reachable wrist away from the shoulder). The same generic
-/// steps as the single solver, so the same bits.
+/// branches' angles, the elbow and wrist points, and per lane whether the
+/// vector code settles it (the checks of [`crate::ik`] before any geometry:
+/// finite inputs, a proper rotation, a reachable wrist away from the
+/// shoulder). The same generic steps as the single solver, so the same
+/// bits.
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn ik_kernel<const N: usize>(
@@ -569,10 +613,9 @@ fn ik_kernel<const N: usize>(
     phi: f64,
     p: &[Lanes<N>; 3],
     k: &[[Lanes<N>; 3]; 3],
-) -> ([[Lanes<N>; 7]; 2], [bool; N]) {
+) -> IkLanes<N> {
     use crate::ik::{DEGENERATE, REACH_TOL, arm_sin_cos, circle_parts, hand_args};
     use crate::kinematics::upper_frames;
-    use crate::simd::Real;
     type L<const N: usize> = Lanes<N>;
     let lengths = arm.lengths();
     let [l1, l2, l3] = lengths;
@@ -592,7 +635,7 @@ fn ik_kernel<const N: usize>(
         ok[l] = finite & (orth <= tol) & ((det - 1.0).abs() <= tol);
     }
     // The wrist (Target::Hand: P_h + l3 k3), mirrored for the left arm.
-    let mut w = match target {
+    let wrist = match target {
         Target::Hand => [
             p[0] + k[0][2] * L::<N>::splat(l3),
             p[1] + k[1][2] * L::<N>::splat(l3),
@@ -600,6 +643,7 @@ fn ik_kernel<const N: usize>(
         ],
         Target::Wrist => *p,
     };
+    let mut w = wrist;
     let mut km = *k;
     if arm.side() == Side::Left {
         w[0] = -w[0];
@@ -649,7 +693,17 @@ fn ik_kernel<const N: usize>(
     qb[2] = (qa[2] + pi).wrap_angle();
     qb[3] = -qa[3];
     qb[4] = (qa[4] + pi).wrap_angle();
-    ([qa, qb], ok)
+    // The elbow back in the arm's frame, as the single solver mirrors it.
+    let elbow = match arm.side() {
+        Side::Right => elbow,
+        Side::Left => V3::new(-elbow.x, elbow.y, elbow.z),
+    };
+    IkLanes {
+        q: [qa, qb],
+        elbow,
+        wrist,
+        ok,
+    }
 }
 
 #[inline]
@@ -738,7 +792,16 @@ pub fn ik_wrist_batch(
     Ok(())
 }
 
-/// [`crate::ik`] over slices of positions and rotations.
+/// [`crate::ik`] over slices of positions and rotations: `out[i]` gets the
+/// single call's solution (or error) for `positions[i]` and `rotations[i]`,
+/// bit for bit.
+///
+/// [`Swivel::Lowest`], [`Swivel::Angle`] and [`Swivel::LowestFeasible`]
+/// run several targets a SIMD vector, at [`SimdLevel::current`], as in
+/// [`ik_into_at`] (the whole [`IkSolution`]: joints, elbow, wrist and
+/// swivel); any item the lanes do not settle exactly is solved by the
+/// single call. The other swivel rules, and an arm built from a chain, go
+/// item by item.
 ///
 /// # Errors
 /// [`Error::LengthMismatch`] if the three slices differ in length.
@@ -752,8 +815,24 @@ pub fn ik_batch(
 ) -> Result<()> {
     same_len("rotations", positions.len(), rotations.len())?;
     same_len("out", positions.len(), out.len())?;
-    for ((o, p), r) in out.iter_mut().zip(positions).zip(rotations) {
-        *o = crate::ik(arm, target, p, r, swivel);
+    let single = |i: usize| crate::ik(arm, target, &positions[i], &rotations[i], swivel);
+    let mut put = |i: usize, r: Result<IkSolution>| out[i] = r;
+    match ik_plan(arm, swivel) {
+        Some((phi, limits)) => {
+            let n = positions.len();
+            let limits = limits.as_ref();
+            let get = |i: usize| {
+                let r = &rotations[i];
+                let rows: [f64; 9] = core::array::from_fn(|k| r[(k / 3, k % 3)]);
+                (positions[i].into(), rows)
+            };
+            dispatch!(SimdLevel::current(), N => ik_lanes::<N>(arm, target, phi, limits, n, &get, &single, &mut put));
+        }
+        None => {
+            for i in 0..positions.len() {
+                put(i, single(i));
+            }
+        }
     }
     Ok(())
 }
@@ -919,7 +998,117 @@ pub fn jacobian_batch(arm: &Arm, q: &[Joints], out: &mut [Result<Jacobian>]) -> 
     Ok(())
 }
 
-/// [`crate::estimate_force`] over slices of postures and measured torques.
+/// The kernel of [`estimate_force_into`]: the measured torques arrive in
+/// the seven extra inputs; the row is the force (mirrored for the left arm
+/// as [`crate::estimate_force`] does), the condition number and the
+/// residual norm. A lane the single call would refuse (non-finite torques, a
+/// condition number beyond [`crate::MAX_FORCE_CONDITION`], a singular
+/// `J J^T`) gets a NaN condition number, and one whose residual squares
+/// overflow an infinite residual, so that [`run_kernel`] hands both to the
+/// single call.
+#[inline(always)]
+fn force_kernel<const N: usize>(
+    arm: &Arm,
+) -> impl Fn(&Trig<Lanes<N>>, &[Lanes<N>; 7]) -> [Lanes<N>; FORCE_ROW] + '_ {
+    #[inline(always)]
+    move |t, measured| {
+        let l = Links::new(t);
+        let g = gravity_right(arm, &l);
+        let c = jacobian_columns(&arm.lengths(), &l);
+        let p = force_parts(&g, &c, measured);
+        let mut condition = p.condition;
+        for k in 0..N {
+            let finite = measured.iter().fold(true, |a, m| a & m.0[k].is_finite());
+            if !(finite && force_solvable(p.condition.0[k], p.det.0[k])) {
+                condition.0[k] = f64::NAN;
+            }
+        }
+        let fx = match arm.side() {
+            Side::Right => p.f.x,
+            Side::Left => -p.f.x,
+        };
+        [fx, p.f.y, p.f.z, condition, p.rr.sqrt()]
+    }
+}
+
+/// Width of a [`force_kernel`] row: the force (3), the condition number and
+/// the residual norm.
+const FORCE_ROW: usize = 5;
+
+/// A [`crate::estimate_force`] call as a [`FORCE_ROW`] row.
+#[inline(always)]
+fn force_single(arm: &Arm, q: &[f64; 7], measured: &[f64; 7]) -> Result<[f64; FORCE_ROW]> {
+    crate::estimate_force(arm, &Joints::from(*q), &Joints::from(*measured))
+        .map(|e| [e.force.x, e.force.y, e.force.z, e.condition, e.residual])
+}
+
+/// [`crate::estimate_force`] over flat rows: `out[i]` gets the force (N,
+/// shoulder frame) on the hand of posture `q[i]` from the torques
+/// `measured[i]` (N m), bit-for-bit the single call's, or NaN if that call
+/// fails. Several postures a SIMD vector, at [`SimdLevel::current`]: the
+/// gravity torques, the Jacobian, the normal equations, the condition
+/// number (the closed-form eigenvalues) and the solve all in lanes; an item
+/// the single call refuses or whose residual overflows the plain sum of
+/// squares goes through the single call (see the module docs).
+///
+/// # Errors
+/// As [`gravity_torques_into`] (each item's error as
+/// [`crate::estimate_force`]: [`Error::NonFinite`],
+/// [`Error::Singular`], [`Error::InvalidParameter`]);
+/// [`Error::LengthMismatch`] also if `measured.len() != q.len()`.
+///
+/// # Example
+/// ```
+/// use melarm_core::{Arm, Joints, Side, batch::estimate_force_into};
+/// let arm = Arm::melarm(Side::Right);
+/// let q = [[0.3, -0.2, 0.1, 0.5, 0.2, 0.1, -0.1], [f64::NAN; 7]];
+/// let measured = [[1.0, -2.0, 0.5, 0.3, 0.0, 0.1, 0.0]; 2];
+/// let mut out = [[0.0; 3]; 2];
+/// let err = estimate_force_into(&arm, &q, &measured, &mut out).unwrap_err();
+/// assert_eq!(err.index, 1);
+/// let single = melarm_core::estimate_force(&arm, &Joints::from(q[0]), &Joints::from(measured[0]));
+/// assert_eq!(out[0], <[f64; 3]>::from(single.unwrap().force));
+/// assert!(out[1][0].is_nan());
+/// ```
+pub fn estimate_force_into(
+    arm: &Arm,
+    q: &[[f64; 7]],
+    measured: &[[f64; 7]],
+    out: &mut [[f64; 3]],
+) -> core::result::Result<(), BatchError> {
+    estimate_force_into_at(SimdLevel::current(), arm, q, measured, out)
+}
+
+/// [`estimate_force_into`] at a given SIMD level.
+///
+/// # Errors
+/// As [`estimate_force_into`].
+pub fn estimate_force_into_at(
+    level: SimdLevel,
+    arm: &Arm,
+    q: &[[f64; 7]],
+    measured: &[[f64; 7]],
+    out: &mut [[f64; 3]],
+) -> core::result::Result<(), BatchError> {
+    same_len("measured", q.len(), measured.len()).map_err(|error| BatchError {
+        index: q.len().min(measured.len()),
+        error,
+    })?;
+    flat_len(q.len(), out.len())?;
+    let mut first = None;
+    let get = |i: usize| (q[i], measured[i]);
+    let single = |i: usize| force_single(arm, &q[i], &measured[i]);
+    let mut put = |i: usize, r: Result<[f64; FORCE_ROW]>| {
+        put_row(&mut first, i, &mut out[i], r.map(|r| [r[0], r[1], r[2]]))
+    };
+    dispatch!(level, N => run_kernel::<N, 7, FORCE_ROW>(!arm.is_chain(), q.len(), &get, &force_kernel::<N>(arm), &single, &mut put));
+    first.map_or(Ok(()), Err)
+}
+
+/// [`crate::estimate_force`] over slices of postures and measured torques,
+/// several postures a SIMD vector as [`estimate_force_into`] (bit-for-bit
+/// the single calls' results and errors, the condition number and the
+/// residual included).
 ///
 /// # Errors
 /// [`Error::LengthMismatch`] if the slices differ in length.
@@ -931,8 +1120,15 @@ pub fn estimate_force_batch(
 ) -> Result<()> {
     same_len("measured", q.len(), measured.len())?;
     same_len("out", q.len(), out.len())?;
-    for ((o, q), t) in out.iter_mut().zip(q).zip(measured) {
-        *o = crate::estimate_force(arm, q, t);
-    }
+    let get = |i: usize| (q[i].into(), measured[i].into());
+    let single = |i: usize| force_single(arm, &q[i].into(), &measured[i].into());
+    let mut put = |i: usize, r: Result<[f64; FORCE_ROW]>| {
+        out[i] = r.map(|r| ForceEstimate {
+            force: Vec3::new(r[0], r[1], r[2]),
+            condition: r[3],
+            residual: r[4],
+        })
+    };
+    dispatch!(SimdLevel::current(), N => run_kernel::<N, 7, FORCE_ROW>(!arm.is_chain(), q.len(), &get, &force_kernel::<N>(arm), &single, &mut put));
     Ok(())
 }

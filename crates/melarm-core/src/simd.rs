@@ -2,8 +2,9 @@
 //!
 //! The batch kernels ([`crate::batch`]) put several postures in one vector:
 //! every quantity of the closed-form chain (Eqs 1-6), the gravity torques
-//! (Eqs 12-18), the external torques (Eqs 19-25) and the Jacobian is a
-//! `Lanes` value holding one number per posture, and every operation on it
+//! (Eqs 12-18), the external torques (Eqs 19-25), the Jacobian, the force
+//! estimate (its normal equations and closed-form eigenvalues) and full IK
+//! is a `Lanes` value holding one number per posture, and every operation on it
 //! is one elementwise loop the compiler turns into a vector instruction. The
 //! same generic code, instantiated with `f64`, is the single call, so a
 //! batch result equals the single call's bit for bit by construction
@@ -55,6 +56,8 @@ pub(crate) trait Real:
     fn splat(v: f64) -> Self;
     /// `self > o`, lane by lane (false for NaN).
     fn gt(self, o: Self) -> Self::Mask;
+    /// `self <= o`, lane by lane (false for NaN).
+    fn le(self, o: Self) -> Self::Mask;
     /// `if m { a } else { b }`, lane by lane.
     fn select(m: Self::Mask, a: Self, b: Self) -> Self;
     /// The correctly rounded square root ([`crate::math`]'s).
@@ -65,6 +68,10 @@ pub(crate) trait Real:
     fn atan2(self, x: Self) -> Self;
     /// [`crate::math`]'s `wrap_angle`, lane by lane.
     fn wrap_angle(self) -> Self;
+    /// [`crate::math`]'s `sin_cos`, lane by lane.
+    fn sin_cos(self) -> (Self, Self);
+    /// `f64::clamp(self, -1.0, 1.0)`, lane by lane (NaN stays NaN).
+    fn clamp_unit(self) -> Self;
 }
 
 impl Real for f64 {
@@ -76,6 +83,10 @@ impl Real for f64 {
     #[inline(always)]
     fn gt(self, o: f64) -> bool {
         self > o
+    }
+    #[inline(always)]
+    fn le(self, o: f64) -> bool {
+        self <= o
     }
     #[inline(always)]
     fn select(m: bool, a: f64, b: f64) -> f64 {
@@ -96,6 +107,14 @@ impl Real for f64 {
     #[inline(always)]
     fn wrap_angle(self) -> f64 {
         crate::math::wrap_angle(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (f64, f64) {
+        crate::math::sin_cos(self)
+    }
+    #[inline(always)]
+    fn clamp_unit(self) -> f64 {
+        self.clamp(-1.0, 1.0)
     }
 }
 
@@ -160,6 +179,14 @@ impl<const N: usize> Real for Lanes<N> {
         m
     }
     #[inline(always)]
+    fn le(self, o: Lanes<N>) -> [bool; N] {
+        let mut m = [false; N];
+        for i in 0..N {
+            m[i] = self.0[i] <= o.0[i];
+        }
+        m
+    }
+    #[inline(always)]
     fn select(m: [bool; N], a: Lanes<N>, b: Lanes<N>) -> Lanes<N> {
         let mut r = [0.0; N];
         for i in 0..N {
@@ -190,6 +217,25 @@ impl<const N: usize> Real for Lanes<N> {
     #[inline(always)]
     fn wrap_angle(self) -> Lanes<N> {
         map(self, crate::math::wrap_angle)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Lanes<N>, Lanes<N>) {
+        // All lanes in the fast range (the common case): one vector pass of
+        // the kernel crate::math::sin_cos uses there; else lane by lane.
+        if crate::math::fast_range(&self.0) {
+            crate::math::sin_cos_lanes(self)
+        } else {
+            let mut s = [0.0; N];
+            let mut c = [0.0; N];
+            for i in 0..N {
+                (s[i], c[i]) = crate::math::sin_cos(self.0[i]);
+            }
+            (Lanes(s), Lanes(c))
+        }
+    }
+    #[inline(always)]
+    fn clamp_unit(self) -> Lanes<N> {
+        map(self, |v| v.clamp(-1.0, 1.0))
     }
 }
 

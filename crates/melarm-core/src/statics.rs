@@ -9,7 +9,7 @@
 
 use crate::error::{Error, Result, Singularity};
 use crate::kinematics::{Chain, Links, Trig, V3};
-use crate::math::{atan2, finite_joints, finite3, mirror_vector, sin_cos, sqrt};
+use crate::math::{finite_joints, finite3, mirror_vector, sqrt};
 use crate::simd::{Real, SimdLevel, dispatch};
 
 const SQRT_3: f64 = 1.732_050_807_568_877_2;
@@ -87,7 +87,7 @@ fn levers<T: Real>(lengths: &[f64; 3], l: &Links<T>) -> (V3<T>, V3<T>, V3<T>) {
 
 /// Columns `j_i x (P_h - p_i)` of the right arm's Jacobian.
 #[inline(always)]
-fn jacobian_columns<T: Real>(lengths: &[f64; 3], l: &Links<T>) -> [V3<T>; 7] {
+pub(crate) fn jacobian_columns<T: Real>(lengths: &[f64; 3], l: &Links<T>) -> [V3<T>; 7] {
     let (ds, de, dw) = levers(lengths, l);
     [
         // j1 = i: i x d = (0, -d_z, d_y).
@@ -295,35 +295,124 @@ pub struct ForceEstimate {
 }
 
 /// Largest and smallest eigenvalue of a symmetric positive semi-definite 3x3
-/// matrix, in closed form (trigonometric method); the smallest through the
-/// determinant so that it keeps its relative accuracy when tiny.
+/// matrix (`a[r][c]`, all nine entries), in closed form (trigonometric
+/// method); the smallest through the determinant so that it keeps its
+/// relative accuracy when tiny. Generic, and without branches, so that the
+/// single call and the batch lanes compute the same bits; the determinants
+/// are nalgebra's 3x3 formula term by term, which the scalar code used.
 #[inline(always)]
-fn sym3_extreme_eigenvalues(a: &nalgebra::Matrix3<f64>) -> (f64, f64) {
-    let p1 = a[(0, 1)] * a[(0, 1)] + a[(0, 2)] * a[(0, 2)] + a[(1, 2)] * a[(1, 2)];
-    let q = (a[(0, 0)] + a[(1, 1)] + a[(2, 2)]) / 3.0;
-    let d0 = a[(0, 0)] - q;
-    let d1 = a[(1, 1)] - q;
-    let d2 = a[(2, 2)] - q;
-    let p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1;
-    let p = sqrt(p2 / 6.0);
-    if p <= q * 1e-15 {
-        return (q, q);
-    }
-    let b = (a - nalgebra::Matrix3::identity() * q) / p;
-    let r = (b.determinant() / 2.0).clamp(-1.0, 1.0);
+fn sym3_extreme_eigenvalues<T: Real>(a: &[[T; 3]; 3]) -> (T, T) {
+    let sp = T::splat;
+    let p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    let q = (a[0][0] + a[1][1] + a[2][2]) / sp(3.0);
+    let d0 = a[0][0] - q;
+    let d1 = a[1][1] - q;
+    let d2 = a[2][2] - q;
+    let p2 = d0 * d0 + d1 * d1 + d2 * d2 + sp(2.0) * p1;
+    let p = (p2 / sp(6.0)).sqrt();
+    // A multiple of the identity: both eigenvalues are q.
+    let round = p.le(q * sp(1e-15));
+    // B = (A - q I) / p, entry by entry as `(a - I * q) / p` forms it.
+    let b: [[T; 3]; 3] = core::array::from_fn(|i| {
+        core::array::from_fn(|j| (a[i][j] - sp(if i == j { 1.0 } else { 0.0 }) * q) / p)
+    });
+    let r = (det3(&b) / sp(2.0)).clamp_unit();
     // phi = acos(r) / 3; cos(phi + 2 pi / 3) from the same sine and cosine.
-    let phi = atan2(sqrt((1.0 - r * r).max(0.0)), r) / 3.0;
-    let (s, c) = sin_cos(phi);
-    let l1 = q + 2.0 * p * c;
-    let l3 = q + 2.0 * p * (-0.5 * c - 0.5 * SQRT_3 * s);
-    let l2 = 3.0 * q - l1 - l3;
-    let det = a.determinant();
-    let l3 = if l1 * l2 > 0.0 {
-        (det / (l1 * l2)).max(0.0)
-    } else {
-        l3.max(0.0)
-    };
-    (l1, l3)
+    let phi = (sp(1.0) - r * r).max(sp(0.0)).sqrt().atan2(r) / sp(3.0);
+    let (s, c) = phi.sin_cos();
+    let l1 = q + sp(2.0) * p * c;
+    let l3 = q + sp(2.0) * p * (sp(-0.5) * c - sp(0.5 * SQRT_3) * s);
+    let l2 = sp(3.0) * q - l1 - l3;
+    let det = det3(a);
+    let l12 = l1 * l2;
+    let l3 = T::select(l12.gt(sp(0.0)), (det / l12).max(sp(0.0)), l3.max(sp(0.0)));
+    (T::select(round, q, l1), T::select(round, q, l3))
+}
+
+/// The determinant of a 3x3 matrix (`m[r][c]`) as nalgebra computes it:
+/// cofactors along the first row, in its order.
+#[inline(always)]
+fn det3<T: Real>(m: &[[T; 3]; 3]) -> T {
+    let minor_12_23 = m[1][1] * m[2][2] - m[2][1] * m[1][2];
+    let minor_11_23 = m[1][0] * m[2][2] - m[2][0] * m[1][2];
+    let minor_11_22 = m[1][0] * m[2][1] - m[2][0] * m[1][1];
+    m[0][0] * minor_12_23 - m[0][1] * minor_11_23 + m[0][2] * minor_11_22
+}
+
+/// What the normal equations of [`estimate_force`] give before its checks:
+/// the force (right-arm frame), the condition number of `J`, the
+/// determinant of `J J^T`, the torque residuals and their sum of squares.
+pub(crate) struct ForceParts<T> {
+    pub f: V3<T>,
+    pub condition: T,
+    pub det: T,
+    pub e: [T; 7],
+    pub rr: T,
+}
+
+/// The arithmetic of [`estimate_force`] on the gravity torques `g`, the
+/// Jacobian's columns `c` and the measured torques, generic so that the
+/// single call and the batch lanes share it (and its bits).
+///
+/// The normal equations are written out on the columns `c_i` of J
+/// (nalgebra's 3x7 products and generic inverse cost more than the
+/// arithmetic itself).
+#[inline(always)]
+pub(crate) fn force_parts<T: Real>(g: &[T; 7], c: &[V3<T>; 7], measured: &[T; 7]) -> ForceParts<T> {
+    let zero = T::splat(0.0);
+    let b: [T; 7] = core::array::from_fn(|i| measured[i] - g[i]);
+    // A = J J^T = sum c_i c_i^T (symmetric: six entries); r = J b.
+    let (mut a00, mut a01, mut a02, mut a11, mut a12, mut a22) =
+        (zero, zero, zero, zero, zero, zero);
+    let mut r = [zero; 3];
+    for (ci, bi) in c.iter().zip(b) {
+        a00 = a00 + ci.x * ci.x;
+        a01 = a01 + ci.x * ci.y;
+        a02 = a02 + ci.x * ci.z;
+        a11 = a11 + ci.y * ci.y;
+        a12 = a12 + ci.y * ci.z;
+        a22 = a22 + ci.z * ci.z;
+        r[0] = r[0] + ci.x * bi;
+        r[1] = r[1] + ci.y * bi;
+        r[2] = r[2] + ci.z * bi;
+    }
+    let a = [[a00, a01, a02], [a01, a11, a12], [a02, a12, a22]];
+    let (lmax, lmin) = sym3_extreme_eigenvalues(&a);
+    let condition = T::select(lmin.gt(zero), (lmax / lmin).sqrt(), T::splat(f64::INFINITY));
+    // A f = r by the adjugate (A is symmetric, so is its adjugate).
+    let m00 = a11 * a22 - a12 * a12;
+    let m01 = a02 * a12 - a01 * a22;
+    let m02 = a01 * a12 - a02 * a11;
+    let det = a00 * m00 + a01 * m01 + a02 * m02;
+    let m11 = a00 * a22 - a02 * a02;
+    let m12 = a01 * a02 - a00 * a12;
+    let m22 = a00 * a11 - a01 * a01;
+    let inv_det = T::splat(1.0) / det;
+    let f = V3::new(
+        (m00 * r[0] + m01 * r[1] + m02 * r[2]) * inv_det,
+        (m01 * r[0] + m11 * r[1] + m12 * r[2]) * inv_det,
+        (m02 * r[0] + m12 * r[1] + m22 * r[2]) * inv_det,
+    );
+    let mut rr = zero;
+    let mut e = [zero; 7];
+    for ((ci, bi), ei) in c.iter().zip(b).zip(&mut e) {
+        *ei = bi - (ci.x * f.x + ci.y * f.y + ci.z * f.z);
+        rr = rr + *ei * *ei;
+    }
+    ForceParts {
+        f,
+        condition,
+        det,
+        e,
+        rr,
+    }
+}
+
+/// Whether [`estimate_force`] answers for this condition number and
+/// determinant (written so that a NaN condition number also refuses).
+#[inline(always)]
+pub(crate) fn force_solvable(condition: f64, det: f64) -> bool {
+    condition <= MAX_FORCE_CONDITION && det != 0.0
 }
 
 /// Largest condition number of `J` for which [`estimate_force`] still
@@ -354,9 +443,7 @@ pub fn estimate_force(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceE
 fn estimate_force_impl(arm: &Arm, q: &Joints, measured: &Joints) -> Result<ForceEstimate> {
     let l = Links::new(&Trig::checked(q)?);
     finite_joints(measured, "measured torques")?;
-    // One chain serves the gravity torques and the Jacobian; the normal
-    // equations are written out on the columns `c_i` of J (nalgebra's 3x7
-    // products and generic inverse cost more than the arithmetic itself).
+    // One chain serves the gravity torques and the Jacobian.
     let (g, c) = match arm.chain() {
         Some(srs) => {
             let p = srs.pose(&arm.lengths(), &(*q).into());
@@ -367,54 +454,17 @@ fn estimate_force_impl(arm: &Arm, q: &Joints, measured: &Joints) -> Result<Force
         }
         None => (gravity_right(arm, &l), jacobian_columns(&arm.lengths(), &l)),
     };
-    let b: [f64; 7] = core::array::from_fn(|i| measured[i] - g[i]);
-    // A = J J^T = sum c_i c_i^T (symmetric: six entries); r = J b.
-    let (mut a00, mut a01, mut a02, mut a11, mut a12, mut a22) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-    let mut r = [0.0; 3];
-    for (ci, bi) in c.iter().zip(b) {
-        a00 += ci.x * ci.x;
-        a01 += ci.x * ci.y;
-        a02 += ci.x * ci.z;
-        a11 += ci.y * ci.y;
-        a12 += ci.y * ci.z;
-        a22 += ci.z * ci.z;
-        r[0] += ci.x * bi;
-        r[1] += ci.y * bi;
-        r[2] += ci.z * bi;
-    }
-    let a = nalgebra::Matrix3::new(a00, a01, a02, a01, a11, a12, a02, a12, a22);
-    let (lmax, lmin) = sym3_extreme_eigenvalues(&a);
-    let condition = if lmin > 0.0 {
-        sqrt(lmax / lmin)
-    } else {
-        f64::INFINITY
-    };
-    // A f = r by the adjugate (A is symmetric, so is its adjugate).
-    let m00 = a11 * a22 - a12 * a12;
-    let m01 = a02 * a12 - a01 * a22;
-    let m02 = a01 * a12 - a02 * a11;
-    let det = a00 * m00 + a01 * m01 + a02 * m02;
-    // Written so that a NaN condition number also refuses.
-    let solvable = condition <= MAX_FORCE_CONDITION && det != 0.0;
-    if !solvable {
+    let ForceParts {
+        f,
+        condition,
+        det,
+        e,
+        rr,
+    } = force_parts(&g, &c, &(*measured).into());
+    if !force_solvable(condition, det) {
         return Err(Error::Singular {
             kind: Singularity::RankDeficientJacobian,
         });
-    }
-    let m11 = a00 * a22 - a02 * a02;
-    let m12 = a01 * a02 - a00 * a12;
-    let m22 = a00 * a11 - a01 * a01;
-    let inv_det = 1.0 / det;
-    let f = Vec3::new(
-        (m00 * r[0] + m01 * r[1] + m02 * r[2]) * inv_det,
-        (m01 * r[0] + m11 * r[1] + m12 * r[2]) * inv_det,
-        (m02 * r[0] + m12 * r[1] + m22 * r[2]) * inv_det,
-    );
-    let mut rr = 0.0;
-    let mut e = [0.0; 7];
-    for ((ci, bi), ei) in c.iter().zip(b).zip(&mut e) {
-        *ei = bi - (ci.x * f.x + ci.y * f.y + ci.z * f.z);
-        rr += *ei * *ei;
     }
     let mut residual = sqrt(rr);
     if residual == f64::INFINITY {
@@ -451,7 +501,9 @@ pub fn jacobian_condition(arm: &Arm, q: &Joints) -> Result<f64> {
         Some(_) => jacobian(arm, q)?,
         None => jacobian_right(&arm.lengths(), &Links::new(&Trig::checked(q)?)),
     };
-    let (lmax, lmin) = sym3_extreme_eigenvalues(&(j * j.transpose()));
+    let a = j * j.transpose();
+    let a: [[f64; 3]; 3] = core::array::from_fn(|r| core::array::from_fn(|c| a[(r, c)]));
+    let (lmax, lmin) = sym3_extreme_eigenvalues(&a);
     Ok(if lmin > 0.0 {
         sqrt(lmax / lmin)
     } else {

@@ -6,9 +6,12 @@ mod common;
 
 use common::Rng;
 use melarm_core::batch::{
-    BatchError, gravity_torques_batch, gravity_torques_into, jacobian_batch, jacobian_into,
+    BatchError, estimate_force_batch, estimate_force_into, gravity_torques_batch,
+    gravity_torques_into, ik_batch, jacobian_batch, jacobian_into,
 };
-use melarm_core::{Arm, Error, Jacobian, JointLimits, Joints, Side};
+use melarm_core::{
+    Arm, Error, Jacobian, JointLimits, Joints, Mat3, Side, Singularity, Swivel, Target, Vec3,
+};
 
 /// The widest SIMD group (AVX-512: 8 postures), so the shapes below cover
 /// every level's groups and remainders.
@@ -143,4 +146,172 @@ fn grouped_result_batches_equal_single_calls() {
             assert_eq!(j[i], melarm_core::jacobian(&arm, &q[i]), "item {i}");
         }
     }
+}
+
+/// Torques at the postures: gravity, a hand force and some noise.
+fn torques(arm: &Arm, q: &[[f64; 7]]) -> Vec<[f64; 7]> {
+    let mut rng = Rng::new(5);
+    q.iter()
+        .map(|q| {
+            let q = Joints::from(*q);
+            let f = Vec3::new(rng.range(-50.0, 50.0), 20.0, -10.0);
+            let t = match (
+                melarm_core::gravity_torques(arm, &q),
+                melarm_core::external_torques(arm, &q, &f),
+            ) {
+                (Ok(g), Ok(e)) => g + e,
+                _ => Joints::zeros(),
+            };
+            core::array::from_fn(|i| t[i] + rng.range(-0.1, 0.1))
+        })
+        .collect()
+}
+
+#[test]
+fn estimate_force_into_equals_single_calls_and_reports_the_first_failure() {
+    let n = 6 * LANES + 5;
+    let mut q = postures(n);
+    q[2] = [0.0; 7]; // hanging straight down: rank deficient
+    for arm in [Arm::melarm(Side::Right), Arm::melarm(Side::Left)] {
+        let mut t = torques(&arm, &q);
+        t[20][3] = f64::NAN;
+        t[21] = [1e308; 7]; // the estimate overflows
+        t[22][0] = 1e160; // the residual's squares overflow: still an answer
+        let mut out = vec![[0.0; 3]; n];
+        let err = estimate_force_into(&arm, &q, &t, &mut out).unwrap_err();
+        assert_eq!(
+            err,
+            BatchError {
+                index: 2,
+                error: Error::Singular {
+                    kind: Singularity::RankDeficientJacobian
+                }
+            }
+        );
+        let mut whole = vec![Err(Error::NonFinite { what: "" }); n];
+        estimate_force_batch(&arm, &[], &[], &mut []).unwrap();
+        let qj: Vec<Joints> = q.iter().map(|q| Joints::from(*q)).collect();
+        let tj: Vec<Joints> = t.iter().map(|t| Joints::from(*t)).collect();
+        estimate_force_batch(&arm, &qj, &tj, &mut whole).unwrap();
+        let mut kinds = Vec::new();
+        for i in 0..n {
+            let single = melarm_core::estimate_force(&arm, &qj[i], &tj[i]);
+            match &single {
+                Ok(e) => {
+                    assert!(same_bits(&out[i], e.force.as_slice()), "item {i}");
+                    let w = whole[i].as_ref().unwrap();
+                    assert!(
+                        same_bits(w.force.as_slice(), e.force.as_slice()),
+                        "item {i}"
+                    );
+                    assert_eq!(w.condition.to_bits(), e.condition.to_bits(), "item {i}");
+                    assert_eq!(w.residual.to_bits(), e.residual.to_bits(), "item {i}");
+                }
+                Err(e) => {
+                    assert!(out[i].iter().all(|v| v.is_nan()), "item {i}");
+                    assert_eq!(whole[i], Err(*e), "item {i}");
+                    kinds.push((i, *e));
+                }
+            }
+        }
+        assert!(whole[22].is_ok(), "{:?}", whole[22]);
+        assert!(kinds.contains(&(
+            20,
+            Error::NonFinite {
+                what: "measured torques"
+            }
+        )));
+        assert!(matches!(
+            kinds.iter().find(|k| k.0 == 21),
+            Some((_, Error::InvalidParameter { .. }))
+        ));
+        assert!(kinds.contains(&(5, Error::NonFinite { what: "q" })));
+    }
+}
+
+#[test]
+fn whole_result_batches_length_mismatch_writes_nothing() {
+    let arm = Arm::melarm(Side::Right);
+    let q = vec![[0.1; 7]; 6];
+    let mut out = vec![[7.0; 3]; 6];
+    assert_eq!(
+        estimate_force_into(&arm, &q, &q[..5], &mut out),
+        Err(BatchError {
+            index: 5,
+            error: Error::LengthMismatch {
+                what: "measured",
+                expected: 6,
+                actual: 5
+            }
+        })
+    );
+    let e = estimate_force_into(&arm, &q, &q, &mut out[..4]).unwrap_err();
+    assert_eq!(
+        e,
+        BatchError {
+            index: 4,
+            error: Error::LengthMismatch {
+                what: "out",
+                expected: 6,
+                actual: 4
+            }
+        }
+    );
+    assert!(out.iter().flatten().all(|&v| v == 7.0));
+    assert_eq!(estimate_force_into(&arm, &[], &[], &mut []), Ok(()));
+
+    let qj = vec![Joints::repeat(0.1); 6];
+    let mut whole = vec![Err(Error::NonFinite { what: "x" }); 6];
+    assert!(matches!(
+        estimate_force_batch(&arm, &qj, &qj[..3], &mut whole),
+        Err(Error::LengthMismatch {
+            what: "measured",
+            expected: 6,
+            actual: 3
+        })
+    ));
+    assert!(matches!(
+        estimate_force_batch(&arm, &qj, &qj, &mut whole[..5]),
+        Err(Error::LengthMismatch {
+            what: "out",
+            expected: 6,
+            actual: 5
+        })
+    ));
+    assert!(
+        whole
+            .iter()
+            .all(|w| *w == Err(Error::NonFinite { what: "x" }))
+    );
+
+    let p = vec![Vec3::new(0.1, 0.5, -0.9); 9];
+    let r = vec![Mat3::identity(); 9];
+    let mut sol = vec![Err(Error::NonFinite { what: "x" }); 9];
+    assert!(matches!(
+        ik_batch(&arm, Target::Hand, &p, &r[..8], Swivel::Lowest, &mut sol),
+        Err(Error::LengthMismatch {
+            what: "rotations",
+            expected: 9,
+            actual: 8
+        })
+    ));
+    assert!(matches!(
+        ik_batch(
+            &arm,
+            Target::Hand,
+            &p,
+            &r,
+            Swivel::LOWEST_FEASIBLE,
+            &mut sol[..7]
+        ),
+        Err(Error::LengthMismatch {
+            what: "out",
+            expected: 9,
+            actual: 7
+        })
+    ));
+    assert!(
+        sol.iter()
+            .all(|s| *s == Err(Error::NonFinite { what: "x" }))
+    );
 }

@@ -14,11 +14,13 @@ mod iiwa_model;
 
 use common::Rng;
 use melarm_core::batch::{
-    POSE_ROW, external_torques_into_at, fk_into_at, gravity_torques_into_at, ik_into_at,
-    jacobian_into_at,
+    POSE_ROW, estimate_force_batch, estimate_force_into_at, external_torques_into_at, fk_into_at,
+    gravity_torques_into_at, ik_batch, ik_into_at, jacobian_into_at,
 };
 use melarm_core::simd::SimdLevel;
-use melarm_core::{Arm, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3};
+use melarm_core::{
+    Arm, Error, ForceEstimate, IkSolution, JointLimits, Joints, Mat3, Side, Swivel, Target, Vec3,
+};
 
 fn draws() -> usize {
     std::env::var("MELARM_SIMD_DRAWS")
@@ -365,5 +367,231 @@ fn swivel_single_calls_give_the_same_bits_at_every_level() {
             "{level} differs from {}: {differ:?}",
             seen[0].0
         );
+    }
+}
+
+/// Measured torques for [`estimate_force`](melarm_core::estimate_force):
+/// gravity plus a random hand force plus noise at each posture, with every
+/// 100th item spoiled in turn (NaN, an infinity, torques so large the
+/// estimate overflows, torques whose residual squares overflow, huge
+/// negative ones) and some postures replaced by singular ones (hanging
+/// straight down, elbow and wrist straight) or nearly singular ones.
+fn force_inputs(arm: &Arm, n: usize, seed: u64) -> (Vec<[f64; 7]>, Vec<[f64; 7]>) {
+    let (mut q, f) = inputs(n, seed);
+    let mut rng = Rng::new(seed ^ 0x5eed);
+    let mut tau = Vec::with_capacity(n);
+    for k in 0..n {
+        match k % 100 {
+            10 => q[k] = [0.0; 7],
+            20 => q[k] = [0.4, -0.3, 0.2, 0.0, 0.0, 0.0, 0.0],
+            30 => q[k] = [0.4, -0.3, 0.2, 1e-9, 0.0, 1e-9, 0.0],
+            40 => q[k] = [0.4, -0.3, 0.2, 1e-6, 0.1, -1e-6, 0.2],
+            _ => {}
+        }
+        let qk = Joints::from(q[k]);
+        let base = match (
+            melarm_core::gravity_torques(arm, &qk),
+            melarm_core::external_torques(arm, &qk, &Vec3::from(f[k])),
+        ) {
+            (Ok(g), Ok(e)) => g + e,
+            _ => Joints::zeros(),
+        };
+        let mut t: [f64; 7] = core::array::from_fn(|i| base[i] + rng.range(-0.5, 0.5));
+        match k % 100 {
+            50 => t[k % 7] = f64::NAN,
+            60 => t[k % 7] = f64::INFINITY,
+            70 => t = [1e308; 7],
+            80 => t[k % 7] = 1e160,
+            90 => t[k % 7] = -1e305,
+            _ => {}
+        }
+        tau.push(t);
+    }
+    (q, tau)
+}
+
+/// The single call's `estimate_force` as the flat row, or `None`.
+fn force_single(arm: &Arm, q: &[f64; 7], t: &[f64; 7]) -> Result<ForceEstimate, Error> {
+    melarm_core::estimate_force(arm, &Joints::from(*q), &Joints::from(*t))
+}
+
+fn same_estimate(
+    name: &str,
+    i: usize,
+    a: &Result<ForceEstimate, Error>,
+    b: &Result<ForceEstimate, Error>,
+) {
+    match (a, b) {
+        (Ok(a), Ok(b)) => {
+            let bits = |e: &ForceEstimate| {
+                [e.force.x, e.force.y, e.force.z, e.condition, e.residual].map(f64::to_bits)
+            };
+            assert!(
+                bits(a) == bits(b),
+                "{name} item {i}: batch {a:?} != single {b:?}"
+            );
+        }
+        (a, b) => assert_eq!(a, b, "{name} item {i}"),
+    }
+}
+
+#[test]
+fn estimate_force_at_every_level_equals_the_single_calls() {
+    // Not a multiple of any level's lane count: the remainder runs too.
+    let n = draws() / 20 + 5;
+    for (side, seed) in [(Side::Right, 5), (Side::Left, 6)] {
+        let arm = Arm::melarm(side);
+        let (q, t) = force_inputs(&arm, n, seed);
+        let name = format!("estimate_force {side:?}");
+        let r = same_at_every_level(&name, n, |l, o| {
+            estimate_force_into_at(l, &arm, &q, &t, o).err()
+        });
+        let mut first = None;
+        let (mut ok, mut refused) = (0, [0usize; 3]);
+        for i in 0..n {
+            let s = force_single(&arm, &q[i], &t[i]);
+            match &s {
+                Ok(_) => ok += 1,
+                Err(Error::NonFinite { .. }) => refused[0] += 1,
+                Err(Error::Singular { .. }) => refused[1] += 1,
+                Err(_) => refused[2] += 1,
+            }
+            if let (Err(e), None) = (&s, &first) {
+                first = Some((i, *e));
+            }
+            same_bits_or_both_fail(&name, i, &r[i], s.ok().map(|e| e.force.into()));
+        }
+        // The batch's first failure is the first failing single call.
+        let err = estimate_force_into_at(SimdLevel::Portable, &arm, &q, &t, &mut vec![[0.0; 3]; n]);
+        let err = err.unwrap_err();
+        assert_eq!(Some((err.index, err.error)), first, "{name}: first failure");
+        // Every kind of outcome occurred, so every path ran.
+        assert!(
+            ok > n / 2 && refused.iter().all(|&c| c > 0),
+            "{name}: {ok} {refused:?}"
+        );
+    }
+}
+
+/// The whole-result batches (`ik_batch`, `estimate_force_batch`) at the
+/// process's SIMD level against the single calls, item by item: panics on
+/// the first difference in bits or error, else returns a digest of every
+/// result's bits.
+fn whole_result_batches_digest(n: usize) -> String {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |v: u64| {
+        h ^= v;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    };
+    for (side, seed) in [(Side::Right, 7), (Side::Left, 8)] {
+        let limited = Arm::melarm(side);
+        let (q, t) = force_inputs(&limited, n, seed);
+        let qj: Vec<Joints> = q.iter().map(|q| Joints::from(*q)).collect();
+        let tj: Vec<Joints> = t.iter().map(|t| Joints::from(*t)).collect();
+        let mut out = vec![Err(Error::NonFinite { what: "" }); n];
+        estimate_force_batch(&limited, &qj, &tj, &mut out).unwrap();
+        for i in 0..n {
+            let s = force_single(&limited, &q[i], &t[i]);
+            same_estimate(&format!("estimate_force_batch {side:?}"), i, &out[i], &s);
+            match s {
+                Ok(e) => [e.force.x, e.force.y, e.force.z, e.condition, e.residual]
+                    .iter()
+                    .for_each(|v| eat(v.to_bits())),
+                Err(_) => eat(1),
+            }
+        }
+        for arm in [limited, limited.without_limits()] {
+            for target in [Target::Hand, Target::Wrist] {
+                let (pos, rot) = targets(&arm, &q, target);
+                let pos: Vec<Vec3> = pos.iter().map(|p| Vec3::from(*p)).collect();
+                let rot: Vec<Mat3> = rot.iter().map(|r| Mat3::from_row_slice(r)).collect();
+                for swivel in [
+                    Swivel::Lowest,
+                    Swivel::Angle(0.3),
+                    Swivel::Angle(-2.0),
+                    Swivel::Angle(f64::NAN),
+                    Swivel::LOWEST_FEASIBLE,
+                    Swivel::LowestFeasible { margin: 0.05 },
+                    Swivel::LowestFeasible { margin: -1.0 },
+                ] {
+                    let name = format!("ik_batch {side:?} {target:?} {swivel:?}");
+                    let mut out = vec![Err(Error::NonFinite { what: "" }); n];
+                    ik_batch(&arm, target, &pos, &rot, swivel, &mut out).unwrap();
+                    for i in 0..n {
+                        let s = melarm_core::ik(&arm, target, &pos[i], &rot[i], swivel);
+                        match (&out[i], &s) {
+                            (Ok(a), Ok(b)) => {
+                                let bits = |s: &IkSolution| -> Vec<u64> {
+                                    s.q.iter()
+                                        .chain(s.elbow.iter())
+                                        .chain(s.wrist.iter())
+                                        .chain([&s.swivel])
+                                        .map(|v| v.to_bits())
+                                        .collect()
+                                };
+                                assert!(
+                                    bits(a) == bits(b),
+                                    "{name} item {i}: batch {a:?} != single {b:?}"
+                                );
+                                bits(a).into_iter().for_each(&mut eat);
+                            }
+                            (a, b) => {
+                                assert_eq!(a, b, "{name} item {i}");
+                                eat(2);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    format!("{h:016x}")
+}
+
+/// `ik_batch` and `estimate_force_batch` run at the process's SIMD level
+/// (they have no `*_at` form): this test runs itself again with
+/// `MELARM_SIMD` set to each level the CPU has; every run must match the
+/// single calls item by item and print the same digest.
+#[test]
+fn whole_result_batches_equal_the_single_calls_at_every_level() {
+    // Not a multiple of any level's lane count.
+    let n = draws() / 100 + 3;
+    if std::env::var_os("MELARM_SIMD_WHOLE").is_some() {
+        println!(
+            "digest={} level={}",
+            whole_result_batches_digest(n),
+            SimdLevel::current()
+        );
+        return;
+    }
+    let exe = std::env::current_exe().unwrap();
+    let mut seen: Vec<(SimdLevel, String)> = Vec::new();
+    for level in SimdLevel::ALL.into_iter().filter(|l| l.is_available()) {
+        let out = std::process::Command::new(&exe)
+            .args([
+                "whole_result_batches_equal_the_single_calls_at_every_level",
+                "--exact",
+                "--nocapture",
+                "--test-threads=1",
+            ])
+            .env("MELARM_SIMD", level.name())
+            .env("MELARM_SIMD_WHOLE", "1")
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "at {level}: {text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let line = text
+            .lines()
+            .find_map(|l| l.split_once("digest=").map(|x| x.1.to_string()))
+            .unwrap_or_else(|| panic!("no digest at {level}: {text}"));
+        assert!(line.ends_with(&format!("level={level}")), "{line}");
+        seen.push((level, line.split_whitespace().next().unwrap().to_string()));
+    }
+    for (level, digest) in &seen[1..] {
+        assert_eq!(digest, &seen[0].1, "{level} differs from {}", seen[0].0);
     }
 }
