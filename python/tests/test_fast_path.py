@@ -720,3 +720,42 @@ def test_kernel_seconds_times_every_flat_kernel(right: melarm.Arm) -> None:
         kernel_seconds(right, "external_torques", q)
     with pytest.raises(ValueError):
         kernel_seconds(right, "ik", pose.hand, pose.hand_rotation, swivel="nearest")
+
+
+@pytest.mark.parametrize("arm", arms()[:2], ids=["right", "left"])
+def test_estimate_force_batches_with_bad_items_equal_the_single_calls(arm: melarm.Arm) -> None:
+    # More than one block of 64 items, and a length no SIMD group divides.
+    n = 203
+    q = postures(n, seed=21)
+    tau = arm.gravity_torques(q) + np.random.default_rng(4).normal(scale=5.0, size=(n, 7))
+    q[3] = 0.0  # hanging straight down: rank deficient
+    tau[10, 2] = np.nan
+    tau[140] = 1e308  # the estimate overflows
+    tau[150, 0] = 1e160  # the residual's squares overflow: still an answer
+    for info in (False, True):
+        with pytest.raises(melarm.SingularityError) as e:
+            arm.estimate_force(q, tau, return_info=info)
+        assert e.value.index == 3
+        with pytest.raises(melarm.NonFiniteError) as e:
+            arm.estimate_force(q[5:], tau[5:], return_info=info)
+        assert e.value.index == 5
+        est = arm.estimate_force(q, tau, return_info=info, errors="nan")
+        for i in range(n):
+            one = arm.estimate_force(q[i], tau[i], return_info=info, errors="nan")
+            if info:
+                same(one.force, est.force[i])
+                same(one.condition, est.condition[i])
+                same(one.residual, est.residual[i])
+            else:
+                same(one, est[i])
+    # One posture against many torques, and one torque against many postures.
+    for qb, tb in ((q[7], tau), (q, tau[7])):
+        est = arm.estimate_force(qb, tb, return_info=True, errors="nan")
+        for i in range(n):
+            qi = qb if qb.ndim == 1 else qb[i]
+            ti = tb if tb.ndim == 1 else tb[i]
+            one = arm.estimate_force(qi, ti, return_info=True, errors="nan")
+            same(one.force, est.force[i])
+            same(one.condition, est.condition[i])
+            same(one.residual, est.residual[i])
+        same(arm.estimate_force(qb, tb, errors="nan"), est.force)

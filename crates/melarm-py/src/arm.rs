@@ -1318,24 +1318,84 @@ impl PyArm {
         let n: usize = lead.iter().product();
         let mut cond = vec![0.0; if return_info { n } else { 0 }];
         let mut res = vec![0.0; if return_info { n } else { 0 }];
-        let (qr, tr) = (q.rows(), t.rows());
+        let (qf, tf) = (q.flat(), t.flat());
         let f = new_array(py, lead, &[3], |force| {
-            // Without return_info the condition and residual are not
-            // kept: their buffers are empty and get no rows.
-            let w = usize::from(return_info);
-            drive_rows(
+            if !return_info {
+                // The forces alone: the flat kernel, several postures a
+                // SIMD vector.
+                return drive_flat(py, lead, m, [force], [3], |base, [o]| {
+                    if !qf.single() && !tf.single() {
+                        let o = rows_mut::<3>(o);
+                        let len = o.len();
+                        return batch::estimate_force_into(
+                            arm,
+                            qf.range(base, len),
+                            tf.range(base, len),
+                            o,
+                        );
+                    }
+                    // One side is a single item: repeated BLOCK rows at a time.
+                    let (qb, tb) = (qf.buffer(), tf.buffer());
+                    blocks::<3>(base, o, |i, o| {
+                        let len = o.len();
+                        batch::estimate_force_into(
+                            arm,
+                            qf.block(&qb, i, len),
+                            tf.block(&tb, i, len),
+                            o,
+                        )
+                    })
+                });
+            }
+            // With the condition numbers and residuals: the whole estimates
+            // from the lane-grouped batch, BLOCK items a call.
+            drive_flat(
                 py,
                 lead,
                 m,
                 [force, &mut cond, &mut res],
-                [3, w, w],
-                |i| core::estimate_force(arm, &joints(qr.get(i)), &joints(tr.get(i))),
-                |r: Option<&core::ForceEstimate>, o| {
-                    put3(o[0], 0, r.map(|r| &r.force));
-                    if return_info {
-                        o[1][0] = r.map_or(f64::NAN, |r| r.condition);
-                        o[2][0] = r.map_or(f64::NAN, |r| r.residual);
+                [3, 1, 1],
+                |base, [o, c, r]| {
+                    let (qb, tb) = (qf.buffer(), tf.buffer());
+                    let mut first: Option<BatchError> = None;
+                    let mut qs = [Joints::zeros(); BLOCK];
+                    let mut ts = [Joints::zeros(); BLOCK];
+                    let mut est = [Err(Error::NonFinite { what: "" }); BLOCK];
+                    let len = c.len();
+                    for start in (0..len).step_by(BLOCK) {
+                        let k = BLOCK.min(len - start);
+                        let (qrows, trows) = (
+                            qf.block(&qb, base + start, k),
+                            tf.block(&tb, base + start, k),
+                        );
+                        for j in 0..k {
+                            qs[j] = Joints::from(qrows[j]);
+                            ts[j] = Joints::from(trows[j]);
+                        }
+                        if let Err(error) =
+                            batch::estimate_force_batch(arm, &qs[..k], &ts[..k], &mut est[..k])
+                        {
+                            return Err(BatchError {
+                                index: start,
+                                error,
+                            });
+                        }
+                        for (j, e) in est[..k].iter().enumerate() {
+                            let i = start + j;
+                            put3(o, i, e.as_ref().ok().map(|e| &e.force));
+                            match e {
+                                Ok(e) => (c[i], r[i]) = (e.condition, e.residual),
+                                Err(error) => {
+                                    (c[i], r[i]) = (f64::NAN, f64::NAN);
+                                    first.get_or_insert(BatchError {
+                                        index: i,
+                                        error: *error,
+                                    });
+                                }
+                            }
+                        }
                     }
+                    first.map_or(Ok(()), Err)
                 },
             )
         })?;
@@ -1499,8 +1559,7 @@ pub(crate) fn _arm_from_chain(
 /// the best of ``repeat`` wall times, in seconds, of the Rust code behind
 /// ``Arm.<method>`` alone on the items of a batch, GIL released, outputs
 /// allocated once outside the timing. By default the batch's kernel (the
-/// flat ``melarm_core::batch::*_into`` function; ``estimate_force``: the
-/// core function item by item) over the method's thread split: the method's
+/// flat ``melarm_core::batch::*_into`` function) over the method's thread split: the method's
 /// batch time minus this is its Python overhead. With ``single=True``, what
 /// a single call runs, once per item in one thread: the method's single
 /// time minus this per item is its call overhead. ``method`` is ``"fk"``,
@@ -1663,19 +1722,9 @@ pub(crate) fn _kernel_seconds(
                 batch::external_torques_into(arm, &q[r.clone()], &f[r], o)
             }),
             "estimate_force" => timed::<3>(n, single, out, |s, o| {
+                let r = s..s + o.len();
                 let (q, t) = (xd.as_chunks::<7>().0, yd.as_chunks::<7>().0);
-                let mut first = None;
-                for (k, row) in o.iter_mut().enumerate() {
-                    let i = s + k;
-                    match core::estimate_force(arm, &Joints::from(q[i]), &Joints::from(t[i])) {
-                        Ok(r) => *row = r.force.into(),
-                        Err(error) => {
-                            *row = [f64::NAN; 3];
-                            first.get_or_insert(BatchError { index: k, error });
-                        }
-                    }
-                }
-                first.map_or(Ok(()), Err)
+                batch::estimate_force_into(arm, &q[r.clone()], &t[r], o)
             }),
             _ => timed::<7>(n, single, out, |s, o| {
                 let r = s..s + o.len();
