@@ -6,6 +6,7 @@ use melarm_core::batch::{self, BatchError};
 use melarm_core::simd::SimdLevel;
 use melarm_core::{Arm, Error, Jacobian, Joints, Pose, Swivel, Target, Vec3};
 
+use crate::estimate_force::{estimate_input, judge_estimate};
 use crate::fk::judge_fk;
 use crate::ik::judge_ik;
 use crate::statics::{judge_external, judge_gravity, judge_jacobian};
@@ -336,6 +337,75 @@ fn adv_batch_ik_into() {
                     let r = melarm_core::ik(&arm, target, &p[i], &k[i], swivel);
                     judge_ik(t, &inp, &r);
                     r.map(|s| s.q.into())
+                })
+                .collect();
+            check_flat(t, r, &out, &singles);
+        });
+    }
+    t.finish();
+}
+
+#[test]
+fn adv_batch_estimate_force_into() {
+    let mut t = Tally::new("batch::estimate_force_into");
+    let mut g = G::new(34);
+    let mut done = 0;
+    while done < count() {
+        let arm = g.arm();
+        let n = g.batch_len();
+        done += n.max(1);
+        let mut q = Vec::with_capacity(n);
+        let mut m = Vec::with_capacity(n);
+        let mut f = Vec::with_capacity(n);
+        for _ in 0..n {
+            let (qi, mi, fi) = estimate_input(&mut g, &arm);
+            q.push(<[f64; 7]>::from(qi));
+            m.push(<[f64; 7]>::from(mi));
+            f.push(fi);
+        }
+        // One slice too long: the measured torques first, then out.
+        let wrong = match g.below(20) {
+            0 => Some("measured"),
+            1 => Some("out"),
+            _ => None,
+        };
+        if wrong == Some("measured") {
+            m.push([0.0; 7]);
+        }
+        t.run(&(arm, &q, &m), |t| {
+            let len = n + usize::from(wrong == Some("out"));
+            let mut out = vec![[12345.0; 3]; len];
+            let r = batch::estimate_force_into(&arm, &q, &m, &mut out);
+            check_levels(t, &r, &out, |l, o| {
+                batch::estimate_force_into_at(l, &arm, &q, &m, o)
+            });
+            match wrong {
+                Some("out") => return check_flat_mismatch(t, r, &out, n),
+                Some(what) => {
+                    let want = BatchError {
+                        index: n,
+                        error: Error::LengthMismatch {
+                            what,
+                            expected: n,
+                            actual: n + 1,
+                        },
+                    };
+                    check!(t, r == Err(want), "{r:?} instead of {want:?}");
+                    check!(
+                        t,
+                        out.iter().all(|row| row.iter().all(|v| *v == 12345.0)),
+                        "a refused flat batch wrote its output"
+                    );
+                    return;
+                }
+                None => {}
+            }
+            let singles: Vec<Result<[f64; 3], Error>> = (0..n)
+                .map(|i| {
+                    let (qi, mi) = (Joints::from(q[i]), Joints::from(m[i]));
+                    let r = melarm_core::estimate_force(&arm, &qi, &mi);
+                    judge_estimate(t, &arm, &qi, &mi, f[i].as_ref(), &r);
+                    r.map(|e| e.force.into())
                 })
                 .collect();
             check_flat(t, r, &out, &singles);

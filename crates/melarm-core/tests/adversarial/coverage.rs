@@ -14,6 +14,8 @@ const COVERED: &[(&str, &str)] = &[
     ("batch.rs", "fk_into_at"),
     ("batch.rs", "external_torques_into_at"),
     ("batch.rs", "ik_into_at"),
+    ("batch.rs", "estimate_force_into"),
+    ("batch.rs", "estimate_force_into_at"),
     ("batch.rs", "fk_batch"),
     ("batch.rs", "ik_wrist_batch"),
     ("batch.rs", "ik_batch"),
