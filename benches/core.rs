@@ -203,12 +203,33 @@ fn batches(c: &mut Criterion) {
             })
         });
     }
+    // What ik_batch did before it ran in lanes: the single calls in a loop.
+    for (name, swivel) in [
+        ("ik_loop_lowest_10000", Swivel::Lowest),
+        ("ik_loop_lowest_feasible_10000", Swivel::LOWEST_FEASIBLE),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                for ((o, p), r) in out.iter_mut().zip(black_box(&pos)).zip(&rot) {
+                    *o = ik(&arm, Target::Hand, p, r, swivel);
+                }
+            })
+        });
+    }
     let qs: Vec<Joints> = (0..m).map(|k| d.q[k % N]).collect();
     let flat: Vec<[f64; 7]> = qs.iter().map(|q| (*q).into()).collect();
     let taus: Vec<Joints> = (0..m).map(|k| d.tau[k % N]).collect();
     let mut fe: Vec<Result<ForceEstimate, Error>> = vec![Err(Error::NonFinite { what: "" }); m];
     g.bench_function("estimate_force_batch_10000", |b| {
         b.iter(|| estimate_force_batch(&arm, black_box(&qs), black_box(&taus), &mut fe))
+    });
+    // What estimate_force_batch did before it ran in lanes.
+    g.bench_function("estimate_force_loop_10000", |b| {
+        b.iter(|| {
+            for ((o, q), t) in fe.iter_mut().zip(black_box(&qs)).zip(&taus) {
+                *o = estimate_force(&arm, q, t);
+            }
+        })
     });
     let mut g7 = vec![[0.0; 7]; m];
     g.bench_function("gravity_torques_into_10000", |b| {

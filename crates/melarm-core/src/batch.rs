@@ -486,11 +486,11 @@ pub fn ik_into_at(
         put_row(&mut first, i, &mut out[i], r.map(|s| s.q.into()))
     };
     match ik_plan(arm, swivel) {
-        Some((phi, limits)) => {
+        Some((phi, limits, settles)) => {
             let n = positions.len();
-            let limits = limits.as_ref();
+            let rule = (limits.as_ref(), settles);
             let get = |i: usize| (positions[i], rotations[i]);
-            dispatch!(level, N => ik_lanes::<N>(arm, target, phi, limits, n, &get, &single, &mut put));
+            dispatch!(level, N => ik_lanes::<N>(arm, target, phi, rule, n, &get, &single, &mut put));
         }
         None => {
             for i in 0..positions.len() {
@@ -505,24 +505,34 @@ pub fn ik_into_at(
 /// applies there, for the swivel rules the lanes settle: the lowest elbow,
 /// a given (valid) angle, and the lowest feasible elbow, which is the lowest
 /// one whenever that keeps the margin (the single solver's first step; the
-/// other items fall back to it). `None`: item by item (the other rules, an
-/// invalid angle or margin, an arm built from a chain).
+/// other items fall back to it). The flag says whether the branch rule's
+/// failure is the single call's error too (at a fixed swivel it is: the
+/// single solver reports the violated limit of these same two branches;
+/// the lowest feasible elbow searches on). `None`: item by item (the other
+/// rules, an invalid angle or margin, an arm built from a chain).
 #[inline]
-fn ik_plan(arm: &Arm, swivel: Swivel) -> Option<(f64, Option<crate::JointLimits>)> {
+fn ik_plan(arm: &Arm, swivel: Swivel) -> Option<IkPlan> {
     let limits = arm.limits().copied();
     match swivel {
         _ if arm.is_chain() => None,
-        Swivel::Lowest => Some((0.0, limits)),
-        Swivel::Angle(phi) if crate::ik::check_swivel(phi).is_ok() => Some((phi, limits)),
-        Swivel::LowestFeasible { margin } if margin.is_finite() && margin >= 0.0 => {
-            Some((0.0, limits.map(|l| crate::swivel::shrink(&l, margin))))
-        }
+        Swivel::Lowest => Some((0.0, limits, true)),
+        Swivel::Angle(phi) if crate::ik::check_swivel(phi).is_ok() => Some((phi, limits, true)),
+        Swivel::LowestFeasible { margin } if margin.is_finite() && margin >= 0.0 => Some((
+            0.0,
+            limits.map(|l| crate::swivel::shrink(&l, margin)),
+            false,
+        )),
         _ => None,
     }
 }
 
+/// What [`ik_plan`] gives: the swivel, the limits of the branch rule, and
+/// whether its failure is final.
+type IkPlan = (f64, Option<crate::JointLimits>, bool);
+
 /// The SIMD loop of [`ik_into_at`] and [`ik_batch`] for a fixed swivel
-/// `phi`, the branch rule applied with `limits`: `get(i)` gives item `i`'s
+/// `phi`, the branch rule applied with `rule.0` (its failure the item's
+/// error if `rule.1`, else the single call's to settle): `get(i)` gives item `i`'s
 /// position and row-major rotation, `single(i)` its single call, and
 /// `put(i, r)` receives the items in index order.
 // Index loops on purpose: the lane index addresses the structure-of-arrays
@@ -533,7 +543,7 @@ fn ik_lanes<const N: usize>(
     arm: &Arm,
     target: Target,
     phi: f64,
-    limits: Option<&crate::JointLimits>,
+    rule: (Option<&crate::JointLimits>, bool),
     n: usize,
     get: &impl Fn(usize) -> ([f64; 3], [f64; 9]),
     single: &impl Fn(usize) -> Result<IkSolution>,
@@ -567,8 +577,10 @@ fn ik_lanes<const N: usize>(
             let w = &lanes.wrist;
             let wrist = Vec3::new(w[0].0[l], w[1].0[l], w[2].0[l]);
             let points_finite = elbow.iter().chain(wrist.iter()).all(|x| x.is_finite());
-            match crate::ik::select_branch(qa, qb, 7, limits) {
-                Ok(v) if points_finite && v.iter().all(|x| x.is_finite()) => put(
+            let finite = points_finite & qa.iter().chain(&qb).all(|x| x.is_finite());
+            match crate::ik::select_branch(qa, qb, 7, rule.0) {
+                Err((e, _)) if finite && rule.1 => put(i, Err(e)),
+                Ok(v) if finite => put(
                     i,
                     Ok(IkSolution {
                         q: Joints::from(v),
@@ -818,15 +830,15 @@ pub fn ik_batch(
     let single = |i: usize| crate::ik(arm, target, &positions[i], &rotations[i], swivel);
     let mut put = |i: usize, r: Result<IkSolution>| out[i] = r;
     match ik_plan(arm, swivel) {
-        Some((phi, limits)) => {
+        Some((phi, limits, settles)) => {
             let n = positions.len();
-            let limits = limits.as_ref();
+            let rule = (limits.as_ref(), settles);
             let get = |i: usize| {
                 let r = &rotations[i];
                 let rows: [f64; 9] = core::array::from_fn(|k| r[(k / 3, k % 3)]);
                 (positions[i].into(), rows)
             };
-            dispatch!(SimdLevel::current(), N => ik_lanes::<N>(arm, target, phi, limits, n, &get, &single, &mut put));
+            dispatch!(SimdLevel::current(), N => ik_lanes::<N>(arm, target, phi, rule, n, &get, &single, &mut put));
         }
         None => {
             for i in 0..positions.len() {
