@@ -455,11 +455,14 @@ pub fn ik_into(
 /// [`Swivel::Lowest`], [`Swivel::Angle`] and [`Swivel::LowestFeasible`]
 /// run several targets a SIMD vector: the elbow circle, the arm angles, the
 /// hand angles and all seven `atan2` in lanes, then the branch rule per item
-/// (for the lowest feasible elbow: the lowest elbow, if it keeps the margin). Any item the vector code
-/// does not settle exactly (a non-finite input, a matrix that is not a
-/// rotation, a target out of reach or at the shoulder, no branch within
-/// the limits, a non-finite result) is solved by the single call, which
-/// gives its exact result or error. The other swivel rules go item by item.
+/// (for the lowest feasible elbow: the lowest elbow, if it keeps the
+/// margin). At a fixed swivel an item with no branch within the limits
+/// gets the single call's [`Error::JointLimit`] from the same two branches.
+/// Any item the vector code does not settle exactly (a non-finite input, a
+/// matrix that is not a rotation, a target out of reach or at the
+/// shoulder, a lowest elbow that breaks the margin, a non-finite result) is
+/// solved by the single call, which gives its exact result or error. The
+/// other swivel rules go item by item.
 ///
 /// # Errors
 /// As [`ik_into`].
