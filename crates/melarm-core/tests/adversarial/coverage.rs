@@ -19,6 +19,8 @@ const COVERED: &[(&str, &str)] = &[
     ("batch/soa.rs", "fk_into_columns_at"),
     ("batch.rs", "external_torques_into_at"),
     ("batch.rs", "ik_into_at"),
+    ("batch.rs", "estimate_force_into"),
+    ("batch.rs", "estimate_force_into_at"),
     ("batch.rs", "fk_batch"),
     ("batch.rs", "ik_wrist_batch"),
     ("batch.rs", "ik_batch"),
