@@ -21,7 +21,7 @@ use std::path::PathBuf;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use melarm::batch::POSE_ROW;
-use melarm::{Error, IkSolution, Joints, Mat3, Vec3};
+use melarm::{Error, ForceEstimate, IkSolution, Joints, Mat3, Vec3};
 
 /// Postures a batch bench processes (`benches/core.rs`' batch groups).
 const ITEMS: usize = 10_000;
@@ -43,6 +43,7 @@ fn slot_sizes() -> Vec<(&'static str, usize)> {
         ("Joints", size_of::<Joints>()),
         ("Result<Joints>", size_of::<Result<Joints, Error>>()),
         ("Result<IkSolution>", size_of::<Result<IkSolution, Error>>()),
+        ("Result<ForceEstimate>", size_of::<Result<ForceEstimate, Error>>()),
     ]
 }
 

@@ -57,7 +57,15 @@ class Bench:
 
 #: The ``batch`` group (the current SIMD level).
 BATCH = (
-    Bench("ik_full_10000", "`ik_batch` (lowest elbow)", ("Vec3", "Mat3"), "Result<IkSolution>"),
+    Bench("ik_full_10000", "`ik_batch` (lowest elbow, no limits)", ("Vec3", "Mat3"), "Result<IkSolution>"),
+    Bench("ik_batch_lowest_10000", "`ik_batch` (lowest elbow, Table 1 limits)", ("Vec3", "Mat3"), "Result<IkSolution>"),
+    Bench(
+        "ik_batch_lowest_feasible_10000",
+        "`ik_batch` (lowest feasible elbow)",
+        ("Vec3", "Mat3"),
+        "Result<IkSolution>",
+    ),
+    Bench("estimate_force_batch_10000", "`estimate_force_batch`", ("Joints", "Joints"), "Result<ForceEstimate>"),
     Bench("gravity_torques_into_10000", "`gravity_torques_into`", ("f64x7",), "f64x7"),
     Bench("gravity_torques_batch_10000", "`gravity_torques_batch`", ("Joints",), "Result<Joints>"),
     Bench("jacobian_into_10000", "`jacobian_into`", ("f64x7",), "f64x21"),
@@ -70,6 +78,7 @@ PER_LEVEL = (
     Bench("gravity_torques_into_10000", "`gravity_torques_into`", ("f64x7",), "f64x7"),
     Bench("external_torques_into_10000", "`external_torques_into`", ("f64x7", "f64x3"), "f64x7"),
     Bench("jacobian_into_10000", "`jacobian_into`", ("f64x7",), "f64x21"),
+    Bench("estimate_force_into_10000", "`estimate_force_into`", ("f64x7", "f64x7"), "f64x3"),
     Bench("ik_into_10000", "`ik_into` (lowest elbow)", ("f64x3", "f64x9"), "f64x7"),
 )
 
