@@ -552,6 +552,13 @@ fn lowest_feasible(
     let Some((phi, arc)) = nearest else {
         return Err(binding_limit(&map, circle, wrist, k, &lim));
     };
+    // The common case, the solver's answer at phi itself, here in the code
+    // built for this SIMD level (settle, whose loop is not inlined, is built
+    // for the baseline); settle's first step is the same solve.
+    let c = Candidates::at(circle, wrist, phi, k);
+    if let Ok(q) = c.select(Some(&lim)) {
+        return Ok((phi, c, q));
+    }
     if let Some(found) = settle(circle, wrist, k, &lim, phi, &arc, None) {
         return Ok(found);
     }
