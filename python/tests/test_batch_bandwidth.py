@@ -76,6 +76,7 @@ def test_the_generator_on_synthetic_results(tmp_path: Path, monkeypatch: pytest.
     slots = {
         "f64x3": 24, "f64x7": 56, "f64x9": 72, "f64x21": 168, "f64x36": 288,
         "Vec3": 24, "Mat3": 72, "Joints": 56, "Result<Joints>": 64, "Result<IkSolution>": 96,
+        "Result<ForceEstimate>": 48,
     }
     (tmp_path / "melarm-batch-sizes.json").write_text(json.dumps({"items": 10000, "slots": slots}))
 
