@@ -43,7 +43,10 @@ fn slot_sizes() -> Vec<(&'static str, usize)> {
         ("Joints", size_of::<Joints>()),
         ("Result<Joints>", size_of::<Result<Joints, Error>>()),
         ("Result<IkSolution>", size_of::<Result<IkSolution, Error>>()),
-        ("Result<ForceEstimate>", size_of::<Result<ForceEstimate, Error>>()),
+        (
+            "Result<ForceEstimate>",
+            size_of::<Result<ForceEstimate, Error>>(),
+        ),
     ]
 }
 
