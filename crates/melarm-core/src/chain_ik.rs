@@ -251,23 +251,30 @@ impl ChainTarget {
         }
         let energy = self.energy(arm, srs);
         loop {
-            // A first bound from nine points of every arc, so that the
-            // search prunes the arcs and branches that cannot win early;
-            // then each arc's exact minimum below it.
-            let mut best: Option<(f64, f64, usize, Arc)> = None;
+            // A first bound from the middle of every arc; the exact
+            // minimum of the arc that holds it first, so that the least
+            // energy found prunes the other arcs and branches early; then
+            // each other arc's exact minimum below it.
+            let mut first: Option<(f64, usize, Arc)> = None;
             for (b, set) in sets.iter().enumerate() {
                 for arc in set.arcs() {
-                    for k in 0..9 {
-                        let phi = arc.start + arc.len() * (k as f64 / 8.0);
-                        let e = energy.at(b, phi);
-                        if best.is_none_or(|x| e < x.0) {
-                            best = Some((e, phi, b, *arc));
-                        }
+                    let e = energy.at(b, arc.start + 0.5 * arc.len());
+                    if first.is_none_or(|x| e < x.0) {
+                        first = Some((e, b, *arc));
                     }
                 }
             }
+            let mut best: Option<(f64, f64, usize, Arc)> = None;
+            if let Some((_, b, arc)) = first {
+                best = energy
+                    .minimum(b, &arc, f64::INFINITY)
+                    .map(|(e, phi)| (e, phi, b, arc));
+            }
             for (b, set) in sets.iter().enumerate() {
                 for arc in set.arcs() {
+                    if first.is_some_and(|f| f.1 == b && f.2 == *arc) {
+                        continue;
+                    }
                     let bound = best.map_or(f64::INFINITY, |x| x.0);
                     if let Some((e, phi)) = energy.minimum(b, arc, bound) {
                         best = Some((e, phi, b, *arc));

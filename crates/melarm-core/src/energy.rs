@@ -8,11 +8,15 @@
 //! and 5, 6, whose frames turn by `t1`, `t3` and `t5`, `t7`, whose sines and
 //! cosines are forms over `rho_s = cos t2` and `rho_w = cos t6`), each `rho`
 //! the root of a sum of squares of forms. Nothing here samples: the minimum
-//! over an arc is found by branch and bound on intervals of the swivel,
-//! each bounded by the mean-value form `E(m) + E'(I) (I - m)` with `E'(I)`
-//! enclosed by interval arithmetic on dual numbers, so that every interval
-//! that could hold a lower energy than the best found is kept and split.
-//! The answer is the global minimum over the arc to [`ENERGY_TOLERANCE`].
+//! over an arc is found by branch and bound on intervals of the swivel.
+//! Each interval's slope `E'(I)` is enclosed by interval arithmetic on dual
+//! numbers: where it keeps one sign the minimum is at an end; otherwise the
+//! lines from the interval's ends and middle with the slope's extremes
+//! bound it below. Where the curvature `E''(I)` (second-order dual
+//! numbers) is positive the interval's one minimum is found by Newton's
+//! method and certified by convexity. Every interval that could hold a
+//! lower energy than the best found is kept and split, so the answer is the
+//! global minimum over the arc to [`ENERGY_TOLERANCE`].
 
 use core::f64::consts::PI;
 use core::ops::{Add, Mul, Neg, Sub};
@@ -28,10 +32,13 @@ pub(crate) const ENERGY_TOLERANCE: f64 = 1e-12;
 /// Narrowest swivel interval the search splits, radians.
 const NARROWEST: f64 = 1e-11;
 
-/// Most intervals the search bounds on one arc (a bound on the work; the
-/// mean-value bounds shrink with the square of the width, so an ordinary
-/// arc takes a few dozen).
+/// Most intervals the search bounds on one arc (a bound on the work; most
+/// arcs of an ordinary target take one or two).
 const BUDGET: usize = 2048;
+
+/// Widest interval on which the search tests the energy for convexity
+/// (wider ones' curvature enclosures rarely exclude zero).
+const CONVEX_WIDTH: f64 = 0.5;
 
 /// A closed interval of reals.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,6 +48,11 @@ pub(crate) struct I {
 }
 
 impl I {
+    /// The whole real line.
+    const WHOLE: I = I {
+        lo: f64::NEG_INFINITY,
+        hi: f64::INFINITY,
+    };
     pub(crate) fn point(v: f64) -> I {
         I { lo: v, hi: v }
     }
@@ -58,6 +70,7 @@ impl I {
 
 impl Add for I {
     type Output = I;
+    #[inline(always)]
     fn add(self, o: I) -> I {
         I {
             lo: self.lo + o.lo,
@@ -67,6 +80,7 @@ impl Add for I {
 }
 impl Sub for I {
     type Output = I;
+    #[inline(always)]
     fn sub(self, o: I) -> I {
         I {
             lo: self.lo - o.hi,
@@ -76,6 +90,7 @@ impl Sub for I {
 }
 impl Neg for I {
     type Output = I;
+    #[inline(always)]
     fn neg(self) -> I {
         I {
             lo: -self.hi,
@@ -85,6 +100,7 @@ impl Neg for I {
 }
 impl Mul for I {
     type Output = I;
+    #[inline(always)]
     fn mul(self, o: I) -> I {
         let p = [
             self.lo * o.lo,
@@ -92,20 +108,50 @@ impl Mul for I {
             self.hi * o.lo,
             self.hi * o.hi,
         ];
-        let (mut lo, mut hi) = (p[0], p[0]);
-        for v in p {
-            // A NaN (0 * inf) makes the interval the whole line.
-            if v.is_nan() {
-                return I {
-                    lo: f64::NEG_INFINITY,
-                    hi: f64::INFINITY,
-                };
-            }
-            lo = lo.min(v);
-            hi = hi.max(v);
+        // A NaN (0 * inf) makes the interval the whole line; so does a sum
+        // of an infinity of each sign, whose product interval is the whole
+        // line anyway. One test of the sum instead of one per product, and
+        // plain comparisons (no NaN can reach them) instead of `f64::min`.
+        if (p[0] + p[1] + p[2] + p[3]).is_nan() {
+            return I::WHOLE;
         }
+        let lo = min2(min2(p[0], p[1]), min2(p[2], p[3]));
+        let hi = max2(max2(p[0], p[1]), max2(p[2], p[3]));
         I { lo, hi }
     }
+}
+
+/// A lower bound on a function over an interval of width `w`, given its
+/// values `a` and `b` at the ends and its slope within `[lo, hi]` (`lo <= 0
+/// <= hi`): the function lies above both lines `a + lo t` and
+/// `b - hi (w - t)`, so above their crossing (clamped to the interval),
+/// and the bound is never above `min(a, b)`. Minus infinity where the slope
+/// is unbounded.
+#[inline(always)]
+fn cross(a: f64, b: f64, lo: f64, hi: f64, w: f64) -> f64 {
+    // a + lo t = b - hi (w - t)  =>  t = (b - a - hi w) / (lo - hi).
+    let span = hi - lo;
+    if !span.is_finite() {
+        // No bound on the slope (or NaN): none on the function.
+        return f64::NEG_INFINITY;
+    }
+    if span <= 0.0 {
+        return a.min(b);
+    }
+    let t = ((a - b + hi * w) / span).clamp(0.0, w);
+    (a + lo * t).min(a.min(b))
+}
+
+/// The smaller of two numbers that are not NaN.
+#[inline(always)]
+fn min2(a: f64, b: f64) -> f64 {
+    if a < b { a } else { b }
+}
+
+/// The larger of two numbers that are not NaN.
+#[inline(always)]
+fn max2(a: f64, b: f64) -> f64 {
+    if a > b { a } else { b }
 }
 
 /// The numbers the energy is computed in: plain values, and intervals.
@@ -113,34 +159,63 @@ pub(crate) trait Num:
     Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Neg<Output = Self>
 {
     fn c(v: f64) -> Self;
+    /// `x * k` for a constant `k`: one product per bound, where `x * c(k)`
+    /// would multiply by a constant's zero derivative and take four.
+    fn scale(self, k: f64) -> Self;
     /// `1 / x`.
     fn recip(self) -> Self;
     /// `sqrt(max(x, 0))`.
     fn sqrt0(self) -> Self;
+    /// `x * x`; an interval's square never holds a negative number (its
+    /// product with itself would, where it holds zero).
+    #[inline(always)]
+    fn sq(self) -> Self {
+        self * self
+    }
 }
 
 impl Num for f64 {
+    #[inline(always)]
     fn c(v: f64) -> f64 {
         v
     }
+    #[inline(always)]
+    fn scale(self, k: f64) -> f64 {
+        self * k
+    }
+    #[inline(always)]
     fn recip(self) -> f64 {
         1.0 / self
     }
+    #[inline(always)]
     fn sqrt0(self) -> f64 {
         crate::math::sqrt(self.max(0.0))
     }
 }
 
 impl Num for I {
+    #[inline(always)]
     fn c(v: f64) -> I {
         I::point(v)
     }
+    #[inline(always)]
+    fn scale(self, k: f64) -> I {
+        let (a, b) = (self.lo * k, self.hi * k);
+        if (a + b).is_nan() {
+            // 0 * inf.
+            return I::WHOLE;
+        }
+        // Without a branch on the sign of `k`, which changes from one
+        // constant to the next.
+        I {
+            lo: min2(a, b),
+            hi: max2(a, b),
+        }
+    }
+    #[inline(always)]
     fn recip(self) -> I {
         if self.contains_zero() {
-            I {
-                lo: f64::NEG_INFINITY,
-                hi: f64::INFINITY,
-            }
+            I::WHOLE
         } else {
             I {
                 lo: 1.0 / self.hi,
@@ -148,6 +223,22 @@ impl Num for I {
             }
         }
     }
+    #[inline(always)]
+    fn sq(self) -> I {
+        let (a, b) = (self.lo * self.lo, self.hi * self.hi);
+        if self.contains_zero() {
+            I {
+                lo: 0.0,
+                hi: max2(a, b),
+            }
+        } else {
+            I {
+                lo: min2(a, b),
+                hi: max2(a, b),
+            }
+        }
+    }
+    #[inline(always)]
     fn sqrt0(self) -> I {
         I {
             lo: crate::math::sqrt(self.lo.max(0.0)),
@@ -165,6 +256,7 @@ struct D<T> {
 
 impl<T: Num> Add for D<T> {
     type Output = D<T>;
+    #[inline(always)]
     fn add(self, o: D<T>) -> D<T> {
         D {
             v: self.v + o.v,
@@ -174,6 +266,7 @@ impl<T: Num> Add for D<T> {
 }
 impl<T: Num> Sub for D<T> {
     type Output = D<T>;
+    #[inline(always)]
     fn sub(self, o: D<T>) -> D<T> {
         D {
             v: self.v - o.v,
@@ -183,6 +276,7 @@ impl<T: Num> Sub for D<T> {
 }
 impl<T: Num> Neg for D<T> {
     type Output = D<T>;
+    #[inline(always)]
     fn neg(self) -> D<T> {
         D {
             v: -self.v,
@@ -192,6 +286,7 @@ impl<T: Num> Neg for D<T> {
 }
 impl<T: Num> Mul for D<T> {
     type Output = D<T>;
+    #[inline(always)]
     fn mul(self, o: D<T>) -> D<T> {
         D {
             v: self.v * o.v,
@@ -200,25 +295,183 @@ impl<T: Num> Mul for D<T> {
     }
 }
 impl<T: Num> Num for D<T> {
+    #[inline(always)]
     fn c(v: f64) -> D<T> {
         D {
             v: T::c(v),
             d: T::c(0.0),
         }
     }
+    #[inline(always)]
+    fn scale(self, k: f64) -> D<T> {
+        D {
+            v: self.v.scale(k),
+            d: self.d.scale(k),
+        }
+    }
+    #[inline(always)]
     fn recip(self) -> D<T> {
         let r = self.v.recip();
         D {
             v: r,
-            d: -(self.d * r * r),
+            d: -(self.d * r.sq()),
         }
     }
+    #[inline(always)]
     fn sqrt0(self) -> D<T> {
         let s = self.v.sqrt0();
         // d sqrt(x) = dx / (2 sqrt(x)).
         D {
             v: s,
-            d: self.d * (s * T::c(2.0)).recip(),
+            d: self.d * s.scale(2.0).recip(),
+        }
+    }
+    #[inline(always)]
+    fn sq(self) -> D<T> {
+        D {
+            v: self.v.sq(),
+            d: (self.v * self.d).scale(2.0),
+        }
+    }
+}
+
+/// A value and its first and second derivatives along the swivel.
+#[derive(Debug, Clone, Copy)]
+struct D2<T> {
+    v: T,
+    d: T,
+    dd: T,
+}
+
+impl<T: Num> Add for D2<T> {
+    type Output = D2<T>;
+    #[inline(always)]
+    fn add(self, o: D2<T>) -> D2<T> {
+        D2 {
+            v: self.v + o.v,
+            d: self.d + o.d,
+            dd: self.dd + o.dd,
+        }
+    }
+}
+impl<T: Num> Sub for D2<T> {
+    type Output = D2<T>;
+    #[inline(always)]
+    fn sub(self, o: D2<T>) -> D2<T> {
+        D2 {
+            v: self.v - o.v,
+            d: self.d - o.d,
+            dd: self.dd - o.dd,
+        }
+    }
+}
+impl<T: Num> Neg for D2<T> {
+    type Output = D2<T>;
+    #[inline(always)]
+    fn neg(self) -> D2<T> {
+        D2 {
+            v: -self.v,
+            d: -self.d,
+            dd: -self.dd,
+        }
+    }
+}
+impl<T: Num> Mul for D2<T> {
+    type Output = D2<T>;
+    #[inline(always)]
+    fn mul(self, o: D2<T>) -> D2<T> {
+        // (u v)'' = u'' v + 2 u' v' + u v''.
+        D2 {
+            v: self.v * o.v,
+            d: self.d * o.v + self.v * o.d,
+            dd: self.dd * o.v + (self.d * o.d).scale(2.0) + self.v * o.dd,
+        }
+    }
+}
+impl<T: Num> Num for D2<T> {
+    #[inline(always)]
+    fn c(v: f64) -> D2<T> {
+        D2 {
+            v: T::c(v),
+            d: T::c(0.0),
+            dd: T::c(0.0),
+        }
+    }
+    #[inline(always)]
+    fn scale(self, k: f64) -> D2<T> {
+        D2 {
+            v: self.v.scale(k),
+            d: self.d.scale(k),
+            dd: self.dd.scale(k),
+        }
+    }
+    #[inline(always)]
+    fn recip(self) -> D2<T> {
+        // r = 1 / v: r' = -v' r^2, r'' = -v'' r^2 + 2 v'^2 r^3.
+        let r = self.v.recip();
+        let r2 = r.sq();
+        D2 {
+            v: r,
+            d: -(self.d * r2),
+            dd: (self.d.sq() * r2 * r).scale(2.0) - self.dd * r2,
+        }
+    }
+    #[inline(always)]
+    fn sqrt0(self) -> D2<T> {
+        // s = sqrt(v): s' = v' / (2 s), s'' = (v'' - 2 s'^2) / (2 s).
+        let s = self.v.sqrt0();
+        let h = s.scale(2.0).recip();
+        let d = self.d * h;
+        D2 {
+            v: s,
+            d,
+            dd: (self.dd - d.sq().scale(2.0)) * h,
+        }
+    }
+    #[inline(always)]
+    fn sq(self) -> D2<T> {
+        // (u^2)'' = 2 u'^2 + 2 u u''.
+        D2 {
+            v: self.v.sq(),
+            d: (self.v * self.d).scale(2.0),
+            dd: (self.d.sq() + self.v * self.dd).scale(2.0),
+        }
+    }
+}
+
+/// A form `a sin + b cos + c` of the swivel in the numbers `Self`, from
+/// the swivel's sine and cosine in `S` (numbers or intervals): its value,
+/// and for the dual numbers its derivatives `a cos - b sin` and
+/// `-(a sin + b cos)`.
+trait Form<S>: Num {
+    fn form(k: &[f64; 3], s: S, c: S) -> Self;
+}
+
+impl Form<f64> for f64 {
+    #[inline(always)]
+    fn form(k: &[f64; 3], s: f64, c: f64) -> f64 {
+        k[0] * s + k[1] * c + k[2]
+    }
+}
+
+impl<S: Num> Form<S> for D<S> {
+    #[inline(always)]
+    fn form(k: &[f64; 3], s: S, c: S) -> D<S> {
+        D {
+            v: s.scale(k[0]) + c.scale(k[1]) + S::c(k[2]),
+            d: c.scale(k[0]) - s.scale(k[1]),
+        }
+    }
+}
+
+impl<S: Num> Form<S> for D2<S> {
+    #[inline(always)]
+    fn form(k: &[f64; 3], s: S, c: S) -> D2<S> {
+        let v = s.scale(k[0]) + c.scale(k[1]);
+        D2 {
+            v: v + S::c(k[2]),
+            d: c.scale(k[0]) - s.scale(k[1]),
+            dd: -v,
         }
     }
 }
@@ -363,70 +616,143 @@ impl EnergyMap {
         let [n1, d1, _, n3, d3, n5, d5, _, n7, d7, w0, w1, w2, v1, v2] = *f;
         let v0 = w0;
         let c = T::c;
-        let rho_s = (d1 * d1 + n1 * n1).sqrt0();
-        let rho_w = (d7 * d7 + n7 * n7).sqrt0();
+        let rho_s = (d1.sq() + n1.sq()).sqrt0();
+        let rho_w = (d7.sq() + n7.sq()).sqrt0();
         // Bodies 3 and 4 turn with C_e and C_w (the elbow flip turns their
         // x and y); body 4 hangs from the elbow.
-        let rigid = (w0 * c(k.b3[0]) + w1 * c(k.b3[1])) * c(g)
-            + w2 * c(k.b3[2])
-            + (v0 * c(k.b4[0]) + v1 * c(k.b4[1])) * c(g)
-            + v2 * c(k.b4[2])
-            + w2 * c(k.b4[3])
-            + w2 * c(k.b2[2])
-            + v2 * c(k.b5[2]);
+        let rigid = (w0.scale(k.b3[0]) + w1.scale(k.b3[1])).scale(g)
+            + w2.scale(k.b3[2])
+            + (v0.scale(k.b4[0]) + v1.scale(k.b4[1])).scale(g)
+            + v2.scale(k.b4[2])
+            + w2.scale(k.b4[3])
+            + w2.scale(k.b2[2])
+            + v2.scale(k.b5[2]);
         // Bodies 1 and 2: cos and sin of t1 and t3 are (d, n) / rho_s.
-        let p = (d1 * c(k.b1[0])
-            + n1 * c(k.b1[1])
-            + d3 * (w0 * c(k.b2[0]) + w1 * c(k.b2[1]))
-            + n3 * (w0 * c(k.b2[1]) - w1 * c(k.b2[0])))
-            * c(sh);
+        let p = (d1.scale(k.b1[0])
+            + n1.scale(k.b1[1])
+            + d3 * (w0.scale(k.b2[0]) + w1.scale(k.b2[1]))
+            + n3 * (w0.scale(k.b2[1]) - w1.scale(k.b2[0])))
+        .scale(sh);
         // Bodies 5 and 6: cos and sin of t5 and t7 are (d, n) / rho_w.
-        let q = (d5 * (v0 * c(k.b5[0]) + v1 * c(k.b5[1]))
-            + n5 * (v1 * c(k.b5[0]) - v0 * c(k.b5[1]))
-            + d7 * c(k.b6[0])
-            + n7 * c(k.b6[1]))
-            * c(wr);
+        let q = (d5 * (v0.scale(k.b5[0]) + v1.scale(k.b5[1]))
+            + n5 * (v1.scale(k.b5[0]) - v0.scale(k.b5[1]))
+            + d7.scale(k.b6[0])
+            + n7.scale(k.b6[1]))
+        .scale(wr);
         rigid + p * rho_s.recip() + q * rho_w.recip() + c(k.constant)
+    }
+
+    /// The energy over gravity on branch `b` from the swivel's sine and
+    /// cosine `(s, c)` (numbers or intervals), in the numbers `T` (values,
+    /// or with derivatives).
+    #[inline(always)]
+    fn eval<S: Copy, T: Form<S>>(&self, b: usize, (s, c): (S, S)) -> T {
+        let f: [T; 15] = core::array::from_fn(|i| T::form(&self.forms[i], s, c));
+        self.energy(b, &f)
     }
 
     /// The energy, joules, on branch `b` at swivel `phi`.
     pub(crate) fn at(&self, b: usize, phi: f64) -> f64 {
-        let (s, co) = sin_cos(phi);
-        let f: [f64; 15] = core::array::from_fn(|i| {
-            let [a, bb, cc] = self.forms[i];
-            a * s + bb * co + cc
-        });
-        self.k.gravity * self.energy(b, &f)
+        self.k.gravity * self.eval::<f64, f64>(b, sin_cos(phi))
     }
 
     /// The energy's value at `phi` and its derivative's enclosure over
     /// `[x, y]`, over gravity.
     fn bound(&self, b: usize, x: f64, y: f64) -> (f64, I) {
-        let (s, c) = sin_cos_interval(x, y);
-        let f: [D<I>; 15] = core::array::from_fn(|i| {
-            let [a, bb, cc] = self.forms[i];
-            D {
-                v: I::point(a) * s + I::point(bb) * c + I::point(cc),
-                d: I::point(a) * c - I::point(bb) * s,
-            }
-        });
         let m = 0.5 * (x + y);
         // The arithmetic's own rounding, far below the tolerance, is
         // covered by widening the result by a relative 1e-13 of the
         // energy's scale (the operations' errors are a few units of the
         // last place of terms no larger than it).
-        let d = self.energy(b, &f).d;
+        let d = self.eval::<I, D<I>>(b, sin_cos_interval(x, y)).d;
         (
             self.at(b, m) / self.k.gravity,
             d.widen(1e-13 * self.k.scale / self.k.gravity),
         )
     }
 
+    /// The enclosure of the energy's second derivative over `[x, y]`,
+    /// over gravity.
+    fn curvature(&self, b: usize, x: f64, y: f64) -> I {
+        self.eval::<I, D2<I>>(b, sin_cos_interval(x, y))
+            .dd
+            .widen(1e-13 * self.k.scale / self.k.gravity)
+    }
+
+    /// The energy and its first two derivatives at `phi`, over gravity.
+    fn point2(&self, b: usize, phi: f64) -> D2<f64> {
+        self.eval::<f64, D2<f64>>(b, sin_cos(phi))
+    }
+
+    /// The least energy over `[x, y]` where it is convex (its second
+    /// derivative at least `k > 0`), with its swivel, over gravity; `ex`
+    /// and `ey` are the ends' energies. With the slope at an end pointing
+    /// inward that end is the minimum; otherwise Newton's method on the
+    /// slope, kept inside the bracket (bisection where a step leaves it),
+    /// runs until the convexity bound `E >= E(p) - E'(p)^2 / (2 k)`, which
+    /// holds over the whole interval, is within `tol / 4` of `E(p)`. `None`
+    /// if it does not get there (the caller then splits the interval).
+    #[allow(clippy::too_many_arguments)]
+    fn convex_minimum(
+        &self,
+        b: usize,
+        x: f64,
+        y: f64,
+        ex: f64,
+        ey: f64,
+        k: f64,
+        tol: f64,
+    ) -> Option<(f64, f64)> {
+        let (px, py) = (self.point2(b, x), self.point2(b, y));
+        if px.d >= 0.0 {
+            return Some((ex, x));
+        }
+        if py.d <= 0.0 {
+            return Some((ey, y));
+        }
+        let (mut lo, mut hi) = (x, y);
+        // The first step from the end whose slope is the smaller.
+        let mut p = if -px.d < py.d {
+            x - px.d / px.dd
+        } else {
+            y - py.d / py.dd
+        };
+        if !(p > lo && p < hi) {
+            p = 0.5 * (x + y);
+        }
+        for _ in 0..40 {
+            let e = self.point2(b, p);
+            if e.d * e.d <= 0.5 * tol * k {
+                return Some((e.v, p));
+            }
+            if e.d < 0.0 {
+                lo = p;
+            } else {
+                hi = p;
+            }
+            let mut next = p - e.d / e.dd;
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
+            if next == p || hi - lo <= NARROWEST {
+                break;
+            }
+            p = next;
+        }
+        None
+    }
+
     /// The least energy on branch `b` over `arc`, with its swivel: branch
-    /// and bound, each interval bounded below by its mean-value form, an
-    /// interval kept while it could hold less than the best found by more
-    /// than the tolerance. `best` is the least energy found on other arcs
-    /// so far (it prunes this one).
+    /// and bound on intervals of the swivel, each with its ends' and
+    /// middle's energies and an enclosure of the slope over it. An interval
+    /// is done when the slope keeps one sign (the least energy is at an
+    /// end, already counted), when the lines from its three points with the
+    /// slope's extremes stay above the best found less the tolerance, or
+    /// when the curvature's enclosure is positive (convex: its one minimum
+    /// is an end whose slope points inward, or Newton's method on the slope
+    /// finds it, certified by the convexity bound); otherwise it is split.
+    /// `best` is the least energy found on other arcs so far (it prunes
+    /// this one).
     pub(crate) fn minimum(&self, b: usize, arc: &Arc, best: f64) -> Option<(f64, f64)> {
         let g = self.k.gravity;
         if g == 0.0 {
@@ -435,21 +761,21 @@ impl EnergyMap {
         let tol = ENERGY_TOLERANCE * self.k.scale / g;
         let mut found: Option<(f64, f64)> = None;
         let mut upper = best / g;
-        for phi in [arc.start, arc.end] {
-            let e = self.at(b, phi) / g;
+        let (e0, e1) = (self.at(b, arc.start) / g, self.at(b, arc.end) / g);
+        for (e, phi) in [(e0, arc.start), (e1, arc.end)] {
             if e < upper {
                 upper = e;
                 found = Some((e, phi));
             }
         }
-        let mut stack = [(0.0f64, 0.0f64); 64];
-        let mut top = 0;
-        stack[0] = (arc.start, arc.end);
-        top += 1;
+        // Intervals still to search, with their ends' energies.
+        let mut stack = [(0.0f64, 0.0f64, 0.0f64, 0.0f64); 64];
+        stack[0] = (arc.start, arc.end, e0, e1);
+        let mut top = 1;
         let mut spent = 0;
         while top > 0 && spent < BUDGET {
             top -= 1;
-            let (x, y) = stack[top];
+            let (x, y, ex, ey) = stack[top];
             spent += 1;
             let (em, dd) = self.bound(b, x, y);
             let m = 0.5 * (x + y);
@@ -457,19 +783,45 @@ impl EnergyMap {
                 upper = em;
                 found = Some((em, m));
             }
-            // E(I) within E(m) + E'(I) [x - m, y - m].
+            let unknown = dd.lo.is_nan() || dd.hi.is_nan();
+            if !unknown && (dd.lo > 0.0 || dd.hi < 0.0) {
+                // Monotonic: the least energy is at an end, already counted.
+                continue;
+            }
+            // Each half lies above the lines through its ends with the
+            // slope's extremes: on [x, m] E >= max(ex + lo (t - x),
+            // em - hi (m - t)), whose least value is where they cross;
+            // likewise on [m, y].
             let half = 0.5 * (y - x);
-            let reach = dd.lo.abs().max(dd.hi.abs()) * half;
-            let lower = em - if reach.is_nan() { f64::INFINITY } else { reach };
+            let (lo, hi) = (dd.lo.min(0.0), dd.hi.max(0.0));
+            let lower = cross(ex, em, lo, hi, half).min(cross(em, ey, lo, hi, half));
+            let lower = if unknown || lower.is_nan() {
+                f64::NEG_INFINITY
+            } else {
+                lower
+            };
             if lower >= upper - tol || y - x <= NARROWEST {
                 continue;
+            }
+            if y - x <= CONVEX_WIDTH {
+                let k = self.curvature(b, x, y).lo;
+                if k > 0.0 {
+                    // Convex: one minimum, certified.
+                    if let Some((e, p)) = self.convex_minimum(b, x, y, ex, ey, k, tol) {
+                        if e < upper {
+                            upper = e;
+                            found = Some((e, p));
+                        }
+                        continue;
+                    }
+                }
             }
             if top + 2 > stack.len() {
                 // Deeper than the stack: the narrower half first next time.
                 continue;
             }
-            stack[top] = (m, y);
-            stack[top + 1] = (x, m);
+            stack[top] = (m, y, em, ey);
+            stack[top + 1] = (x, m, ex, em);
             top += 2;
         }
         found.map(|(e, phi)| (e * g, phi))

@@ -247,6 +247,88 @@ fn the_lowest_feasible_elbow_and_the_nearest_posture_solve_every_posture() {
     }
 }
 
+/// The potential energy of solution `i` of `ik_all` at `phi` (the branches
+/// in their fixed order), or infinity where it breaks a limit or the
+/// solver gives fewer than eight.
+fn branch_energy(arm: &Arm, hand: &Vec3, rot: &Mat3, i: usize, phi: f64) -> f64 {
+    match ik_all(arm, Target::Hand, hand, rot, phi) {
+        Ok(all) if all.len() == 8 && all.as_slice()[i].within_limits => {
+            potential_energy(arm, &all.as_slice()[i].q).unwrap()
+        }
+        _ => f64::INFINITY,
+    }
+}
+
+#[test]
+fn the_lowest_feasible_elbow_is_below_a_refined_dense_search() {
+    // A search that could only ever be above the true minimum: 1,440
+    // swivels on every branch, then golden-section refinement around each
+    // branch's best sample, to a few micro-radians. The certified minimum
+    // must be at or below each refined value (to 1e-9 J), which a search
+    // that dropped the winning interval, or stopped short of the bottom of
+    // a wide valley, would not be.
+    let spec = iiwa();
+    let arm = Arm::from_chain(&spec).unwrap();
+    let n = 1440;
+    let (mut compared, mut worst) = (0usize, f64::NEG_INFINITY);
+    for q in postures(&spec, 60, 0xd1b5_4a32_d192_ed03) {
+        let p = fk(&arm, &q).unwrap();
+        let (hand, rot) = (p.hand, p.hand_rotation);
+        let low = ik(&arm, Target::Hand, &hand, &rot, Swivel::LOWEST_FEASIBLE).unwrap();
+        let el = potential_energy(&arm, &low.q).unwrap();
+        let h = 2.0 * core::f64::consts::PI / n as f64;
+        let mut best = [(f64::INFINITY, 0.0); 8];
+        for k in 0..n {
+            let phi = -core::f64::consts::PI + (k as f64 + 0.5) * h;
+            if let Ok(all) = ik_all(&arm, Target::Hand, &hand, &rot, phi) {
+                if all.len() != 8 {
+                    continue;
+                }
+                for (i, c) in all.as_slice().iter().enumerate() {
+                    if c.within_limits {
+                        let e = potential_energy(&arm, &c.q).unwrap();
+                        if e < best[i].0 {
+                            best[i] = (e, phi);
+                        }
+                    }
+                }
+            }
+        }
+        for (i, &(e0, phi0)) in best.iter().enumerate() {
+            if e0.is_infinite() {
+                continue;
+            }
+            let f = |phi: f64| branch_energy(&arm, &hand, &rot, i, phi);
+            let (mut a, mut b) = (phi0 - h, phi0 + h);
+            let g = 0.5 * (5f64.sqrt() - 1.0);
+            let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+            let (mut fc, mut fd) = (f(c), f(d));
+            for _ in 0..30 {
+                if fc < fd {
+                    (b, d, fd) = (d, c, fc);
+                    c = b - g * (b - a);
+                    fc = f(c);
+                } else {
+                    (a, c, fc) = (c, d, fd);
+                    d = a + g * (b - a);
+                    fd = f(d);
+                }
+            }
+            let refined = e0.min(fc).min(fd);
+            worst = worst.max(el - refined);
+            compared += 1;
+            assert!(
+                el <= refined + 1e-9,
+                "branch {i}: {el} above {refined} near {phi0} for {q:?}"
+            );
+        }
+    }
+    println!(
+        "{compared} branch minima compared; the certified one exceeds a refined search by at most {worst:e} J"
+    );
+    assert!(compared > 60);
+}
+
 /// The swivel of a posture: its elbow about the shoulder-wrist line, from
 /// the lowest direction (base frame `-z`).
 fn swivel_of(arm: &Arm, q: &Joints) -> f64 {
