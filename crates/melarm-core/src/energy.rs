@@ -12,7 +12,7 @@
 //! Each interval's slope `E'(I)` is enclosed by interval arithmetic on dual
 //! numbers: where it keeps one sign the minimum is at an end; otherwise the
 //! lines from the interval's ends and middle with the slope's extremes
-//! bound it below. Where the curvature `E''(I)` (second-order dual
+//! (or the energy's own enclosure, where higher) bound it below. Where the curvature `E''(I)` (second-order dual
 //! numbers) is positive the interval's one minimum is found by Newton's
 //! method and certified by convexity. Every interval that could hold a
 //! lower energy than the best found is kept and split, so the answer is the
@@ -656,19 +656,18 @@ impl EnergyMap {
         self.k.gravity * self.eval::<f64, f64>(b, sin_cos(phi))
     }
 
-    /// The energy's value at `phi` and its derivative's enclosure over
-    /// `[x, y]`, over gravity.
-    fn bound(&self, b: usize, x: f64, y: f64) -> (f64, I) {
+    /// The energy's value at the middle of `[x, y]`, its derivative's
+    /// enclosure over it and the lower end of its own enclosure over it,
+    /// over gravity.
+    fn bound(&self, b: usize, x: f64, y: f64) -> (f64, I, f64) {
         let m = 0.5 * (x + y);
         // The arithmetic's own rounding, far below the tolerance, is
         // covered by widening the result by a relative 1e-13 of the
         // energy's scale (the operations' errors are a few units of the
         // last place of terms no larger than it).
-        let d = self.eval::<I, D<I>>(b, sin_cos_interval(x, y)).d;
-        (
-            self.at(b, m) / self.k.gravity,
-            d.widen(1e-13 * self.k.scale / self.k.gravity),
-        )
+        let e = 1e-13 * self.k.scale / self.k.gravity;
+        let D { v, d } = self.eval::<I, D<I>>(b, sin_cos_interval(x, y));
+        (self.at(b, m) / self.k.gravity, d.widen(e), v.lo - e)
     }
 
     /// The enclosure of the energy's second derivative over `[x, y]`,
@@ -747,7 +746,8 @@ impl EnergyMap {
     /// middle's energies and an enclosure of the slope over it. An interval
     /// is done when the slope keeps one sign (the least energy is at an
     /// end, already counted), when the lines from its three points with the
-    /// slope's extremes stay above the best found less the tolerance, or
+    /// slope's extremes (or the energy's own enclosure) stay above the best
+    /// found less the tolerance, or
     /// when the curvature's enclosure is positive (convex: its one minimum
     /// is an end whose slope points inward, or Newton's method on the slope
     /// finds it, certified by the convexity bound); otherwise it is split.
@@ -777,7 +777,7 @@ impl EnergyMap {
             top -= 1;
             let (x, y, ex, ey) = stack[top];
             spent += 1;
-            let (em, dd) = self.bound(b, x, y);
+            let (em, dd, floor) = self.bound(b, x, y);
             let m = 0.5 * (x + y);
             if em < upper {
                 upper = em;
@@ -800,6 +800,8 @@ impl EnergyMap {
             } else {
                 lower
             };
+            // The enclosure of the energy itself, sometimes the higher.
+            let lower = if floor > lower { floor } else { lower };
             if lower >= upper - tol || y - x <= NARROWEST {
                 continue;
             }
