@@ -554,13 +554,12 @@ fn lowest_feasible(
     };
     // The common case, the solver's answer at phi itself, here in the code
     // built for this SIMD level (settle, whose loop is not inlined, is built
-    // for the baseline); settle then starts from its first step away from
-    // phi (every level gives the same bits, so phi itself would fail again).
+    // for the baseline); settle's first step is the same solve.
     let c = Candidates::at(circle, wrist, phi, k);
     if let Ok(q) = c.select(Some(&lim)) {
         return Ok((phi, c, q));
     }
-    if let Some(found) = settle(circle, wrist, k, &lim, phi, &arc, None, true) {
+    if let Some(found) = settle(circle, wrist, k, &lim, phi, &arc, None) {
         return Ok(found);
     }
     // A sliver of an arc that rounding makes infeasible (at a tangency or
@@ -575,7 +574,7 @@ fn lowest_feasible(
     rest[..n].sort_unstable_by(|x, y| x.0.abs().total_cmp(&y.0.abs()));
     rest[..n]
         .iter()
-        .find_map(|(p, a)| settle(circle, wrist, k, &lim, *p, a, None, false))
+        .find_map(|(p, a)| settle(circle, wrist, k, &lim, *p, a, None))
         .ok_or_else(|| binding_limit(&map, circle, wrist, k, &lim))
 }
 
@@ -583,9 +582,7 @@ fn lowest_feasible(
 /// rounding puts the boundary itself a hair outside a limit (or further
 /// inside, up to the arc's other end, when a hand rotation off orthonormal
 /// within the tolerance moves the solver's boundary from the map's).
-/// `branch` forces one elbow branch; `tried` says the caller has solved at
-/// `phi` itself already, in vain.
-#[allow(clippy::too_many_arguments)]
+/// `branch` forces one elbow branch.
 fn settle(
     circle: &ElbowCircle,
     wrist: &Vec3,
@@ -594,14 +591,13 @@ fn settle(
     phi: f64,
     arc: &crate::swivel::Arc,
     branch: Option<usize>,
-    tried: bool,
 ) -> Option<(f64, Candidates, [f64; 7])> {
     let inward = if phi - arc.start < arc.end - phi {
         1.0
     } else {
         -1.0
     };
-    let mut step = if tried { 1e-14 } else { 0.0 };
+    let mut step = 0.0;
     // Steps 1e-14 * 4^k: the last ones reach across any arc.
     for _ in 0..26 {
         let p = (phi + inward * step).clamp(arc.start, arc.end);
@@ -821,16 +817,8 @@ fn solve(
                 let Some((phi, branch, arc)) = nearest(&p, &map, &sets, &seed, &weights) else {
                     return Err(binding_limit(&map, &circle, &w, km.as_ref(), &lim));
                 };
-                if let Some(found) = settle(
-                    &circle,
-                    &w,
-                    km.as_ref(),
-                    &lim,
-                    phi,
-                    &arc,
-                    Some(branch),
-                    false,
-                ) {
+                if let Some(found) = settle(&circle, &w, km.as_ref(), &lim, phi, &arc, Some(branch))
+                {
                     break found;
                 }
                 // A sliver that rounding makes infeasible (at a tangency or
