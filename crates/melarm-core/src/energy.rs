@@ -254,36 +254,36 @@ struct D<T> {
     d: T,
 }
 
-impl<T: Num> Add for D<T> {
-    type Output = D<T>;
-    #[inline(always)]
-    fn add(self, o: D<T>) -> D<T> {
-        D {
-            v: self.v + o.v,
-            d: self.d + o.d,
+/// `Add`, `Sub` and `Neg` of a tuple of numbers and its derivatives, part
+/// by part.
+macro_rules! parts_ops {
+    ($t:ident { $($f:ident),+ }) => {
+        impl<T: Num> Add for $t<T> {
+            type Output = $t<T>;
+            #[inline(always)]
+            fn add(self, o: $t<T>) -> $t<T> {
+                $t { $($f: self.$f + o.$f),+ }
+            }
         }
-    }
-}
-impl<T: Num> Sub for D<T> {
-    type Output = D<T>;
-    #[inline(always)]
-    fn sub(self, o: D<T>) -> D<T> {
-        D {
-            v: self.v - o.v,
-            d: self.d - o.d,
+        impl<T: Num> Sub for $t<T> {
+            type Output = $t<T>;
+            #[inline(always)]
+            fn sub(self, o: $t<T>) -> $t<T> {
+                $t { $($f: self.$f - o.$f),+ }
+            }
         }
-    }
-}
-impl<T: Num> Neg for D<T> {
-    type Output = D<T>;
-    #[inline(always)]
-    fn neg(self) -> D<T> {
-        D {
-            v: -self.v,
-            d: -self.d,
+        impl<T: Num> Neg for $t<T> {
+            type Output = $t<T>;
+            #[inline(always)]
+            fn neg(self) -> $t<T> {
+                $t { $($f: -self.$f),+ }
+            }
         }
-    }
+    };
 }
+
+parts_ops!(D { v, d });
+
 impl<T: Num> Mul for D<T> {
     type Output = D<T>;
     #[inline(always)]
@@ -343,39 +343,8 @@ struct D2<T> {
     dd: T,
 }
 
-impl<T: Num> Add for D2<T> {
-    type Output = D2<T>;
-    #[inline(always)]
-    fn add(self, o: D2<T>) -> D2<T> {
-        D2 {
-            v: self.v + o.v,
-            d: self.d + o.d,
-            dd: self.dd + o.dd,
-        }
-    }
-}
-impl<T: Num> Sub for D2<T> {
-    type Output = D2<T>;
-    #[inline(always)]
-    fn sub(self, o: D2<T>) -> D2<T> {
-        D2 {
-            v: self.v - o.v,
-            d: self.d - o.d,
-            dd: self.dd - o.dd,
-        }
-    }
-}
-impl<T: Num> Neg for D2<T> {
-    type Output = D2<T>;
-    #[inline(always)]
-    fn neg(self) -> D2<T> {
-        D2 {
-            v: -self.v,
-            d: -self.d,
-            dd: -self.dd,
-        }
-    }
-}
+parts_ops!(D2 { v, d, dd });
+
 impl<T: Num> Mul for D2<T> {
     type Output = D2<T>;
     #[inline(always)]
