@@ -351,6 +351,28 @@ fn chain_arm(c: &mut Criterion) {
             )
         })
     });
+    // The wrist straight (joint 6 at zero): the circle passes through the
+    // wrist's gimbal, where the energy's wrist term is 0 / 0.
+    let straight: Vec<_> =
+        d.q.iter()
+            .map(|q| {
+                let mut q = *q;
+                q[5] = 0.0;
+                fk(&arm, &q).unwrap()
+            })
+            .collect();
+    g.bench_function("ik_lowest_feasible_wrist_straight", |b| {
+        b.iter(|| {
+            let p = &straight[next()];
+            ik(
+                &arm,
+                Target::Hand,
+                black_box(&p.hand),
+                black_box(&p.hand_rotation),
+                Swivel::LOWEST_FEASIBLE,
+            )
+        })
+    });
     g.bench_function("ik_all", |b| {
         b.iter(|| {
             let k = next();

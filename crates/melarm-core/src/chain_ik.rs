@@ -18,13 +18,13 @@
 //! singular postures `q2 = 0`, `q6 = 0` mid-range), so every solution at
 //! a swivel is a candidate.
 
-use core::f64::consts::{PI, TAU};
+use core::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use crate::energy::EnergyMap;
 use crate::error::{Error, Result};
 use crate::ik::{Candidates, ElbowCircle, IkSolution, Swivel, Target, WristSolution, right_circle};
 use crate::math::{check_rotation, finite3, mirror_rotation, mirror_vector, wrap_angle};
-use crate::model::{Arm, JointLimits, Side};
+use crate::model::{Arm, JointLimits, LIMIT_SNAP, Side};
 use crate::nearest::{Branch, nearest_exact};
 use crate::srs::Srs;
 use crate::swivel::{
@@ -285,11 +285,95 @@ impl ChainTarget {
                 return Err(self.binding_limit(arm, srs, &lim));
             };
             if let Some(found) = self.settle(arm, srs, &lim, phi, &arc, Some(b)) {
-                return Ok(found);
+                return Ok(self.gimbal_circles(arm, srs, &lim, &energy, found));
             }
             // A sliver that rounding makes infeasible: the other arcs.
             sets[b] = sets[b].without(&arc);
         }
+    }
+
+    /// `found`, or a posture of less energy at a gimbal on the circle.
+    ///
+    /// At a gimbal exactly on the circle (the wrist's, or the shoulder's)
+    /// the postures at its swivel are a circle of their own: joints 5 and 7
+    /// (or 1 and 3), whose axes coincide there, trade angle. Each branch's
+    /// energy jumps there (the search takes each side's limit, two points
+    /// of that circle), and the rest of the circle may hold less. Along it
+    /// the bodies between the two joints turn rigidly about their common
+    /// axis and the others stay put, so the energy is
+    /// `c + a cos(alpha) + b sin(alpha)`: three evaluations give it, and its
+    /// least value over the trades the limits allow is in closed form.
+    fn gimbal_circles(
+        &self,
+        arm: &Arm,
+        srs: &Srs,
+        lim: &JointLimits,
+        energy: &EnergyMap,
+        found: (f64, [f64; 7], Vec3),
+    ) -> (f64, [f64; 7], Vec3) {
+        let energy_of =
+            |q: &[f64; 7]| crate::potential_energy(arm, &Joints::from(*q)).unwrap_or(f64::INFINITY);
+        let tol = energy.tolerance();
+        let mut best = (energy_of(&found.1), found);
+        for (phi, [i, j]) in energy.gimbal_joints() {
+            let (qs, m, elbow, n) = self.solutions(arm, srs, phi);
+            if j >= n {
+                // Without a hand rotation joints 5-7 are not solved.
+                continue;
+            }
+            let inside =
+                |k: usize, v: f64| lim.lower[k] - LIMIT_SNAP <= v && v <= lim.upper[k] + LIMIT_SNAP;
+            for q in &qs[..m] {
+                if !(0..n).all(|k| k == i || k == j || inside(k, q[k])) {
+                    continue;
+                }
+                // Turning i by alpha and j by -alpha (axes alike) or
+                // +alpha (opposite) keeps every frame past j.
+                let axes = srs.pose(&arm.lengths(), q).axes;
+                let s = if axes[i].dot(&axes[j]) > 0.0 {
+                    -1.0
+                } else {
+                    1.0
+                };
+                let (lj, hj) = (lim.lower[j] - q[j], lim.upper[j] - q[j]);
+                let (lj, hj) = if s > 0.0 { (lj, hj) } else { (-hj, -lj) };
+                let lo = (lim.lower[i] - q[i]).max(lj);
+                let hi = (lim.upper[i] - q[i]).min(hj);
+                if lo.is_nan() || hi.is_nan() || lo > hi {
+                    continue;
+                }
+                let traded = |a: f64| {
+                    let mut t = *q;
+                    t[i] += a;
+                    t[j] += s * a;
+                    lim.snap(&mut t[..n], 0);
+                    t
+                };
+                let (e0, e1, e2) = (
+                    energy_of(&traded(0.0)),
+                    energy_of(&traded(FRAC_PI_2)),
+                    energy_of(&traded(-FRAC_PI_2)),
+                );
+                // e(alpha) = c + ca cos(alpha) + sa sin(alpha), least
+                // where (cos, sin) points against (ca, sa).
+                let c = 0.5 * (e1 + e2);
+                let (ca, sa) = (e0 - c, 0.5 * (e1 - e2));
+                let low = crate::math::atan2(-sa, -ca);
+                let turns = [low - TAU, low, low + TAU];
+                let inner = turns.into_iter().filter(|a| lo < *a && *a < hi);
+                for a in [lo, hi].into_iter().chain(inner) {
+                    let t = traded(a);
+                    if !(0..n).all(|k| inside(k, t[k])) {
+                        continue;
+                    }
+                    let e = energy_of(&t);
+                    if e < best.0 - tol {
+                        best = (e, (phi, t, elbow));
+                    }
+                }
+            }
+        }
+        best.1
     }
 
     /// The swivel of a posture's elbow on this target's circle.

@@ -21,7 +21,7 @@
 use core::f64::consts::PI;
 use core::ops::{Add, Mul, Neg, Sub};
 
-use crate::math::sin_cos;
+use crate::math::{sin_cos, wrap_angle};
 use crate::swivel::{Arc, SwivelMap, rotated_dot_abc};
 use crate::{Mat3, Vec3};
 
@@ -33,8 +33,17 @@ pub(crate) const ENERGY_TOLERANCE: f64 = 1e-12;
 const NARROWEST: f64 = 1e-11;
 
 /// Most intervals the search bounds on one arc (a bound on the work; most
-/// arcs of an ordinary target take one or two).
+/// arcs of an ordinary target take one or two, and a test over thousands of
+/// targets, gimbal and vertical-axis postures among them, checks that none
+/// comes near it). Past it the best energy found is returned uncertified.
 const BUDGET: usize = 2048;
+
+/// Depth of the search's stack. The search splits only intervals wider than
+/// [`NARROWEST`], so none lies more than `log2(2 pi / NARROWEST)` halvings
+/// below its arc, and depth first the stack holds one pending half per
+/// level plus the two just pushed: it can never fill.
+const STACK: usize = 64;
+const _: () = assert!(2.0 * PI / NARROWEST < (1u64 << (STACK - 2)) as f64);
 
 /// Widest interval on which the search tests the energy for convexity
 /// (wider ones' curvature enclosures rarely exclude zero).
@@ -414,12 +423,19 @@ impl<T: Num> Num for D2<T> {
 /// `-(a sin + b cos)`.
 trait Form<S>: Num {
     fn form(k: &[f64; 3], s: S, c: S) -> Self;
+    /// A function of half the swivel as one of the swivel: its
+    /// derivatives halved and quartered.
+    fn half(self) -> Self;
 }
 
 impl Form<f64> for f64 {
     #[inline(always)]
     fn form(k: &[f64; 3], s: f64, c: f64) -> f64 {
         k[0] * s + k[1] * c + k[2]
+    }
+    #[inline(always)]
+    fn half(self) -> f64 {
+        self
     }
 }
 
@@ -429,6 +445,13 @@ impl<S: Num> Form<S> for D<S> {
         D {
             v: s.scale(k[0]) + c.scale(k[1]) + S::c(k[2]),
             d: c.scale(k[0]) - s.scale(k[1]),
+        }
+    }
+    #[inline(always)]
+    fn half(self) -> D<S> {
+        D {
+            v: self.v,
+            d: self.d.scale(0.5),
         }
     }
 }
@@ -441,6 +464,14 @@ impl<S: Num> Form<S> for D2<S> {
             v: v + S::c(k[2]),
             d: c.scale(k[0]) - s.scale(k[1]),
             dd: -v,
+        }
+    }
+    #[inline(always)]
+    fn half(self) -> D2<S> {
+        D2 {
+            v: self.v,
+            d: self.d.scale(0.5),
+            dd: self.dd.scale(0.25),
         }
     }
 }
@@ -487,6 +518,168 @@ pub(crate) struct EnergyMap {
     forms: [[f64; 3]; 15],
     /// The constants of each body's term (see [`EnergyMap::new`]).
     k: Consts,
+    /// The shoulder's and the wrist's gimbal where the circle passes near
+    /// one.
+    gimbals: [Option<Gimbal>; 2],
+    /// Neither.
+    plain: bool,
+}
+
+/// Where `rho_s` (or `rho_w`) is least on the circle, at `phi*`, and the
+/// four forms over it (`n1, d1, n3, d3`, or `n5, d5, n7, d7`) rewritten
+/// about it. With `u = phi - phi*`, `sigma = sin(u / 2)` and
+/// `kappa = cos(u / 2)`, each form is
+/// `f = 2 sigma (A kappa - F sigma) + r` (`A = f'(phi*)`, `F + c = r =
+/// f(phi*)`). At a gimbal every such form vanishes with `rho` (`r = 0`),
+/// and the term `(forms) / rho` is `0 / 0` there: its enclosure over an
+/// interval beside the gimbal stays wide however narrow the interval, and
+/// the search would split it to the narrowest width. The term is
+/// homogeneous of degree zero in the four forms, so it equals the same
+/// term of `f / (2 sigma) = A kappa - F sigma + r / (2 sigma)` times the
+/// sign of `sigma`: smooth on either side, with tight enclosures (the term
+/// jumps at the gimbal itself, where the wrist's or shoulder's two
+/// branches meet).
+///
+/// Near a gimbal the circle misses (`rho > 0` at its least), `r` is not
+/// zero and `r / (2 sigma)` grows without bound at `phi*` instead: there
+/// the forms are left as they are, within `clear` of `phi*` (where `rho`
+/// is still at most a few times its least, and its enclosures are tight).
+/// A gimbal the circle meets to within rounding is exact (`r = 0`): the
+/// search splits each arc there and takes each side's limit at its end.
+#[derive(Debug, Clone, Copy)]
+struct Gimbal {
+    at: f64,
+    /// On the circle to within rounding.
+    exact: bool,
+    /// How far from `phi*` the rewritten forms are used, radians.
+    clear: f64,
+    /// The forms' indices among the fifteen.
+    slots: [usize; 4],
+    /// Per form: `[-F, A, 0]` (a form in `u / 2`) and `r`.
+    forms: [([f64; 3], f64); 4],
+}
+
+/// How close the circle must come to a gimbal (`rho` at its least) for
+/// the energy to be evaluated about it. The rewriting is exact anywhere;
+/// it costs a sine and cosine more, and pays only near one.
+const GIMBAL_NEAR: f64 = 0.1;
+
+/// How far from a gimbal, radians, the rewritten forms are used for an
+/// interval's enclosures: farther off `rho` is large, and the plain
+/// forms' enclosures are as tight and cheaper.
+const GIMBAL_REACH: f64 = 0.3;
+
+/// How far from a gimbal, radians, a point's energy is evaluated with the
+/// rewritten forms (closer, the plain forms lose digits to cancellation).
+const GIMBAL_POINT: f64 = 1e-2;
+
+/// The least `rho` on the circle below which a gimbal counts as on it.
+const GIMBAL_EXACT: f64 = 1e-14;
+
+/// How far from an exact gimbal the search's answer is taken (the posture
+/// at the gimbal itself is any of a circle of them, and those nearest it
+/// are ill-conditioned): radians, its energy at most about this many times
+/// the slope above the side's limit.
+const GIMBAL_STEP: f64 = 1e-8;
+
+impl Gimbal {
+    /// The gimbal of the sine form `v` (`sin t2`, or `sin t6`) if the
+    /// circle passes within [`GIMBAL_NEAR`] of it, with `forms[slots]`
+    /// rewritten about it.
+    fn find(forms: &[[f64; 3]; 15], v: usize, slots: [usize; 4]) -> Option<Gimbal> {
+        // slots[0..2]: the two forms whose root sum of squares is rho.
+        let [a, b, c] = forms[v];
+        let r = crate::math::sqrt(a * a + b * b);
+        let peak = c.abs() + r;
+        // rho^2 = 1 - v^2 at its least, where |v| is greatest.
+        if !(r > 0.0 && 1.0 - peak * peak < GIMBAL_NEAR * GIMBAL_NEAR) {
+            return None;
+        }
+        let at = if c >= 0.0 {
+            crate::math::atan2(a, b)
+        } else {
+            crate::math::atan2(-a, -b)
+        };
+        let (s, co) = sin_cos(at);
+        let forms = slots.map(|i| {
+            let [a, b, c] = forms[i];
+            let f1 = a * co - b * s;
+            let f0 = a * s + b * co;
+            ([-f0, f1, 0.0], f0 + c)
+        });
+        // rho ~ sqrt(rho_min^2 + (A u)^2) about phi*, rho_min from its two
+        // forms' values there (1 - v^2 would lose half the digits).
+        let [(k0, r0), (k1, r1)] = [forms[0], forms[1]];
+        let rho_min = crate::math::sqrt(r0 * r0 + r1 * r1);
+        let rate = crate::math::sqrt(k0[1] * k0[1] + k1[1] * k1[1]);
+        // The forms are products of unit vectors' components: a few dozen
+        // units of the last place is rounding.
+        let exact = rho_min <= GIMBAL_EXACT;
+        let forms = if exact {
+            forms.map(|(k, _)| (k, 0.0))
+        } else {
+            forms
+        };
+        let clear = if exact { 0.0 } else { 4.0 * rho_min / rate };
+        Some(Gimbal {
+            at,
+            exact,
+            clear,
+            slots,
+            forms,
+        })
+    }
+
+    /// The four forms as functions of `u / 2` from its sine and cosine
+    /// `(sh, ch)`, in the numbers `T`. Out of line: most targets pass no
+    /// gimbal, and the evaluations it would join are the search's hot loop.
+    #[inline(never)]
+    fn rewritten<S: Copy, T: Form<S>>(&self, (sh, ch): (S, S), f: &mut [T; 15]) {
+        // 1 / (2 sigma), once for the four (none at an exact gimbal).
+        let inv = (!self.exact).then(|| T::form(&[2.0, 0.0, 0.0], sh, ch).half().recip());
+        for (i, &(k, r)) in self.slots.iter().zip(&self.forms) {
+            let g = T::form(&k, sh, ch).half();
+            f[*i] = match inv {
+                Some(inv) => g + inv.scale(r),
+                None => g,
+            };
+        }
+    }
+
+    /// The half swivel's sine and cosine at `phi`, and the sign of
+    /// `sigma`; at an exact gimbal itself the limit from the `side` given
+    /// (+1 from above, -1 from below; `None` for 0). Far from the gimbal
+    /// (beyond [`GIMBAL_POINT`]) the plain forms are as accurate: `None`.
+    #[inline(always)]
+    fn at_point(&self, phi: f64, side: f64) -> Option<((f64, f64), f64)> {
+        let u = wrap_angle(phi - self.at);
+        if u == 0.0 {
+            return (self.exact && side != 0.0).then_some(((0.0, 1.0), side));
+        }
+        let a = u.abs();
+        (a >= self.clear && a < GIMBAL_POINT)
+            .then(|| (sin_cos(0.5 * u), if u > 0.0 { 1.0 } else { -1.0 }))
+    }
+
+    /// The same over `[x, y]`; `None` where it holds the gimbal inside or
+    /// lies within `clear` of it, and farther from it than
+    /// [`GIMBAL_REACH`] (there the plain forms' enclosures are as tight).
+    #[inline(always)]
+    fn over(&self, x: f64, y: f64) -> Option<((I, I), f64)> {
+        let (ux, uy) = (x - self.at, y - self.at);
+        // x, y in [-pi, pi] and the gimbal in (-pi, pi]: u within
+        // (-2 pi, 2 pi), where sigma's sign changes only at 0 (and the
+        // gimbal is also at +/-2 pi).
+        let (gap, sign) = if ux >= 0.0 {
+            (ux.min(2.0 * PI - uy), 1.0)
+        } else if uy <= 0.0 {
+            ((-uy).min(ux + 2.0 * PI), -1.0)
+        } else {
+            return None;
+        };
+        (gap >= self.clear && gap <= GIMBAL_REACH)
+            .then(|| (sin_cos_interval(0.5 * ux, 0.5 * uy), sign))
+    }
 }
 
 /// Weighted centre-of-gravity components of the bodies whose terms vary,
@@ -544,8 +737,14 @@ impl EnergyMap {
         let kc = |j: usize| up.dot(&k.column(j).into_owned());
         let (k0, k1, k2) = (kc(0), kc(1), kc(2));
         let scale = gravity * m.iter().sum::<f64>() * (lengths[0] + lengths[1] + lengths[2]);
+        let gimbals = [
+            Gimbal::find(&forms, 2, [0, 1, 3, 4]),
+            Gimbal::find(&forms, 7, [8, 9, 5, 6]),
+        ];
         EnergyMap {
             forms,
+            plain: gimbals.iter().all(Option::is_none),
+            gimbals,
             k: Consts {
                 b1: [
                     m[0] * (up.y * c[0].y + up.z * c[0].z),
@@ -577,11 +776,12 @@ impl EnergyMap {
     /// The energy (over gravity) on branch `b` (the order of
     /// [`crate::ik_all`]) from the forms' values `f` (and derivatives, in
     /// the dual numbers).
-    fn energy<T: Num>(&self, b: usize, f: &[T; 15]) -> T {
+    #[inline(always)]
+    fn energy<T: Num>(&self, b: usize, f: &[T; 15], signs: [f64; 2]) -> T {
         let k = &self.k;
         let g = if b & 4 == 0 { 1.0 } else { -1.0 };
-        let sh = if b & 2 == 0 { 1.0 } else { -1.0 };
-        let wr = if b & 1 == 0 { 1.0 } else { -1.0 };
+        let sh = if b & 2 == 0 { signs[0] } else { -signs[0] };
+        let wr = if b & 1 == 0 { signs[1] } else { -signs[1] };
         let [n1, d1, _, n3, d3, n5, d5, _, n7, d7, w0, w1, w2, v1, v2] = *f;
         let v0 = w0;
         let c = T::c;
@@ -613,16 +813,90 @@ impl EnergyMap {
 
     /// The energy over gravity on branch `b` from the swivel's sine and
     /// cosine `(s, c)` (numbers or intervals), in the numbers `T` (values,
-    /// or with derivatives).
+    /// or with derivatives); `near` the half swivels' sines and cosines
+    /// about the gimbals, with sigma's sign, where the forms are rewritten
+    /// about them (see [`Gimbal`]).
     #[inline(always)]
-    fn eval<S: Copy, T: Form<S>>(&self, b: usize, (s, c): (S, S)) -> T {
-        let f: [T; 15] = core::array::from_fn(|i| T::form(&self.forms[i], s, c));
-        self.energy(b, &f)
+    fn eval<S: Copy, T: Form<S>>(
+        &self,
+        b: usize,
+        (s, c): (S, S),
+        near: [Option<((S, S), f64)>; 2],
+    ) -> T {
+        // A plain loop: `array::from_fn` is not always inlined here, and
+        // its result is then copied.
+        let mut f = [T::c(0.0); 15];
+        for (v, k) in f.iter_mut().zip(&self.forms) {
+            *v = T::form(k, s, c);
+        }
+        let mut signs = [1.0; 2];
+        for ((g, n), sign) in self.gimbals.iter().zip(near).zip(&mut signs) {
+            if let (Some(g), Some((half, sg))) = (g, n) {
+                g.rewritten(half, &mut f);
+                *sign = sg;
+            }
+        }
+        self.energy(b, &f, signs)
+    }
+
+    /// [`EnergyMap::eval`] at `phi` (at an exact gimbal, its limit from
+    /// `side`, see [`Gimbal::at_point`]).
+    #[inline(always)]
+    fn eval_at<T: Form<f64>>(&self, b: usize, phi: f64, side: f64) -> T {
+        if self.plain {
+            // The common case, with the gimbals' code folded away.
+            return self.eval(b, sin_cos(phi), [None, None]);
+        }
+        // By reference: a copy of the gimbals per evaluation costs more
+        // than the test.
+        let near =
+            core::array::from_fn(|k| self.gimbals[k].as_ref().and_then(|g| g.at_point(phi, side)));
+        self.eval(b, sin_cos(phi), near)
+    }
+
+    /// [`EnergyMap::eval`] over `[x, y]`.
+    #[inline(always)]
+    fn eval_over<T: Form<I>>(&self, b: usize, x: f64, y: f64) -> T {
+        if self.plain {
+            return self.eval(b, sin_cos_interval(x, y), [None, None]);
+        }
+        let near = core::array::from_fn(|k| self.gimbals[k].as_ref().and_then(|g| g.over(x, y)));
+        self.eval(b, sin_cos_interval(x, y), near)
     }
 
     /// The energy, joules, on branch `b` at swivel `phi`.
     pub(crate) fn at(&self, b: usize, phi: f64) -> f64 {
-        self.k.gravity * self.eval::<f64, f64>(b, sin_cos(phi))
+        self.k.gravity * self.eval_at::<f64>(b, phi, 0.0)
+    }
+
+    /// The swivels of the exact gimbals, in increasing order.
+    fn exact_gimbals(&self) -> impl Iterator<Item = f64> {
+        let [a, b] = self.gimbals.map(|g| g.filter(|g| g.exact).map(|g| g.at));
+        let (a, b) = match (a, b) {
+            (Some(x), Some(y)) if y < x => (b, a),
+            _ => (a, b),
+        };
+        a.into_iter().chain(b)
+    }
+
+    /// The exact gimbals' swivels with the two joints (indices) whose axes
+    /// coincide there: the shoulder's 1 and 3, the wrist's 5 and 7.
+    pub(crate) fn gimbal_joints(&self) -> impl Iterator<Item = (f64, [usize; 2])> {
+        let [s, w] = self.gimbals.map(|g| g.filter(|g| g.exact).map(|g| g.at));
+        s.map(|a| (a, [0, 2]))
+            .into_iter()
+            .chain(w.map(|a| (a, [4, 6])))
+    }
+
+    /// The energy tolerance of [`EnergyMap::minimum`], joules.
+    pub(crate) fn tolerance(&self) -> f64 {
+        ENERGY_TOLERANCE * self.k.scale
+    }
+
+    /// The energy over gravity at the end `phi` of an interval above it
+    /// (`side` +1) or below it (-1).
+    fn at_end(&self, b: usize, phi: f64, side: f64) -> f64 {
+        self.eval_at::<f64>(b, phi, side)
     }
 
     /// The energy's value at the middle of `[x, y]`, its derivative's
@@ -635,21 +909,21 @@ impl EnergyMap {
         // energy's scale (the operations' errors are a few units of the
         // last place of terms no larger than it).
         let e = 1e-13 * self.k.scale / self.k.gravity;
-        let D { v, d } = self.eval::<I, D<I>>(b, sin_cos_interval(x, y));
+        let D { v, d } = self.eval_over::<D<I>>(b, x, y);
         (self.at(b, m) / self.k.gravity, d.widen(e), v.lo - e)
     }
 
     /// The enclosure of the energy's second derivative over `[x, y]`,
     /// over gravity.
     fn curvature(&self, b: usize, x: f64, y: f64) -> I {
-        self.eval::<I, D2<I>>(b, sin_cos_interval(x, y))
+        self.eval_over::<D2<I>>(b, x, y)
             .dd
             .widen(1e-13 * self.k.scale / self.k.gravity)
     }
 
     /// The energy and its first two derivatives at `phi`, over gravity.
-    fn point2(&self, b: usize, phi: f64) -> D2<f64> {
-        self.eval::<f64, D2<f64>>(b, sin_cos(phi))
+    fn point2(&self, b: usize, phi: f64, side: f64) -> D2<f64> {
+        self.eval_at::<D2<f64>>(b, phi, side)
     }
 
     /// The least energy over `[x, y]` where it is convex (its second
@@ -671,7 +945,7 @@ impl EnergyMap {
         k: f64,
         tol: f64,
     ) -> Option<(f64, f64)> {
-        let (px, py) = (self.point2(b, x), self.point2(b, y));
+        let (px, py) = (self.point2(b, x, 1.0), self.point2(b, y, -1.0));
         if px.d >= 0.0 {
             return Some((ex, x));
         }
@@ -689,7 +963,7 @@ impl EnergyMap {
             p = 0.5 * (x + y);
         }
         for _ in 0..40 {
-            let e = self.point2(b, p);
+            let e = self.point2(b, p, 0.0);
             if e.d * e.d <= 0.5 * tol * k {
                 return Some((e.v, p));
             }
@@ -730,17 +1004,43 @@ impl EnergyMap {
         let tol = ENERGY_TOLERANCE * self.k.scale / g;
         let mut found: Option<(f64, f64)> = None;
         let mut upper = best / g;
-        let (e0, e1) = (self.at(b, arc.start) / g, self.at(b, arc.end) / g);
+        let (e0, e1) = (
+            self.at_end(b, arc.start, 1.0),
+            self.at_end(b, arc.end, -1.0),
+        );
         for (e, phi) in [(e0, arc.start), (e1, arc.end)] {
             if e < upper {
                 upper = e;
                 found = Some((e, phi));
             }
         }
-        // Intervals still to search, with their ends' energies.
-        let mut stack = [(0.0f64, 0.0f64, 0.0f64, 0.0f64); 64];
-        stack[0] = (arc.start, arc.end, e0, e1);
-        let mut top = 1;
+        // Intervals still to search, with their ends' energies; an arc is
+        // split at an exact gimbal inside it, each piece ending on its
+        // side's limit. The answer is not taken at the gimbal itself but a
+        // step from it, where the posture is one.
+        let mut stack = [(0.0f64, 0.0f64, 0.0f64, 0.0f64); STACK];
+        let mut top = 0;
+        let (mut x, mut ex) = (arc.start, e0);
+        for gb in self.exact_gimbals() {
+            if x < gb && gb < arc.end {
+                let (below, above) = (self.at_end(b, gb, -1.0), self.at_end(b, gb, 1.0));
+                for (e, side) in [(below, -1.0), (above, 1.0)] {
+                    let p = gb + side * GIMBAL_STEP;
+                    if e < upper && x < p && p < arc.end {
+                        let e = self.at_end(b, p, 0.0);
+                        if e < upper {
+                            upper = e;
+                            found = Some((e, p));
+                        }
+                    }
+                }
+                stack[top] = (x, gb, ex, below);
+                top += 1;
+                (x, ex) = (gb, above);
+            }
+        }
+        stack[top] = (x, arc.end, ex, e1);
+        top += 1;
         let mut spent = 0;
         while top > 0 && spent < BUDGET {
             top -= 1;
@@ -788,13 +1088,79 @@ impl EnergyMap {
                 }
             }
             if top + 2 > stack.len() {
-                // Deeper than the stack: the narrower half first next time.
+                // Never taken (see STACK); a guard, not a panic, in no_std.
                 continue;
             }
             stack[top] = (m, y, em, ey);
             stack[top + 1] = (x, m, ex, em);
             top += 2;
         }
+        #[cfg(test)]
+        SPENT.fetch_max(spent, core::sync::atomic::Ordering::Relaxed);
         found.map(|(e, phi)| (e * g, phi))
+    }
+}
+/// The most intervals one arc's search has bounded (the tests report it).
+#[cfg(test)]
+static SPENT: core::sync::atomic::AtomicUsize = core::sync::atomic::AtomicUsize::new(0);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nearest::iiwa_spec;
+    use crate::nearest::tests::Rng;
+    use crate::{Arm, Joints, Swivel, Target, ik};
+
+    /// The search's work bound is a safety net, not a result: ordinary
+    /// targets, the wrist's and the shoulder's gimbals on the circle or near
+    /// it (where the energy's terms are `0 / 0`, see `Gimbal`), a swivel
+    /// axis along gravity (the energy almost flat) and a nearly stretched
+    /// arm all stay far below it, so every minimum is certified; and none
+    /// has more energy than its source posture (but on a gimbal itself).
+    #[test]
+    fn the_least_energy_search_stays_far_inside_its_budget() {
+        let arm = Arm::from_chain(&iiwa_spec::iiwa()).unwrap();
+        let srs = *arm.chain().unwrap();
+        let lim = *arm.limits().unwrap();
+        let mut rng = Rng(0x0dd_ba11_cafe_f00d);
+        let n = if cfg!(debug_assertions) { 300 } else { 6000 };
+        let (mut solved, mut higher) = (0, 0);
+        for i in 0..n {
+            let mut q: [f64; 7] = core::array::from_fn(|j| rng.range(lim.lower[j], lim.upper[j]));
+            let near = rng.range(-0.15, 0.15);
+            let tiny = [0.0, 1e-12, 1e-8, 1e-4, near][(i / 6) % 5];
+            match i % 6 {
+                // The shoulder's and the wrist's gimbals, on the circle,
+                // a little off it, or near it.
+                1 => q[1] = tiny,
+                2 => q[5] = tiny,
+                // Nearly stretched: the edge of the workspace.
+                3 => q[3] = 1e-3 * rng.unit(),
+                _ => {}
+            }
+            let pose = crate::fk(&arm, &Joints::from(q)).unwrap();
+            let (mut hand, rot) = (pose.hand, pose.hand_rotation);
+            let vertical = i % 6 == 4;
+            if vertical {
+                // The wrist straight above or below the shoulder.
+                let d = rng.range(0.2, 0.75) * if i % 12 < 6 { 1.0 } else { -1.0 };
+                let wrist = srs.shoulder + Vec3::z() * d;
+                hand += wrist - pose.wrist;
+            }
+            match ik(&arm, Target::Hand, &hand, &rot, Swivel::LOWEST_FEASIBLE) {
+                Ok(low) => {
+                    solved += 1;
+                    let e = crate::potential_energy(&arm, &low.q).unwrap();
+                    let source = crate::potential_energy(&arm, &Joints::from(q)).unwrap();
+                    higher += usize::from(!vertical && e > source + 1e-9);
+                }
+                // The source posture is a solution.
+                Err(e) => assert!(vertical, "{i}: {q:?}: {e}"),
+            }
+        }
+        let most = SPENT.load(core::sync::atomic::Ordering::Relaxed);
+        println!("{solved} of {n} solved; most intervals on one arc: {most} of {BUDGET}");
+        assert_eq!(higher, 0);
+        assert!(most <= BUDGET / 4, "{most} of {BUDGET}");
     }
 }

@@ -72,7 +72,11 @@ pub enum Swivel {
     /// off the link lines, the least potential energy over every feasible
     /// arc of every branch, found by branch and bound with certified
     /// bounds (not by sampling), to within 1e-12 of the arm's weight times
-    /// its reach.
+    /// its reach. Where the swivel circle passes through the wrist's or the
+    /// shoulder's gimbal (joint 6, or 2, at zero on the iiwa), the postures
+    /// at that one swivel form a circle of their own, joints 5 and 7 (or 1
+    /// and 3) trading angle; its least energy within the limits, in closed
+    /// form, counts too.
     LowestFeasible {
         /// How far inside every limit the posture must stay, radians (0:
         /// on the limit is allowed).

@@ -913,10 +913,10 @@ static SPENT: core::sync::atomic::AtomicUsize = core::sync::atomic::AtomicUsize:
 
 #[cfg(test)]
 #[path = "../tests/common/iiwa.rs"]
-mod iiwa_spec;
+pub(crate) mod iiwa_spec;
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::chain_ik::ChainTarget;
     use crate::ik::{Target, prepare};
@@ -924,9 +924,9 @@ mod tests {
     use crate::{Arm, Joints, Side};
 
     /// xorshift64*: deterministic sampling.
-    struct Rng(u64);
+    pub(crate) struct Rng(pub(crate) u64);
     impl Rng {
-        fn unit(&mut self) -> f64 {
+        pub(crate) fn unit(&mut self) -> f64 {
             let mut x = self.0;
             x ^= x >> 12;
             x ^= x << 25;
@@ -934,7 +934,7 @@ mod tests {
             self.0 = x;
             (x.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
         }
-        fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        pub(crate) fn range(&mut self, lo: f64, hi: f64) -> f64 {
             lo + (hi - lo) * self.unit()
         }
     }

@@ -167,6 +167,27 @@ fn sweep_count() -> usize {
         .unwrap_or(20_000)
 }
 
+/// The lowest feasible elbow for the pose of `q`, which must be found
+/// within the limits, and its FK's distance from that pose (position and
+/// rotation entries).
+fn lowest_feasible_of(arm: &Arm, q: &Joints) -> (Joints, f64) {
+    let p = fk(arm, q).unwrap();
+    let low = ik(
+        arm,
+        Target::Hand,
+        &p.hand,
+        &p.hand_rotation,
+        Swivel::LOWEST_FEASIBLE,
+    )
+    .unwrap_or_else(|e| panic!("{q:?}: {e}"));
+    assert!(within_limits(arm, &low.q), "{:?}", low.q);
+    let back = fk(arm, &low.q).unwrap();
+    let e = (back.hand - p.hand)
+        .norm()
+        .max((back.hand_rotation - p.hand_rotation).amax());
+    (low.q, e)
+}
+
 #[test]
 fn the_lowest_feasible_elbow_solves_every_in_limit_posture() {
     let spec = iiwa();
@@ -174,25 +195,12 @@ fn the_lowest_feasible_elbow_solves_every_in_limit_posture() {
     let n = sweep_count();
     let (mut worst_fk, mut higher) = (0.0f64, 0usize);
     for q in postures(&spec, n, 0x5851_f42d_4c95_7f2d) {
-        let p = fk(&arm, &q).unwrap();
-        let low = ik(
-            &arm,
-            Target::Hand,
-            &p.hand,
-            &p.hand_rotation,
-            Swivel::LOWEST_FEASIBLE,
-        )
-        .unwrap_or_else(|e| panic!("{q:?}: {e}"));
-        assert!(within_limits(&arm, &low.q), "{:?}", low.q);
-        let back = fk(&arm, &low.q).unwrap();
-        let e = (back.hand - p.hand)
-            .norm()
-            .max((back.hand_rotation - p.hand_rotation).amax());
+        let (low, e) = lowest_feasible_of(&arm, &q);
         worst_fk = worst_fk.max(e);
         // Never more potential energy than the source posture (which is
         // one of the feasible postures the minimum is taken over).
         let (el, es) = (
-            potential_energy(&arm, &low.q).unwrap(),
+            potential_energy(&arm, &low).unwrap(),
             potential_energy(&arm, &q).unwrap(),
         );
         higher += usize::from(el > es + 1e-9);
@@ -456,4 +464,40 @@ proptest! {
             prop_assert!((back.hand - pl.hand).norm() < 1e-9);
         }
     }
+}
+
+#[test]
+fn at_a_wrist_straight_target_the_least_energy_counts_the_gimbals_circle() {
+    // Joint 6 at zero puts the wrist's gimbal on the swivel circle: at that
+    // swivel the postures are a circle of their own (joints 5 and 7 trading
+    // angle), the source posture among them, and each branch's energy
+    // jumps there. The least energy is never above the source's, and a
+    // dense search over the circle of trades finds nothing lower either.
+    let spec = iiwa();
+    let arm = Arm::from_chain(&spec).unwrap();
+    let lim = *arm.limits().unwrap();
+    let (mut lower, mut worst) = (0usize, f64::NEG_INFINITY);
+    for q in postures(&spec, 300, 0x9e37_79b9_7f4a_7c15) {
+        let mut q = q;
+        q[5] = 0.0;
+        let (low, e) = lowest_feasible_of(&arm, &q);
+        assert!(e < 1e-9, "{q:?}: {e:e}");
+        let el = potential_energy(&arm, &low).unwrap();
+        // The source's own circle of trades, densely (the axes of joints 5
+        // and 7 point alike at zero, so q5 + a, q7 - a keeps the hand).
+        let mut dense = potential_energy(&arm, &q).unwrap();
+        for k in 0..2000 {
+            let a = -core::f64::consts::PI + (k as f64 + 0.5) * (core::f64::consts::PI / 1000.0);
+            let mut t = q;
+            t[4] += a;
+            t[6] -= a;
+            if (0..7).all(|j| lim.lower[j] <= t[j] && t[j] <= lim.upper[j]) {
+                dense = dense.min(potential_energy(&arm, &t).unwrap());
+            }
+        }
+        lower += usize::from(el < potential_energy(&arm, &q).unwrap() - 1e-6);
+        worst = worst.max(el - dense);
+        assert!(el <= dense + 1e-9, "{el} above {dense} for {q:?}");
+    }
+    println!("lower than the source for {lower} of 300; worst excess {worst:e} J");
 }
