@@ -353,14 +353,15 @@ fn chain_arm(c: &mut Criterion) {
     });
     // The wrist straight (joint 6 at zero): the circle passes through the
     // wrist's gimbal, where the energy's wrist term is 0 / 0.
-    let straight: Vec<_> =
+    let straight_q: Vec<Joints> =
         d.q.iter()
             .map(|q| {
                 let mut q = *q;
                 q[5] = 0.0;
-                fk(&arm, &q).unwrap()
+                q
             })
             .collect();
+    let straight: Vec<_> = straight_q.iter().map(|q| fk(&arm, q).unwrap()).collect();
     g.bench_function("ik_lowest_feasible_wrist_straight", |b| {
         b.iter(|| {
             let p = &straight[next()];
@@ -394,6 +395,19 @@ fn chain_arm(c: &mut Criterion) {
                 Target::Hand,
                 black_box(&d.hand[k]),
                 black_box(&d.rot[k]),
+                Swivel::nearest(seed),
+            )
+        })
+    });
+    g.bench_function("ik_nearest_wrist_straight", |b| {
+        b.iter(|| {
+            let k = next();
+            let seed = straight_q[k].map(|v| v + 0.01);
+            ik(
+                &arm,
+                Target::Hand,
+                black_box(&straight[k].hand),
+                black_box(&straight[k].hand_rotation),
                 Swivel::nearest(seed),
             )
         })

@@ -20,7 +20,7 @@
 
 use core::f64::consts::{FRAC_PI_2, PI, TAU};
 
-use crate::energy::EnergyMap;
+use crate::energy::{EnergyMap, exact_gimbals};
 use crate::error::{Error, Result};
 use crate::ik::{Candidates, ElbowCircle, IkSolution, Swivel, Target, WristSolution, right_circle};
 use crate::math::{check_rotation, finite3, mirror_rotation, mirror_vector, wrap_angle};
@@ -32,6 +32,48 @@ use crate::swivel::{
     shrink,
 };
 use crate::{Joints, Mat3, ROTATION_TOLERANCE, Vec3, Vec4};
+
+/// A solution: the swivel, the joints and the elbow (melarm's frame).
+type Solved = (f64, [f64; 7], Vec3);
+
+/// What [`ChainTarget::gimbal_best`] searches a gimbal's circle of
+/// postures for.
+#[derive(Clone, Copy)]
+enum Goal<'a> {
+    /// The least potential energy, to within `tolerance` joules.
+    Energy { tolerance: f64 },
+    /// The least weighted distance to a seed (the chain's own angles).
+    Nearest {
+        seed: &'a [f64; 7],
+        weights: &'a [f64; 7],
+    },
+}
+
+impl Goal<'_> {
+    /// The posture's potential energy, or its weighted distance to the
+    /// seed: the lower the better.
+    fn score(&self, arm: &Arm, q: &[f64; 7]) -> f64 {
+        match *self {
+            Goal::Energy { .. } => {
+                crate::potential_energy(arm, &Joints::from(*q)).unwrap_or(f64::INFINITY)
+            }
+            Goal::Nearest { seed, weights } => (0..7)
+                .map(|k| {
+                    let d = crate::nearest::reduce(q[k] - seed[k]);
+                    weights[k] * d * d
+                })
+                .sum(),
+        }
+    }
+
+    /// How much lower a score must be to count as better, at score `v`.
+    fn tolerance(&self, v: f64) -> f64 {
+        match *self {
+            Goal::Energy { tolerance } => tolerance,
+            Goal::Nearest { .. } => crate::nearest::TOLERANCE * (1.0 + v),
+        }
+    }
+}
 
 /// A chain arm's target in melarm's right-arm shoulder frame.
 pub(crate) struct ChainTarget {
@@ -285,37 +327,42 @@ impl ChainTarget {
                 return Err(self.binding_limit(arm, srs, &lim));
             };
             if let Some(found) = self.settle(arm, srs, &lim, phi, &arc, Some(b)) {
-                return Ok(self.gimbal_circles(arm, srs, &lim, &energy, found));
+                let goal = Goal::Energy {
+                    tolerance: energy.tolerance(),
+                };
+                let at = self.gimbal_best(arm, srs, &lim, energy.gimbal_joints(), goal);
+                return Ok(Self::prefer(arm, goal, found, at));
             }
             // A sliver that rounding makes infeasible: the other arcs.
             sets[b] = sets[b].without(&arc);
         }
     }
 
-    /// `found`, or a posture of less energy at a gimbal on the circle.
+    /// The posture best for `goal` at a gimbal on the circle, with its
+    /// score ([`Goal::score`]), if one lies there within the limits.
     ///
     /// At a gimbal exactly on the circle (the wrist's, or the shoulder's)
     /// the postures at its swivel are a circle of their own: joints 5 and 7
     /// (or 1 and 3), whose axes coincide there, trade angle. Each branch's
-    /// energy jumps there (the search takes each side's limit, two points
-    /// of that circle), and the rest of the circle may hold less. Along it
+    /// angles jump there (the searches take each side's limit, two points
+    /// of that circle), and the rest of the circle may do better. Along it
     /// the bodies between the two joints turn rigidly about their common
     /// axis and the others stay put, so the energy is
-    /// `c + a cos(alpha) + b sin(alpha)`: three evaluations give it, and its
-    /// least value over the trades the limits allow is in closed form.
-    fn gimbal_circles(
+    /// `c + a cos(alpha) + b sin(alpha)` (three evaluations give it), and
+    /// the weighted distance to a seed is a quadratic in `alpha` for each
+    /// whole turn of the two differences: the best trade the limits allow
+    /// is in closed form.
+    fn gimbal_best(
         &self,
         arm: &Arm,
         srs: &Srs,
         lim: &JointLimits,
-        energy: &EnergyMap,
-        found: (f64, [f64; 7], Vec3),
-    ) -> (f64, [f64; 7], Vec3) {
-        let energy_of =
-            |q: &[f64; 7]| crate::potential_energy(arm, &Joints::from(*q)).unwrap_or(f64::INFINITY);
-        let tol = energy.tolerance();
-        let mut best = (energy_of(&found.1), found);
-        for (phi, [i, j]) in energy.gimbal_joints() {
+        gimbals: [Option<(f64, [usize; 2])>; 2],
+        goal: Goal,
+    ) -> Option<(f64, Solved)> {
+        let score = |q: &[f64; 7]| goal.score(arm, q);
+        let mut best: Option<(f64, Solved)> = None;
+        for (phi, [i, j]) in gimbals.into_iter().flatten() {
             let (qs, m, elbow, n) = self.solutions(arm, srs, phi);
             if j >= n {
                 // Without a hand rotation joints 5-7 are not solved.
@@ -323,7 +370,16 @@ impl ChainTarget {
             }
             let inside =
                 |k: usize, v: f64| lim.lower[k] - LIMIT_SNAP <= v && v <= lim.upper[k] + LIMIT_SNAP;
-            for q in &qs[..m] {
+            // Joint j may also take a whole turn more or less.
+            let turned = qs[..m].iter().flat_map(|q| {
+                [-TAU, 0.0, TAU].map(|t| {
+                    let mut q = *q;
+                    q[j] += t;
+                    q
+                })
+            });
+            for q in turned {
+                let q = &q;
                 if !(0..n).all(|k| k == i || k == j || inside(k, q[k])) {
                     continue;
                 }
@@ -349,31 +405,62 @@ impl ChainTarget {
                     lim.snap(&mut t[..n], 0);
                     t
                 };
-                let (e0, e1, e2) = (
-                    energy_of(&traded(0.0)),
-                    energy_of(&traded(FRAC_PI_2)),
-                    energy_of(&traded(-FRAC_PI_2)),
-                );
-                // e(alpha) = c + ca cos(alpha) + sa sin(alpha), least
-                // where (cos, sin) points against (ca, sa).
-                let c = 0.5 * (e1 + e2);
-                let (ca, sa) = (e0 - c, 0.5 * (e1 - e2));
-                let low = crate::math::atan2(-sa, -ca);
-                let turns = [low - TAU, low, low + TAU];
-                let inner = turns.into_iter().filter(|a| lo < *a && *a < hi);
-                for a in [lo, hi].into_iter().chain(inner) {
+                // The limits' ends, and each goal's stationary trades.
+                let mut alphas = [f64::NAN; 11];
+                (alphas[0], alphas[1]) = (lo, hi);
+                match goal {
+                    Goal::Energy { .. } => {
+                        let (e0, e1, e2) = (
+                            score(&traded(0.0)),
+                            score(&traded(FRAC_PI_2)),
+                            score(&traded(-FRAC_PI_2)),
+                        );
+                        // e(alpha) = c + ca cos(alpha) + sa sin(alpha),
+                        // least where (cos, sin) points against (ca, sa).
+                        let c = 0.5 * (e1 + e2);
+                        let (ca, sa) = (e0 - c, 0.5 * (e1 - e2));
+                        let low = crate::math::atan2(-sa, -ca);
+                        alphas[2..5].copy_from_slice(&[low - TAU, low, low + TAU]);
+                    }
+                    Goal::Nearest { seed, weights } => {
+                        // w_i (q_i + a - s_i - 2 pi k_i)^2
+                        // + w_j (q_j + s a - s_j - 2 pi k_j)^2, least at:
+                        let (wi, wj) = (weights[i], weights[j]);
+                        if wi + wj > 0.0 {
+                            for (slot, (ki, kj)) in (-1..=1)
+                                .flat_map(|a| (-1..=1).map(move |b| (a, b)))
+                                .enumerate()
+                            {
+                                let di = seed[i] - q[i] + TAU * f64::from(ki);
+                                let dj = seed[j] - q[j] + TAU * f64::from(kj);
+                                alphas[2 + slot] = (wi * di + s * wj * dj) / (wi + wj);
+                            }
+                        }
+                    }
+                }
+                for a in alphas.into_iter().filter(|a| lo <= *a && *a <= hi) {
                     let t = traded(a);
                     if !(0..n).all(|k| inside(k, t[k])) {
                         continue;
                     }
-                    let e = energy_of(&t);
-                    if e < best.0 - tol {
-                        best = (e, (phi, t, elbow));
+                    let v = score(&t);
+                    if best.is_none_or(|b| v < b.0) {
+                        best = Some((v, (phi, t, elbow)));
                     }
                 }
             }
         }
-        best.1
+        best
+    }
+
+    /// `found`, or the gimbal's best posture `at` where it does better for
+    /// `goal` by more than the goal's tolerance.
+    fn prefer(arm: &Arm, goal: Goal, found: Solved, at: Option<(f64, Solved)>) -> Solved {
+        let f = goal.score(arm, &found.1);
+        match at {
+            Some((v, g)) if v < f - goal.tolerance(f) => g,
+            _ => found,
+        }
     }
 
     /// The swivel of a posture's elbow on this target's circle.
@@ -417,13 +504,26 @@ impl ChainTarget {
         let branches: [Branch; CHAIN_BRANCHES] = core::array::from_fn(|b| Branch::chain(b, map.t4));
         let seed_phi = self.swivel_of(arm, srs, seed);
         let mut sets = self.sets(srs, &lim);
+        // A gimbal's circle of postures first: at a pose reached with the
+        // wrist straight it often holds the seed itself, and its distance
+        // prunes the search.
+        let seed: [f64; 7] = core::array::from_fn(|i| seed[i]);
+        let goal = Goal::Nearest {
+            seed: &seed,
+            weights: &w,
+        };
+        let at = self.gimbal_best(arm, srs, &lim, exact_gimbals(&map.forms()), goal);
+        let bound = at.map_or(f64::INFINITY, |a| a.0);
         loop {
-            let Some((phi, b, arc)) = nearest_exact(&map, &sets, &branches, &target, &w, seed_phi)
+            let Some((phi, b, arc)) =
+                nearest_exact(&map, &sets, &branches, &target, &w, seed_phi, bound)
             else {
-                return Err(self.binding_limit(arm, srs, &lim));
+                return at
+                    .map(|a| a.1)
+                    .ok_or_else(|| self.binding_limit(arm, srs, &lim));
             };
             if let Some(found) = self.settle(arm, srs, &lim, phi, &arc, Some(b)) {
-                return Ok(found);
+                return Ok(Self::prefer(arm, goal, found, at));
             }
             // A sliver that rounding makes infeasible: the other arcs.
             sets[b] = sets[b].without(&arc);

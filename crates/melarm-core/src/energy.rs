@@ -559,6 +559,19 @@ struct Gimbal {
     forms: [([f64; 3], f64); 4],
 }
 
+/// The gimbals a target's swivel circle passes through (to within
+/// rounding), from its swivel map's forms ([`SwivelMap::forms`]): each
+/// swivel with the two joints (indices) whose axes coincide there, the
+/// shoulder's 1 and 3, the wrist's 5 and 7.
+pub(crate) fn exact_gimbals(forms: &[[f64; 3]]) -> [Option<(f64, [usize; 2])>; 2] {
+    let at = |v, slots, joints| {
+        Gimbal::find(forms, v, slots)
+            .filter(|g| g.exact)
+            .map(|g| (g.at, joints))
+    };
+    [at(2, [0, 1, 3, 4], [0, 2]), at(7, [8, 9, 5, 6], [4, 6])]
+}
+
 /// How close the circle must come to a gimbal (`rho` at its least) for
 /// the energy to be evaluated about it. The rewriting is exact anywhere;
 /// it costs a sine and cosine more, and pays only near one.
@@ -573,8 +586,11 @@ const GIMBAL_REACH: f64 = 0.3;
 /// rewritten forms (closer, the plain forms lose digits to cancellation).
 const GIMBAL_POINT: f64 = 1e-2;
 
-/// The least `rho` on the circle below which a gimbal counts as on it.
-const GIMBAL_EXACT: f64 = 1e-14;
+/// The least `rho` on the circle below which a gimbal counts as on it:
+/// rounding alone leaves it at about 1e-16 for a bent elbow, but up to
+/// about 1e-12 for one nearly straight (where the circle is small and its
+/// forms lose digits).
+const GIMBAL_EXACT: f64 = 1e-9;
 
 /// How far from an exact gimbal the search's answer is taken (the posture
 /// at the gimbal itself is any of a circle of them, and those nearest it
@@ -586,7 +602,7 @@ impl Gimbal {
     /// The gimbal of the sine form `v` (`sin t2`, or `sin t6`) if the
     /// circle passes within [`GIMBAL_NEAR`] of it, with `forms[slots]`
     /// rewritten about it.
-    fn find(forms: &[[f64; 3]; 15], v: usize, slots: [usize; 4]) -> Option<Gimbal> {
+    fn find(forms: &[[f64; 3]], v: usize, slots: [usize; 4]) -> Option<Gimbal> {
         // slots[0..2]: the two forms whose root sum of squares is rho.
         let [a, b, c] = forms[v];
         let r = crate::math::sqrt(a * a + b * b);
@@ -612,8 +628,6 @@ impl Gimbal {
         let [(k0, r0), (k1, r1)] = [forms[0], forms[1]];
         let rho_min = crate::math::sqrt(r0 * r0 + r1 * r1);
         let rate = crate::math::sqrt(k0[1] * k0[1] + k1[1] * k1[1]);
-        // The forms are products of unit vectors' components: a few dozen
-        // units of the last place is rounding.
         let exact = rho_min <= GIMBAL_EXACT;
         let forms = if exact {
             forms.map(|(k, _)| (k, 0.0))
@@ -879,13 +893,10 @@ impl EnergyMap {
         a.into_iter().chain(b)
     }
 
-    /// The exact gimbals' swivels with the two joints (indices) whose axes
-    /// coincide there: the shoulder's 1 and 3, the wrist's 5 and 7.
-    pub(crate) fn gimbal_joints(&self) -> impl Iterator<Item = (f64, [usize; 2])> {
+    /// [`exact_gimbals`] of this target.
+    pub(crate) fn gimbal_joints(&self) -> [Option<(f64, [usize; 2])>; 2] {
         let [s, w] = self.gimbals.map(|g| g.filter(|g| g.exact).map(|g| g.at));
-        s.map(|a| (a, [0, 2]))
-            .into_iter()
-            .chain(w.map(|a| (a, [4, 6])))
+        [s.map(|a| (a, [0, 2])), w.map(|a| (a, [4, 6]))]
     }
 
     /// The energy tolerance of [`EnergyMap::minimum`], joules.

@@ -97,7 +97,10 @@ pub enum Swivel {
     /// and Newton's method, kept in its bracket, wherever the distance is
     /// convex. The least distance is certified to a relative 1e-12, its
     /// swivel to the last digits; a tie keeps the first branch and swivel
-    /// found in a fixed order.
+    /// found in a fixed order. For an arm built from a chain, where the
+    /// swivel circle passes through the wrist's or the shoulder's gimbal
+    /// the postures at that swivel (joints 5 and 7, or 1 and 3, trading
+    /// angle) count too, their least distance in closed form.
     Nearest {
         /// The posture to stay near, radians.
         seed: Joints,

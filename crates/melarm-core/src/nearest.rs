@@ -193,6 +193,8 @@ struct Problem<'a> {
     branches: &'a [Branch],
     /// Per tangent joint, `n' d - n d' = k0 + k1 cos + k2 sin`.
     num: [[f64; 3]; 6],
+    /// A distance reached elsewhere: what cannot beat it is pruned.
+    bound: f64,
     /// The last point evaluated.
     last: Cell<(f64, Point)>,
 }
@@ -510,7 +512,7 @@ impl Problem<'_> {
             let p = self.point(c);
             let (v, v1, _) = self.cost(&p, br);
             self.offer(best, v, c, b, arc);
-            let u = best.map_or(f64::INFINITY, |b| b.cost);
+            let u = best.map_or(f64::INFINITY, |b| b.cost).min(self.bound);
             let tol = TOLERANCE * (1.0 + u);
             if h == 0.0 {
                 continue;
@@ -564,7 +566,9 @@ fn closest_on(arc: &Arc, phi: f64) -> f64 {
 /// the arcs of `sets` (one per branch of `branches`): the swivel, the
 /// branch's index and its arc. `target` is the seed in melarm's angles
 /// (for a chain arm, `o_i + d_i q_i`), `weights` its joints' weights,
-/// `seed_phi` the seed's own swivel if its elbow lies off the axis.
+/// `seed_phi` the seed's own swivel if its elbow lies off the axis,
+/// `bound` a distance already reached elsewhere (the search prunes
+/// with it; the answer may then be above it, where nothing here is below).
 /// Deterministic: a tie keeps the first found in a fixed order.
 pub(crate) fn nearest_exact(
     map: &SwivelMap,
@@ -573,6 +577,7 @@ pub(crate) fn nearest_exact(
     target: &[f64; 7],
     weights: &[f64; 7],
     seed_phi: Option<f64>,
+    bound: f64,
 ) -> Option<(f64, usize, Arc)> {
     let mut num = [[0.0; 3]; 6];
     for (k, &(_, fi, tangent)) in JOINTS.iter().enumerate() {
@@ -592,6 +597,7 @@ pub(crate) fn nearest_exact(
         w: *weights,
         branches,
         num,
+        bound,
         last: Cell::new((f64::NAN, EMPTY_POINT)),
     };
     if map.straight {
@@ -630,7 +636,7 @@ pub(crate) fn nearest_exact(
     // 2. and 3. The pieces that can beat it, each searched. The joints
     // that bound them: the two that move fastest (weighted) at the best
     // posture, whose bounds there are the narrowest.
-    let u = best.map_or(f64::INFINITY, |b| b.cost);
+    let u = best.map_or(f64::INFINITY, |b| b.cost).min(pr.bound);
     let at = pr.point(best.map_or(b0.phi, |b| b.phi));
     let mut score = [-1.0f64; 6];
     for (k, &(j, _, _)) in JOINTS.iter().enumerate().take(pr.nj) {
@@ -1033,6 +1039,7 @@ pub(crate) mod tests {
             w: *w,
             branches,
             num,
+            bound: f64::INFINITY,
             last: Cell::new((f64::NAN, EMPTY_POINT)),
         }
     }
@@ -1158,7 +1165,7 @@ pub(crate) mod tests {
             let sigma: [f64; 7] = core::array::from_fn(|j| srs.offset[j] + srs.dir[j] * seed[j]);
             let branches: [Branch; 8] = core::array::from_fn(|b| Branch::chain(b, map.t4));
             let seed_phi = t.swivel_of(&arm, &srs, &Joints::from(seed));
-            let found = nearest_exact(&map, &sets, &branches, &sigma, &w, seed_phi)
+            let found = nearest_exact(&map, &sets, &branches, &sigma, &w, seed_phi, f64::INFINITY)
                 .expect("the source posture is feasible");
             let n = map.n;
             let cost = |b: usize, phi: f64, strict: bool| {

@@ -1315,6 +1315,7 @@ pub(crate) fn nearest(
         &target,
         &w,
         p.swivel_of(seed),
+        f64::INFINITY,
     )
 }
 

@@ -501,3 +501,63 @@ fn at_a_wrist_straight_target_the_least_energy_counts_the_gimbals_circle() {
     }
     println!("lower than the source for {lower} of 300; worst excess {worst:e} J");
 }
+
+#[test]
+fn at_a_wrist_straight_target_the_nearest_posture_counts_the_gimbals_circle() {
+    // With joint 6 at zero the source posture lies on the gimbal's circle
+    // of postures (joints 5 and 7 trading angle), where every branch's
+    // angles jump: seeded with it, the nearest posture is the source
+    // itself; seeded a little off it, never farther than the source is.
+    // (Elbows bent by at least 0.05 rad: a nearly straight one leaves the
+    // swivel, and so the angles, a few digits fewer.)
+    let spec = iiwa();
+    let arm = Arm::from_chain(&spec).unwrap();
+    let mut worst = 0.0f64;
+    for (k, q) in postures(&spec, 300, 0x2545_f491_4f6c_dd1d)
+        .into_iter()
+        .enumerate()
+    {
+        let mut q = q;
+        q[5] = 0.0;
+        if q[3].abs() < 0.05 {
+            q[3] = 0.05f64.copysign(q[3]);
+        }
+        let p = fk(&arm, &q).unwrap();
+        let solve = |seed: Joints| {
+            ik(
+                &arm,
+                Target::Hand,
+                &p.hand,
+                &p.hand_rotation,
+                Swivel::nearest(seed),
+            )
+            .unwrap_or_else(|e| panic!("{q:?}: {e}"))
+            .q
+        };
+        let same = solve(q);
+        assert!((same - q).amax() < 1e-9, "{q:?} gave {same:?}");
+        // Off in joints 5 and 7 (along the circle) and in the others.
+        let off = [0.3, 0.01, -0.2][k % 3];
+        let seed = q + Joints::from_fn(|i, _| {
+            if i == 5 {
+                0.0
+            } else {
+                off * (1.0 + i as f64 * 0.1)
+            }
+        });
+        let near = solve(seed);
+        let wrapped = |a: &Joints| {
+            a.iter()
+                .zip(seed.iter())
+                .map(|(x, s)| {
+                    (x - s + core::f64::consts::PI).rem_euclid(2.0 * core::f64::consts::PI)
+                        - core::f64::consts::PI
+                })
+                .map(|d| d * d)
+                .sum::<f64>()
+        };
+        worst = worst.max(wrapped(&near) - wrapped(&q));
+        assert!(wrapped(&near) <= wrapped(&q) + 1e-9, "{q:?}: {near:?}");
+    }
+    println!("the nearest posture's distance less the source's: at most {worst:e}");
+}
