@@ -1127,7 +1127,7 @@ mod tests {
     /// it (where the energy's terms are `0 / 0`, see `Gimbal`), a swivel
     /// axis along gravity (the energy almost flat) and a nearly stretched
     /// arm all stay far below it, so every minimum is certified; and none
-    /// has more energy than its source posture (but on a gimbal itself).
+    /// has more energy than its source posture.
     #[test]
     fn the_least_energy_search_stays_far_inside_its_budget() {
         let arm = Arm::from_chain(&iiwa_spec::iiwa()).unwrap();
