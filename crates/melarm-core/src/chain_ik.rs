@@ -20,7 +20,7 @@
 
 use core::f64::consts::{FRAC_PI_2, PI, TAU};
 
-use crate::energy::{EnergyMap, exact_gimbals};
+use crate::energy::{EnergyMap, ExactGimbals, exact_gimbals};
 use crate::error::{Error, Result};
 use crate::ik::{Candidates, ElbowCircle, IkSolution, Swivel, Target, WristSolution, right_circle};
 use crate::math::{check_rotation, finite3, mirror_rotation, mirror_vector, wrap_angle};
@@ -241,7 +241,7 @@ impl ChainTarget {
     }
 
     /// The energy of this target's branches along the swivel.
-    fn energy(&self, arm: &Arm, srs: &Srs) -> EnergyMap {
+    pub(crate) fn energy(&self, arm: &Arm, srs: &Srs) -> EnergyMap {
         let c0 = Candidates::at(&self.circle, &self.wrist, 0.0, self.k.as_ref());
         let (s, c) = c0.sin_cos_a;
         let frames0 = crate::kinematics::upper_frames(s, c);
@@ -330,7 +330,7 @@ impl ChainTarget {
                 let goal = Goal::Energy {
                     tolerance: energy.tolerance(),
                 };
-                let at = self.gimbal_best(arm, srs, &lim, energy.gimbal_joints(), goal);
+                let at = self.gimbal_best(arm, srs, &lim, energy.exact_gimbals(), goal);
                 return Ok(Self::prefer(arm, goal, found, at));
             }
             // A sliver that rounding makes infeasible: the other arcs.
@@ -357,7 +357,7 @@ impl ChainTarget {
         arm: &Arm,
         srs: &Srs,
         lim: &JointLimits,
-        gimbals: [Option<(f64, [usize; 2])>; 2],
+        gimbals: ExactGimbals,
         goal: Goal,
     ) -> Option<(f64, Solved)> {
         let score = |q: &[f64; 7]| goal.score(arm, q);

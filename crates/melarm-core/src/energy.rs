@@ -9,6 +9,11 @@
 //! cosines are forms over `rho_s = cos t2` and `rho_w = cos t6`), each `rho`
 //! the root of a sum of squares of forms. Nothing here samples: the minimum
 //! over an arc is found by branch and bound on intervals of the swivel.
+//! An arc or interval is first given a floor: `F`'s least value there, in
+//! closed form, less the most the other terms can take from it (each is a
+//! body's centre turned about its joint's axis, so at most its weighted
+//! distance from it); one whose floor cannot beat the best found is
+//! dropped without an enclosure.
 //! Each interval's slope `E'(I)` is enclosed by interval arithmetic on dual
 //! numbers: where it keeps one sign the minimum is at an end; otherwise the
 //! lines from the interval's ends and middle with the slope's extremes
@@ -513,16 +518,17 @@ pub(crate) fn sin_cos_interval(x: f64, y: f64) -> (I, I) {
 /// The energy of one target's branches along the swivel: the forms and
 /// constants of the module docs.
 pub(crate) struct EnergyMap {
-    /// `n1, d1, s2, n3, d3, n5, d5, s6, n7, d7`, then `W0, W1, W2`
-    /// (`up . C_e e_k`) and `V1, V2` (`up . C_w e_k`; `V0 = W0`).
-    forms: [[f64; 3]; 15],
+    /// `n1, d1, s2, n3, d3, n5, d5, s6, n7, d7`, then `W0, W1`
+    /// (`up . C_e e_k`) and `V1` (`up . C_w e_k`; `V0 = W0`).
+    forms: [[f64; 3]; FORMS - 1],
+    /// The energy of the parts that turn rigidly with the swivel, and the
+    /// constant part, per elbow branch (`F` of the module docs).
+    rigid: [[f64; 3]; 2],
     /// The constants of each body's term (see [`EnergyMap::new`]).
     k: Consts,
     /// The shoulder's and the wrist's gimbal where the circle passes near
     /// one.
     gimbals: [Option<Gimbal>; 2],
-    /// Neither.
-    plain: bool,
 }
 
 /// Where `rho_s` (or `rho_w`) is least on the circle, at `phi*`, and the
@@ -560,17 +566,39 @@ struct Gimbal {
 }
 
 /// The gimbals a target's swivel circle passes through (to within
-/// rounding), from its swivel map's forms ([`SwivelMap::forms`]): each
-/// swivel with the two joints (indices) whose axes coincide there, the
-/// shoulder's 1 and 3, the wrist's 5 and 7.
-pub(crate) fn exact_gimbals(forms: &[[f64; 3]]) -> [Option<(f64, [usize; 2])>; 2] {
-    let at = |v, slots, joints| {
-        Gimbal::find(forms, v, slots)
-            .filter(|g| g.exact)
-            .map(|g| (g.at, joints))
-    };
-    [at(2, [0, 1, 3, 4], [0, 2]), at(7, [8, 9, 5, 6], [4, 6])]
+/// rounding): each swivel with the two joints (indices) whose axes
+/// coincide there, the shoulder's 1 and 3, the wrist's 5 and 7.
+pub(crate) type ExactGimbals = [Option<(f64, [usize; 2])>; 2];
+
+/// The shoulder's and the wrist's gimbal: the sine form that is `+/-1`
+/// there, the four forms rewritten about it (the first two the root sum of
+/// squares of `rho`), and the two joints whose axes coincide there.
+const GIMBAL_SPECS: [(usize, [usize; 4], [usize; 2]); 2] =
+    [(2, [0, 1, 3, 4], [0, 2]), (7, [8, 9, 5, 6], [4, 6])];
+
+/// The gimbals the circle passes near, from the forms (see [`Gimbal`]).
+fn gimbals_of(forms: &[[f64; 3]]) -> [Option<Gimbal>; 2] {
+    GIMBAL_SPECS.map(|(v, slots, _)| Gimbal::find(forms, v, slots))
 }
+
+/// The exact ones among `gimbals`.
+fn exact_of(gimbals: &[Option<Gimbal>; 2]) -> ExactGimbals {
+    core::array::from_fn(|k| {
+        gimbals[k]
+            .filter(|g| g.exact)
+            .map(|g| (g.at, GIMBAL_SPECS[k].2))
+    })
+}
+
+/// [`ExactGimbals`] of a target from its swivel map's forms
+/// ([`SwivelMap::forms`]).
+pub(crate) fn exact_gimbals(forms: &[[f64; 3]]) -> ExactGimbals {
+    exact_of(&gimbals_of(forms))
+}
+
+/// The forms an energy evaluation takes: the swivel map's ten, `W0, W1,
+/// V1`, and the rigid part of the branch's elbow.
+const FORMS: usize = 14;
 
 /// How close the circle must come to a gimbal (`rho` at its least) for
 /// the energy to be evaluated about it. The rewriting is exact anywhere;
@@ -645,10 +673,8 @@ impl Gimbal {
     }
 
     /// The four forms as functions of `u / 2` from its sine and cosine
-    /// `(sh, ch)`, in the numbers `T`. Out of line: most targets pass no
-    /// gimbal, and the evaluations it would join are the search's hot loop.
-    #[inline(never)]
-    fn rewritten<S: Copy, T: Form<S>>(&self, (sh, ch): (S, S), f: &mut [T; 15]) {
+    /// `(sh, ch)`, in the numbers `T`.
+    fn rewritten<S: Copy, T: Form<S>>(&self, (sh, ch): (S, S), f: &mut [T; FORMS]) {
         // 1 / (2 sigma), once for the four (none at an exact gimbal).
         let inv = (!self.exact).then(|| T::form(&[2.0, 0.0, 0.0], sh, ch).half().recip());
         for (i, &(k, r)) in self.slots.iter().zip(&self.forms) {
@@ -696,24 +722,24 @@ impl Gimbal {
     }
 }
 
-/// Weighted centre-of-gravity components of the bodies whose terms vary,
-/// and the constant part of the energy.
+/// Weighted centre-of-gravity components of the bodies whose terms are
+/// not rigid: bodies 1 and 6, and the parts of bodies 2 and 5 off their
+/// axes.
 struct Consts {
     /// Body 1: `m1 (up_y c_y + up_z c_z)`, `m1 (up_z c_y - up_y c_z)`.
     b1: [f64; 2],
-    /// Body 2: `m2 x`, `m2 y`, `m2 z`.
-    b2: [f64; 3],
-    /// Body 3: `m3 x`, `m3 y`, `m3 z`.
-    b3: [f64; 3],
-    /// Body 4: `m4 x`, `m4 y`, `m4 z`, and `-l1 m4` (its centre hangs from
-    /// the elbow; bodies 5-7 hang from the wrist, which stays put).
-    b4: [f64; 4],
-    /// Body 5: `m5 x`, `m5 y`, `m5 z`.
-    b5: [f64; 3],
+    /// Body 2: `m2 x`, `m2 y` (its `z` turns rigidly).
+    b2: [f64; 2],
+    /// Body 5: `m5 x`, `m5 y` (likewise).
+    b5: [f64; 2],
     /// Body 6: `m6 (k1 y + k2 z)`, `m6 (k1 z - k2 y)`.
     b6: [f64; 2],
-    /// Everything that does not move with the swivel, over gravity.
-    constant: f64,
+    /// The most those terms add to the rigid part, or take from it: each
+    /// is a weighted centre `(x, y)` turned by a joint's angle and
+    /// projected on a vertical of length at most 1 (the terms of
+    /// [`EnergyMap::energy`] over `rho`, whose forms over `rho` are the
+    /// joints' cosines and sines), so at most `|(x, y)|`.
+    loose: f64,
     /// The weight's scale, for the tolerance: `g sum m (l1 + l2 + l3)`.
     scale: f64,
     gravity: f64,
@@ -738,49 +764,68 @@ impl EnergyMap {
         lengths: &[f64; 3],
         gravity: f64,
     ) -> EnergyMap {
-        let mut forms = [[0.0; 3]; 15];
+        let mut forms = [[0.0; 3]; 13];
         forms[..10].copy_from_slice(&map.forms());
         let [e0, e1, e2, w1, w2] = frames0;
-        forms[10] = rotated_dot_abc(axis, e0, up);
-        forms[11] = rotated_dot_abc(axis, e1, up);
-        forms[12] = rotated_dot_abc(axis, e2, up);
-        forms[13] = rotated_dot_abc(axis, w1, up);
-        forms[14] = rotated_dot_abc(axis, w2, up);
+        let (we0, we1, we2) = (
+            rotated_dot_abc(axis, e0, up),
+            rotated_dot_abc(axis, e1, up),
+            rotated_dot_abc(axis, e2, up),
+        );
+        let (wv1, wv2) = (rotated_dot_abc(axis, w1, up), rotated_dot_abc(axis, w2, up));
+        (forms[10], forms[11], forms[12]) = (we0, we1, wv1);
         let m = masses;
         let c = coms;
         let kc = |j: usize| up.dot(&k.column(j).into_owned());
         let (k0, k1, k2) = (kc(0), kc(1), kc(2));
         let scale = gravity * m.iter().sum::<f64>() * (lengths[0] + lengths[1] + lengths[2]);
-        let gimbals = [
-            Gimbal::find(&forms, 2, [0, 1, 3, 4]),
-            Gimbal::find(&forms, 7, [8, 9, 5, 6]),
+        // Bodies 3 and 4 turn with C_e and C_w (the elbow flip turns their
+        // x and y; body 4 hangs from the elbow), and bodies 2 and 5 along
+        // their axes: one form per elbow branch, with everything that does
+        // not move with the swivel as its constant. One form, not the sum
+        // of five, so that its enclosure over an interval is as tight as
+        // one form's.
+        let constant = m[0] * up.x * c[0].x
+            + m[5] * k0 * c[5].x
+            + m[6] * up.dot(&(k * c[6]))
+            + (m[4] + m[5] + m[6]) * up.dot(wrist);
+        let rigid = |g: f64| {
+            let terms = [
+                (we0, g * (m[2] * c[2].x + m[3] * c[3].x)),
+                (we1, g * m[2] * c[2].y),
+                (we2, m[2] * c[2].z - lengths[0] * m[3] + m[1] * c[1].z),
+                (wv1, g * m[3] * c[3].y),
+                (wv2, m[3] * c[3].z + m[4] * c[4].z),
+            ];
+            let mut f = [0.0, 0.0, constant];
+            for (form, w) in terms {
+                for (v, x) in f.iter_mut().zip(form) {
+                    *v += w * x;
+                }
+            }
+            f
+        };
+        let b1 = [
+            m[0] * (up.y * c[0].y + up.z * c[0].z),
+            m[0] * (up.z * c[0].y - up.y * c[0].z),
         ];
+        let b2 = [m[1] * c[1].x, m[1] * c[1].y];
+        let b5 = [m[4] * c[4].x, m[4] * c[4].y];
+        let b6 = [
+            m[5] * (k1 * c[5].y + k2 * c[5].z),
+            m[5] * (k1 * c[5].z - k2 * c[5].y),
+        ];
+        let norm = |v: [f64; 2]| crate::math::sqrt(v[0] * v[0] + v[1] * v[1]);
         EnergyMap {
+            gimbals: gimbals_of(&forms),
             forms,
-            plain: gimbals.iter().all(Option::is_none),
-            gimbals,
+            rigid: [rigid(1.0), rigid(-1.0)],
             k: Consts {
-                b1: [
-                    m[0] * (up.y * c[0].y + up.z * c[0].z),
-                    m[0] * (up.z * c[0].y - up.y * c[0].z),
-                ],
-                b2: [m[1] * c[1].x, m[1] * c[1].y, m[1] * c[1].z],
-                b3: [m[2] * c[2].x, m[2] * c[2].y, m[2] * c[2].z],
-                b4: [
-                    m[3] * c[3].x,
-                    m[3] * c[3].y,
-                    m[3] * c[3].z,
-                    -lengths[0] * m[3],
-                ],
-                b5: [m[4] * c[4].x, m[4] * c[4].y, m[4] * c[4].z],
-                b6: [
-                    m[5] * (k1 * c[5].y + k2 * c[5].z),
-                    m[5] * (k1 * c[5].z - k2 * c[5].y),
-                ],
-                constant: m[0] * up.x * c[0].x
-                    + m[5] * k0 * c[5].x
-                    + m[6] * up.dot(&(k * c[6]))
-                    + (m[4] + m[5] + m[6]) * up.dot(wrist),
+                loose: norm(b1) + norm(b2) + norm(b5) + norm(b6),
+                b1,
+                b2,
+                b5,
+                b6,
                 scale: scale.max(f64::MIN_POSITIVE),
                 gravity,
             },
@@ -791,25 +836,14 @@ impl EnergyMap {
     /// [`crate::ik_all`]) from the forms' values `f` (and derivatives, in
     /// the dual numbers).
     #[inline(always)]
-    fn energy<T: Num>(&self, b: usize, f: &[T; 15], signs: [f64; 2]) -> T {
+    fn energy<T: Num>(&self, b: usize, f: &[T; FORMS], signs: [f64; 2]) -> T {
         let k = &self.k;
-        let g = if b & 4 == 0 { 1.0 } else { -1.0 };
         let sh = if b & 2 == 0 { signs[0] } else { -signs[0] };
         let wr = if b & 1 == 0 { signs[1] } else { -signs[1] };
-        let [n1, d1, _, n3, d3, n5, d5, _, n7, d7, w0, w1, w2, v1, v2] = *f;
+        let [n1, d1, _, n3, d3, n5, d5, _, n7, d7, w0, w1, v1, rigid] = *f;
         let v0 = w0;
-        let c = T::c;
         let rho_s = (d1.sq() + n1.sq()).sqrt0();
         let rho_w = (d7.sq() + n7.sq()).sqrt0();
-        // Bodies 3 and 4 turn with C_e and C_w (the elbow flip turns their
-        // x and y); body 4 hangs from the elbow.
-        let rigid = (w0.scale(k.b3[0]) + w1.scale(k.b3[1])).scale(g)
-            + w2.scale(k.b3[2])
-            + (v0.scale(k.b4[0]) + v1.scale(k.b4[1])).scale(g)
-            + v2.scale(k.b4[2])
-            + w2.scale(k.b4[3])
-            + w2.scale(k.b2[2])
-            + v2.scale(k.b5[2]);
         // Bodies 1 and 2: cos and sin of t1 and t3 are (d, n) / rho_s.
         let p = (d1.scale(k.b1[0])
             + n1.scale(k.b1[1])
@@ -822,7 +856,7 @@ impl EnergyMap {
             + d7.scale(k.b6[0])
             + n7.scale(k.b6[1]))
         .scale(wr);
-        rigid + p * rho_s.recip() + q * rho_w.recip() + c(k.constant)
+        rigid + p * rho_s.recip() + q * rho_w.recip()
     }
 
     /// The energy over gravity on branch `b` from the swivel's sine and
@@ -839,8 +873,9 @@ impl EnergyMap {
     ) -> T {
         // A plain loop: `array::from_fn` is not always inlined here, and
         // its result is then copied.
-        let mut f = [T::c(0.0); 15];
-        for (v, k) in f.iter_mut().zip(&self.forms) {
+        let mut f = [T::c(0.0); FORMS];
+        let forms = self.forms.iter().chain([&self.rigid[b >> 2]]);
+        for (v, k) in f.iter_mut().zip(forms) {
             *v = T::form(k, s, c);
         }
         let mut signs = [1.0; 2];
@@ -857,7 +892,7 @@ impl EnergyMap {
     /// `side`, see [`Gimbal::at_point`]).
     #[inline(always)]
     fn eval_at<T: Form<f64>>(&self, b: usize, phi: f64, side: f64) -> T {
-        if self.plain {
+        if self.plain() {
             // The common case, with the gimbals' code folded away.
             return self.eval(b, sin_cos(phi), [None, None]);
         }
@@ -871,7 +906,7 @@ impl EnergyMap {
     /// [`EnergyMap::eval`] over `[x, y]`.
     #[inline(always)]
     fn eval_over<T: Form<I>>(&self, b: usize, x: f64, y: f64) -> T {
-        if self.plain {
+        if self.plain() {
             return self.eval(b, sin_cos_interval(x, y), [None, None]);
         }
         let near = core::array::from_fn(|k| self.gimbals[k].as_ref().and_then(|g| g.over(x, y)));
@@ -883,25 +918,38 @@ impl EnergyMap {
         self.k.gravity * self.eval_at::<f64>(b, phi, 0.0)
     }
 
-    /// The swivels of the exact gimbals, in increasing order.
-    fn exact_gimbals(&self) -> impl Iterator<Item = f64> {
-        let [a, b] = self.gimbals.map(|g| g.filter(|g| g.exact).map(|g| g.at));
-        let (a, b) = match (a, b) {
-            (Some(x), Some(y)) if y < x => (b, a),
-            _ => (a, b),
-        };
-        a.into_iter().chain(b)
+    /// [`exact_gimbals`] of this target.
+    pub(crate) fn exact_gimbals(&self) -> ExactGimbals {
+        exact_of(&self.gimbals)
     }
 
-    /// [`exact_gimbals`] of this target.
-    pub(crate) fn gimbal_joints(&self) -> [Option<(f64, [usize; 2])>; 2] {
-        let [s, w] = self.gimbals.map(|g| g.filter(|g| g.exact).map(|g| g.at));
-        [s.map(|a| (a, [0, 2])), w.map(|a| (a, [4, 6]))]
+    /// Whether the circle passes near no gimbal (the common case).
+    #[inline(always)]
+    fn plain(&self) -> bool {
+        matches!(self.gimbals, [None, None])
     }
 
     /// The energy tolerance of [`EnergyMap::minimum`], joules.
     pub(crate) fn tolerance(&self) -> f64 {
         ENERGY_TOLERANCE * self.k.scale
+    }
+
+    /// A lower bound on the energy over gravity on branch `b` over `arc`:
+    /// the rigid part's least value there (one form's, in closed form)
+    /// less the most the other terms can take from it ([`Consts::loose`]).
+    fn floor_over(&self, b: usize, arc: &Arc) -> f64 {
+        let [a, bb, c] = self.rigid[b >> 2];
+        let at = |phi: f64| {
+            let (s, co) = sin_cos(phi);
+            a * s + bb * co + c
+        };
+        let least = if arc.contains(crate::math::atan2(-a, -bb)) {
+            c - crate::math::sqrt(a * a + bb * bb)
+        } else {
+            min2(at(arc.start), at(arc.end))
+        };
+        // Rounding, as in `bound`.
+        least - self.k.loose - 1e-13 * self.k.scale / self.k.gravity
     }
 
     /// The energy over gravity at the end `phi` of an interval above it
@@ -1015,6 +1063,12 @@ impl EnergyMap {
         let tol = ENERGY_TOLERANCE * self.k.scale / g;
         let mut found: Option<(f64, f64)> = None;
         let mut upper = best / g;
+        // Most of a target's arcs lie well above the least energy found on
+        // the first one searched: the rigid part's floor settles them
+        // without an evaluation of the energy.
+        if self.floor_over(b, arc) >= upper - tol {
+            return None;
+        }
         let (e0, e1) = (
             self.at_end(b, arc.start, 1.0),
             self.at_end(b, arc.end, -1.0),
@@ -1032,7 +1086,13 @@ impl EnergyMap {
         let mut stack = [(0.0f64, 0.0f64, 0.0f64, 0.0f64); STACK];
         let mut top = 0;
         let (mut x, mut ex) = (arc.start, e0);
-        for gb in self.exact_gimbals() {
+        let mut at = self.exact_gimbals().map(|g| g.map(|(phi, _)| phi));
+        if let [Some(a), Some(b)] = at
+            && b < a
+        {
+            at.swap(0, 1);
+        }
+        for gb in at.into_iter().flatten() {
             if x < gb && gb < arc.end {
                 let (below, above) = (self.at_end(b, gb, -1.0), self.at_end(b, gb, 1.0));
                 for (e, side) in [(below, -1.0), (above, 1.0)] {
@@ -1056,6 +1116,14 @@ impl EnergyMap {
         while top > 0 && spent < BUDGET {
             top -= 1;
             let (x, y, ex, ey) = stack[top];
+            let piece = Arc {
+                start: x,
+                end: y,
+                ..Arc::default()
+            };
+            if self.floor_over(b, &piece) >= upper - tol {
+                continue;
+            }
             spent += 1;
             let (em, dd, floor) = self.bound(b, x, y);
             let m = 0.5 * (x + y);
@@ -1118,9 +1186,69 @@ static SPENT: core::sync::atomic::AtomicUsize = core::sync::atomic::AtomicUsize:
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::nearest::iiwa_spec;
-    use crate::nearest::tests::Rng;
-    use crate::{Arm, Joints, Swivel, Target, ik};
+    use crate::chain_ik::ChainTarget;
+    use crate::nearest::tests::{Rng, iiwa};
+    use crate::{Joints, Swivel, Target, ik};
+
+    /// The rigid part's floor, which settles arcs and intervals without an
+    /// enclosure of the energy, lies below the energy: on random targets
+    /// (the wrist's and the shoulder's gimbals among them), on every
+    /// branch, over random arcs narrow and wide, it is never above the
+    /// least of the energy sampled densely there; and the other terms
+    /// never take more from the rigid part than the floor allows.
+    #[test]
+    fn the_rigid_floor_lies_below_the_energy() {
+        let (arm, srs, lim) = iiwa();
+        let mut rng = Rng(0xf100_4b0a_7d3c_2e91);
+        let n = if cfg!(debug_assertions) { 50 } else { 1000 };
+        let (mut closest, mut most) = (f64::INFINITY, 0.0f64);
+        for i in 0..n {
+            let mut q: [f64; 7] = core::array::from_fn(|j| rng.range(lim.lower[j], lim.upper[j]));
+            match i % 3 {
+                1 => q[5] = 0.0,
+                2 => q[1] = 0.0,
+                _ => {}
+            }
+            let pose = crate::fk(&arm, &Joints::from(q)).unwrap();
+            let t = ChainTarget::new(
+                &arm,
+                &srs,
+                Target::Hand,
+                &pose.hand,
+                Some(&pose.hand_rotation),
+            )
+            .unwrap();
+            let energy = t.energy(&arm, &srs);
+            for b in 0..8 {
+                let x = rng.range(-PI, PI);
+                let y = (x + rng.unit() * [0.01, 0.3, 2.0 * PI][i % 3]).min(PI);
+                let arc = Arc {
+                    start: x,
+                    end: y,
+                    ..Arc::default()
+                };
+                let floor = energy.floor_over(b, &arc) * arm.gravity();
+                let mut least = f64::INFINITY;
+                for k in 0..=400 {
+                    let phi = x + (y - x) * k as f64 / 400.0;
+                    let e = energy.at(b, phi);
+                    least = least.min(e);
+                    let [a, bb, c] = energy.rigid[b >> 2];
+                    let (s, co) = sin_cos(phi);
+                    let rest = e / arm.gravity() - (a * s + bb * co + c);
+                    let allowed = energy.k.loose;
+                    most = most.max(rest.abs() / allowed);
+                }
+                assert!(floor <= least, "{i} {b}: {floor} > {least} on [{x}, {y}]");
+                closest = closest.min(least - floor);
+            }
+        }
+        println!(
+            "smallest gap between the least energy sampled and the floor: {closest:e} J; \
+             the other terms' largest share of their allowance: {most}"
+        );
+        assert!(most <= 1.0 + 1e-9, "{most}");
+    }
 
     /// The search's work bound is a safety net, not a result: ordinary
     /// targets, the wrist's and the shoulder's gimbals on the circle or near
@@ -1130,9 +1258,7 @@ mod tests {
     /// has more energy than its source posture.
     #[test]
     fn the_least_energy_search_stays_far_inside_its_budget() {
-        let arm = Arm::from_chain(&iiwa_spec::iiwa()).unwrap();
-        let srs = *arm.chain().unwrap();
-        let lim = *arm.limits().unwrap();
+        let (arm, srs, lim) = iiwa();
         let mut rng = Rng(0x0dd_ba11_cafe_f00d);
         let n = if cfg!(debug_assertions) { 300 } else { 6000 };
         let (mut solved, mut higher) = (0, 0);

@@ -945,6 +945,12 @@ pub(crate) mod tests {
         }
     }
 
+    /// The iiwa as a chain arm: the arm, its chain and its limits.
+    pub(crate) fn iiwa() -> (Arm, crate::srs::Srs, JointLimits) {
+        let arm = Arm::from_chain(&iiwa_spec::iiwa()).unwrap();
+        (arm, *arm.chain().unwrap(), *arm.limits().unwrap())
+    }
+
     /// How many targets: the optimised builds run the full count.
     fn count(full: usize) -> usize {
         if cfg!(debug_assertions) {
@@ -1145,9 +1151,7 @@ pub(crate) mod tests {
 
     #[test]
     fn chain_nearest_is_at_most_a_dense_search() {
-        let arm = Arm::from_chain(&iiwa_spec::iiwa()).unwrap();
-        let srs = *arm.chain().unwrap();
-        let lim = *arm.limits().unwrap();
+        let (arm, srs, lim) = iiwa();
         let mut rng = Rng(0x5151_aaaa_0f0f_3c3c);
         let mut worst = 0.0f64;
         for i in 0..count(2000) {
