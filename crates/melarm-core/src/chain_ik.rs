@@ -268,6 +268,7 @@ impl ChainTarget {
     /// The solution of least potential energy within the limits shrunk by
     /// `margin`: the exact minimum of each branch's energy over each of its
     /// feasible arcs ([`EnergyMap::minimum`]), the least of them.
+    #[inline(always)]
     fn lowest_feasible(&self, arm: &Arm, srs: &Srs, margin: f64) -> Result<(f64, [f64; 7], Vec3)> {
         if !(margin.is_finite() && margin >= 0.0) {
             return Err(Error::InvalidParameter {
@@ -545,7 +546,13 @@ impl ChainTarget {
                 let (mut qs, m, elbow, n) = self.solutions(arm, srs, phi);
                 Ok((phi, select(&mut qs[..m], n, arm.limits())?, elbow))
             }
-            Swivel::LowestFeasible { margin } => self.lowest_feasible(arm, srs, margin),
+            Swivel::LowestFeasible { margin } => {
+                // The energy search built for each SIMD level, as the other
+                // single calls (see crate::simd): its interval arithmetic
+                // gains from the wider instructions, and every level gives
+                // the same bits (no operation is fused).
+                crate::simd::dispatch!(crate::simd::SimdLevel::single(), _N => self.lowest_feasible(arm, srs, margin))
+            }
             Swivel::Nearest { seed, weights } => self.nearest(arm, srs, &seed, &weights),
         }
     }
@@ -702,7 +709,8 @@ pub(crate) fn lowest_feasible_swivel(
 ) -> Result<f64> {
     // The wrist is given: a hand rotation only adds joints 5-7.
     let t = ChainTarget::new(arm, srs, Target::Wrist, wrist, rotation)?;
-    Ok(t.lowest_feasible(arm, srs, margin)?.0)
+    // Built for each SIMD level, as in `ChainTarget::solve`.
+    crate::simd::dispatch!(crate::simd::SimdLevel::single(), _N => Ok(t.lowest_feasible(arm, srs, margin)?.0))
 }
 
 /// [`crate::elbow_circle`] for a chain arm, in its base frame.

@@ -483,6 +483,7 @@ impl<S: Num> Form<S> for D2<S> {
 
 /// The sine and cosine of the swivel over an interval `[x, y]` (width at
 /// most a turn).
+#[inline(always)]
 pub(crate) fn sin_cos_interval(x: f64, y: f64) -> (I, I) {
     let (sx, cx) = sin_cos(x);
     let (sy, cy) = sin_cos(y);
@@ -914,6 +915,7 @@ impl EnergyMap {
     }
 
     /// The energy, joules, on branch `b` at swivel `phi`.
+    #[inline(always)]
     pub(crate) fn at(&self, b: usize, phi: f64) -> f64 {
         self.k.gravity * self.eval_at::<f64>(b, phi, 0.0)
     }
@@ -937,6 +939,7 @@ impl EnergyMap {
     /// A lower bound on the energy over gravity on branch `b` over `arc`:
     /// the rigid part's least value there (one form's, in closed form)
     /// less the most the other terms can take from it ([`Consts::loose`]).
+    #[inline(always)]
     fn floor_over(&self, b: usize, arc: &Arc) -> f64 {
         let [a, bb, c] = self.rigid[b >> 2];
         let at = |phi: f64| {
@@ -954,6 +957,7 @@ impl EnergyMap {
 
     /// The energy over gravity at the end `phi` of an interval above it
     /// (`side` +1) or below it (-1).
+    #[inline(always)]
     fn at_end(&self, b: usize, phi: f64, side: f64) -> f64 {
         self.eval_at::<f64>(b, phi, side)
     }
@@ -961,6 +965,7 @@ impl EnergyMap {
     /// The energy's value at the middle of `[x, y]`, its derivative's
     /// enclosure over it and the lower end of its own enclosure over it,
     /// over gravity.
+    #[inline(always)]
     fn bound(&self, b: usize, x: f64, y: f64) -> (f64, I, f64) {
         let m = 0.5 * (x + y);
         // The arithmetic's own rounding, far below the tolerance, is
@@ -974,6 +979,7 @@ impl EnergyMap {
 
     /// The enclosure of the energy's second derivative over `[x, y]`,
     /// over gravity.
+    #[inline(always)]
     fn curvature(&self, b: usize, x: f64, y: f64) -> I {
         self.eval_over::<D2<I>>(b, x, y)
             .dd
@@ -981,6 +987,7 @@ impl EnergyMap {
     }
 
     /// The energy and its first two derivatives at `phi`, over gravity.
+    #[inline(always)]
     fn point2(&self, b: usize, phi: f64, side: f64) -> D2<f64> {
         self.eval_at::<D2<f64>>(b, phi, side)
     }
@@ -994,6 +1001,7 @@ impl EnergyMap {
     /// holds over the whole interval, is within `tol / 4` of `E(p)`. `None`
     /// if it does not get there (the caller then splits the interval).
     #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
     fn convex_minimum(
         &self,
         b: usize,
@@ -1055,6 +1063,7 @@ impl EnergyMap {
     /// finds it, certified by the convexity bound); otherwise it is split.
     /// `best` is the least energy found on other arcs so far (it prunes
     /// this one).
+    #[inline(always)]
     pub(crate) fn minimum(&self, b: usize, arc: &Arc, best: f64) -> Option<(f64, f64)> {
         let g = self.k.gravity;
         if g == 0.0 {
