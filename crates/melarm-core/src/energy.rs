@@ -936,20 +936,24 @@ impl EnergyMap {
         ENERGY_TOLERANCE * self.k.scale
     }
 
+    /// The rigid part of branch `b`'s energy at `phi`, over gravity.
+    #[inline(always)]
+    fn rigid_at(&self, b: usize, phi: f64) -> f64 {
+        let [a, bb, c] = self.rigid[b >> 2];
+        let (s, co) = sin_cos(phi);
+        a * s + bb * co + c
+    }
+
     /// A lower bound on the energy over gravity on branch `b` over `arc`:
     /// the rigid part's least value there (one form's, in closed form)
     /// less the most the other terms can take from it ([`Consts::loose`]).
     #[inline(always)]
     fn floor_over(&self, b: usize, arc: &Arc) -> f64 {
         let [a, bb, c] = self.rigid[b >> 2];
-        let at = |phi: f64| {
-            let (s, co) = sin_cos(phi);
-            a * s + bb * co + c
-        };
         let least = if arc.contains(crate::math::atan2(-a, -bb)) {
             c - crate::math::sqrt(a * a + bb * bb)
         } else {
-            min2(at(arc.start), at(arc.end))
+            min2(self.rigid_at(b, arc.start), self.rigid_at(b, arc.end))
         };
         // Rounding, as in `bound`.
         least - self.k.loose - 1e-13 * self.k.scale / self.k.gravity
@@ -1072,7 +1076,7 @@ impl EnergyMap {
         let tol = ENERGY_TOLERANCE * self.k.scale / g;
         let mut found: Option<(f64, f64)> = None;
         let mut upper = best / g;
-        // Most of a target's arcs lie well above the least energy found on
+        // Many of a target's arcs lie well above the least energy found on
         // the first one searched: the rigid part's floor settles them
         // without an evaluation of the energy.
         if self.floor_over(b, arc) >= upper - tol {
@@ -1242,9 +1246,7 @@ mod tests {
                     let phi = x + (y - x) * k as f64 / 400.0;
                     let e = energy.at(b, phi);
                     least = least.min(e);
-                    let [a, bb, c] = energy.rigid[b >> 2];
-                    let (s, co) = sin_cos(phi);
-                    let rest = e / arm.gravity() - (a * s + bb * co + c);
+                    let rest = e / arm.gravity() - energy.rigid_at(b, phi);
                     let allowed = energy.k.loose;
                     most = most.max(rest.abs() / allowed);
                 }
