@@ -499,6 +499,23 @@ impl Candidates {
         let [qa, qb] = self.q;
         select_branch(qa, qb, self.n, limits)
     }
+
+    /// [`Candidates::select`] where only a feasible answer matters: the
+    /// same branch when there is one, `None` without naming a limit.
+    #[inline(always)]
+    pub(crate) fn select_feasible(&self, lim: &JointLimits) -> Option<[f64; 7]> {
+        let [mut qa, mut qb] = self.q;
+        let n = self.n;
+        lim.snap(&mut qa[..n], 0);
+        lim.snap(&mut qb[..n], 0);
+        if lim.holds(&qa[..n], 0) {
+            Some(qa)
+        } else if lim.holds(&qb[..n], 0) {
+            Some(qb)
+        } else {
+            None
+        }
+    }
 }
 
 /// [`Candidates::select`] on the two branches' angles (`n` joints solved).
@@ -545,27 +562,43 @@ fn lowest_feasible(
     // feasible elbow is the feasible swivel of smallest |phi|.
     let c0 = Candidates::at(circle, wrist, 0.0, k);
     let lim = shrink(limits, margin);
-    if let Ok(q) = c0.select(Some(&lim)) {
+    if let Some(q) = c0.select_feasible(&lim) {
         return Ok((0.0, c0, q));
     }
     let map = SwivelMap::new(circle, &c0, k);
     // Only the sub-arcs nearest to zero are decided, not the whole set,
-    // unless the answer lies at +/-pi; then the union is built once.
+    // and not yet the arc that holds the answer; unless the answer lies at
+    // +/-pi, where the union is built once.
     let mut union = None;
-    let nearest = map.nearest_to_zero_fast(&lim).unwrap_or_else(|| {
-        let u = union.insert(map.union(&lim));
-        u.nearest_to_zero()
-    });
-    let Some((phi, arc)) = nearest else {
+    let phi = match map.nearest_to_zero_phi(&lim) {
+        Some(phi) => phi,
+        None => union
+            .insert(map.union(&lim))
+            .nearest_to_zero()
+            .map(|(phi, _)| phi),
+    };
+    let Some(phi) = phi else {
         return Err(binding_limit(&map, circle, wrist, k, &lim));
     };
     // The common case, the solver's answer at phi itself, here in the code
     // built for this SIMD level (settle, whose loop is not inlined, is built
     // for the baseline); settle's first step is the same solve.
     let c = Candidates::at(circle, wrist, phi, k);
-    if let Ok(q) = c.select(Some(&lim)) {
+    if let Some(q) = c.select_feasible(&lim) {
         return Ok((phi, c, q));
     }
+    // Rounding puts phi a hair outside a limit: the arc that holds it
+    // tells settle which way is inside.
+    let nearest = match union {
+        Some(u) => u.nearest_to_zero(),
+        None => map.nearest_to_zero_fast(&lim).unwrap_or_else(|| {
+            let u = union.insert(map.union(&lim));
+            u.nearest_to_zero()
+        }),
+    };
+    let Some((_, arc)) = nearest else {
+        return Err(binding_limit(&map, circle, wrist, k, &lim));
+    };
     if let Some(found) = settle(circle, wrist, k, &lim, phi, &arc, None) {
         return Ok(found);
     }

@@ -84,6 +84,16 @@ impl JointLimits {
         Ok(())
     }
 
+    /// Whether every value is within its range: [`JointLimits::check`]
+    /// without the error, in one pass with no early exit (no NaN passes).
+    #[inline(always)]
+    pub(crate) fn holds(&self, q: &[f64], first: usize) -> bool {
+        q.iter().enumerate().fold(true, |ok, (k, &v)| {
+            let j = first + k;
+            ok & (self.lower[j] <= v) & (v <= self.upper[j])
+        })
+    }
+
     /// Moves values that lie outside a limit by no more than
     /// [`LIMIT_SNAP`] onto it: rounding in the closed-form angles (about
     /// 1e-15 rad) must not turn a posture that is exactly on a limit, or

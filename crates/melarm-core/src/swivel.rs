@@ -444,37 +444,42 @@ pub(crate) struct Partition {
 }
 
 impl Partition {
-    /// A point `(sin, cos)` inside each sub-arc (the one after root `i`;
+    /// A point `(sin, cos)` inside sub-arc `i` (the one after root `i`;
     /// the last wraps through pi), from the two roots' points without a
     /// sine or cosine: the bisector is the normalised sum of the two points
     /// for a gap under pi/3, the chord turned a quarter turn clockwise up to
     /// 5 pi/3 (the sum vanishes at pi, the chord at 0 and 2 pi), and the
     /// opposite of the sum beyond.
     #[inline(always)]
-    fn mids(&self) -> ([f64; MAX_ROOTS], [f64; MAX_ROOTS]) {
+    fn mid(&self, i: usize) -> (f64, f64) {
         let m = self.m;
+        let j = if i + 1 < m { i + 1 } else { 0 };
+        let gap = if i + 1 < m {
+            self.roots[j].0 - self.roots[i].0
+        } else {
+            self.roots[0].0 + 2.0 * PI - self.roots[i].0
+        };
+        let (sx, sy) = (self.xs[i] + self.xs[j], self.ys[i] + self.ys[j]);
+        let (dx, dy) = (self.xs[j] - self.xs[i], self.ys[j] - self.ys[i]);
+        let (x, y) = if gap < PI / 3.0 {
+            (sx, sy)
+        } else if gap <= 5.0 * PI / 3.0 {
+            (dy, -dx)
+        } else {
+            (-sx, -sy)
+        };
+        let inv = 1.0 / crate::math::sqrt(x * x + y * y);
+        (y * inv, x * inv)
+    }
+
+    /// [`Partition::mid`] of every sub-arc, as sines and cosines.
+    #[inline(always)]
+    fn mids(&self) -> ([f64; MAX_ROOTS], [f64; MAX_ROOTS]) {
         // Zeros past `m` (never read): an all-zero array is cleared in
         // place, where any other constant is copied in.
         let (mut s, mut c) = ([0.0f64; MAX_ROOTS], [0.0f64; MAX_ROOTS]);
-        for i in 0..m {
-            let j = if i + 1 < m { i + 1 } else { 0 };
-            let gap = if i + 1 < m {
-                self.roots[j].0 - self.roots[i].0
-            } else {
-                self.roots[0].0 + 2.0 * PI - self.roots[i].0
-            };
-            let (sx, sy) = (self.xs[i] + self.xs[j], self.ys[i] + self.ys[j]);
-            let (dx, dy) = (self.xs[j] - self.xs[i], self.ys[j] - self.ys[i]);
-            let (x, y) = if gap < PI / 3.0 {
-                (sx, sy)
-            } else if gap <= 5.0 * PI / 3.0 {
-                (dy, -dx)
-            } else {
-                (-sx, -sy)
-            };
-            let inv = 1.0 / crate::math::sqrt(x * x + y * y);
-            c[i] = x * inv;
-            s[i] = y * inv;
+        for i in 0..self.m {
+            (s[i], c[i]) = self.mid(i);
         }
         (s, c)
     }
@@ -509,6 +514,116 @@ impl Partition {
         ok: [0; MAX_ROOTS],
     };
 
+    /// Whether sub-arc `i` holds a feasible branch, by `at` in its middle
+    /// (a zero-width sub-arc has no inside), decided once: `state[i]` is 0
+    /// while undecided, then 1 (infeasible) or 2 (feasible).
+    #[inline(always)]
+    fn decide(&self, i: usize, at: &impl Fn(f64, f64) -> u8, state: &mut [u8; MAX_ROOTS]) -> bool {
+        if state[i] == 0 {
+            let empty = i + 1 < self.m && self.roots[i + 1].0 <= self.roots[i].0;
+            state[i] = if !empty && {
+                let (s, c) = self.mid(i);
+                at(s, c) != 0
+            } {
+                2
+            } else {
+                1
+            };
+        }
+        state[i] == 2
+    }
+
+    /// The sub-arc that holds the feasible swivel of smallest `|phi|`
+    /// (`+phi` on a tie) and that swivel, deciding only the sub-arcs
+    /// nearer to zero (`state` keeps what was decided): `Some(None)` when
+    /// no sub-arc is feasible, `None` where the answer would be an end at
+    /// `+/-pi`.
+    #[inline(always)]
+    fn nearest_sub_arc(
+        &self,
+        at: &impl Fn(f64, f64) -> u8,
+        state: &mut [u8; MAX_ROOTS],
+    ) -> Option<Option<(usize, f64)>> {
+        let m = self.m;
+        if m == 0 {
+            return None;
+        }
+        let r = |i: usize| self.roots[i].0;
+        // Each sub-arc's point nearest to zero: along the sub-arcs before
+        // the wrap one these never decrease (the ends of those before zero,
+        // zero, the starts of those after it). The wrap sub-arc's two
+        // pieces each have one.
+        let near = |i: usize| {
+            if r(i) <= 0.0 && 0.0 <= r(i + 1) {
+                0.0
+            } else if r(i) > 0.0 {
+                r(i)
+            } else {
+                r(i + 1)
+            }
+        };
+        let (hi_piece, lo_piece) = (r(m - 1), r(0));
+        let near_wrap = if hi_piece <= 0.0 || lo_piece >= 0.0 {
+            0.0
+        } else if hi_piece <= -lo_piece {
+            hi_piece
+        } else {
+            lo_piece
+        };
+        // Nearest to zero first, `+phi` on a tie, then the lower index:
+        // the sub-arcs from the first at or after zero upwards, those
+        // before it downwards and the wrap sub-arc, merged. (Within one
+        // side a tie is a run of zero-width sub-arcs, which are infeasible,
+        // so the order within it cannot change the answer.)
+        let mut up = (0..m - 1).find(|&i| near(i) >= 0.0).unwrap_or(m - 1);
+        let mut down = up.checked_sub(1);
+        let mut wrap_left = true;
+        let before = |p: f64, q: f64| p.abs() < q.abs() || (p.abs() == q.abs() && p > q);
+        loop {
+            let mut best: Option<(usize, f64)> = None;
+            let mut offer = |i: usize, p: f64| {
+                if best.is_none_or(|(_, q)| before(p, q)) {
+                    best = Some((i, p));
+                }
+            };
+            if up < m - 1 {
+                offer(up, near(up));
+            }
+            if let Some(d) = down {
+                offer(d, near(d));
+            }
+            if wrap_left {
+                offer(m - 1, near_wrap);
+            }
+            let Some((i, p)) = best else {
+                // Every sub-arc decided and none feasible: the set is empty.
+                return Some(None);
+            };
+            if i == m - 1 {
+                wrap_left = false;
+            } else if i == up {
+                up += 1;
+            } else {
+                down = i.checked_sub(1);
+            }
+            if self.decide(i, at, state) {
+                return if p.abs() >= PI {
+                    None
+                } else {
+                    Some(Some((i, p)))
+                };
+            }
+        }
+    }
+
+    /// The feasible swivel of smallest `|phi|` ([`Partition::nearest_to_zero`]
+    /// without its arc).
+    #[inline(always)]
+    fn nearest_to_zero_phi(&self, at: impl Fn(f64, f64) -> u8) -> Option<Option<f64>> {
+        let mut state = [0u8; MAX_ROOTS];
+        Some(self.nearest_sub_arc(&at, &mut state)?.map(|(_, p)| p))
+    }
+
     /// The angle of smallest `|phi|` at which some branch is feasible
     /// (`+phi` on a tie) and the arc of the union that holds it: what
     /// `sets(..).union.nearest_to_zero()` after [`Partition::classify`] gives, but
@@ -518,73 +633,13 @@ impl Partition {
     #[inline(always)]
     fn nearest_to_zero(&self, at: impl Fn(f64, f64) -> u8) -> Option<Option<(f64, Arc)>> {
         let m = self.m;
-        if m == 0 {
-            return None;
-        }
-        let r = |i: usize| self.roots[i].0;
-        let (ms, mc) = self.mids();
-        // Each sub-arc's point nearest to zero (the wrap sub-arc's two
-        // pieces each have one).
-        let mut near = [0.0f64; MAX_ROOTS];
-        for (i, n) in near[..m - 1].iter_mut().enumerate() {
-            *n = if r(i) <= 0.0 && 0.0 <= r(i + 1) {
-                0.0
-            } else if r(i) > 0.0 {
-                r(i)
-            } else {
-                r(i + 1)
-            };
-        }
-        let (hi_piece, lo_piece) = (r(m - 1), r(0));
-        near[m - 1] = if hi_piece <= 0.0 || lo_piece >= 0.0 {
-            0.0
-        } else if hi_piece <= -lo_piece {
-            hi_piece
-        } else {
-            lo_piece
-        };
-        // 0: not decided, 1: infeasible, 2: feasible.
         let mut state = [0u8; MAX_ROOTS];
-        let feasible = |i: usize, state: &mut [u8; MAX_ROOTS]| -> bool {
-            if state[i] == 0 {
-                let empty = i + 1 < m && r(i + 1) <= r(i);
-                state[i] = if !empty && at(ms[i], mc[i]) != 0 {
-                    2
-                } else {
-                    1
-                };
-            }
-            state[i] == 2
-        };
-        let mut found = None;
-        let mut tried = [false; MAX_ROOTS];
-        for _ in 0..m {
-            // The untried sub-arc nearest to zero, `+phi` on a tie.
-            let mut best: Option<usize> = None;
-            for i in 0..m {
-                let better = |b: usize| {
-                    let (p, q) = (near[i], near[b]);
-                    p.abs() < q.abs() || (p.abs() == q.abs() && p > q)
-                };
-                if !tried[i] && best.is_none_or(better) {
-                    best = Some(i);
-                }
-            }
-            let i = best?;
-            tried[i] = true;
-            if feasible(i, &mut state) {
-                found = Some(i);
-                break;
-            }
-        }
-        // Every sub-arc decided and none feasible: the whole set is empty.
-        let Some(i) = found else {
+        let Some((i, p)) = self.nearest_sub_arc(&at, &mut state)? else {
             return Some(None);
         };
-        let p = near[i];
-        if p.abs() >= PI {
-            return None;
-        }
+        let r = |i: usize| self.roots[i].0;
+        let mut feasible = |i: usize| self.decide(i, &at, &mut state);
+        let hi_piece = r(m - 1);
         // The run of feasible sub-arcs through sub-arc i, within [-pi, pi]
         // (zero-width sub-arcs do not break a run, as in `assemble`).
         let wrap = Bound::default();
@@ -610,14 +665,14 @@ impl Partition {
         // Leftwards: sub-arcs k_lo - 1, ..., 0, then the wrap piece.
         while let Some(k) = k_lo {
             if k == 0 {
-                if feasible(m - 1, &mut state) && r(0) > -PI {
+                if feasible(m - 1) && r(0) > -PI {
                     start = (-PI, wrap);
                 }
                 break;
             }
             let j = k - 1;
             let empty = r(j + 1) <= r(j);
-            if feasible(j, &mut state) {
+            if feasible(j) {
                 start = self.roots[j];
             } else if !empty {
                 break;
@@ -627,13 +682,13 @@ impl Partition {
         // Rightwards: sub-arcs k_hi, ..., m - 2, then the wrap piece.
         while let Some(k) = k_hi {
             if k == m - 1 {
-                if feasible(m - 1, &mut state) {
+                if feasible(m - 1) {
                     end = (PI, wrap);
                 }
                 break;
             }
             let empty = r(k + 1) <= r(k);
-            if feasible(k, &mut state) {
+            if feasible(k) {
                 end = self.roots[k + 1];
             } else if !empty {
                 break;
@@ -959,6 +1014,17 @@ impl SwivelMap {
         p.nearest_to_zero(|s, c| self.feasible_bits(&tests, s, c))
     }
 
+    /// [`SwivelMap::nearest_to_zero_fast`] without the arc: the sub-arcs
+    /// beyond the answer's are left undecided.
+    #[inline(always)]
+    pub(crate) fn nearest_to_zero_phi(&self, lim: &JointLimits) -> Option<Option<f64>> {
+        let mut p = Partition::EMPTY;
+        let Some(tests) = self.cut(lim, &mut p) else {
+            return Some((p.ok[0] != 0).then_some(0.0));
+        };
+        p.nearest_to_zero_phi(|s, c| self.feasible_bits(&tests, s, c))
+    }
+
     /// The union of both branches' sets alone (as in [`SwivelMap::sets`]),
     /// for the searches that need no branch's own set.
     #[inline(always)]
@@ -1162,10 +1228,11 @@ pub fn feasible_swivels(
     // `move` closure, which would copy `sets` itself): returning them from
     // the closure cost a copy of the 3 KB result.
     let map = p.map();
-    let mut sets = FeasibleSwivels::EMPTY;
-    let out = &mut sets;
-    crate::simd::dispatch!(SimdLevel::single(), _N => map.sets_into(&shrunk, out));
-    Ok(sets)
+    let mut sets = Ok(FeasibleSwivels::EMPTY);
+    if let Ok(out) = &mut sets {
+        crate::simd::dispatch!(SimdLevel::single(), _N => map.sets_into(&shrunk, out));
+    }
+    sets
 }
 
 /// One IK solution of [`ik_all`].
@@ -1710,6 +1777,11 @@ mod tests {
             let fast = map.nearest_to_zero(&l);
             let whole = map.sets(&l).union.nearest_to_zero();
             assert_eq!(fast, whole, "target {n}");
+            // Where the sub-arcs near zero settle it, the angle alone is
+            // the same.
+            if let Some(found) = map.nearest_to_zero_phi(&l) {
+                assert_eq!(found, whole.map(|w| w.0), "target {n}");
+            }
             checked[usize::from(whole.is_some())] += 1;
         }
         assert!(checked[0] > 100 && checked[1] > 10_000, "{checked:?}");
