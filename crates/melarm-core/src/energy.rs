@@ -20,7 +20,9 @@
 //! (or the energy's own enclosure, where higher) bound it below. Where the curvature `E''(I)` (second-order dual
 //! numbers) is positive the interval's one minimum is found by Newton's
 //! method and certified by convexity. Every interval that could hold a
-//! lower energy than the best found is kept and split, so the answer is the
+//! lower energy than the best found is kept and split, each half carrying
+//! its bound from those lines (a half that the best found by the time it
+//! is taken up has overtaken is dropped unevaluated), so the answer is the
 //! global minimum over the arc to [`ENERGY_TOLERANCE`].
 
 use core::f64::consts::PI;
@@ -1096,7 +1098,10 @@ impl EnergyMap {
         // split at an exact gimbal inside it, each piece ending on its
         // side's limit. The answer is not taken at the gimbal itself but a
         // step from it, where the posture is one.
-        let mut stack = [(0.0f64, 0.0f64, 0.0f64, 0.0f64); STACK];
+        // Each with a lower bound on the energy over it known when it was
+        // pushed (the parent's bound on that half), so that an interval
+        // the best found since has overtaken is dropped unevaluated.
+        let mut stack = [(0.0f64, 0.0f64, 0.0f64, 0.0f64, f64::NEG_INFINITY); STACK];
         let mut top = 0;
         let (mut x, mut ex) = (arc.start, e0);
         let mut at = self.exact_gimbals().map(|g| g.map(|(phi, _)| phi));
@@ -1118,23 +1123,23 @@ impl EnergyMap {
                         }
                     }
                 }
-                stack[top] = (x, gb, ex, below);
+                stack[top] = (x, gb, ex, below, f64::NEG_INFINITY);
                 top += 1;
                 (x, ex) = (gb, above);
             }
         }
-        stack[top] = (x, arc.end, ex, e1);
+        stack[top] = (x, arc.end, ex, e1, f64::NEG_INFINITY);
         top += 1;
         let mut spent = 0;
         while top > 0 && spent < BUDGET {
             top -= 1;
-            let (x, y, ex, ey) = stack[top];
+            let (x, y, ex, ey, known) = stack[top];
             let piece = Arc {
                 start: x,
                 end: y,
                 ..Arc::default()
             };
-            if self.floor_over(b, &piece) >= upper - tol {
+            if known >= upper - tol || self.floor_over(b, &piece) >= upper - tol {
                 continue;
             }
             spent += 1;
@@ -1155,14 +1160,16 @@ impl EnergyMap {
             // likewise on [m, y].
             let half = 0.5 * (y - x);
             let (lo, hi) = (dd.lo.min(0.0), dd.hi.max(0.0));
-            let lower = cross(ex, em, lo, hi, half).min(cross(em, ey, lo, hi, half));
-            let lower = if unknown || lower.is_nan() {
-                f64::NEG_INFINITY
-            } else {
-                lower
-            };
-            // The enclosure of the energy itself, sometimes the higher.
-            let lower = if floor > lower { floor } else { lower };
+            let halves = [cross(ex, em, lo, hi, half), cross(em, ey, lo, hi, half)].map(|l| {
+                let l = if unknown || l.is_nan() {
+                    f64::NEG_INFINITY
+                } else {
+                    l
+                };
+                // The enclosure of the energy itself, sometimes the higher.
+                if floor > l { floor } else { l }
+            });
+            let lower = min2(halves[0], halves[1]);
             if lower >= upper - tol || y - x <= NARROWEST {
                 continue;
             }
@@ -1183,8 +1190,8 @@ impl EnergyMap {
                 // Never taken (see STACK); a guard, not a panic, in no_std.
                 continue;
             }
-            stack[top] = (m, y, em, ey);
-            stack[top + 1] = (x, m, ex, em);
+            stack[top] = (m, y, em, ey, halves[1]);
+            stack[top + 1] = (x, m, ex, em, halves[0]);
             top += 2;
         }
         #[cfg(test)]

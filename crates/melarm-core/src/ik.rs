@@ -852,7 +852,7 @@ fn solve(
             };
             let lim = limits.copied().unwrap_or(none);
             let map = p.map();
-            let mut sets = map.sets(&lim);
+            let mut sets = map.branch_sets(&lim);
             loop {
                 let Some((phi, branch, arc)) = nearest(&p, &map, &sets, &seed, &weights) else {
                     return Err(binding_limit(&map, &circle, &w, km.as_ref(), &lim));
@@ -863,7 +863,7 @@ fn solve(
                 }
                 // A sliver that rounding makes infeasible (at a tangency or
                 // the wrist gimbal): the nearest on the other arcs.
-                sets.branches[branch] = sets.branches[branch].without(&arc);
+                sets[branch] = sets[branch].without(&arc);
             }
         }
     };

@@ -1099,7 +1099,7 @@ pub(crate) mod tests {
             };
             let p = prepare(&arm, target, &position, rot.as_ref()).unwrap();
             let map = p.map();
-            let sets = map.sets(&lim);
+            let sets = map.branch_sets(&lim);
             let (seed, w) = seed_and_weights(&mut rng, &q, i);
             let seed_j = Joints::from(seed);
             let found = crate::swivel::nearest(&p, &map, &sets, &seed_j, &Joints::from(w))
@@ -1116,7 +1116,7 @@ pub(crate) mod tests {
                         .sum::<f64>()
                 })
             };
-            let (best, got) = dense(DENSE, &sets.branches, found, |b, phi| {
+            let (best, got) = dense(DENSE, &sets, found, |b, phi| {
                 cost(b, phi).or_else(|| {
                     // Arc ends may lie a rounding outside a limit.
                     let v = map.values(b, phi);
@@ -1126,7 +1126,7 @@ pub(crate) mod tests {
                             .sum::<f64>(),
                     )
                     .filter(|_| {
-                        sets.branches[b]
+                        sets[b]
                             .arcs()
                             .iter()
                             .any(|a| a.start == phi || a.end == phi)

@@ -973,7 +973,7 @@ impl SwivelMap {
     /// Both branches and the union, from the circle cut by the limits'
     /// roots, each sub-arc's feasible branches as bits (bit 0: `t4 >= 0`,
     /// bit 1: the flipped branch).
-    #[inline(always)]
+    #[cfg(test)]
     pub(crate) fn sets(&self, lim: &JointLimits) -> FeasibleSwivels {
         let mut out = FeasibleSwivels::EMPTY;
         self.sets_into(lim, &mut out);
@@ -990,6 +990,20 @@ impl SwivelMap {
             p.classify(|s, c| self.feasible_bits(&tests, s, c));
         }
         p.sets_into(0b01, 0b10, out);
+    }
+
+    /// Each branch's set alone, without their union (for the nearest
+    /// posture's search, which takes the branches one by one).
+    #[inline(always)]
+    pub(crate) fn branch_sets(&self, lim: &JointLimits) -> [SwivelSet; 2] {
+        let mut p = Partition::EMPTY;
+        if let Some(tests) = self.cut(lim, &mut p) {
+            p.classify(|s, c| self.feasible_bits(&tests, s, c));
+        }
+        let mut out = [SwivelSet::EMPTY; 2];
+        p.masked_into(0b01, &mut out[0]);
+        p.masked_into(0b10, &mut out[1]);
+        out
     }
 
     /// The feasible swivel of smallest `|phi|` (`+phi` on a tie) and the
@@ -1365,7 +1379,7 @@ fn ik_all_impl(arm: &Arm, p: &Prepared, phi: f64) -> Result<Solutions> {
 pub(crate) fn nearest(
     p: &Prepared,
     map: &SwivelMap,
-    sets: &FeasibleSwivels,
+    sets: &[SwivelSet; 2],
     seed: &Joints,
     weights: &Joints,
 ) -> Option<(f64, usize, Arc)> {
@@ -1377,7 +1391,7 @@ pub(crate) fn nearest(
     let w: [f64; 7] = core::array::from_fn(|i| weights[i]);
     crate::nearest::nearest_exact(
         map,
-        &sets.branches,
+        sets,
         &branches,
         &target,
         &w,
