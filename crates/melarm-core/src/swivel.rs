@@ -985,21 +985,25 @@ impl SwivelMap {
     /// them).
     #[inline(always)]
     pub(crate) fn sets_into(&self, lim: &JointLimits, out: &mut FeasibleSwivels) {
+        let p = self.classified(lim);
+        p.sets_into(0b01, 0b10, out);
+    }
+
+    /// The circle cut by the limits' roots, each sub-arc classified.
+    #[inline(always)]
+    fn classified(&self, lim: &JointLimits) -> Partition {
         let mut p = Partition::EMPTY;
         if let Some(tests) = self.cut(lim, &mut p) {
             p.classify(|s, c| self.feasible_bits(&tests, s, c));
         }
-        p.sets_into(0b01, 0b10, out);
+        p
     }
 
     /// Each branch's set alone, without their union (for the nearest
     /// posture's search, which takes the branches one by one).
     #[inline(always)]
     pub(crate) fn branch_sets(&self, lim: &JointLimits) -> [SwivelSet; 2] {
-        let mut p = Partition::EMPTY;
-        if let Some(tests) = self.cut(lim, &mut p) {
-            p.classify(|s, c| self.feasible_bits(&tests, s, c));
-        }
+        let p = self.classified(lim);
         let mut out = [SwivelSet::EMPTY; 2];
         p.masked_into(0b01, &mut out[0]);
         p.masked_into(0b10, &mut out[1]);
@@ -1043,10 +1047,7 @@ impl SwivelMap {
     /// for the searches that need no branch's own set.
     #[inline(always)]
     pub(crate) fn union(&self, lim: &JointLimits) -> SwivelSet {
-        let mut p = Partition::EMPTY;
-        if let Some(tests) = self.cut(lim, &mut p) {
-            p.classify(|s, c| self.feasible_bits(&tests, s, c));
-        }
+        let p = self.classified(lim);
         p.masked(0b11)
     }
 
@@ -1242,11 +1243,10 @@ pub fn feasible_swivels(
     // `move` closure, which would copy `sets` itself): returning them from
     // the closure cost a copy of the 3 KB result.
     let map = p.map();
-    let mut sets = Ok(FeasibleSwivels::EMPTY);
-    if let Ok(out) = &mut sets {
-        crate::simd::dispatch!(SimdLevel::single(), _N => map.sets_into(&shrunk, out));
-    }
-    sets
+    let mut sets = FeasibleSwivels::EMPTY;
+    let out = &mut sets;
+    crate::simd::dispatch!(SimdLevel::single(), _N => map.sets_into(&shrunk, out));
+    Ok(sets)
 }
 
 /// One IK solution of [`ik_all`].
