@@ -10,7 +10,10 @@ machine, in one run, on the same inputs.
   without ``margin=``, ``"nearest"`` with ``seed=``), against the Pinocchio
   call (or the shortest Pinocchio + numpy composition) that computes the
   same thing where there is one, and melarm's overhead above its own Rust
-  code (what the single call runs, timed inside Rust by ``_kernel_seconds``);
+  code (what the single call runs, timed inside Rust by ``_kernel_seconds``),
+  also net of the timing loop's own cost per call (``lambda: None``); with
+  the feature ``bench``, the floors of a call that does no work (read one
+  posture, return ``None`` or a new (7,) array);
 - batches of N items (default 100,000): one melarm batch call against a
   Python loop over the Pinocchio call, the ratio (goal: gravity >= 50x), and
   melarm's overhead per item above its Rust batch kernel (the flat
@@ -284,9 +287,22 @@ def single_calls(b: Bench) -> tuple[float, float] | None:
     # Every single call: (label, call, (method, a, b, c, swivel, margin) of
     # the Rust side, Pinocchio label, Pinocchio call).
     qs, hs, rs, ws = q[one], pose.hand[one], pose.hand_rotation[one], pose.wrist[one]
-    Row = tuple[str, Callable[[], Any], tuple[Any, ...], str, Callable[[], Any] | None]  # noqa: N806
+    Row = tuple[str, Callable[[], Any], tuple[Any, ...] | None, str, Callable[[], Any] | None]  # noqa: N806
     ik_pin = "DLS IK (iterative, below)"
     singles: list[Row] = [
+        # The floors: the timing loop's own cost per call, and (a build
+        # with the feature bench) a method that reads q and returns None or
+        # a new (7,) array, with no work.
+        ("the timing loop (lambda: None)", lambda: None, None, "", None),
+    ]
+    if hasattr(arm, "_floor_call"):
+        singles += [
+            ("floor: read q, return None", lambda: arm._floor_call(q1), None, "", None),
+            ("floor: read q, errors='raise' by keyword, return None",
+             lambda: arm._floor_call(q1, errors="raise"), None, "", None),
+            ("floor: read q, return a new (7,) array", lambda: arm._floor_array(q1), None, "", None),
+        ]
+    singles += [
         ("fk(q)", lambda: arm.fk(q1), ("fk", qs), "framesForwardKinematics", pin_fk),
         ("fk(list)", lambda: arm.fk(ql), ("fk", qs), "", None),
         ("gravity_torques(q)", lambda: arm.gravity_torques(q1), ("gravity_torques", qs),
@@ -325,9 +341,13 @@ def single_calls(b: Bench) -> tuple[float, float] | None:
     ]
     m = min(n, 20_000)
     print(f"\n### Single calls (one item; Rust: what the call runs on that item, timed in Rust, mean of {m:,} runs)\n")
-    print("| call | melarm ns | Rust ns | overhead ns | Pinocchio equivalent | Pinocchio ns | melarm vs Pinocchio |")
-    print("|---|---:|---:|---:|---|---:|---:|")
+    print(
+        "| call | melarm ns | Rust ns | overhead ns | overhead net of the loop ns "
+        "| Pinocchio equivalent | Pinocchio ns | melarm vs Pinocchio |"
+    )
+    print("|---|---:|---:|---:|---:|---|---:|---:|")
     single_fk: tuple[float, float] | None = None
+    loop: float | None = None
     for label, call, kernel, pin_label, pin_call in singles:
         timers = [calls_of(call, args.calls)]
         if _kernel_seconds is not None and kernel is not None:
@@ -338,8 +358,12 @@ def single_calls(b: Bench) -> tuple[float, float] | None:
         rust = times[1] if len(timers) > 1 + (pin_call is not None) else None
         tp = times[-1] if pin_call is not None else None
         faster = "-" if tp is None else (f"{tp / times[0]:.2f}x faster" if tp > times[0] else f"{times[0] / tp:.2f}x slower")
+        if kernel is None and loop is None:
+            loop = times[0]
+        over = None if rust is None else times[0] - rust
+        net = None if over is None or loop is None else over - loop
         print(
-            f"| `{label}` | {ns(times[0])} | {ns(rust)} | {ns(None if rust is None else times[0] - rust)} "
+            f"| `{label}` | {ns(times[0])} | {ns(rust)} | {ns(over)} | {ns(net)} "
             f"| {pin_label or '-'} | {ns(tp)} | {faster} |"
         )
         if label == "fk(q)" and tp is not None:

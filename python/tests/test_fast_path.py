@@ -722,6 +722,25 @@ def test_kernel_seconds_times_every_flat_kernel(right: melarm.Arm) -> None:
         kernel_seconds(right, "ik", pose.hand, pose.hand_rotation, swivel="nearest")
 
 
+@pytest.mark.skipif(
+    not hasattr(melarm.Arm, "_floor_call"),
+    reason="the call floors are only in builds with the cargo feature `bench`",
+)
+def test_call_floors_read_one_posture_and_do_nothing_else(right: melarm.Arm) -> None:
+    arm: Any = right
+    q = postures(1)[0]
+    for form in (q, q.tolist()):
+        assert arm._floor_call(form) is None
+        assert arm._floor_call(form, errors="raise") is None
+        out = arm._floor_array(form)
+        same(out, q)
+        assert out is not arm._floor_array(form)
+    with pytest.raises(ValueError):
+        arm._floor_call(np.zeros(6))
+    with pytest.raises(ValueError):
+        arm._floor_array(np.zeros((2, 7)))
+
+
 @pytest.mark.parametrize("arm", arms()[:2], ids=["right", "left"])
 def test_estimate_force_batches_with_bad_items_equal_the_single_calls(arm: melarm.Arm) -> None:
     # More than one block of 64 items, and a length no SIMD group divides.

@@ -15,7 +15,7 @@ use pyo3::types::{PyFloat, PySlice, PyString, PyTuple, PyType};
 use crate::convert::kernel_split;
 use crate::convert::{
     BLOCK, Input, Mode, ModeArg, blocks, broadcast, drive_flat, drive_rows, exact, fixed, input,
-    items, joints, mat3, nan_ok, new_array, one_fixed, one_result, out_array, out_one, put3, put7,
+    items, joints, mat3, nan_ok, new_array, one_fixed, one_out, out_array, out_one, put3, put7,
     rows_mut, same_word, vec3,
 };
 use crate::errors::{self, At};
@@ -907,11 +907,7 @@ impl PyArm {
         let arm = &self.arm;
         if let Input::One(w) = w {
             let r = core::ik_wrist(arm, &Vec3::from(w), sw);
-            return match r {
-                Ok(s) => out_one(py, &[4], s.angles.as_slice()),
-                Err(e) if nan_ok(m, &e) => out_one(py, &[4], &[f64::NAN; 4]),
-                Err(e) => Err(errors::to_pyerr(py, e, At::SINGLE)),
-            };
+            return one_out(py, m, &[4], r.map(|s| s.angles.into()));
         }
         let (lead, rows) = (w.lead(), w.rows());
         new_array(py, lead, &[4], |out| {
@@ -986,9 +982,8 @@ impl PyArm {
             if let (Some(pv), Some(rv)) =
                 (exact::<3>(position, &[3]), exact::<9>(rotation, &[3, 3]))
             {
-                let mut o = [[0.0; 7]];
-                one_result(py, m, batch::ik_into(arm, t, &[pv], &[rv], sw, &mut o))?;
-                return out_one(py, &[7], &o[0]);
+                let r = core::ik(arm, t, &Vec3::from(pv), &mat3(&rv), sw);
+                return one_out(py, m, &[7], r.map(|s| s.q.into()));
             }
         }
         let p = input::<3>(position, "position", &[3])?;
@@ -1025,23 +1020,13 @@ impl PyArm {
             let (Input::One(pv), Input::One(rv)) = (&p, &r) else {
                 unreachable!("an empty batch shape means single items")
             };
-            let mut o = [[0.0; 7]];
-            match &s {
-                Some(s) => {
-                    let seed = match s {
-                        Input::One(v) => Joints::from(*v),
-                        Input::Many(_) => unreachable!("a batch seed makes a batch"),
-                    };
-                    let sol = core::ik(arm, t, &Vec3::from(*pv), &mat3(rv), Swivel::nearest(seed));
-                    match sol {
-                        Ok(sol) => o[0] = sol.q.into(),
-                        Err(e) if nan_ok(m, &e) => o[0] = [f64::NAN; 7],
-                        Err(e) => return Err(errors::to_pyerr(py, e, At::SINGLE)),
-                    }
-                }
-                None => one_result(py, m, batch::ik_into(arm, t, &[*pv], &[*rv], sw, &mut o))?,
-            }
-            return out_one(py, &[7], &o[0]);
+            let sw = match &s {
+                Some(Input::One(v)) => Swivel::nearest(Joints::from(*v)),
+                Some(Input::Many(_)) => unreachable!("a batch seed makes a batch"),
+                None => sw,
+            };
+            let r = core::ik(arm, t, &Vec3::from(*pv), &mat3(rv), sw);
+            return one_out(py, m, &[7], r.map(|s| s.q.into()));
         }
         new_array(py, &lead, &[7], |out| match &s {
             // The seed changes per item: item by item.
@@ -1197,9 +1182,8 @@ impl PyArm {
         let q = Self::q_input(q)?;
         let arm = &self.arm;
         if let Input::One(q) = q {
-            let mut o = [[0.0; 7]];
-            one_result(py, m, batch::gravity_torques_into(arm, &[q], &mut o))?;
-            return out_one(py, &[7], &o[0]);
+            let r = core::gravity_torques(arm, &Joints::from(q));
+            return one_out(py, m, &[7], r.map(Into::into));
         }
         let (lead, qf) = (q.lead(), q.flat());
         new_array(py, lead, &[7], |o| {
@@ -1274,13 +1258,8 @@ impl PyArm {
         let f = input::<3>(force, "force", &[3])?;
         let arm = &self.arm;
         if let (Input::One(qv), Input::One(fv)) = (&q, &f) {
-            let mut o = [[0.0; 7]];
-            one_result(
-                py,
-                m,
-                batch::external_torques_into(arm, &[*qv], &[*fv], &mut o),
-            )?;
-            return out_one(py, &[7], &o[0]);
+            let r = core::external_torques(arm, &Joints::from(*qv), &Vec3::from(*fv));
+            return one_out(py, m, &[7], r.map(Into::into));
         }
         let lead = broadcast(q.lead(), "q", f.lead(), "force")?;
         let (qf, ff) = (q.flat(), f.flat());
@@ -1330,9 +1309,14 @@ impl PyArm {
         let q = Self::q_input(q)?;
         let arm = &self.arm;
         if let Input::One(q) = q {
-            let mut o = [[0.0; 21]];
-            one_result(py, m, batch::jacobian_into(arm, &[q], &mut o))?;
-            return out_one(py, &[3, 7], &o[0]);
+            // Row-major, as numpy lays out (3, 7): the transpose's
+            // column-major storage.
+            let r = core::jacobian(arm, &Joints::from(q)).map(|j| {
+                let mut v = [0.0; 21];
+                v.copy_from_slice(j.transpose().as_slice());
+                v
+            });
+            return one_out(py, m, &[3, 7], r);
         }
         let (lead, qf) = (q.lead(), q.flat());
         new_array(py, lead, &[3, 7], |o| {
@@ -1516,6 +1500,37 @@ impl PyArm {
         let a = numpy::ndarray::Array::from_shape_vec(numpy::IxDyn(lead), out)
             .map_err(|e| PyValueError::new_err(format!("internal shape error: {e}")))?;
         Ok(a.into_pyarray(py).into_any())
+    }
+
+    /// The floor of a single call's overhead, for the benchmarks (the cargo
+    /// feature ``bench`` only): a method of ``gravity_torques``' signature
+    /// that reads ``q`` as it does and returns ``None``, with no work. Its
+    /// time is what calling a method of this class and reading one posture
+    /// cost.
+    #[cfg(feature = "bench")]
+    #[pyo3(signature = (q, *, errors = ModeArg::RAISE))]
+    fn _floor_call(&self, q: &Bound<'_, PyAny>, errors: ModeArg) -> PyResult<()> {
+        let _ = (errors.0, &self.arm);
+        std::hint::black_box(Self::q_input(q)?);
+        Ok(())
+    }
+
+    /// [`Self::_floor_call`] that also returns a new (7,) array (a copy of
+    /// ``q``), as ``gravity_torques`` returns its torques: the floor of a
+    /// single call with an array result, numpy's allocation of it included.
+    #[cfg(feature = "bench")]
+    #[pyo3(signature = (q, *, errors = ModeArg::RAISE))]
+    fn _floor_array<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        errors: ModeArg,
+    ) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+        let _ = (errors.0, &self.arm);
+        match Self::q_input(q)? {
+            Input::One(v) => out_one(py, &[7], std::hint::black_box(&v)),
+            Input::Many(_) => Err(PyValueError::new_err("one posture (7,) only")),
+        }
     }
 }
 
@@ -1777,6 +1792,29 @@ pub(crate) fn _kernel_seconds(
             }),
             "ik_all" => each(&|i| {
                 let _ = std::hint::black_box(core::ik_all(arm, Target::Hand, &p3(i), &r9(i), phi));
+            }),
+            // The single calls of these run the core's single call (not
+            // a batch kernel on one item): time that.
+            "gravity_torques" if single => each(&|i| {
+                let q = joints(&xd[7 * i..7 * i + 7]);
+                let _ = std::hint::black_box(core::gravity_torques(arm, &q));
+            }),
+            "jacobian" if single => each(&|i| {
+                let q = joints(&xd[7 * i..7 * i + 7]);
+                let _ = std::hint::black_box(core::jacobian(arm, &q));
+            }),
+            "external_torques" if single => each(&|i| {
+                let q = joints(&xd[7 * i..7 * i + 7]);
+                let f = vec3(&yd[3 * i..3 * i + 3]);
+                let _ = std::hint::black_box(core::external_torques(arm, &q, &f));
+            }),
+            "estimate_force" if single => each(&|i| {
+                let q = joints(&xd[7 * i..7 * i + 7]);
+                let t = joints(&yd[7 * i..7 * i + 7]);
+                let _ = std::hint::black_box(core::estimate_force(arm, &q, &t));
+            }),
+            "ik" if single && !nearest => each(&|i| {
+                let _ = std::hint::black_box(core::ik(arm, Target::Hand, &p3(i), &r9(i), sw));
             }),
             "ik" if nearest => each(&|i| {
                 let seed = Swivel::nearest(joints(&sd[7 * i..7 * i + 7]));

@@ -466,13 +466,27 @@ pub(crate) fn nan_ok(mode: Mode, e: &Error) -> bool {
     mode == Mode::Nan && !matches!(e, Error::ChainUnsupported { .. })
 }
 
-/// The result of a core `*_into` kernel on one item (no batch): `Ok`, with
-/// NaN outputs for a failure under [`Mode::Nan`], or the item's error.
-pub(crate) fn one_result(py: Python<'_>, mode: Mode, r: Result<(), BatchError>) -> PyResult<()> {
+/// One item's output from the core's single call (no batch): a new array
+/// of shape `item` holding its values, NaN values under [`Mode::Nan`] for a
+/// failure [`nan_ok`] lets through, or the call's error raised. The single
+/// call rather than a batch kernel on one item: the kernels give the single
+/// call's bits, and for one item their lane set-up costs more than the
+/// call itself.
+///
+/// # Errors
+/// The call's error (raised as its Python exception), or numpy's own (out
+/// of memory).
+#[inline(always)]
+pub(crate) fn one_out<'py, const W: usize>(
+    py: Python<'py>,
+    mode: Mode,
+    item: &[usize],
+    r: Result<[f64; W], Error>,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
     match r {
-        Ok(()) => Ok(()),
-        Err(e) if nan_ok(mode, &e.error) => Ok(()),
-        Err(e) => Err(errors::to_pyerr(py, e.error, At::SINGLE)),
+        Ok(v) => out_one(py, item, &v),
+        Err(e) if nan_ok(mode, &e) => out_one(py, item, &[f64::NAN; W]),
+        Err(e) => Err(errors::to_pyerr(py, e, At::SINGLE)),
     }
 }
 
