@@ -285,7 +285,8 @@ def single_calls(b: Bench) -> tuple[float, float] | None:
     w1 = pose.wrist[0].copy()
     ql, hl, rl, fl = q1.tolist(), h1.tolist(), r1.tolist(), f1.tolist()
     # Every single call: (label, call, (method, a, b, c, swivel, margin) of
-    # the Rust side, Pinocchio label, Pinocchio call).
+    # the Rust side or None for a row without one, Pinocchio label,
+    # Pinocchio call).
     qs, hs, rs, ws = q[one], pose.hand[one], pose.hand_rotation[one], pose.wrist[one]
     Row = tuple[str, Callable[[], Any], tuple[Any, ...] | None, str, Callable[[], Any] | None]  # noqa: N806
     ik_pin = "DLS IK (iterative, below)"

@@ -734,7 +734,8 @@ def test_call_floors_read_one_posture_and_do_nothing_else(right: melarm.Arm) -> 
         assert arm._floor_call(form, errors="raise") is None
         out = arm._floor_array(form)
         same(out, q)
-        assert out is not arm._floor_array(form)
+        assert out.flags.c_contiguous and out.flags.writeable and out.flags.owndata
+        assert not np.shares_memory(out, q) and not np.shares_memory(out, arm._floor_array(form))
     with pytest.raises(ValueError):
         arm._floor_call(np.zeros(6))
     with pytest.raises(ValueError):
