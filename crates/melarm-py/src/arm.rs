@@ -11,13 +11,13 @@ use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
 use pyo3::types::{PyFloat, PySlice, PyString, PyTuple, PyType};
 
-#[cfg(feature = "bench")]
-use crate::convert::kernel_split;
 use crate::convert::{
     BLOCK, Input, Mode, ModeArg, blocks, broadcast, drive_flat, drive_rows, exact, fixed, input,
     items, joints, mat3, nan_ok, new_array, one_fixed, one_out, out_array, out_one, put3, put7,
     rows_mut, same_word, vec3,
 };
+#[cfg(feature = "bench")]
+use crate::convert::{Items, kernel_split};
 use crate::errors::{self, At};
 
 /// Parses `Arm.fk`'s `layout="rows" | "soa"`: whether it is the
@@ -1687,6 +1687,57 @@ pub(crate) fn _kernel_seconds(
     single: bool,
 ) -> PyResult<f64> {
     let arm = &arm.get().arm;
+    let (x, y, seeds, sw) = kernel_items(method, a, b, c, swivel.0, margin, single)?;
+    // The potential energy has no flat kernel: item by item either way.
+    let single = single || method == "potential_energy";
+    let n = x.n;
+    let xd = x.data();
+    let yd = y.as_ref().map(|y| y.data());
+    let sd = seeds.as_ref().map_or(&[][..], |s| s.data());
+    let width = match method {
+        "fk" => POSE_ROW,
+        "jacobian" => 21,
+        "estimate_force" => 3,
+        _ => 7,
+    };
+    let mut out = if single {
+        Vec::new()
+    } else {
+        vec![0.0; width * n]
+    };
+    Ok(py.detach(|| {
+        (0..repeat.max(1))
+            .map(|_| {
+                let t0 = std::time::Instant::now();
+                if single {
+                    single_calls(arm, method, n, sw, margin, xd, yd, sd);
+                } else {
+                    std::hint::black_box(batch_kernels(arm, method, n, sw, xd, yd, &mut out));
+                }
+                t0.elapsed().as_secs_f64()
+            })
+            .fold(f64::INFINITY, f64::min)
+    }))
+}
+
+/// `_kernel_seconds`' inputs, checked against its method: `a`, `b` (where
+/// the method takes it) and the seeds `c` (with `swivel="nearest"` only)
+/// as batches of one leading shape, and the swivel rule with the margin
+/// applied.
+///
+/// # Errors
+/// `ValueError` as `_kernel_seconds` lists.
+#[cfg(feature = "bench")]
+#[allow(clippy::type_complexity)]
+fn kernel_items<'py>(
+    method: &str,
+    a: &Bound<'py, PyAny>,
+    b: Option<&Bound<'py, PyAny>>,
+    c: Option<&Bound<'py, PyAny>>,
+    mut sw: Swivel,
+    margin: f64,
+    single: bool,
+) -> PyResult<(Items<'py>, Option<Items<'py>>, Option<Items<'py>>, Swivel)> {
     // The item shapes of a, b (None: no b; `feasible_swivels` takes either).
     let (aw, bw): (&[usize], Option<&[usize]>) = match method {
         "fk" | "gravity_torques" | "jacobian" | "potential_energy" => (&[7], None),
@@ -1722,7 +1773,6 @@ pub(crate) fn _kernel_seconds(
             "method {method:?} has no batch: time it with single=True"
         )));
     }
-    let mut sw = swivel.0;
     if margin > 0.0 && matches!(sw, Swivel::LowestFeasible { .. }) {
         sw = Swivel::LowestFeasible { margin };
     }
@@ -1744,137 +1794,113 @@ pub(crate) fn _kernel_seconds(
     if seeds.as_ref().is_some_and(|s| s.lead != x.lead) {
         return Err(PyValueError::new_err("c must be a batch of the shape of a"));
     }
+    Ok((x, y, seeds, sw))
+}
+
+/// What the single calls of `method` run, on each of the `n` items in
+/// turn, in this thread: the core's single functions (`xd`, `yd` and the
+/// seeds `sd` as [`kernel_items`] checked them).
+#[cfg(feature = "bench")]
+#[allow(clippy::too_many_arguments)]
+fn single_calls(
+    arm: &core::Arm,
+    method: &str,
+    n: usize,
+    sw: Swivel,
+    margin: f64,
+    xd: &[f64],
+    yd: Option<&[f64]>,
+    sd: &[f64],
+) {
+    use std::hint::black_box;
+    let yd_all = yd.unwrap_or(&[]);
+    let q7 = |i: usize| joints(&xd[7 * i..7 * i + 7]);
+    let p3 = |i: usize| vec3(&xd[3 * i..3 * i + 3]);
+    let r9 = |i: usize| mat3(&yd_all[9 * i..9 * i + 9]);
+    let y7 = |i: usize| joints(&yd_all[7 * i..7 * i + 7]);
     let phi = match sw {
         Swivel::Angle(phi) => phi,
         _ => 0.0,
     };
-    let n = x.n;
-    let xd = x.data();
-    let yd = y.as_ref().map_or(&[][..], |y| y.data());
-    let sd = seeds.as_ref().map_or(&[][..], |s| s.data());
-    let with_rotation = y.is_some();
-    let width = match method {
-        "fk" => POSE_ROW,
-        "jacobian" => 21,
-        "estimate_force" => 3,
-        _ => 7,
-    };
-    let mut out = vec![0.0; width * n];
-    let run = |out: &mut [f64]| -> Option<(usize, Error)> {
-        // What the single calls run that has no flat kernel: item by item.
-        let each = |f: &dyn Fn(usize)| {
-            for i in 0..n {
-                f(i);
+    let nearest = matches!(sw, Swivel::Nearest { .. });
+    let each = |f: &dyn Fn(usize)| (0..n).for_each(f);
+    match method {
+        "fk" => {
+            for qi in xd.as_chunks::<7>().0 {
+                let _ = black_box(core::fk(arm, &Joints::from(*qi)));
             }
-            None
-        };
-        let p3 = |i: usize| vec3(&xd[3 * i..3 * i + 3]);
-        let r9 = |i: usize| mat3(&yd[9 * i..9 * i + 9]);
-        match method {
-            "fk" if single => {
-                let q = xd.as_chunks::<7>().0;
-                for qi in q {
-                    let _ = std::hint::black_box(core::fk(arm, &Joints::from(*qi)));
-                }
-                None
-            }
-            "potential_energy" => each(&|i| {
-                let q = joints(&xd[7 * i..7 * i + 7]);
-                let _ = std::hint::black_box(core::potential_energy(arm, &q));
-            }),
-            "ik_wrist" => each(&|i| {
-                let _ = std::hint::black_box(core::ik_wrist(arm, &p3(i), sw));
-            }),
-            "feasible_swivels" => each(&|i| {
-                let r = with_rotation.then(|| r9(i));
-                let s = core::feasible_swivels(arm, Target::Hand, &p3(i), r.as_ref(), margin);
-                let _ = std::hint::black_box(s);
-            }),
-            "ik_all" => each(&|i| {
-                let _ = std::hint::black_box(core::ik_all(arm, Target::Hand, &p3(i), &r9(i), phi));
-            }),
-            // The single calls of these run the core's single call (not
-            // a batch kernel on one item): time that.
-            "gravity_torques" if single => each(&|i| {
-                let q = joints(&xd[7 * i..7 * i + 7]);
-                let _ = std::hint::black_box(core::gravity_torques(arm, &q));
-            }),
-            "jacobian" if single => each(&|i| {
-                let q = joints(&xd[7 * i..7 * i + 7]);
-                let _ = std::hint::black_box(core::jacobian(arm, &q));
-            }),
-            "external_torques" if single => each(&|i| {
-                let q = joints(&xd[7 * i..7 * i + 7]);
-                let f = vec3(&yd[3 * i..3 * i + 3]);
-                let _ = std::hint::black_box(core::external_torques(arm, &q, &f));
-            }),
-            "estimate_force" if single => each(&|i| {
-                let q = joints(&xd[7 * i..7 * i + 7]);
-                let t = joints(&yd[7 * i..7 * i + 7]);
-                let _ = std::hint::black_box(core::estimate_force(arm, &q, &t));
-            }),
-            "ik" if single && !nearest => each(&|i| {
-                let _ = std::hint::black_box(core::ik(arm, Target::Hand, &p3(i), &r9(i), sw));
-            }),
-            "ik" if nearest => each(&|i| {
-                let seed = Swivel::nearest(joints(&sd[7 * i..7 * i + 7]));
-                let _ = std::hint::black_box(core::ik(arm, Target::Hand, &p3(i), &r9(i), seed));
-            }),
-            "fk" => timed::<POSE_ROW>(n, single, out, |s, o| {
-                batch::fk_into(arm, &xd.as_chunks::<7>().0[s..s + o.len()], o)
-            }),
-            "gravity_torques" => timed::<7>(n, single, out, |s, o| {
-                batch::gravity_torques_into(arm, &xd.as_chunks::<7>().0[s..s + o.len()], o)
-            }),
-            "jacobian" => timed::<21>(n, single, out, |s, o| {
-                batch::jacobian_into(arm, &xd.as_chunks::<7>().0[s..s + o.len()], o)
-            }),
-            "external_torques" => timed::<7>(n, single, out, |s, o| {
-                let r = s..s + o.len();
-                let (q, f) = (xd.as_chunks::<7>().0, yd.as_chunks::<3>().0);
-                batch::external_torques_into(arm, &q[r.clone()], &f[r], o)
-            }),
-            "estimate_force" => timed::<3>(n, single, out, |s, o| {
-                let r = s..s + o.len();
-                let (q, t) = (xd.as_chunks::<7>().0, yd.as_chunks::<7>().0);
-                batch::estimate_force_into(arm, &q[r.clone()], &t[r], o)
-            }),
-            _ => timed::<7>(n, single, out, |s, o| {
-                let r = s..s + o.len();
-                let (p, rot) = (xd.as_chunks::<3>().0, yd.as_chunks::<9>().0);
-                batch::ik_into(arm, Target::Hand, &p[r.clone()], &rot[r], sw, o)
-            }),
         }
-    };
-    Ok(py.detach(|| {
-        (0..repeat.max(1))
-            .map(|_| {
-                let t0 = std::time::Instant::now();
-                std::hint::black_box(run(&mut out));
-                t0.elapsed().as_secs_f64()
-            })
-            .fold(f64::INFINITY, f64::min)
-    }))
+        "gravity_torques" => each(&|i| {
+            let _ = black_box(core::gravity_torques(arm, &q7(i)));
+        }),
+        "jacobian" => each(&|i| {
+            let _ = black_box(core::jacobian(arm, &q7(i)));
+        }),
+        "potential_energy" => each(&|i| {
+            let _ = black_box(core::potential_energy(arm, &q7(i)));
+        }),
+        "external_torques" => each(&|i| {
+            let f = vec3(&yd_all[3 * i..3 * i + 3]);
+            let _ = black_box(core::external_torques(arm, &q7(i), &f));
+        }),
+        "estimate_force" => each(&|i| {
+            let _ = black_box(core::estimate_force(arm, &q7(i), &y7(i)));
+        }),
+        "ik_wrist" => each(&|i| {
+            let _ = black_box(core::ik_wrist(arm, &p3(i), sw));
+        }),
+        "feasible_swivels" => each(&|i| {
+            let r = yd.map(|_| r9(i));
+            let s = core::feasible_swivels(arm, Target::Hand, &p3(i), r.as_ref(), margin);
+            let _ = black_box(s);
+        }),
+        "ik_all" => each(&|i| {
+            let _ = black_box(core::ik_all(arm, Target::Hand, &p3(i), &r9(i), phi));
+        }),
+        _ if nearest => each(&|i| {
+            let seed = Swivel::nearest(joints(&sd[7 * i..7 * i + 7]));
+            let _ = black_box(core::ik(arm, Target::Hand, &p3(i), &r9(i), seed));
+        }),
+        _ => each(&|i| {
+            let _ = black_box(core::ik(arm, Target::Hand, &p3(i), &r9(i), sw));
+        }),
+    }
 }
 
-/// `_kernel_seconds`' work: `kernel(start, rows)` over the batch's thread
-/// split, or (`single`) item by item, one row per call, in this thread.
+/// The flat batch kernel of `method` over the `n` items, with the thread
+/// split of a batch call, into `out`; the first failing item, if any.
 #[cfg(feature = "bench")]
-fn timed<const O: usize>(
+fn batch_kernels(
+    arm: &core::Arm,
+    method: &str,
     n: usize,
-    single: bool,
+    sw: Swivel,
+    xd: &[f64],
+    yd: Option<&[f64]>,
     out: &mut [f64],
-    kernel: impl Fn(usize, &mut [[f64; O]]) -> Result<(), BatchError> + Sync,
 ) -> Option<(usize, Error)> {
-    let out = &mut out[..O * n];
-    if !single {
-        return kernel_split::<O>(n, out, kernel);
+    let yd = yd.unwrap_or(&[]);
+    let q = xd.as_chunks::<7>().0;
+    match method {
+        "fk" => kernel_split::<POSE_ROW>(n, out, |s, o| batch::fk_into(arm, &q[s..s + o.len()], o)),
+        "gravity_torques" => kernel_split::<7>(n, out, |s, o| {
+            batch::gravity_torques_into(arm, &q[s..s + o.len()], o)
+        }),
+        "jacobian" => kernel_split::<21>(n, out, |s, o| {
+            batch::jacobian_into(arm, &q[s..s + o.len()], o)
+        }),
+        "external_torques" => kernel_split::<7>(n, out, |s, o| {
+            let r = s..s + o.len();
+            batch::external_torques_into(arm, &q[r.clone()], &yd.as_chunks::<3>().0[r], o)
+        }),
+        "estimate_force" => kernel_split::<3>(n, out, |s, o| {
+            let r = s..s + o.len();
+            batch::estimate_force_into(arm, &q[r.clone()], &yd.as_chunks::<7>().0[r], o)
+        }),
+        _ => kernel_split::<7>(n, out, |s, o| {
+            let r = s..s + o.len();
+            let (p, rot) = (xd.as_chunks::<3>().0, yd.as_chunks::<9>().0);
+            batch::ik_into(arm, Target::Hand, &p[r.clone()], &rot[r], sw, o)
+        }),
     }
-    let mut first = None;
-    for (i, row) in rows_mut::<O>(out).iter_mut().enumerate() {
-        if let Err(e) = kernel(i, std::slice::from_mut(row)) {
-            first.get_or_insert((i, e.error));
-        }
-    }
-    first
 }
