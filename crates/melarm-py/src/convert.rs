@@ -469,9 +469,9 @@ pub(crate) fn nan_ok(mode: Mode, e: &Error) -> bool {
 /// One item's output from the core's single call (no batch): a new array
 /// of shape `item` holding its values, NaN values under [`Mode::Nan`] for a
 /// failure [`nan_ok`] lets through, or the call's error raised. The single
-/// call rather than a batch kernel on one item: the kernels give the single
-/// call's bits, and for one item their lane set-up costs more than the
-/// call itself.
+/// call itself rather than a batch call of one item: a batch smaller than
+/// one SIMD vector runs that same call, but inside the batch's dispatch to
+/// its SIMD level, length checks and row copies.
 ///
 /// # Errors
 /// The call's error (raised as its Python exception), or numpy's own (out
