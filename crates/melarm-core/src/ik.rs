@@ -153,7 +153,7 @@ pub struct ElbowCircle {
 
 impl ElbowCircle {
     /// The elbow point at swivel angle `phi` (radians).
-    #[inline]
+    #[inline(always)]
     pub fn point(&self, phi: f64) -> Vec3 {
         let (s, c) = sin_cos(phi);
         self.center + (self.lowest * c + self.binormal * s) * self.radius
@@ -506,11 +506,11 @@ impl Candidates {
     pub(crate) fn select_feasible(&self, lim: &JointLimits) -> Option<[f64; 7]> {
         let [mut qa, mut qb] = self.q;
         let n = self.n;
-        lim.snap(&mut qa[..n], 0);
-        lim.snap(&mut qb[..n], 0);
-        if lim.holds(&qa[..n], 0) {
+        lim.snap_first(&mut qa, n);
+        lim.snap_first(&mut qb, n);
+        if lim.holds_first(&qa, n) {
             Some(qa)
-        } else if lim.holds(&qb[..n], 0) {
+        } else if lim.holds_first(&qb, n) {
             Some(qb)
         } else {
             None

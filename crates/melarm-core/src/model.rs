@@ -84,16 +84,6 @@ impl JointLimits {
         Ok(())
     }
 
-    /// Whether every value is within its range: [`JointLimits::check`]
-    /// without the error, in one pass with no early exit (no NaN passes).
-    #[inline(always)]
-    pub(crate) fn holds(&self, q: &[f64], first: usize) -> bool {
-        q.iter().enumerate().fold(true, |ok, (k, &v)| {
-            let j = first + k;
-            ok & (self.lower[j] <= v) & (v <= self.upper[j])
-        })
-    }
-
     /// Moves values that lie outside a limit by no more than
     /// [`LIMIT_SNAP`] onto it: rounding in the closed-form angles (about
     /// 1e-15 rad) must not turn a posture that is exactly on a limit, or
@@ -108,6 +98,39 @@ impl JointLimits {
                 *v = self.upper[j];
             }
         }
+    }
+
+    /// [`JointLimits::snap`] of the first `n` joints of a posture, the
+    /// same bits: over the fixed seven with selects, no slice bounds and no
+    /// branch on the values (the solver's feasibility check runs it on
+    /// both branches of every candidate).
+    #[inline(always)]
+    pub(crate) fn snap_first(&self, q: &mut [f64; 7], n: usize) {
+        for (j, v) in q.iter_mut().enumerate() {
+            let (lo, hi) = (self.lower[j], self.upper[j]);
+            let to_lo = (*v < lo) & (*v >= lo - LIMIT_SNAP);
+            let to_hi = (*v > hi) & (*v <= hi + LIMIT_SNAP);
+            let snapped = if to_lo {
+                lo
+            } else if to_hi {
+                hi
+            } else {
+                *v
+            };
+            *v = if j < n { snapped } else { *v };
+        }
+    }
+
+    /// Whether the first `n` joints of a posture are within their ranges:
+    /// [`JointLimits::check`] without the error, branch-free over the fixed
+    /// seven (no NaN passes).
+    #[inline(always)]
+    pub(crate) fn holds_first(&self, q: &[f64; 7], n: usize) -> bool {
+        let mut ok = true;
+        for (j, &v) in q.iter().enumerate() {
+            ok &= (j >= n) | ((self.lower[j] <= v) & (v <= self.upper[j]));
+        }
+        ok
     }
 
     /// Sum of how far each value lies outside its range (0 when inside):
@@ -441,5 +464,61 @@ impl Arm {
     pub fn wrist_reach(&self) -> (f64, f64) {
         let [l1, l2, _] = self.p.lengths;
         ((l1 - l2).abs(), l1 + l2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fixed-size snap and range test give what the slice forms give,
+    /// bit for bit, on values at, within and beyond the snap tolerance of
+    /// each limit, on non-finite ones, and for 4 or 7 solved joints.
+    #[test]
+    fn fixed_size_snap_and_holds_equal_the_slice_forms() {
+        let lim = JointLimits::MELARM;
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let offsets = [
+            0.0,
+            0.5 * LIMIT_SNAP,
+            LIMIT_SNAP,
+            1.5 * LIMIT_SNAP,
+            2.0 * LIMIT_SNAP,
+            1e-3,
+        ];
+        let mut snapped = [0usize; 2];
+        for _ in 0..20_000 {
+            let q: [f64; 7] = core::array::from_fn(|j| {
+                let r = next();
+                let off = offsets[(r % 6) as usize] * if r & 8 == 0 { 1.0 } else { -1.0 };
+                match (r >> 4) % 5 {
+                    0 => lim.lower[j] + off,
+                    1 => lim.upper[j] + off,
+                    2 => 0.5 * (lim.lower[j] + lim.upper[j]),
+                    3 => [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][(r >> 8) as usize % 3],
+                    _ => lim.lower[j] - LIMIT_SNAP,
+                }
+            });
+            for n in [4, 7] {
+                let (mut a, mut b) = (q, q);
+                lim.snap(&mut a[..n], 0);
+                lim.snap_first(&mut b, n);
+                assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "{q:?}, n = {n}");
+                assert_eq!(
+                    lim.check(&a[..n], 0).is_ok(),
+                    lim.holds_first(&b, n),
+                    "{a:?}, n = {n}"
+                );
+                snapped[usize::from(a != q && a.iter().all(|v| !v.is_nan()))] += 1;
+            }
+        }
+        // Both outcomes were reached.
+        assert!(snapped[0] > 100 && snapped[1] > 100, "{snapped:?}");
     }
 }

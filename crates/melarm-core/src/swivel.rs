@@ -795,7 +795,11 @@ impl Test {
         x[..7].copy_from_slice(&lim.lower);
         x[8..15].copy_from_slice(&lim.upper);
         let (s, c) = crate::math::sin_cos_n(&x);
-        core::array::from_fn(|i| {
+        // A plain loop over a cleared array: `array::from_fn` over these
+        // 80-byte tests is not inlined, so it would run in the baseline
+        // target's code, outside the SIMD level of its caller.
+        let mut out = [Test::NONE; 7];
+        for (i, out) in out.iter_mut().enumerate() {
             let (lo, hi) = (lim.lower[i], lim.upper[i]);
             let kind = if lo < -PI || hi > PI {
                 2
@@ -830,7 +834,7 @@ impl Test {
                     LIMIT_SNAP
                 }
             };
-            Test {
+            *out = Test {
                 lo,
                 hi,
                 lo_cs: (c[i], s[i]),
@@ -840,9 +844,23 @@ impl Test {
                 s_hi,
                 s_lo_tol: s_tol(lo, c[i]),
                 s_hi_tol: s_tol(hi, c[8 + i]),
-            }
-        })
+            };
+        }
+        out
     }
+
+    /// A placeholder, overwritten before any use.
+    const NONE: Test = Test {
+        lo: 0.0,
+        hi: 0.0,
+        lo_cs: (0.0, 0.0),
+        hi_cs: (0.0, 0.0),
+        kind: 0,
+        s_lo: 0.0,
+        s_hi: 0.0,
+        s_lo_tol: 0.0,
+        s_hi_tol: 0.0,
+    };
 
     /// Whether `atan2(n, d)` is within the limits (the solver's snap
     /// tolerance counts as inside).
