@@ -91,12 +91,23 @@ impl JointLimits {
     #[inline]
     pub(crate) fn snap(&self, q: &mut [f64], first: usize) {
         for (k, v) in q.iter_mut().enumerate() {
-            let j = first + k;
-            if *v < self.lower[j] && *v >= self.lower[j] - LIMIT_SNAP {
-                *v = self.lower[j];
-            } else if *v > self.upper[j] && *v <= self.upper[j] + LIMIT_SNAP {
-                *v = self.upper[j];
-            }
+            *v = self.snapped(first + k, *v);
+        }
+    }
+
+    /// Joint `j`'s value `v` after [`JointLimits::snap`]'s rule, with
+    /// selects only (no branch on the value).
+    #[inline(always)]
+    fn snapped(&self, j: usize, v: f64) -> f64 {
+        let (lo, hi) = (self.lower[j], self.upper[j]);
+        let to_lo = (v < lo) & (v >= lo - LIMIT_SNAP);
+        let to_hi = (v > hi) & (v <= hi + LIMIT_SNAP);
+        if to_lo {
+            lo
+        } else if to_hi {
+            hi
+        } else {
+            v
         }
     }
 
@@ -107,16 +118,7 @@ impl JointLimits {
     #[inline(always)]
     pub(crate) fn snap_first(&self, q: &mut [f64; 7], n: usize) {
         for (j, v) in q.iter_mut().enumerate() {
-            let (lo, hi) = (self.lower[j], self.upper[j]);
-            let to_lo = (*v < lo) & (*v >= lo - LIMIT_SNAP);
-            let to_hi = (*v > hi) & (*v <= hi + LIMIT_SNAP);
-            let snapped = if to_lo {
-                lo
-            } else if to_hi {
-                hi
-            } else {
-                *v
-            };
+            let snapped = self.snapped(j, *v);
             *v = if j < n { snapped } else { *v };
         }
     }
